@@ -1,0 +1,1 @@
+//! Statistics (paired t, Wilcoxon signed-rank, RM-ANOVA, Bonferroni) and plots.

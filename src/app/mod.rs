@@ -1,0 +1,1 @@
+//! The windowed program: the event loop wiring world, planner thread, input, render and ui.

@@ -1,0 +1,1 @@
+//! Simulated humans: the role-switching Stackelberg driver, rule-based humans, static humans.

@@ -1,0 +1,1 @@
+//! The paper's framework: the human model (z, phi, g_s, g_l), the generative MOMDP trait and the particle belief.

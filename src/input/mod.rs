@@ -1,0 +1,1 @@
+//! Wheel and pedals (gilrs), keyboard, calibration profiles.

@@ -1,0 +1,1 @@
+//! The driving planners (Stackelberg, Noise, One-Step, Latent, Unified) and the planner thread.

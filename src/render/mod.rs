@@ -1,0 +1,1 @@
+//! wgpu drawing of the scenes, and offscreen capture.

@@ -1,0 +1,1 @@
+//! A generic POMCPOW solver and its benchmark problems (Tiger, SimpleLightDark).

@@ -1,0 +1,1 @@
+//! The study manager: protocols, counterbalancing, the session, crash-safe logs, resume.

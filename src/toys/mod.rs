@@ -1,0 +1,1 @@
+//! The simulation-2 environments: Circle, Driving (toy lanes), Robot (reaching).

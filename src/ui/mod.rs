@@ -1,0 +1,1 @@
+//! egui: HUD, launcher, operator panel, surveys, calibration wizard.

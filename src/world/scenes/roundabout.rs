@@ -1,0 +1,151 @@
+use super::point_mass_car;
+use crate::world::geometry::Shape;
+use crate::world::route::{Piece, Route};
+use crate::world::scene::{CameraHint, Jitter, Lane, Marking, Scene, SceneKind, Start};
+use glam::DVec2;
+
+/// CARLO's circular road: an island of radius 30 m, two 3.5 m lanes with a 0.5 m marker ring.
+pub const RING_INNER: f64 = 30.0;
+const LANE: f64 = 3.5;
+const MARKER: f64 = 0.5;
+pub const RING_OUTER: f64 = RING_INNER + 2.0 * LANE + MARKER;
+const HALF: f64 = 70.0;
+
+/// A route that enters the ring on the right-hand lane of the road from `entry_angle`, drives
+/// counter-clockwise in the outer lane and leaves on the road towards `exit_angle`.
+fn ring_route(entry_angle: f64, exit_angle: f64) -> Route {
+    let r = RING_OUTER - LANE / 2.0;
+    let half_lane = LANE / 2.0;
+    let along = |a: f64| DVec2::from_angle(a);
+    // Entering towards the centre, the right-hand lane is offset clockwise of the road's axis.
+    let entry_dir = -along(entry_angle);
+    let entry_off = entry_dir.perp() * -half_lane;
+    let depth = (r * r - half_lane * half_lane).sqrt();
+    let entry_from = along(entry_angle) * HALF + entry_off;
+    let entry_to = along(entry_angle) * depth + entry_off;
+    let exit_dir = along(exit_angle);
+    let exit_off = exit_dir.perp() * -half_lane;
+    let exit_from = exit_dir * depth + exit_off;
+    let exit_to = exit_dir * HALF + exit_off;
+    let start = entry_to.y.atan2(entry_to.x);
+    let end = exit_from.y.atan2(exit_from.x);
+    let sweep = (end - start).rem_euclid(std::f64::consts::TAU);
+    Route::new(vec![
+        Piece::Line {
+            from: entry_from,
+            to: entry_to,
+        },
+        Piece::Arc {
+            center: DVec2::ZERO,
+            radius: r,
+            start,
+            sweep,
+        },
+        Piece::Line {
+            from: exit_from,
+            to: exit_to,
+        },
+    ])
+}
+
+/// A roundabout with four entries. The human comes from the south and leaves north, passing the
+/// east side; the robot enters from the east onto that stretch, so the two merge in the ring.
+pub fn roundabout() -> Scene {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let v = DVec2::new;
+    let marker_mid = RING_INNER + LANE + MARKER / 2.0;
+    let mut drivable = vec![Shape::Ring {
+        center: DVec2::ZERO,
+        inner: RING_INNER,
+        outer: RING_OUTER,
+    }];
+    let mut markings = vec![
+        Marking::Circle {
+            center: DVec2::ZERO,
+            radius: marker_mid,
+            width: MARKER,
+            dash: None,
+        },
+        Marking::Circle {
+            center: DVec2::ZERO,
+            radius: RING_OUTER - 0.1,
+            width: 0.2,
+            dash: None,
+        },
+    ];
+    let mut lanes = vec![];
+    for k in 0..4 {
+        let a = k as f64 * FRAC_PI_2;
+        let dir = DVec2::from_angle(a);
+        let center = dir * (RING_OUTER - 2.0 + HALF) / 2.0;
+        let len = HALF - RING_OUTER + 2.0;
+        drivable.push(Shape::Rect {
+            center,
+            size: v(len, 2.0 * LANE),
+            heading: a,
+        });
+        markings.push(Marking::Line {
+            from: dir * (RING_OUTER + 0.5),
+            to: dir * HALF,
+            width: 0.15,
+            dash: Some((3.0, 3.0)),
+        });
+        lanes.push(Lane {
+            centre: ring_route(a, a + PI),
+            width: LANE,
+        });
+    }
+    for r in [RING_INNER + LANE / 2.0, RING_OUTER - LANE / 2.0] {
+        lanes.push(Lane {
+            centre: Route::new(vec![Piece::Arc {
+                center: DVec2::ZERO,
+                radius: r,
+                start: 0.0,
+                sweep: std::f64::consts::TAU,
+            }]),
+            width: LANE,
+        });
+    }
+    let corner = 46.0;
+    let buildings = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+        .into_iter()
+        .map(|(sx, sy)| {
+            let a = v(sx * corner, sy * corner);
+            let b = v(sx * HALF, sy * HALF);
+            Shape::aabb(a.min(b), a.max(b))
+        })
+        .chain(std::iter::once(Shape::Circle {
+            center: DVec2::ZERO,
+            radius: RING_INNER,
+        }))
+        .collect();
+    Scene {
+        kind: SceneKind::Roundabout,
+        bounds: (v(-HALF, -HALF), v(HALF, HALF)),
+        drivable,
+        buildings,
+        markings,
+        lanes,
+        human_route: ring_route(-FRAC_PI_2, FRAC_PI_2),
+        robot_route: ring_route(0.0, PI),
+        human_start: Start {
+            along: 12.0,
+            offset: 0.0,
+            speed: 9.0,
+        },
+        robot_start: Start {
+            along: 8.0,
+            offset: 0.0,
+            speed: 7.0,
+        },
+        jitter: Jitter {
+            along: 2.0,
+            across: 0.2,
+            heading: 0.01,
+            speed: 1.0,
+        },
+        human_car: point_mass_car(18.0),
+        robot_car: point_mass_car(18.0),
+        camera: CameraHint::Whole,
+    }
+}
