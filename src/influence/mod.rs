@@ -1,1 +1,6 @@
-//! The paper's framework: the human model (z, phi, g_s, g_l), the generative MOMDP trait and the particle belief.
+//! The paper's framework: the human model (z, phi, g_s, g_l), the generative MOMDP trait and the
+//! particle belief.
+
+pub mod belief;
+pub mod human;
+pub mod pomdp;

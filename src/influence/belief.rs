@@ -1,0 +1,1 @@
+//! Weighted particle beliefs with Bayesian update, low-variance resampling and reinvigoration.

@@ -1,0 +1,1 @@
+//! Generative models for POMDPs and MOMDPs (observed part kept apart from the latent part).
