@@ -2,5 +2,6 @@
 //! particle belief.
 
 pub mod belief;
+pub mod history;
 pub mod human;
 pub mod pomdp;

@@ -1,1 +1,63 @@
 //! The driving planners (Stackelberg, Noise, One-Step, Latent, Unified) and the planner thread.
+//!
+//! Every planner answers the same question: given what the robot observes now, which short
+//! sequence of robot controls should it execute? Planners are seeded and deterministic under a
+//! count budget, and are chosen by name in protocols and on the command line.
+
+use crate::influence::history::InteractionEvents;
+use crate::world::{Control, State, World};
+use serde::{Deserialize, Serialize};
+
+/// What the robot observes when it plans: the full physical state s (eq. I1), the human's last
+/// action, and the interaction index and history that the long-term dynamics depend on.
+#[derive(Clone, Debug)]
+pub struct Observation<'a> {
+    pub state: State,
+    pub last_human: Control,
+    /// Index of the current interaction (0-based).
+    pub interaction: usize,
+    /// The events of the interactions before this one, oldest first.
+    pub history: &'a [InteractionEvents],
+}
+
+/// Counters a planning call reports; deterministic (no wall time) so they can be logged.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlanStats {
+    /// Candidate plans, optimiser iterations or tree queries evaluated.
+    pub iterations: u64,
+    /// Deepest look-ahead reached (ticks or tree depth).
+    pub depth: u32,
+}
+
+/// A short sequence of robot controls, one per physics tick from now on.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Plan {
+    pub controls: Vec<Control>,
+    pub stats: PlanStats,
+}
+
+/// The probability of one hypothesis about the human, e.g. ("phi=k3m6", 0.8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hypothesis {
+    pub name: String,
+    pub probability: f64,
+}
+
+pub trait Planner: Send {
+    /// The name used in protocols and on the command line.
+    fn name(&self) -> &'static str;
+
+    /// Called before each interaction (trial) starts, with the events of all earlier ones.
+    fn begin_interaction(&mut self, _world: &World, _history: &[InteractionEvents]) {}
+
+    /// Called once per physics tick with what the robot saw the human do (for beliefs).
+    fn observe(&mut self, _world: &World, _prev: &State, _human: Control, _robot: Control) {}
+
+    /// Plans from the observation; must return at least one control.
+    fn plan(&mut self, world: &World, obs: &Observation) -> Plan;
+
+    /// The robot's current belief over hypotheses about the human, if it keeps one.
+    fn belief(&self) -> Vec<Hypothesis> {
+        Vec::new()
+    }
+}
