@@ -61,3 +61,22 @@ pub trait Planner: Send {
         Vec::new()
     }
 }
+
+pub mod hold_lane;
+pub mod track;
+
+/// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from
+/// the protocol; empty for defaults) and its seed.
+pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<dyn Planner>> {
+    let _ = (params, seed);
+    match name {
+        "hold_lane" => Ok(Box::new(hold_lane::HoldLane::cruise())),
+        other => anyhow::bail!(
+            "unknown planner '{other}': expected one of {}",
+            NAMES.join(", ")
+        ),
+    }
+}
+
+/// Every planner name `build` accepts.
+pub const NAMES: &[&str] = &["hold_lane"];

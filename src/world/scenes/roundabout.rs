@@ -48,6 +48,24 @@ fn ring_route(entry_angle: f64, exit_angle: f64) -> Route {
     ])
 }
 
+/// The flared corner between an entry road and the ring, on one `side` of the road: a triangle
+/// in road-local coordinates (u outwards along `dir`, v across), so that cars turning into and out
+/// of the ring stay on the asphalt.
+fn flare(dir: DVec2, side: f64) -> Shape {
+    let local = |u: f64, v: f64| dir * u + dir.perp() * (v * side);
+    let reach = 12.0;
+    let b = local((RING_OUTER * RING_OUTER - reach * reach).sqrt(), reach);
+    let mut vertices = vec![
+        local(RING_OUTER + 10.0, LANE),
+        b,
+        local(RING_OUTER - 2.0, LANE),
+    ];
+    if side < 0.0 {
+        vertices.reverse();
+    }
+    Shape::Polygon { vertices }
+}
+
 /// A roundabout with four entries. The human comes from the south and leaves north, passing the
 /// east side; the robot enters from the east onto that stretch, so the two merge in the ring.
 pub fn roundabout() -> Scene {
@@ -94,6 +112,7 @@ pub fn roundabout() -> Scene {
             centre: ring_route(a, a + PI),
             width: LANE,
         });
+        drivable.extend([-1.0, 1.0].map(|side| flare(dir, side)));
     }
     for r in [RING_INNER + LANE / 2.0, RING_OUTER - LANE / 2.0] {
         lanes.push(Lane {
