@@ -62,15 +62,25 @@ pub trait Planner: Send {
     }
 }
 
+pub mod candidates;
 pub mod hold_lane;
+pub mod lookahead;
+pub mod params;
+pub mod stackelberg;
 pub mod track;
 
 /// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from
 /// the protocol; empty for defaults) and its seed.
 pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<dyn Planner>> {
-    let _ = (params, seed);
     match name {
-        "hold_lane" => Ok(Box::new(hold_lane::HoldLane::cruise())),
+        "hold_lane" => {
+            params::Params::new("hold_lane", params).finish()?;
+            let _ = seed;
+            Ok(Box::new(hold_lane::HoldLane::cruise()))
+        }
+        "stackelberg" => Ok(Box::new(stackelberg::Stackelberg::from_params(
+            params, seed,
+        )?)),
         other => anyhow::bail!(
             "unknown planner '{other}': expected one of {}",
             NAMES.join(", ")
@@ -79,4 +89,4 @@ pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<
 }
 
 /// Every planner name `build` accepts.
-pub const NAMES: &[&str] = &["hold_lane"];
+pub const NAMES: &[&str] = &["hold_lane", "stackelberg"];
