@@ -34,19 +34,12 @@ pub struct EventRecorder {
 
 impl EventRecorder {
     pub fn new(world: &World, index: usize) -> Self {
-        let lane = world
-            .scene
-            .lanes
-            .iter()
-            .map(|l| l.width)
-            .fold(f64::INFINITY, f64::min);
-        let lane = if lane.is_finite() { lane } else { 3.5 };
         EventRecorder {
             events: InteractionEvents {
                 index,
                 ..InteractionEvents::default()
             },
-            half_lane: lane / 2.0,
+            half_lane: half_lane(world),
             half_car: world.scene.robot_car.length / 2.0,
         }
     }
@@ -66,6 +59,17 @@ impl EventRecorder {
     pub fn events(&self) -> InteractionEvents {
         self.events
     }
+}
+
+/// Half the narrowest lane of the scene: how close to the human's route counts as on it.
+pub fn half_lane(world: &World) -> f64 {
+    let lane = world
+        .scene
+        .lanes
+        .iter()
+        .map(|l| l.width)
+        .fold(f64::INFINITY, f64::min);
+    if lane.is_finite() { lane / 2.0 } else { 1.75 }
 }
 
 /// The events of a finished interaction from its ticks: `states[i]` is the state after

@@ -396,6 +396,9 @@ pub struct Outcome {
     pub min_distance: f64,
     /// Human lane progress over the look-ahead (m).
     pub lane_progress: f64,
+    /// The robot got in front of the human on the human's route (as in
+    /// [`super::history::EventRecorder`]).
+    pub robot_first: bool,
 }
 
 fn policy_control(
@@ -439,12 +442,19 @@ pub fn rollout(
         min_distance: f64::INFINITY,
         ..Outcome::default()
     };
+    let half_lane = super::history::half_lane(w);
+    let half_car = scene.robot_car.length / 2.0;
     for k in 0..steps {
         let uh = policy_control(&scene.human_car, &s.human, &scene.human_route, human, k, la);
         let ur = policy_control(&scene.robot_car, &s.robot, &scene.robot_route, robot, k, la);
         let (next, tick) = w.step_clamped(&s, uh, ur);
         add_tick(&mut out, &tick, w.dt, shaping);
         out.robot += shaping.robot_progress * 0.5 * (s.robot.speed + next.robot.speed) * w.dt;
+        if !out.robot_first {
+            let (sr, dr) = scene.human_route.project(next.robot.pos);
+            let (sh, _) = scene.human_route.project(next.human.pos);
+            out.robot_first = dr <= half_lane && sr >= sh + half_car;
+        }
         s = next;
     }
     out

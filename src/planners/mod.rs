@@ -63,10 +63,15 @@ pub trait Planner: Send {
 }
 
 pub mod candidates;
+pub mod evidence;
 pub mod hold_lane;
+pub mod latent;
 pub mod lookahead;
+pub mod noise;
+pub mod one_step;
 pub mod params;
 pub mod stackelberg;
+pub mod thread;
 pub mod track;
 
 /// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from
@@ -81,6 +86,9 @@ pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<
         "stackelberg" => Ok(Box::new(stackelberg::Stackelberg::from_params(
             params, seed,
         )?)),
+        "noise" => Ok(Box::new(noise::Noise::from_params(params, seed)?)),
+        "latent" => Ok(Box::new(latent::Latent::from_params(params, seed)?)),
+        "one_step" => Ok(Box::new(one_step::OneStep::from_params(params, seed)?)),
         other => anyhow::bail!(
             "unknown planner '{other}': expected one of {}",
             NAMES.join(", ")
@@ -89,4 +97,4 @@ pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<
 }
 
 /// Every planner name `build` accepts.
-pub const NAMES: &[&str] = &["hold_lane", "stackelberg"];
+pub const NAMES: &[&str] = &["hold_lane", "stackelberg", "noise", "one_step", "latent"];

@@ -10,8 +10,10 @@ use super::candidates::{CandidateConfig, intent_controls, robot_candidates};
 use super::lookahead::LookaheadCache;
 use super::params::Params;
 use super::{Observation, Plan, PlanStats, Planner};
-use crate::influence::human::{HumanModel, Intent, Lookahead, Outcome, Policy, Shaping, rollout};
-use crate::world::{State, World};
+use crate::influence::human::{
+    HumanModel, Intent, Lookahead, Outcome, Policy, RobotExpectation, Shaping, Z, rollout,
+};
+use crate::world::{Control, State, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -112,6 +114,27 @@ pub fn solve_nested(
     }
 }
 
+/// Outcomes of each robot candidate against each role of the human: `[follower, leader]`.
+/// The follower best-responds to each robot candidate (it sees the plan, eq. I7); the leader
+/// plays `leader` whatever the robot does (it expects the robot to respond).
+pub fn evaluate_roles(
+    la: &Lookahead,
+    state: &State,
+    robot: &[Intent],
+    human: &[Intent],
+    leader: Intent,
+    steps: usize,
+    shaping: &Shaping,
+) -> (Nested, Vec<Outcome>) {
+    let nested = solve_nested(la, state, robot, human, steps, shaping);
+    let lp = Policy::Intent(leader);
+    let vs_leader = robot
+        .iter()
+        .map(|&r| rollout(la, state, &lp, &Policy::Intent(r), steps, shaping))
+        .collect();
+    (nested, vs_leader)
+}
+
 /// Index of the first maximum.
 pub fn argmax(values: impl Iterator<Item = f64>) -> usize {
     let mut best = (0, f64::NEG_INFINITY);
@@ -121,6 +144,29 @@ pub fn argmax(values: impl Iterator<Item = f64>) -> usize {
         }
     }
     best.0
+}
+
+/// Each robot candidate's outcome against a follower and against a leader.
+#[derive(Clone, Debug)]
+pub struct RoleEvaluation {
+    pub robot: Vec<Intent>,
+    pub vs_follower: Vec<Outcome>,
+    pub vs_leader: Vec<Outcome>,
+    pub rollouts: u64,
+}
+
+impl RoleEvaluation {
+    pub fn outcome(&self, i: usize, z: Z) -> &Outcome {
+        match z {
+            Z::Follower => &self.vs_follower[i],
+            Z::Leader => &self.vs_leader[i],
+        }
+    }
+
+    /// Expected R_R of candidate `i` under a belief over z (by [`Z::index`]).
+    pub fn expected(&self, i: usize, pz: [f64; 2]) -> f64 {
+        pz[0] * self.vs_follower[i].robot + pz[1] * self.vs_leader[i].robot
+    }
 }
 
 /// The Stackelberg planner.
@@ -166,13 +212,77 @@ impl Stackelberg {
         )
     }
 
-    /// Solves the nested problem at `state` and returns the chosen intent.
-    pub fn solve(&mut self, world: &World, state: &State) -> (Intent, Nested) {
+    /// The human's intent as a leader: its most probable manoeuvre when it expects the robot to
+    /// respond to it, seeing the robot's last control.
+    pub fn leader_intent(&mut self, world: &World, state: &State, robot_last: Control) -> Intent {
+        let la = self.cache.get(world, self.config.human.step);
+        self.config
+            .human
+            .action_distribution_in(&la, state, Z::Leader, &RobotExpectation::Repeat(robot_last))
+            .best()
+            .intent
+    }
+
+    /// Robot candidates with their outcomes against each role (see [`evaluate_roles`]).
+    pub fn evaluate(
+        &mut self,
+        world: &World,
+        state: &State,
+        robot_last: Control,
+    ) -> RoleEvaluation {
+        let leader = self.leader_intent(world, state, robot_last);
+        let robot = self.candidates(world, state);
+        let human = self.config.human.intents(world.scene.kind);
+        let la = self.cache.get(world, self.config.step);
+        let steps = la.steps(self.config.horizon);
+        let (nested, vs_leader) = evaluate_roles(
+            &la,
+            state,
+            &robot,
+            &human,
+            leader,
+            steps,
+            &self.config.shaping,
+        );
+        RoleEvaluation {
+            rollouts: nested.rollouts + robot.len() as u64 + human.len() as u64 * 3,
+            robot,
+            vs_follower: nested.outcomes,
+            vs_leader,
+        }
+    }
+
+    /// Remembers the chosen intent (offered again on the next call) and turns it into a plan.
+    pub fn commit(
+        &mut self,
+        world: &World,
+        state: &State,
+        intent: Intent,
+        iterations: u64,
+    ) -> Plan {
+        self.previous = Some((intent, state.tick));
+        Plan {
+            controls: intent_controls(world, state, intent, self.config.plan_ticks),
+            stats: PlanStats {
+                iterations,
+                depth: (self.config.horizon / self.config.step).round() as u32,
+            },
+        }
+    }
+
+    /// Solves the nested problem over this call's candidates, without committing to a choice.
+    pub fn solve_all(&mut self, world: &World, state: &State) -> (Vec<Intent>, Nested) {
         let robot = self.candidates(world, state);
         let human = self.config.human.intents(world.scene.kind);
         let la = self.cache.get(world, self.config.step);
         let steps = la.steps(self.config.horizon);
         let nested = solve_nested(&la, state, &robot, &human, steps, &self.config.shaping);
+        (robot, nested)
+    }
+
+    /// Solves the nested problem at `state` and returns the chosen intent.
+    pub fn solve(&mut self, world: &World, state: &State) -> (Intent, Nested) {
+        let (robot, nested) = self.solve_all(world, state);
         let chosen = robot[nested.best];
         self.previous = Some((chosen, state.tick));
         self.last = Some((robot, nested.clone()));
