@@ -260,7 +260,7 @@ fn latent_plans_against_its_estimate() {
         }
         first
     };
-    let mut long = |pl: &mut dyn Planner| {
+    let long = |pl: &mut dyn Planner| {
         let mut p = pl.plan(&world, &obs);
         // Stretch the plan over the crossing by re-planning open loop from its end.
         p.controls
