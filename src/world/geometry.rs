@@ -64,7 +64,13 @@ impl Shape {
                 size,
                 heading,
             } => {
-                let local = DVec2::from_angle(-heading).rotate(p - *center);
+                let d = p - *center;
+                // Scenes are mostly axis-aligned: skip the rotation (and its sin_cos) for them.
+                let local = if *heading == 0.0 {
+                    d
+                } else {
+                    DVec2::from_angle(-heading).rotate(d)
+                };
                 local.x.abs() <= size.x * 0.5 && local.y.abs() <= size.y * 0.5
             }
             Shape::Polygon { vertices } => polygon_contains(vertices, p),
@@ -179,6 +185,10 @@ fn polygon_contains(v: &[DVec2], p: DVec2) -> bool {
 }
 
 fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    point_segment_distance_squared(p, a, b).sqrt()
+}
+
+fn point_segment_distance_squared(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 {
@@ -186,7 +196,7 @@ fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     } else {
         0.0
     };
-    p.distance(a + ab * t)
+    p.distance_squared(a + ab * t)
 }
 
 fn point_polygon_distance(v: &[DVec2], p: DVec2) -> f64 {
@@ -219,10 +229,12 @@ pub fn polygon_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
     let one_way = |p: &[DVec2], q: &[DVec2]| {
         let n = q.len();
         p.iter()
-            .flat_map(|&x| (0..n).map(move |i| point_segment_distance(x, q[i], q[(i + 1) % n])))
+            .flat_map(|&x| {
+                (0..n).map(move |i| point_segment_distance_squared(x, q[i], q[(i + 1) % n]))
+            })
             .fold(f64::INFINITY, f64::min)
     };
-    one_way(a, b).min(one_way(b, a))
+    one_way(a, b).min(one_way(b, a)).sqrt()
 }
 
 /// Distance from a shape to the annulus `inner <= |p - c| <= outer`.
