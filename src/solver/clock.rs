@@ -1,0 +1,79 @@
+//! Time for the wall-clock budget, behind a trait so that tests can drive a deadline with a
+//! fake clock and stay deterministic.
+
+use std::cell::Cell;
+use std::time::Instant;
+
+/// Seconds since some fixed origin. Only differences are used.
+pub trait Clock {
+    fn now(&self) -> f64;
+}
+
+/// The real monotonic clock.
+#[derive(Clone, Copy, Debug)]
+pub struct WallClock {
+    origin: Instant,
+}
+
+impl Default for WallClock {
+    fn default() -> Self {
+        Self {
+            origin: Instant::now(),
+        }
+    }
+}
+
+impl Clock for WallClock {
+    fn now(&self) -> f64 {
+        self.origin.elapsed().as_secs_f64()
+    }
+}
+
+/// A clock that advances by a fixed `tick` every time it is read: a deadline of `T` seconds
+/// then stops a search after about `T / tick` queries, the same number on every machine.
+#[derive(Clone, Debug)]
+pub struct TickClock {
+    t: Cell<f64>,
+    tick: f64,
+}
+
+impl TickClock {
+    pub fn new(tick: f64) -> Self {
+        Self {
+            t: Cell::new(0.0),
+            tick,
+        }
+    }
+}
+
+impl Clock for TickClock {
+    fn now(&self) -> f64 {
+        let t = self.t.get();
+        self.t.set(t + self.tick);
+        t
+    }
+}
+
+/// CPU time of the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`). On a machine shared with
+/// other work this measures what the search itself cost, so budgets and throughput figures mean
+/// "per core" rather than "per share of a busy core".
+/// Falls back to the wall clock if the system has no thread CPU clock.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ThreadCpuClock {
+    fallback: WallClock,
+}
+
+impl Clock for ThreadCpuClock {
+    fn now(&self) -> f64 {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec; the call only writes into it.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        if rc != 0 {
+            return self.fallback.now();
+        }
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    }
+}
