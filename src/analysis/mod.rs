@@ -1,1 +1,13 @@
-//! Statistics (paired t, Wilcoxon signed-rank, RM-ANOVA, Bonferroni) and plots.
+//! Statistics (paired t, Wilcoxon signed-rank, RM-ANOVA, Bonferroni, Friedman), the paper-style
+//! report and the plots behind `influence-sim analyze`.
+//!
+//! The statistics live in [`stats`] and are written once; distributions come from statrs. The
+//! rest is the pipeline: [`table`] loads the tidy CSVs, [`analyze`] runs the tests per
+//! environment and measure, [`report`] writes them the way a paper does and [`plots`] draws the
+//! figures.
+
+pub mod analyze;
+pub mod plots;
+pub mod report;
+pub mod stats;
+pub mod table;

@@ -1,0 +1,62 @@
+//! The paper's statistical tests, each checked against SciPy / pingouin reference values in
+//! `tests/analysis_stats.rs`.
+
+pub mod bonferroni;
+pub mod decay;
+pub mod describe;
+pub mod friedman;
+pub mod rank;
+pub mod rm_anova;
+pub mod ttest;
+pub mod wilcoxon;
+
+pub use bonferroni::{PairwiseT, bonferroni, pairwise_paired_t};
+pub use decay::{FirstLast, first_vs_last};
+pub use describe::{Describe, describe, mean, sd, se};
+pub use friedman::{Friedman, friedman};
+pub use rm_anova::{RmAnova, Sphericity, rm_anova};
+pub use ttest::{TTest, one_sample_t, paired_t};
+pub use wilcoxon::{Wilcoxon, WilcoxonMethod, wilcoxon_one_sample, wilcoxon_signed_rank};
+
+/// Why a test could not be computed on the data it was given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StatsError {
+    #[error("{test} needs at least {need} observations, got {got}")]
+    TooFew {
+        test: &'static str,
+        need: usize,
+        got: usize,
+    },
+    #[error("{test}: paired samples differ in length ({a} vs {b})")]
+    Unpaired {
+        test: &'static str,
+        a: usize,
+        b: usize,
+    },
+    #[error("{test}: all differences are zero (no variance); the test is undefined")]
+    NoVariance { test: &'static str },
+    #[error("{test}: rows have different numbers of conditions")]
+    Ragged { test: &'static str },
+    #[error("{test}: a value is not finite")]
+    NotFinite { test: &'static str },
+}
+
+pub(crate) fn check_finite(test: &'static str, xs: &[f64]) -> Result<(), StatsError> {
+    if xs.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(StatsError::NotFinite { test })
+    }
+}
+
+pub(crate) fn check_paired(test: &'static str, x: &[f64], y: &[f64]) -> Result<(), StatsError> {
+    if x.len() != y.len() {
+        return Err(StatsError::Unpaired {
+            test,
+            a: x.len(),
+            b: y.len(),
+        });
+    }
+    check_finite(test, x)?;
+    check_finite(test, y)
+}
