@@ -1,1 +1,487 @@
-//! TODO
+//! The `analyze` pipeline: load the tidy table, compute per environment and measure the
+//! per-condition means and standard errors (per interaction and overall), the condition
+//! comparisons (2 conditions: paired t and Wilcoxon; 3 or more: RM-ANOVA with Mauchly and
+//! Greenhouse-Geisser, and Bonferroni pairs), the first-vs-last comparisons (influence decay) and
+//! the Likert items, then write stats.json, stats.csv, report.md and the plots.
+
+use super::stats::{
+    Friedman, RmAnova, TTest, Wilcoxon, describe, first_vs_last, friedman, paired_t,
+    pairwise_paired_t, rm_anova, wilcoxon_signed_rank,
+};
+use super::table::{self, Dataset, SourceKind, measure_label};
+use super::{csv_out, plots, report};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Which omnibus test the Likert items get (the paper used RM-ANOVA; Friedman is the rank-based
+/// alternative for ordinal ratings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LikertTest {
+    Friedman,
+    RmAnova,
+    Both,
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Interactions averaged at each end for the first-vs-last comparison (the paper: 1).
+    pub decay_k: usize,
+    pub likert_test: LikertTest,
+}
+
+/// The label the pooled environment gets when the data hold more than one.
+pub const POOLED: &str = "all environments";
+
+/// Everything `analyze` computed; serialised as stats.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    pub data_dir: String,
+    pub kind: SourceKind,
+    pub files: Vec<String>,
+    pub n_observations: usize,
+    pub skipped_rows: usize,
+    pub subjects: Vec<String>,
+    pub conditions: Vec<String>,
+    pub environments: Vec<String>,
+    pub measures: Vec<String>,
+    pub decay_k: usize,
+    pub likert_test: LikertTest,
+    pub results: Vec<EnvironmentResult>,
+    pub likert: Vec<LikertItemResult>,
+    /// PNG file names written beside stats.json.
+    pub plots: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EnvironmentResult {
+    pub environment: String,
+    /// True for the average over all environments.
+    pub pooled: bool,
+    pub measures: Vec<MeasureResult>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MeasureResult {
+    pub measure: String,
+    pub label: String,
+    /// Mean and s.e. across subjects at each interaction index, per condition.
+    pub per_interaction: Vec<IndexSummary>,
+    /// Mean and s.e. across subjects of each subject's mean over all interactions.
+    pub overall: Vec<ConditionSummary>,
+    /// Mean and s.e. across subjects of each subject's total (e.g. success counts).
+    pub per_subject_total: Vec<ConditionSummary>,
+    pub comparison: Comparison,
+    pub decay: Vec<Decay>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct IndexSummary {
+    pub condition: String,
+    pub index: i64,
+    pub n: usize,
+    pub mean: f64,
+    pub se: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ConditionSummary {
+    pub condition: String,
+    pub n: usize,
+    pub mean: f64,
+    pub sd: f64,
+    pub se: f64,
+}
+
+/// A paired t-test with the direction of its difference spelled out.
+#[derive(Debug, Clone, Serialize)]
+pub struct NamedT {
+    /// "A - B": the t statistic is of mean(A - B).
+    pub comparison: String,
+    pub a: String,
+    pub b: String,
+    pub test: TTest,
+    /// Bonferroni-adjusted p (post hoc pairs only).
+    pub p_bonferroni: Option<f64>,
+}
+
+/// Tests between conditions on per-subject values (subjects with every condition).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Comparison {
+    pub conditions: Vec<String>,
+    pub n_subjects: usize,
+    pub paired_t: Option<NamedT>,
+    pub wilcoxon: Option<Wilcoxon>,
+    pub rm_anova: Option<RmAnova>,
+    pub friedman: Option<Friedman>,
+    pub pairwise: Vec<NamedT>,
+    /// Tests that could not be computed, and why.
+    pub notes: Vec<String>,
+}
+
+/// First k vs last k interactions of one condition (influence decay).
+#[derive(Debug, Clone, Serialize)]
+pub struct Decay {
+    pub condition: String,
+    pub k: usize,
+    pub n_subjects: usize,
+    pub first_mean: f64,
+    pub last_mean: f64,
+    /// Paired t of first - last: negative when the measure grew.
+    pub t: Option<TTest>,
+    pub wilcoxon: Option<Wilcoxon>,
+    pub notes: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LikertItemResult {
+    pub item: String,
+    pub summary: Vec<ConditionSummary>,
+    pub comparison: Comparison,
+}
+
+/// Loads `data_dir`, computes everything and writes the output files.
+pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
+    let data = table::load(data_dir)?;
+    let mut analysis = compute(data_dir, &data, options);
+    std::fs::create_dir_all(&options.out)
+        .with_context(|| format!("cannot create the output folder {}", options.out.display()))?;
+    analysis.plots = plots::write_all(&analysis, &options.out)?;
+    write_json(&analysis, &options.out.join("stats.json"))?;
+    csv_out::write(&analysis, &options.out.join("stats.csv"))?;
+    let md = report::markdown(&analysis);
+    let path = options.out.join("report.md");
+    std::fs::write(&path, md).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(analysis)
+}
+
+fn write_json(analysis: &Analysis, path: &Path) -> Result<()> {
+    let json = serde_json::to_string_pretty(analysis)?;
+    std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// subject -> condition -> index -> values (several when blocks repeat, or when pooling).
+type Cells = BTreeMap<String, BTreeMap<String, BTreeMap<i64, Vec<f64>>>>;
+
+/// All statistics of `data`, without touching the file system.
+pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
+    let set = |f: &dyn Fn(&table::Observation) -> String| -> Vec<String> {
+        let s: BTreeSet<String> = data.observations.iter().map(f).collect();
+        s.into_iter().collect()
+    };
+    let subjects = set(&|o| o.subject.clone());
+    let conditions = set(&|o| o.condition.clone());
+    let mut environments = set(&|o| o.environment.clone());
+    let measures: Vec<String> = table::MEASURES
+        .iter()
+        .map(|(m, _)| m.to_string())
+        .filter(|m| data.observations.iter().any(|o| o.measures.contains_key(m)))
+        .collect();
+    let pooled = environments.len() > 1;
+    if pooled {
+        environments.push(POOLED.to_string());
+    }
+    let results = environments
+        .iter()
+        .map(|env| {
+            let is_pooled = env == POOLED;
+            EnvironmentResult {
+                environment: env.clone(),
+                pooled: is_pooled,
+                measures: measures
+                    .iter()
+                    .map(|m| {
+                        let cells = cells(data, m, (!is_pooled).then_some(env.as_str()));
+                        analyse_measure(m, &cells, &conditions, options.decay_k)
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    Analysis {
+        data_dir: data_dir.display().to_string(),
+        kind: data.kind,
+        files: data.files.iter().map(|f| f.display().to_string()).collect(),
+        n_observations: data.observations.len(),
+        skipped_rows: data.skipped_rows,
+        subjects,
+        conditions,
+        environments,
+        measures,
+        decay_k: options.decay_k,
+        likert_test: options.likert_test,
+        results,
+        likert: analyse_likert(data, options.likert_test),
+        plots: Vec::new(),
+    }
+}
+
+/// The values of `measure` grouped by subject, condition and index, in one environment (or all).
+fn cells(data: &Dataset, measure: &str, environment: Option<&str>) -> Cells {
+    let mut cells = Cells::new();
+    for o in &data.observations {
+        if environment.is_some_and(|e| e != o.environment) {
+            continue;
+        }
+        if let Some(&v) = o.measures.get(measure) {
+            cells
+                .entry(o.subject.clone())
+                .or_default()
+                .entry(o.condition.clone())
+                .or_default()
+                .entry(o.index)
+                .or_default()
+                .push(v);
+        }
+    }
+    cells
+}
+
+/// One subject's series in index order, duplicates averaged.
+fn series(by_index: &BTreeMap<i64, Vec<f64>>) -> Vec<(i64, f64)> {
+    by_index
+        .iter()
+        .map(|(i, vs)| (*i, super::stats::mean(vs)))
+        .collect()
+}
+
+fn summary(condition: &str, xs: &[f64]) -> ConditionSummary {
+    let d = describe(xs);
+    ConditionSummary {
+        condition: condition.to_string(),
+        n: d.n,
+        mean: d.mean,
+        sd: d.sd,
+        se: d.se,
+    }
+}
+
+fn analyse_measure(measure: &str, cells: &Cells, conditions: &[String], k: usize) -> MeasureResult {
+    let mut per_interaction = Vec::new();
+    let mut overall = Vec::new();
+    let mut totals = Vec::new();
+    let mut decay = Vec::new();
+    // subject -> condition -> per-subject mean, for the comparison.
+    let mut means: BTreeMap<&str, BTreeMap<&str, f64>> = BTreeMap::new();
+    for condition in conditions {
+        let subject_series: Vec<(&str, Vec<(i64, f64)>)> = cells
+            .iter()
+            .filter_map(|(s, by_cond)| by_cond.get(condition).map(|c| (s.as_str(), series(c))))
+            .collect();
+        if subject_series.is_empty() {
+            continue;
+        }
+        let mut by_index: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+        for (_, s) in &subject_series {
+            for (i, v) in s {
+                by_index.entry(*i).or_default().push(*v);
+            }
+        }
+        per_interaction.extend(by_index.iter().map(|(i, vs)| {
+            let d = describe(vs);
+            IndexSummary {
+                condition: condition.clone(),
+                index: *i,
+                n: d.n,
+                mean: d.mean,
+                se: d.se,
+            }
+        }));
+        let subject_means: Vec<f64> = subject_series
+            .iter()
+            .map(|(s, xs)| {
+                let m = super::stats::mean(&xs.iter().map(|p| p.1).collect::<Vec<_>>());
+                means.entry(s).or_default().insert(condition, m);
+                m
+            })
+            .collect();
+        overall.push(summary(condition, &subject_means));
+        let subject_totals: Vec<f64> = subject_series
+            .iter()
+            .map(|(_, xs)| xs.iter().map(|p| p.1).sum())
+            .collect();
+        totals.push(summary(condition, &subject_totals));
+        let values: Vec<Vec<f64>> = subject_series
+            .iter()
+            .map(|(_, xs)| xs.iter().map(|p| p.1).collect())
+            .collect();
+        decay.push(analyse_decay(condition, &values, k));
+    }
+    let present: Vec<String> = overall.iter().map(|c| c.condition.clone()).collect();
+    let matrix: Vec<Vec<f64>> = means
+        .values()
+        .filter(|m| m.len() == present.len())
+        .map(|m| present.iter().map(|c| m[c.as_str()]).collect())
+        .collect();
+    MeasureResult {
+        measure: measure.to_string(),
+        label: measure_label(measure).to_string(),
+        per_interaction,
+        overall,
+        per_subject_total: totals,
+        comparison: compare(&present, &matrix, true, false),
+        decay,
+    }
+}
+
+fn analyse_decay(condition: &str, values: &[Vec<f64>], k: usize) -> Decay {
+    let k = k.max(1);
+    let long_enough: Vec<Vec<f64>> = values
+        .iter()
+        .filter(|s| s.len() >= 2 * k)
+        .cloned()
+        .collect();
+    let mut notes = Vec::new();
+    if long_enough.len() < values.len() {
+        notes.push(format!(
+            "{} subject(s) with fewer than {} interactions left out",
+            values.len() - long_enough.len(),
+            2 * k
+        ));
+    }
+    let ends = |s: &[f64], first: bool| -> f64 {
+        let part = if first { &s[..k] } else { &s[s.len() - k..] };
+        super::stats::mean(part)
+    };
+    let first: Vec<f64> = long_enough.iter().map(|s| ends(s, true)).collect();
+    let last: Vec<f64> = long_enough.iter().map(|s| ends(s, false)).collect();
+    let t = first_vs_last(&long_enough, k)
+        .map(|d| d.test)
+        .map_err(|e| notes.push(format!("paired t: {e}")))
+        .ok();
+    let wilcoxon = wilcoxon_signed_rank(&first, &last)
+        .map_err(|e| notes.push(format!("Wilcoxon: {e}")))
+        .ok();
+    Decay {
+        condition: condition.to_string(),
+        k,
+        n_subjects: long_enough.len(),
+        first_mean: super::stats::mean(&first),
+        last_mean: super::stats::mean(&last),
+        t,
+        wilcoxon,
+        notes,
+    }
+}
+
+/// Tests between the columns of `matrix[subject][condition]`: paired t and Wilcoxon for two
+/// conditions; RM-ANOVA (if `rm`) and Bonferroni pairs for three or more; Friedman if asked.
+fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) -> Comparison {
+    let mut c = Comparison {
+        conditions: conditions.to_vec(),
+        n_subjects: matrix.len(),
+        ..Comparison::default()
+    };
+    let k = conditions.len();
+    if k < 2 {
+        c.notes
+            .push("only one condition: nothing to compare".to_string());
+        return c;
+    }
+    let col = |j: usize| matrix.iter().map(|r| r[j]).collect::<Vec<f64>>();
+    let name = |a: usize, b: usize| format!("{} - {}", conditions[a], conditions[b]);
+    if k == 2 {
+        match paired_t(&col(0), &col(1)) {
+            Ok(test) => {
+                c.paired_t = Some(NamedT {
+                    comparison: name(0, 1),
+                    a: conditions[0].clone(),
+                    b: conditions[1].clone(),
+                    test,
+                    p_bonferroni: None,
+                })
+            }
+            Err(e) => c.notes.push(format!("paired t: {e}")),
+        }
+        match wilcoxon_signed_rank(&col(0), &col(1)) {
+            Ok(w) => c.wilcoxon = Some(w),
+            Err(e) => c.notes.push(format!("Wilcoxon: {e}")),
+        }
+    } else {
+        if rm {
+            match rm_anova(matrix) {
+                Ok(a) => c.rm_anova = Some(a),
+                Err(e) => c.notes.push(format!("RM-ANOVA: {e}")),
+            }
+        }
+        match pairwise_paired_t(matrix) {
+            Ok(pairs) => {
+                c.pairwise = pairs
+                    .into_iter()
+                    .map(|p| NamedT {
+                        comparison: name(p.a, p.b),
+                        a: conditions[p.a].clone(),
+                        b: conditions[p.b].clone(),
+                        test: p.test,
+                        p_bonferroni: Some(p.p_bonferroni),
+                    })
+                    .collect()
+            }
+            Err(e) => c.notes.push(format!("Bonferroni pairs: {e}")),
+        }
+    }
+    if fried {
+        match friedman(matrix) {
+            Ok(f) => c.friedman = Some(f),
+            Err(e) => c.notes.push(format!("Friedman: {e}")),
+        }
+    }
+    c
+}
+
+fn analyse_likert(data: &Dataset, test: LikertTest) -> Vec<LikertItemResult> {
+    // item -> subject -> condition -> responses
+    let mut items: BTreeMap<&str, BTreeMap<&str, BTreeMap<&str, Vec<f64>>>> = BTreeMap::new();
+    for r in &data.likert {
+        items
+            .entry(&r.item)
+            .or_default()
+            .entry(&r.subject)
+            .or_default()
+            .entry(&r.condition)
+            .or_default()
+            .push(r.response);
+    }
+    items
+        .into_iter()
+        .map(|(item, subjects)| {
+            let conditions: Vec<String> = subjects
+                .values()
+                .flat_map(|c| c.keys().map(|k| k.to_string()))
+                .collect::<BTreeSet<_>>()
+                .into_iter()
+                .collect();
+            let summary = conditions
+                .iter()
+                .map(|c| {
+                    let xs: Vec<f64> = subjects
+                        .values()
+                        .filter_map(|s| s.get(c.as_str()).map(|v| super::stats::mean(v)))
+                        .collect();
+                    self::summary(c, &xs)
+                })
+                .collect();
+            let matrix: Vec<Vec<f64>> = subjects
+                .values()
+                .filter(|s| s.len() == conditions.len())
+                .map(|s| {
+                    conditions
+                        .iter()
+                        .map(|c| super::stats::mean(&s[c.as_str()]))
+                        .collect()
+                })
+                .collect();
+            let rm = matches!(test, LikertTest::RmAnova | LikertTest::Both);
+            let fried = matches!(test, LikertTest::Friedman | LikertTest::Both);
+            LikertItemResult {
+                item: item.to_string(),
+                summary,
+                comparison: compare(&conditions, &matrix, rm, fried),
+            }
+        })
+        .collect()
+}

@@ -7,6 +7,7 @@
 //! figures.
 
 pub mod analyze;
+pub mod csv_out;
 pub mod plots;
 pub mod report;
 pub mod stats;

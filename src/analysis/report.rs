@@ -103,3 +103,216 @@ fn strip_leading_zero(s: &str) -> String {
         .or_else(|| s.strip_prefix("-0.").map(|r| format!("-.{r}")))
         .unwrap_or_else(|| s.to_string())
 }
+
+// --- report.md -----------------------------------------------------------------------------
+
+use super::analyze::{Analysis, Comparison, EnvironmentResult, LikertTest};
+use super::table::SourceKind;
+use std::fmt::Write;
+
+/// The Markdown report: tables written the way a paper reports them.
+pub fn markdown(a: &Analysis) -> String {
+    let mut s = String::new();
+    let source = match a.kind {
+        SourceKind::Study => "study sessions",
+        SourceKind::Simulation => "a `simulate` run",
+    };
+    let _ = writeln!(s, "# Analysis of `{}`\n", a.data_dir);
+    let _ = writeln!(
+        s,
+        "Data from {source}: {} subjects, {} observations ({} rows skipped: aborted or \
+         truncated), {} file(s).  \nConditions: {}. Environments: {}.\n",
+        a.subjects.len(),
+        a.n_observations,
+        a.skipped_rows,
+        a.files.len(),
+        a.conditions.join(", "),
+        a.environments.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "Values are means ± standard errors across subjects of each subject's mean over all \
+         interactions. Paired tests use one value per subject and condition. With two conditions \
+         we report paired t-tests and Wilcoxon signed-rank tests (V = sum of positive ranks of \
+         the first minus the second condition); with three or more a one-way repeated-measures \
+         ANOVA (Greenhouse-Geisser corrected when Mauchly's test gives p < .05) and \
+         Bonferroni-corrected pairwise paired t-tests.\n"
+    );
+    for env in &a.results {
+        environment_section(&mut s, env, a.decay_k);
+    }
+    if !a.likert.is_empty() {
+        likert_section(&mut s, a);
+    }
+    if !a.plots.is_empty() {
+        let _ = writeln!(s, "## Figures\n");
+        for p in &a.plots {
+            let _ = writeln!(s, "![{p}]({p})\n");
+        }
+    }
+    s
+}
+
+fn environment_section(s: &mut String, env: &EnvironmentResult, k: usize) {
+    let title = if env.pooled {
+        "All environments (averaged)".to_string()
+    } else {
+        format!("Environment: {}", env.environment)
+    };
+    let _ = writeln!(s, "## {title}\n");
+    let conditions: Vec<String> = env
+        .measures
+        .iter()
+        .flat_map(|m| m.overall.iter().map(|c| c.condition.clone()))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let _ = writeln!(s, "| Measure | {} |", conditions.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(conditions.len()));
+    for m in &env.measures {
+        let cells: Vec<String> = conditions
+            .iter()
+            .map(|c| {
+                m.overall
+                    .iter()
+                    .find(|o| &o.condition == c)
+                    .map_or("–".to_string(), |o| format_mean_se(o.mean, o.se))
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", m.label, cells.join(" | "));
+        if m.measure == "success" {
+            // Simulation 2 reports successes as counts per subject.
+            let cells: Vec<String> = conditions
+                .iter()
+                .map(|c| {
+                    m.per_subject_total
+                        .iter()
+                        .find(|o| &o.condition == c)
+                        .map_or("–".to_string(), |o| format_mean_se(o.mean, o.se))
+                })
+                .collect();
+            let _ = writeln!(s, "| Success count per subject | {} |", cells.join(" | "));
+        }
+    }
+    let _ = writeln!(s, "\n**Condition comparisons**\n");
+    let _ = writeln!(s, "| Measure | Test | Result |\n|---|---|---|");
+    for m in &env.measures {
+        comparison_rows(s, &m.label, &m.comparison);
+    }
+    let _ = writeln!(
+        s,
+        "\n**Influence decay: first {k} vs last {k} interaction(s)** (paired t of first - last; \
+         a negative t means the measure grew)\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Measure | Condition | First | Last | Paired t | Wilcoxon |\n|---|---|---|---|---|---|"
+    );
+    for m in &env.measures {
+        for d in &m.decay {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                m.label,
+                d.condition,
+                format_stat(d.first_mean),
+                format_stat(d.last_mean),
+                d.t.as_ref().map_or("–".to_string(), format_t),
+                d.wilcoxon.as_ref().map_or("–".to_string(), format_wilcoxon),
+            );
+        }
+    }
+    let _ = writeln!(s);
+}
+
+fn comparison_rows(s: &mut String, label: &str, c: &Comparison) {
+    let n = c.n_subjects;
+    if let Some(t) = &c.paired_t {
+        let _ = writeln!(
+            s,
+            "| {label} | Paired t ({}), n = {n} | {} |",
+            t.comparison.replace(" - ", " − "),
+            format_t(&t.test)
+        );
+    }
+    if let Some(w) = &c.wilcoxon {
+        let _ = writeln!(
+            s,
+            "| {label} | Wilcoxon signed-rank | {} |",
+            format_wilcoxon(w)
+        );
+    }
+    if let Some(a) = &c.rm_anova {
+        let _ = writeln!(
+            s,
+            "| {label} | RM-ANOVA ({}), n = {n} | {} |",
+            c.conditions.join(", "),
+            format_rm_anova(a)
+        );
+        if let Some(sp) = &a.sphericity {
+            let _ = writeln!(
+                s,
+                "| {label} | Mauchly's test; GG ε, HF ε | {}; ε = {:.3}, {:.3} (GG: {}) |",
+                format_mauchly(sp.w, sp.p),
+                a.eps_gg,
+                a.eps_hf,
+                format_f(a.f, a.df1_gg, a.df2_gg, a.p_gg)
+            );
+        }
+    }
+    for p in &c.pairwise {
+        let _ = writeln!(
+            s,
+            "| {label} | Bonferroni post hoc: {} | t({}) = {:.2}, {} (Bonferroni; uncorrected {}) |",
+            p.comparison.replace(" - ", " − "),
+            format_df(p.test.df),
+            p.test.t,
+            format_p(p.p_bonferroni.unwrap_or(f64::NAN)),
+            format_p(p.test.p)
+        );
+    }
+    if let Some(f) = &c.friedman {
+        let _ = writeln!(s, "| {label} | Friedman | {} |", format_friedman(f));
+    }
+    for note in &c.notes {
+        let _ = writeln!(s, "| {label} | (not computed) | {note} |");
+    }
+}
+
+fn likert_section(s: &mut String, a: &Analysis) {
+    let test = match a.likert_test {
+        LikertTest::Friedman => "Friedman tests",
+        LikertTest::RmAnova => "repeated-measures ANOVAs",
+        LikertTest::Both => "Friedman tests and repeated-measures ANOVAs",
+    };
+    let _ = writeln!(
+        s,
+        "## Likert items (1-7)\n\nMean ± s.e. across participants; {test} across conditions.\n"
+    );
+    let conditions: Vec<String> = a
+        .likert
+        .iter()
+        .flat_map(|i| i.summary.iter().map(|c| c.condition.clone()))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let _ = writeln!(s, "| Item | {} |", conditions.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(conditions.len()));
+    for item in &a.likert {
+        let cells: Vec<String> = conditions
+            .iter()
+            .map(|c| {
+                item.summary
+                    .iter()
+                    .find(|o| &o.condition == c)
+                    .map_or("–".to_string(), |o| format_mean_se(o.mean, o.se))
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", item.item, cells.join(" | "));
+    }
+    let _ = writeln!(s, "\n| Item | Test | Result |\n|---|---|---|");
+    for item in &a.likert {
+        comparison_rows(s, &item.item, &item.comparison);
+    }
+    let _ = writeln!(s);
+}

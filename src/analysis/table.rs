@@ -1,1 +1,292 @@
-//! TODO
+//! Loads the tidy CSVs `analyze` reads: a study's `trials.csv` and `surveys.csv` (one session, a
+//! participant or a whole study folder, searched recursively) or a `simulate` run's
+//! `interactions.csv`, into one long table of observations.
+//!
+//! Both sources map onto the same columns: subject = participant | human, condition =
+//! condition | method, index = trial_in_block | interaction. Unknown columns are ignored; only
+//! `status = completed` trials count.
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The measures `analyze` knows, with the labels plots and reports use. A file may carry any
+/// subset; columns not listed here are ignored.
+pub const MEASURES: &[(&str, &str)] = &[
+    ("lane_progress", "Lane progress"),
+    ("collisions", "Collisions"),
+    ("robot_reward", "Robot reward"),
+    ("human_score", "Human score"),
+    ("min_distance", "Minimum distance"),
+    ("off_road_ticks", "Off-road ticks"),
+    ("planner_overruns", "Planner overruns"),
+    ("success", "Success"),
+    ("belief_true_phi", "Belief in the true phi"),
+];
+
+/// The human-readable label of a measure column.
+pub fn measure_label(measure: &str) -> &str {
+    MEASURES
+        .iter()
+        .find(|(m, _)| *m == measure)
+        .map_or(measure, |(_, label)| label)
+}
+
+/// Where the data came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceKind {
+    /// Study sessions (`trials.csv`, `surveys.csv`).
+    Study,
+    /// A `simulate` run (`interactions.csv`).
+    Simulation,
+}
+
+/// One trial / interaction of one subject.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    pub subject: String,
+    pub condition: String,
+    pub environment: String,
+    /// Trial within its block (study) or interaction number (simulation).
+    pub index: i64,
+    /// Measure column -> value; a blank cell leaves the measure out.
+    pub measures: BTreeMap<String, f64>,
+}
+
+/// One answered Likert item.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LikertResponse {
+    pub subject: String,
+    pub condition: String,
+    pub item: String,
+    pub response: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub kind: SourceKind,
+    /// The files read, sorted.
+    pub files: Vec<PathBuf>,
+    pub observations: Vec<Observation>,
+    pub likert: Vec<LikertResponse>,
+    /// Rows skipped (aborted trials, truncated lines), for the report.
+    pub skipped_rows: usize,
+}
+
+/// Reads every `trials.csv` (and the `surveys.csv` beside it) under `dir`, or failing that every
+/// `interactions.csv`.
+pub fn load(dir: &Path) -> Result<Dataset> {
+    if !dir.is_dir() {
+        bail!(
+            "{} is not a folder: pass a session, participant or study folder, or a `simulate` \
+             output folder",
+            dir.display()
+        );
+    }
+    let trials = find_files(dir, "trials.csv")?;
+    let (kind, files) = if trials.is_empty() {
+        (SourceKind::Simulation, find_files(dir, "interactions.csv")?)
+    } else {
+        (SourceKind::Study, trials)
+    };
+    if files.is_empty() {
+        bail!(
+            "no trials.csv or interactions.csv under {}: pass a session, participant or study \
+             folder (data/<study>/...), or the folder `influence-sim simulate` wrote",
+            dir.display()
+        );
+    }
+    let mut data = Dataset {
+        kind,
+        files: Vec::new(),
+        observations: Vec::new(),
+        likert: Vec::new(),
+        skipped_rows: 0,
+    };
+    for file in files {
+        let (obs, skipped) = read_observations(&file)?;
+        data.observations.extend(obs);
+        data.skipped_rows += skipped;
+        let surveys = file.with_file_name("surveys.csv");
+        data.files.push(file);
+        if kind == SourceKind::Study && surveys.is_file() {
+            let (likert, skipped) = read_surveys(&surveys)?;
+            data.likert.extend(likert);
+            data.skipped_rows += skipped;
+            data.files.push(surveys);
+        }
+    }
+    if data.observations.is_empty() {
+        bail!(
+            "the data files under {} hold no completed trials to analyse",
+            dir.display()
+        );
+    }
+    Ok(data)
+}
+
+/// Every file called `name` under `dir` (including `dir` itself), sorted, skipping our own
+/// `analysis` output folders.
+fn find_files(dir: &Path, name: &str) -> Result<Vec<PathBuf>> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries =
+            std::fs::read_dir(&d).with_context(|| format!("cannot list {}", d.display()))?;
+        for entry in entries {
+            let path = entry?.path();
+            if path.is_dir() {
+                if path.file_name().is_some_and(|n| n != "analysis") {
+                    stack.push(path);
+                }
+            } else if path.file_name().is_some_and(|n| n == name) {
+                found.push(path);
+            }
+        }
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// The column index of the first of `names` present in the header.
+fn column(headers: &csv::StringRecord, names: &[&str]) -> Option<usize> {
+    names
+        .iter()
+        .find_map(|n| headers.iter().position(|h| h.trim() == *n))
+}
+
+fn require(headers: &csv::StringRecord, names: &[&str], file: &Path) -> Result<usize> {
+    column(headers, names).with_context(|| {
+        format!(
+            "{} has no `{}` column (found: {})",
+            file.display(),
+            names.join("` or `"),
+            headers.iter().collect::<Vec<_>>().join(", ")
+        )
+    })
+}
+
+fn reader(file: &Path) -> Result<csv::Reader<std::fs::File>> {
+    csv::ReaderBuilder::new()
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_path(file)
+        .with_context(|| format!("cannot open {}", file.display()))
+}
+
+/// Parses a numeric cell: numbers, `true`/`false`; blank or NA means missing.
+fn parse_value(cell: &str) -> Result<Option<f64>, ()> {
+    match cell.to_ascii_lowercase().as_str() {
+        "" | "na" | "nan" | "null" => Ok(None),
+        "true" => Ok(Some(1.0)),
+        "false" => Ok(Some(0.0)),
+        s => s.parse::<f64>().map(Some).map_err(|_| ()),
+    }
+}
+
+fn read_observations(file: &Path) -> Result<(Vec<Observation>, usize)> {
+    let mut rdr = reader(file)?;
+    let headers = rdr.headers()?.clone();
+    let subject = require(&headers, &["participant", "human"], file)?;
+    let condition = require(&headers, &["condition", "method"], file)?;
+    let index = require(&headers, &["trial_in_block", "interaction"], file)?;
+    let environment = column(&headers, &["environment"]);
+    let status = column(&headers, &["status"]);
+    let measures: Vec<(String, usize)> = MEASURES
+        .iter()
+        .filter_map(|(m, _)| column(&headers, &[m]).map(|i| (m.to_string(), i)))
+        .collect();
+    if measures.is_empty() {
+        bail!(
+            "{} has none of the measure columns analyze knows ({})",
+            file.display(),
+            MEASURES.iter().map(|m| m.0).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let mut out = Vec::new();
+    let mut skipped = 0;
+    for (row, record) in rdr.records().enumerate() {
+        let line = row + 2;
+        let record = record.with_context(|| format!("{} line {line}", file.display()))?;
+        if record.len() != headers.len() {
+            tracing::warn!(
+                "{} line {line}: wrong number of fields, skipped",
+                file.display()
+            );
+            skipped += 1;
+            continue;
+        }
+        if status.is_some_and(|s| &record[s] != "completed") {
+            skipped += 1;
+            continue;
+        }
+        let index_value: i64 = record[index].parse().with_context(|| {
+            format!(
+                "{} line {line}: `{}` is not an integer: {:?}",
+                file.display(),
+                &headers[index],
+                &record[index]
+            )
+        })?;
+        let mut values = BTreeMap::new();
+        for (name, col) in &measures {
+            let v = parse_value(&record[*col]).map_err(|()| {
+                anyhow::anyhow!(
+                    "{} line {line}: `{name}` is not a number: {:?}",
+                    file.display(),
+                    &record[*col]
+                )
+            })?;
+            if let Some(v) = v {
+                values.insert(name.clone(), v);
+            }
+        }
+        let env = environment.map_or("all", |e| &record[e]);
+        out.push(Observation {
+            subject: record[subject].to_string(),
+            condition: record[condition].to_string(),
+            environment: if env.is_empty() { "all" } else { env }.to_string(),
+            index: index_value,
+            measures: values,
+        });
+    }
+    Ok((out, skipped))
+}
+
+fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, usize)> {
+    let mut rdr = reader(file)?;
+    let headers = rdr.headers()?.clone();
+    let subject = require(&headers, &["participant"], file)?;
+    let condition = require(&headers, &["condition"], file)?;
+    let item = require(&headers, &["item"], file)?;
+    let response = require(&headers, &["response"], file)?;
+    let mut out = Vec::new();
+    let mut skipped = 0;
+    for (row, record) in rdr.records().enumerate() {
+        let line = row + 2;
+        let record = record.with_context(|| format!("{} line {line}", file.display()))?;
+        if record.len() != headers.len() {
+            skipped += 1;
+            continue;
+        }
+        let value = parse_value(&record[response]).map_err(|()| {
+            anyhow::anyhow!(
+                "{} line {line}: response is not a number: {:?}",
+                file.display(),
+                &record[response]
+            )
+        })?;
+        match value {
+            Some(v) => out.push(LikertResponse {
+                subject: record[subject].to_string(),
+                condition: record[condition].to_string(),
+                item: record[item].to_string(),
+                response: v,
+            }),
+            None => skipped += 1,
+        }
+    }
+    Ok((out, skipped))
+}

@@ -1,17 +1,63 @@
 //! `influence-sim analyze`: the paper's statistics and figures from logged data.
 
-use clap::Args;
+use crate::analysis::analyze::{self, LikertTest, Options};
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Args, Debug, Clone)]
 pub struct AnalyzeArgs {
-    /// A session folder, a study folder, or a `simulate` output folder.
+    /// A session folder, a participant or study folder (searched for trials.csv), or a
+    /// `simulate` output folder (interactions.csv).
     pub data_dir: PathBuf,
     /// Where stats.json, stats.csv, report.md and the plots go (default: DATA_DIR/analysis).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Interactions averaged at each end for the first-vs-last (influence decay) comparison.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub first_last: u32,
+    /// Omnibus test for the Likert items across conditions.
+    #[arg(long, value_enum, default_value_t = LikertArg::Both)]
+    pub likert_test: LikertArg,
 }
 
-pub fn run(_args: &AnalyzeArgs) -> anyhow::Result<()> {
-    Err(super::NotImplemented("analyze").into())
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LikertArg {
+    Friedman,
+    RmAnova,
+    Both,
+}
+
+pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.data_dir.join("analysis"));
+    let options = Options {
+        out: out.clone(),
+        decay_k: args.first_last as usize,
+        likert_test: match args.likert_test {
+            LikertArg::Friedman => LikertTest::Friedman,
+            LikertArg::RmAnova => LikertTest::RmAnova,
+            LikertArg::Both => LikertTest::Both,
+        },
+    };
+    let a = analyze::run(&args.data_dir, &options)?;
+    // A machine-readable summary on stdout; the details are in the files.
+    let files: Vec<String> = ["stats.json", "stats.csv", "report.md"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(a.plots.iter().cloned())
+        .collect();
+    let summary = serde_json::json!({
+        "out": out.display().to_string(),
+        "subjects": a.subjects.len(),
+        "observations": a.n_observations,
+        "skipped_rows": a.skipped_rows,
+        "conditions": a.conditions,
+        "environments": a.environments,
+        "measures": a.measures,
+        "files": files,
+    });
+    println!("{summary}");
+    Ok(())
 }

@@ -71,7 +71,8 @@ pub fn rm_anova(data: &[Vec<f64>]) -> Result<RmAnova, StatsError> {
     let ss_condition = n as f64 * col_means.iter().map(|m| (m - grand).powi(2)).sum::<f64>();
     let ss_subject = k as f64 * row_means.iter().map(|m| (m - grand).powi(2)).sum::<f64>();
     let ss_error = ss_total - ss_condition - ss_subject;
-    if ss_error <= 0.0 {
+    // Rounding leaves a tiny residual where the data are really exact (no error variance).
+    if ss_error <= 1e-12 * ss_total {
         return Err(StatsError::NoVariance { test: TEST });
     }
     let df1 = (k - 1) as f64;

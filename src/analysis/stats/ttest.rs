@@ -30,7 +30,9 @@ pub fn one_sample_t(x: &[f64], mu: f64) -> Result<TTest, StatsError> {
         });
     }
     let d = describe::describe(x);
-    if d.sd == 0.0 {
+    // Rounding leaves a tiny sd where the differences are really constant.
+    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if d.sd <= 1e-12 * scale {
         return Err(StatsError::NoVariance { test: TEST });
     }
     let mean_diff = d.mean - mu;

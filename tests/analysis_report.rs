@@ -1,0 +1,58 @@
+//! APA formatting of the statistics (report.md's strings).
+
+use influence_sim::analysis::report::{
+    format_df, format_f, format_mean_se, format_p, format_stat, format_t, format_wilcoxon,
+};
+use influence_sim::analysis::stats::{TTest, Wilcoxon, WilcoxonMethod};
+
+#[test]
+fn p_values_are_written_as_papers_do() {
+    assert_eq!(format_p(0.0004), "p < .001");
+    assert_eq!(format_p(0.0361), "p = .036");
+    assert_eq!(format_p(0.003), "p = .003");
+    assert_eq!(format_p(0.87), "p = .870");
+    assert_eq!(format_p(1.0), "p = 1.000");
+}
+
+#[test]
+fn t_f_and_v_match_the_paper_style() {
+    let t = TTest {
+        t: -10.7312,
+        df: 99.0,
+        p: 1e-17,
+        mean_diff: -1.0,
+        se_diff: 0.1,
+        n: 100,
+    };
+    assert_eq!(format_t(&t), "t(99) = -10.73, p < .001");
+    assert_eq!(
+        format_f(12.3, 1.8512, 35.14, 0.0031),
+        "F(1.85, 35.1) = 12.3, p = .003"
+    );
+    assert_eq!(
+        format_f(97.71, 1.0, 599.0, 1e-9),
+        "F(1, 599) = 97.7, p < .001"
+    );
+    let w = Wilcoxon {
+        v: 258.0,
+        p: 0.03610244137558028,
+        n: 31,
+        zeros: 4,
+        method: WilcoxonMethod::NormalApprox,
+        z: Some(2.1),
+    };
+    assert_eq!(format_wilcoxon(&w), "V = 258, p = .036");
+    let w = Wilcoxon { v: 71.5, ..w };
+    assert!(format_wilcoxon(&w).starts_with("V = 71.5,"));
+}
+
+#[test]
+fn numbers_keep_three_significant_figures() {
+    assert_eq!(format_df(19.0), "19");
+    assert_eq!(format_df(4.47020366206802), "4.47");
+    assert_eq!(format_stat(0.04521), "0.0452");
+    assert_eq!(format_stat(8.6), "8.60");
+    assert_eq!(format_stat(f64::NAN), "NA");
+    assert_eq!(format_mean_se(12.345, 0.4567), "12.3 ± 0.457");
+    assert_eq!(format_mean_se(3.0, f64::NAN), "3.00");
+}
