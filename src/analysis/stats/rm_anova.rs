@@ -221,10 +221,12 @@ fn determinant(m: &[Vec<f64>]) -> f64 {
             det = -det;
         }
         det *= a[col][col];
-        for row in col + 1..d {
-            let factor = a[row][col] / a[col][col];
-            for c in col..d {
-                a[row][c] -= factor * a[col][c];
+        let (upper, lower) = a.split_at_mut(col + 1);
+        let pivot_row = &upper[col];
+        for row in lower.iter_mut() {
+            let factor = row[col] / pivot_row[col];
+            for (x, p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                *x -= factor * p;
             }
         }
     }
