@@ -21,7 +21,7 @@ pub const MEASURES: &[(&str, &str)] = &[
     ("min_distance", "Minimum distance"),
     ("off_road_ticks", "Off-road ticks"),
     ("planner_overruns", "Planner overruns"),
-    ("success", "Success"),
+    ("success", "Success rate"),
     ("belief_true_phi", "Belief in the true phi"),
 ];
 
