@@ -1,5 +1,6 @@
 //! `influence-sim headless`: a whole protocol with a simulated participant.
 
+use crate::study::headless::{self, HeadlessOptions};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -11,10 +12,10 @@ pub struct HeadlessArgs {
     /// Participant ID.
     #[arg(long)]
     pub participant: String,
-    /// Simulated human spec (TOML).
+    /// Simulated human spec (TOML file, or the built-in `lane_keeper`).
     #[arg(long)]
-    pub human: PathBuf,
-    /// Where session data is written.
+    pub human: String,
+    /// Where session data is written; an unfinished session of the participant here is resumed.
     #[arg(long, default_value = "data")]
     pub out: PathBuf,
     /// Override the protocol's seed.
@@ -25,6 +26,16 @@ pub struct HeadlessArgs {
     pub planner: Option<String>,
 }
 
-pub fn run(_args: &HeadlessArgs) -> anyhow::Result<()> {
-    Err(super::NotImplemented("headless").into())
+/// Runs the session and prints a JSON summary on stdout.
+pub fn run(args: &HeadlessArgs) -> anyhow::Result<()> {
+    let report = headless::run(&HeadlessOptions {
+        protocol: args.protocol.clone(),
+        participant: args.participant.clone(),
+        human: args.human.clone(),
+        out: args.out.clone(),
+        seed: args.seed,
+        planner: args.planner.clone(),
+    })?;
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
 }

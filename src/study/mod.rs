@@ -1,1 +1,17 @@
-//! The study manager: protocols, counterbalancing, the session, crash-safe logs, resume.
+//! The study manager: protocols, counterbalancing, the session state machine, crash-safe logs,
+//! resume, and headless sessions with simulated participants.
+//!
+//! Free of windows: the GUI renders [`session::Session::screen`] and feeds it
+//! [`session::Input`]s; the headless runner does the same with a simulated participant.
+
+pub mod counterbalance;
+pub mod headless;
+pub mod interaction;
+pub mod log;
+pub mod participant;
+pub mod plan;
+pub mod protocol;
+pub mod resume;
+pub mod robot;
+pub mod session;
+pub mod survey;

@@ -1,0 +1,198 @@
+//! Condition orders: balanced Latin squares (Williams designs) by participant number, or a seeded
+//! random order, and the seed stream of a session.
+//!
+//! Seeds are derived, never drawn from a running RNG, so that a resumed session gets exactly the
+//! seeds the uninterrupted one would have: each trial's seed is a hash of (study seed,
+//! participant, stream, index).
+
+use super::protocol::{Assignment, Ordering};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+
+/// The rows of a balanced Latin square for `n` conditions: every condition appears in every
+/// position equally often, and every ordered pair (a, b) appears adjacent equally often. For even
+/// n that takes n rows (Williams 1949); for odd n the square and its mirror image, 2n rows.
+pub fn balanced_latin_square(n: usize) -> Vec<Vec<usize>> {
+    if n == 0 {
+        return vec![];
+    }
+    // First row 0, 1, n-1, 2, n-2, ...; row r adds r mod n.
+    let mut first = Vec::with_capacity(n);
+    let (mut lo, mut hi) = (0usize, n);
+    for j in 0..n {
+        let v = if j % 2 == 0 {
+            let v = lo;
+            lo += 1;
+            v
+        } else {
+            hi -= 1;
+            hi
+        };
+        first.push(v);
+    }
+    let mut rows: Vec<Vec<usize>> = (0..n)
+        .map(|r| first.iter().map(|&c| (c + r) % n).collect())
+        .collect();
+    if n % 2 == 1 {
+        let mirrored: Vec<Vec<usize>> = rows
+            .iter()
+            .map(|row| row.iter().rev().copied().collect())
+            .collect();
+        rows.extend(mirrored);
+    }
+    rows
+}
+
+/// The participant's number: the digits at the end of the ID ("P07" -> 7, "s-12" -> 12).
+pub fn participant_number(id: &str) -> Option<u64> {
+    let digits: String = id
+        .chars()
+        .rev()
+        .take_while(|c| c.is_ascii_digit())
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    if digits.is_empty() {
+        None
+    } else {
+        digits.parse().ok()
+    }
+}
+
+/// Participant IDs become folder names and CSV values: letters, digits, '-' and '_'.
+pub fn validate_participant_id(id: &str) -> Result<(), String> {
+    if id.is_empty() {
+        return Err("enter a participant ID, e.g. P01".into());
+    }
+    if id.len() > 40 {
+        return Err("the participant ID is longer than 40 characters".into());
+    }
+    if let Some(c) = id
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_'))
+    {
+        return Err(format!(
+            "the participant ID may only use letters, digits, '-' and '_' (found '{c}')"
+        ));
+    }
+    Ok(())
+}
+
+/// FNV-1a: a stable hash of the participant ID (std's hasher may change between releases).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// SplitMix64's finaliser: spreads nearby inputs over the whole range.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// What a derived seed is for; different streams of the same index never share a seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// Start-pose jitter and the trial's own randomness.
+    Trial = 1,
+    Planner = 2,
+    Human = 3,
+    Survey = 4,
+    Order = 5,
+    Practice = 6,
+}
+
+/// The seed of item `index` of `stream` for this participant.
+pub fn derive_seed(study_seed: u64, participant: &str, stream: Stream, index: u64) -> u64 {
+    let mut h = mix(study_seed ^ 0x9e37_79b9_7f4a_7c15);
+    h = mix(h ^ fnv1a(participant.as_bytes()));
+    h = mix(h ^ (stream as u64).wrapping_mul(0xd6e8_feb8_6659_fd93));
+    mix(h ^ index)
+}
+
+/// An order of `n` items for a participant; `row` is the Latin-square row (for
+/// `Assignment::NextFreeSlot` the caller picks it with [`next_free_row`]).
+pub fn order(
+    n: usize,
+    how: Ordering,
+    row: u64,
+    study_seed: u64,
+    participant: &str,
+    salt: u64,
+) -> Vec<usize> {
+    match how {
+        Ordering::Fixed => (0..n).collect(),
+        Ordering::LatinSquare => {
+            let rows = balanced_latin_square(n);
+            rows[(row % rows.len() as u64) as usize].clone()
+        }
+        Ordering::Random => {
+            let seed = derive_seed(study_seed, participant, Stream::Order, salt);
+            let mut v: Vec<usize> = (0..n).collect();
+            v.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+            v
+        }
+    }
+}
+
+/// The least used Latin-square row given the rows of completed sessions, lowest on ties.
+pub fn next_free_row(n_rows: usize, completed_rows: &[usize]) -> usize {
+    (0..n_rows.max(1))
+        .min_by_key(|r| completed_rows.iter().filter(|&&c| c == *r).count())
+        .unwrap_or(0)
+}
+
+/// The Latin-square row of a participant, by the protocol's assignment rule.
+pub fn row_for(
+    assign: Assignment,
+    participant: &str,
+    n_rows: usize,
+    completed_rows: &[usize],
+) -> Result<u64, String> {
+    match assign {
+        Assignment::ParticipantNumber => participant_number(participant).ok_or_else(|| {
+            format!(
+                "participant ID '{participant}' has no number at its end, which a Latin-square \
+                 design needs to pick the order: use IDs like P07, or set \
+                 counterbalance.assign = \"next_free_slot\" or conditions = \"random\""
+            )
+        }),
+        Assignment::NextFreeSlot => Ok(next_free_row(n_rows, completed_rows) as u64),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn participant_numbers() {
+        assert_eq!(participant_number("P07"), Some(7));
+        assert_eq!(participant_number("s-12"), Some(12));
+        assert_eq!(participant_number("anna"), None);
+        assert!(validate_participant_id("P 1").is_err());
+        assert!(validate_participant_id("").is_err());
+        assert!(validate_participant_id("P_01-a").is_ok());
+    }
+
+    #[test]
+    fn seeds_differ_by_stream_index_and_participant() {
+        let a = derive_seed(1, "P01", Stream::Trial, 3);
+        assert_ne!(a, derive_seed(1, "P01", Stream::Trial, 4));
+        assert_ne!(a, derive_seed(1, "P02", Stream::Trial, 3));
+        assert_ne!(a, derive_seed(1, "P01", Stream::Planner, 3));
+        assert_ne!(a, derive_seed(2, "P01", Stream::Trial, 3));
+        assert_eq!(a, derive_seed(1, "P01", Stream::Trial, 3));
+    }
+
+    #[test]
+    fn next_free_row_skips_used_rows() {
+        assert_eq!(next_free_row(4, &[]), 0);
+        assert_eq!(next_free_row(4, &[0, 1]), 2);
+        assert_eq!(next_free_row(3, &[0, 1, 2, 1]), 0);
+    }
+}

@@ -1,0 +1,139 @@
+//! A whole protocol with a simulated participant, writing exactly the files a real session
+//! writes, through the same [`Session`] a windowed session uses. Run again with the same
+//! participant and output folder after a kill, it resumes the unfinished session.
+
+use super::counterbalance::{Stream, derive_seed};
+use super::participant::SimulatedParticipant;
+use super::protocol;
+use super::robot::SyncFactory;
+use super::session::{Input, NewSession, Screen, Session};
+use crate::humans::HumanDriver;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug)]
+pub struct HeadlessOptions {
+    pub protocol: PathBuf,
+    pub participant: String,
+    pub human: String,
+    pub out: PathBuf,
+    pub seed: Option<u64>,
+    pub planner: Option<String>,
+}
+
+/// The machine-readable summary the CLI prints.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct HeadlessReport {
+    pub session_dir: PathBuf,
+    pub resumed: bool,
+    pub trials_logged: usize,
+    pub ticks_simulated: u64,
+}
+
+/// Runs (or resumes) the participant's session to its end.
+pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
+    let human = SimulatedParticipant::load(&opts.human)?;
+    let study = protocol::load(&opts.protocol)?;
+    let mut session = match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
+        Some(dir) => {
+            let m = super::log::read_manifest(&dir)?;
+            if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
+                anyhow::bail!(
+                    "{} is an unfinished session of {} with seed {} and planner override {:?}; \
+                     resume it with the same --seed/--planner, or move it away to start anew",
+                    dir.display(),
+                    opts.participant,
+                    m.seed,
+                    m.planner_override
+                );
+            }
+            Session::resume(&dir, Box::new(SyncFactory))?
+        }
+        None => Session::create(
+            &NewSession {
+                out_root: opts.out.clone(),
+                protocol_path: opts.protocol.clone(),
+                participant: opts.participant.clone(),
+                seed_override: opts.seed,
+                planner_override: opts.planner.clone(),
+                simulated_human: Some(human.name.clone()),
+            },
+            Box::new(SyncFactory),
+        )?,
+    };
+    let resumed = session.was_resumed();
+    let ticks = drive(&mut session, &human)?;
+    Ok(HeadlessReport {
+        session_dir: session.dir().to_path_buf(),
+        resumed,
+        trials_logged: super::log::read_trials(session.dir())?.len(),
+        ticks_simulated: ticks,
+    })
+}
+
+/// Plays the participant's part until the session ends; returns the ticks simulated.
+pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Result<u64> {
+    let mut now = 0.0;
+    let mut driver: Option<(String, u32, Box<dyn HumanDriver>)> = None;
+    let mut ticks = 0u64;
+    let (seed, participant) = (session.ids().seed, session.ids().participant.clone());
+    loop {
+        let key = session.step_key();
+        let rng_for = |key: &str| {
+            let h = key.bytes().fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
+            ChaCha8Rng::seed_from_u64(derive_seed(seed, &participant, Stream::Survey, h))
+        };
+        let input = match session.screen() {
+            Screen::End { .. } | Screen::Quit { .. } => return Ok(ticks),
+            Screen::Stopped { message } => anyhow::bail!("{message}"),
+            Screen::Text { .. } => Input::Continue,
+            Screen::Break { remaining_s } => {
+                now += remaining_s;
+                Input::Continue
+            }
+            Screen::Countdown { remaining_s, .. } => {
+                now += remaining_s;
+                Input::Time
+            }
+            Screen::Demographics(form) => {
+                let mut rng = rng_for(&key);
+                let n = form.spec.fields.len();
+                for i in 0..n {
+                    let v = human.demographic(session.study(), i, &mut rng);
+                    now += 1.0;
+                    session.handle(now, Input::DemographicsSet { field: i, value: v });
+                }
+                Input::DemographicsSubmit
+            }
+            Screen::Survey(form) => {
+                let mut rng = rng_for(&key);
+                let (n, scale) = (form.spec.items.len(), form.spec.scale);
+                let start = now;
+                for i in 0..n {
+                    let (v, rt) = human.likert(&mut rng, scale);
+                    session.handle(start + rt, Input::SurveySelect { item: i, value: v });
+                    now = now.max(start + rt);
+                }
+                Input::SurveySubmit
+            }
+            Screen::Trial(_) => {
+                let run = session.trial().expect("a trial screen has a trial");
+                let fresh = !matches!(&driver, Some((k, a, _)) if *k == key && *a == run.attempt);
+                if fresh {
+                    let hseed = derive_seed(seed, &participant, Stream::Human, run.seed);
+                    let mut d = human.driver(hseed, &run.history);
+                    d.begin_interaction(&run.world, &run.history);
+                    driver = Some((key.clone(), run.attempt, d));
+                }
+                let d = &mut driver.as_mut().expect("driver built above").2;
+                let u = d.act(&run.world, &run.state, run.last_robot());
+                ticks += 1;
+                now += run.block.dt;
+                Input::Tick { human: u }
+            }
+        };
+        session.handle(now, input);
+    }
+}

@@ -1,0 +1,583 @@
+//! The files a session writes (DESIGN.md, "Data a session writes"), written so that nothing
+//! finished is ever lost:
+//!
+//! - `manifest.json` first, before any trial (written to a temporary file, fsynced, renamed);
+//! - `trials.csv`, one row appended and fsynced the moment a trial ends;
+//! - `ticks/<trial>.csv`, every tick of a trial, written (atomically) just before its row;
+//! - `surveys.csv`, one row per answered item, a screen's rows in one append;
+//! - `events.log`, tab-separated: wall clock, session clock, kind, detail.
+//!
+//! Each append opens the file, writes one buffer and syncs it, so a kill loses at most the trial
+//! in progress. Floats are written in Rust's shortest round-trip form (ryu), so every value parses
+//! back to the same bits and a trial can be re-simulated exactly from its tick file.
+
+use super::protocol::{Block, Study};
+use crate::world::{CarState, Control, State, Tick};
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub const MANIFEST: &str = "manifest.json";
+pub const TRIALS: &str = "trials.csv";
+pub const SURVEYS: &str = "surveys.csv";
+pub const EVENTS: &str = "events.log";
+pub const TICKS: &str = "ticks";
+
+/// A write that failed: which file, and what to do. The session stops on it and keeps
+/// everything written before.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "could not write {}: {source}. The session has stopped; everything written before is kept \
+     in {}. Free disk space or fix permissions, then start again with the same participant to \
+     resume.",
+    path.display(), dir.display()
+)]
+pub struct LogError {
+    pub path: PathBuf,
+    pub dir: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// manifest.json: what the session is, written before its first trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: u32,
+    pub program: String,
+    pub program_version: String,
+    pub study: String,
+    pub protocol_path: String,
+    /// The protocol exactly as read, and its sha256: the session's one source of truth.
+    pub protocol_text: String,
+    pub protocol_sha256: String,
+    pub participant: String,
+    pub participant_number: Option<u64>,
+    /// The session's name: its start time (UTC), also its folder name.
+    pub session: String,
+    pub created_at: String,
+    /// The study seed in force (protocol's, or --seed).
+    pub seed: u64,
+    /// The Latin-square row used, when the order came from one.
+    pub latin_square_row: Option<u64>,
+    /// Condition names in the order this participant meets them.
+    pub condition_order: Vec<String>,
+    /// For each condition in `condition_order`, its block names in order.
+    pub block_order: Vec<Vec<String>>,
+    /// `--planner`, if every block's planner was replaced.
+    pub planner_override: Option<String>,
+    /// The simulated participant of a headless session, if any.
+    pub simulated_human: Option<String>,
+    /// The validated study (every block's scene, dt, steps, reward weights, planner), so that
+    /// `replay` can rebuild each trial's World without re-reading the protocol.
+    pub resolved: Study,
+}
+
+impl Manifest {
+    pub fn block(&self, name: &str) -> Option<&Block> {
+        let s = &self.resolved;
+        s.practice
+            .iter()
+            .chain(s.conditions.iter().flat_map(|c| &c.blocks))
+            .find(|b| b.name == name)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Completed,
+    Aborted,
+}
+
+/// One row of trials.csv. No wall-clock column: a resumed session writes the same bytes as an
+/// uninterrupted one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialRow {
+    pub participant: String,
+    pub session: String,
+    pub block: String,
+    pub condition: String,
+    pub environment: String,
+    /// 1-based within the block, and over all recorded trials of the session.
+    pub trial_in_block: usize,
+    pub trial_overall: usize,
+    pub seed: u64,
+    pub status: Status,
+    pub ticks: u32,
+    pub lane_progress: f64,
+    pub collisions: u32,
+    pub robot_reward: f64,
+    pub human_score: f64,
+    pub min_distance: f64,
+    pub off_road_ticks: u32,
+    pub planner_overruns: u32,
+    /// The robot got in front of the human (InteractionEvents::robot_first).
+    pub robot_first: bool,
+    pub planner: String,
+    /// 1-based positions of the condition in the session and of the block in its condition.
+    pub condition_position: usize,
+    pub block_position: usize,
+    /// 1 for the first attempt; a redo after an abort is attempt 2, ...
+    pub attempt: u32,
+    /// Why an aborted trial stopped: redo, skip or quit ("" when completed).
+    pub abort_reason: String,
+    pub dt: f64,
+    pub steps: u32,
+    /// Relative to the session folder.
+    pub tick_file: String,
+}
+
+/// One row of surveys.csv.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyRow {
+    pub participant: String,
+    pub session: String,
+    /// The survey's name ("demographics" for the demographics form).
+    pub block: String,
+    pub condition: String,
+    pub condition_position: usize,
+    pub item: String,
+    pub response: String,
+    pub response_time_s: f64,
+}
+
+/// One row of a tick file: the state after `tick` physics steps, the controls that produced it
+/// from the previous row's state (zero on row 0, the start state) and what the tick measured.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TickRow {
+    pub tick: u32,
+    pub t: f64,
+    pub human_x: f64,
+    pub human_y: f64,
+    pub human_heading: f64,
+    pub human_speed: f64,
+    pub human_yaw_rate: f64,
+    pub human_accel: f64,
+    pub robot_x: f64,
+    pub robot_y: f64,
+    pub robot_heading: f64,
+    pub robot_speed: f64,
+    pub robot_yaw_rate: f64,
+    pub robot_accel: f64,
+    /// The controls as given to `World::step` (it clamps them again on replay).
+    pub human_ctrl_steer: f64,
+    pub human_ctrl_accel: f64,
+    pub robot_ctrl_steer: f64,
+    pub robot_ctrl_accel: f64,
+    pub contact: bool,
+    pub collision: bool,
+    pub lane_progress: f64,
+    pub distance: f64,
+    pub human_on_road: bool,
+    pub robot_on_road: bool,
+    pub robot_reward: f64,
+    pub human_score: f64,
+    /// The robot planned on this tick (else it executed its earlier plan).
+    pub planned: bool,
+}
+
+fn car_cols(c: &CarState) -> [f64; 6] {
+    [c.pos.x, c.pos.y, c.heading, c.speed, c.yaw_rate, c.accel]
+}
+
+fn car_from(v: [f64; 6]) -> CarState {
+    CarState {
+        pos: DVec2::new(v[0], v[1]),
+        heading: v[2],
+        speed: v[3],
+        yaw_rate: v[4],
+        accel: v[5],
+    }
+}
+
+impl TickRow {
+    /// Row 0: the start state.
+    pub fn start(s: &State, dt: f64) -> Self {
+        Self::new(s, Control::ZERO, Control::ZERO, &Tick::default(), false, dt)
+    }
+
+    pub fn new(s: &State, human: Control, robot: Control, tick: &Tick, planned: bool, dt: f64) -> Self {
+        let h = car_cols(&s.human);
+        let r = car_cols(&s.robot);
+        TickRow {
+            tick: s.tick,
+            t: s.tick as f64 * dt,
+            human_x: h[0],
+            human_y: h[1],
+            human_heading: h[2],
+            human_speed: h[3],
+            human_yaw_rate: h[4],
+            human_accel: h[5],
+            robot_x: r[0],
+            robot_y: r[1],
+            robot_heading: r[2],
+            robot_speed: r[3],
+            robot_yaw_rate: r[4],
+            robot_accel: r[5],
+            human_ctrl_steer: human.steer,
+            human_ctrl_accel: human.accel,
+            robot_ctrl_steer: robot.steer,
+            robot_ctrl_accel: robot.accel,
+            contact: s.in_contact,
+            collision: tick.collision,
+            lane_progress: tick.lane_progress,
+            distance: tick.distance,
+            human_on_road: tick.human_on_road,
+            robot_on_road: tick.robot_on_road,
+            robot_reward: tick.robot_reward,
+            human_score: tick.human_score,
+            planned,
+        }
+    }
+
+    /// The physical state recorded on this row.
+    pub fn state(&self) -> State {
+        State {
+            tick: self.tick,
+            human: car_from([
+                self.human_x,
+                self.human_y,
+                self.human_heading,
+                self.human_speed,
+                self.human_yaw_rate,
+                self.human_accel,
+            ]),
+            robot: car_from([
+                self.robot_x,
+                self.robot_y,
+                self.robot_heading,
+                self.robot_speed,
+                self.robot_yaw_rate,
+                self.robot_accel,
+            ]),
+            in_contact: self.contact,
+        }
+    }
+
+    /// The (human, robot) controls that led to this row's state.
+    pub fn controls(&self) -> (Control, Control) {
+        (
+            Control::new(self.human_ctrl_steer, self.human_ctrl_accel),
+            Control::new(self.robot_ctrl_steer, self.robot_ctrl_accel),
+        )
+    }
+}
+
+fn to_csv<T: Serialize>(rows: &[T], header: bool) -> csv::Result<Vec<u8>> {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(header)
+        .from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The header line of a CSV of `T`s (serde derives it from the first row).
+fn header_of<T: Serialize>(example: &T) -> Vec<u8> {
+    let full = to_csv(std::slice::from_ref(example), true).unwrap_or_default();
+    let end = full.iter().position(|&b| b == b'\n').map_or(full.len(), |i| i + 1);
+    full[..end].to_vec()
+}
+
+/// Reads a CSV file of `T`s completely; any bad row is an error naming the file and the row.
+pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<Vec<T>> {
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    r.deserialize()
+        .enumerate()
+        .map(|(i, row)| {
+            row.map_err(|e| anyhow::anyhow!("{} row {}: {e}", path.display(), i + 1))
+        })
+        .collect()
+}
+
+pub fn read_ticks(path: &Path) -> anyhow::Result<Vec<TickRow>> {
+    read_csv(path)
+}
+
+pub fn read_trials(session_dir: &Path) -> anyhow::Result<Vec<TrialRow>> {
+    read_csv(&session_dir.join(TRIALS))
+}
+
+pub fn read_surveys(session_dir: &Path) -> anyhow::Result<Vec<SurveyRow>> {
+    read_csv(&session_dir.join(SURVEYS))
+}
+
+pub fn read_manifest(session_dir: &Path) -> anyhow::Result<Manifest> {
+    let path = session_dir.join(MANIFEST);
+    let text = fs::read_to_string(&path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{} is not a valid manifest: {e}", path.display()))
+}
+
+/// One parsed line of events.log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventLine {
+    pub wall: String,
+    pub clock_s: f64,
+    pub kind: String,
+    pub detail: String,
+}
+
+pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
+    let path = session_dir.join(EVENTS);
+    let text = match fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => anyhow::bail!("cannot read {}: {e}", path.display()),
+    };
+    Ok(text
+        .lines()
+        .filter_map(|l| {
+            let mut p = l.splitn(4, '\t');
+            Some(EventLine {
+                wall: p.next()?.to_string(),
+                clock_s: p.next()?.parse().ok()?,
+                kind: p.next()?.to_string(),
+                detail: p.next().unwrap_or("").to_string(),
+            })
+        })
+        .collect())
+}
+
+/// The writer of one session folder.
+#[derive(Clone, Debug)]
+pub struct SessionLog {
+    pub dir: PathBuf,
+}
+
+impl SessionLog {
+    /// Creates the folder and writes the manifest and the CSV headers, all synced.
+    pub fn create(dir: &Path, manifest: &Manifest) -> Result<SessionLog, LogError> {
+        let log = SessionLog {
+            dir: dir.to_path_buf(),
+        };
+        fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        let json = serde_json::to_vec_pretty(manifest).map_err(|e| log.error(dir, e.into()))?;
+        log.write_atomic(&dir.join(MANIFEST), &json)?;
+        log.append(TRIALS, &header_of(&example_trial()))?;
+        log.append(SURVEYS, &header_of(&example_survey()))?;
+        log.append(EVENTS, b"")?;
+        sync_dir(dir).map_err(|e| log.error(dir, e))?;
+        Ok(log)
+    }
+
+    /// Opens an existing session folder for appending, after repairing what a kill can leave
+    /// behind: a last line cut short, and temporary tick files.
+    pub fn reopen(dir: &Path) -> Result<SessionLog, LogError> {
+        let log = SessionLog {
+            dir: dir.to_path_buf(),
+        };
+        for name in [TRIALS, SURVEYS, EVENTS] {
+            log.truncate_partial_line(&dir.join(name))?;
+        }
+        if let Ok(entries) = fs::read_dir(dir.join(TICKS)) {
+            for e in entries.flatten() {
+                if e.path().extension().is_some_and(|x| x == "tmp") {
+                    let _ = fs::remove_file(e.path());
+                }
+            }
+        }
+        Ok(log)
+    }
+
+    fn error(&self, path: &Path, source: std::io::Error) -> LogError {
+        LogError {
+            path: path.to_path_buf(),
+            dir: self.dir.clone(),
+            source,
+        }
+    }
+
+    fn truncate_partial_line(&self, path: &Path) -> Result<(), LogError> {
+        let bytes = match fs::read(path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => return Err(self.error(path, e)),
+        };
+        if bytes.is_empty() || bytes.ends_with(b"\n") {
+            return Ok(());
+        }
+        let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| self.error(path, e))?;
+        f.set_len(keep as u64).map_err(|e| self.error(path, e))?;
+        f.sync_all().map_err(|e| self.error(path, e))
+    }
+
+    /// Appends one buffer to a file of the session and syncs it to disk.
+    pub fn append(&self, name: &str, bytes: &[u8]) -> Result<(), LogError> {
+        let path = self.dir.join(name);
+        let mut f = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| self.error(&path, e))?;
+        f.write_all(bytes).map_err(|e| self.error(&path, e))?;
+        f.sync_data().map_err(|e| self.error(&path, e))
+    }
+
+    fn write_atomic(&self, path: &Path, bytes: &[u8]) -> Result<(), LogError> {
+        let tmp = path.with_extension("tmp");
+        let mut f = File::create(&tmp).map_err(|e| self.error(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| self.error(&tmp, e))?;
+        f.sync_all().map_err(|e| self.error(&tmp, e))?;
+        fs::rename(&tmp, path).map_err(|e| self.error(path, e))
+    }
+
+    pub fn append_trial(&self, row: &TrialRow) -> Result<(), LogError> {
+        let bytes = to_csv(std::slice::from_ref(row), false)
+            .map_err(|e| self.error(&self.dir.join(TRIALS), std::io::Error::other(e)))?;
+        self.append(TRIALS, &bytes)
+    }
+
+    pub fn append_surveys(&self, rows: &[SurveyRow]) -> Result<(), LogError> {
+        let bytes = to_csv(rows, false)
+            .map_err(|e| self.error(&self.dir.join(SURVEYS), std::io::Error::other(e)))?;
+        self.append(SURVEYS, &bytes)
+    }
+
+    /// Writes a trial's tick file (relative name under the session folder) in one piece.
+    pub fn write_ticks(&self, rel: &str, rows: &[TickRow]) -> Result<(), LogError> {
+        let path = self.dir.join(rel);
+        let bytes = to_csv(rows, true).map_err(|e| self.error(&path, std::io::Error::other(e)))?;
+        self.write_atomic(&path, &bytes)
+    }
+
+    /// One line of events.log.
+    pub fn event(&self, clock_s: f64, kind: &str, detail: &str) -> Result<(), LogError> {
+        let detail = detail.replace(['\n', '\t'], " ");
+        let line = format!("{}\t{clock_s:.3}\t{kind}\t{detail}\n", utc_now());
+        self.append(EVENTS, line.as_bytes())
+    }
+}
+
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    File::open(dir)?.sync_all()
+}
+
+fn example_trial() -> TrialRow {
+    TrialRow {
+        participant: String::new(),
+        session: String::new(),
+        block: String::new(),
+        condition: String::new(),
+        environment: String::new(),
+        trial_in_block: 0,
+        trial_overall: 0,
+        seed: 0,
+        status: Status::Completed,
+        ticks: 0,
+        lane_progress: 0.0,
+        collisions: 0,
+        robot_reward: 0.0,
+        human_score: 0.0,
+        min_distance: 0.0,
+        off_road_ticks: 0,
+        planner_overruns: 0,
+        robot_first: false,
+        planner: String::new(),
+        condition_position: 0,
+        block_position: 0,
+        attempt: 0,
+        abort_reason: String::new(),
+        dt: 0.0,
+        steps: 0,
+        tick_file: String::new(),
+    }
+}
+
+fn example_survey() -> SurveyRow {
+    SurveyRow {
+        participant: String::new(),
+        session: String::new(),
+        block: String::new(),
+        condition: String::new(),
+        condition_position: 0,
+        item: String::new(),
+        response: String::new(),
+        response_time_s: 0.0,
+    }
+}
+
+/// Now in UTC as 2026-12-14T10:15:00Z (no date crate needed for that).
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (y, mo, d, h, mi, s) = civil(secs);
+    format!("{y:04}-{mo:02}-{d:02}T{h:02}:{mi:02}:{s:02}Z")
+}
+
+/// A session folder name from the current time: 20261214T101500Z.
+pub fn session_name_now() -> String {
+    utc_now().replace(['-', ':'], "")
+}
+
+/// Unix seconds to (year, month, day, hour, minute, second), UTC (H. Hinnant's algorithm).
+fn civil(secs: u64) -> (i64, u32, u32, u32, u32, u32) {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + (m <= 2) as i64;
+    (
+        y,
+        m,
+        d,
+        (rem / 3600) as u32,
+        (rem % 3600 / 60) as u32,
+        (rem % 60) as u32,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates() {
+        assert_eq!(civil(0), (1970, 1, 1, 0, 0, 0));
+        assert_eq!(civil(951_782_400), (2000, 2, 29, 0, 0, 0));
+        assert_eq!(civil(1_798_761_599), (2026, 12, 31, 23, 59, 59));
+    }
+
+    #[test]
+    fn floats_round_trip_through_csv() {
+        let xs = [0.1 + 0.2, 1.0 / 3.0, -2.5e-300, 1e16, f64::INFINITY, 5e-324];
+        let rows: Vec<TickRow> = xs
+            .iter()
+            .map(|&x| {
+                let mut r = TickRow::start(&crate::world::World::from_kind(
+                    crate::world::SceneKind::Highway,
+                    0.05,
+                )
+                .start::<rand_chacha::ChaCha8Rng>(None), 0.05);
+                r.human_x = x;
+                r
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let log = SessionLog {
+            dir: dir.path().to_path_buf(),
+        };
+        log.write_ticks("t.csv", &rows).unwrap();
+        let back = read_ticks(&dir.path().join("t.csv")).unwrap();
+        for (a, b) in rows.iter().zip(&back) {
+            assert_eq!(a.human_x.to_bits(), b.human_x.to_bits());
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! Finding an unfinished session and where it stopped.
+//!
+//! What is finished is read back from the files themselves: a trial is finished when trials.csv
+//! has its completed row (or its skipped one), a survey when surveys.csv has all its items, any
+//! other step when events.log says `step_done`. The session continues at the step after the last
+//! finished one, so nothing is run twice and nothing is skipped.
+
+use super::log::{self, Status};
+use super::plan::Step;
+use super::protocol::Study;
+use super::session::{answered_items, events_of};
+use crate::influence::history::InteractionEvents;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Where a session stands.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Progress {
+    /// Index of the first step to run.
+    pub cursor: usize,
+    /// Completed trials' events per block name, in trial order.
+    pub histories: BTreeMap<String, Vec<InteractionEvents>>,
+    /// Highest attempt logged per trial_overall (aborted attempts included).
+    pub attempts: BTreeMap<usize, u32>,
+}
+
+impl Progress {
+    pub fn read(dir: &Path, study: &Study, steps: &[Step]) -> anyhow::Result<Progress> {
+        let trials = log::read_trials(dir)?;
+        let surveys = log::read_surveys(dir)?;
+        let done_keys: BTreeSet<String> = log::read_events(dir)?
+            .into_iter()
+            .filter(|e| e.kind == "step_done")
+            .map(|e| e.detail)
+            .collect();
+        let mut finished_trials = BTreeSet::new();
+        let mut attempts = BTreeMap::new();
+        let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();
+        for row in &trials {
+            let a = attempts.entry(row.trial_overall).or_insert(0);
+            *a = (*a).max(row.attempt);
+            let finished = row.status == Status::Completed || row.abort_reason == "skip";
+            if finished && !finished_trials.insert(row.trial_overall) {
+                anyhow::bail!(
+                    "{} has trial {} twice; the file was edited by hand - restore it from a backup",
+                    dir.join(log::TRIALS).display(),
+                    row.trial_overall
+                );
+            }
+            if row.status == Status::Completed {
+                histories.entry(row.block.clone()).or_default().push(events_of(row));
+            }
+        }
+        let answered = answered_items(&surveys);
+        let is_done = |step: &Step| match step {
+            Step::Trial(slot) => finished_trials.contains(&slot.trial_overall),
+            Step::Survey {
+                survey, condition, ..
+            } => {
+                let spec = &study.surveys[*survey];
+                let key = (spec.name.clone(), study.conditions[*condition].name.clone());
+                done_keys.contains(&step.key(study))
+                    || answered
+                        .get(&key)
+                        .is_some_and(|got| spec.items.iter().all(|i| got.contains(&i.id)))
+            }
+            Step::Demographics => {
+                done_keys.contains("demographics")
+                    || answered.contains_key(&("demographics".to_string(), String::new()))
+            }
+            other => done_keys.contains(&other.key(study)),
+        };
+        let cursor = steps.iter().rposition(is_done).map_or(0, |i| i + 1);
+        Ok(Progress {
+            cursor,
+            histories,
+            attempts,
+        })
+    }
+}
+
+fn is_complete(session_dir: &Path) -> bool {
+    log::read_events(session_dir)
+        .map(|ev| ev.iter().any(|e| e.kind == "session_complete"))
+        .unwrap_or(false)
+}
+
+/// Session folders of a participant, oldest first (folder names are start times).
+fn sessions(out_root: &Path, study: &str, participant: &str) -> Vec<PathBuf> {
+    let base = out_root.join(study).join(participant);
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&base)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.join(log::MANIFEST).is_file())
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.sort();
+    dirs
+}
+
+/// The participant's most recent unfinished session of this study, if any.
+pub fn find_unfinished(out_root: &Path, study: &str, participant: &str) -> Option<PathBuf> {
+    sessions(out_root, study, participant)
+        .into_iter()
+        .rev()
+        .find(|d| !is_complete(d))
+}
+
+/// Latin-square rows of the study's completed sessions (a slot counts as used only when its
+/// session completes).
+pub fn completed_rows(out_root: &Path, study: &str) -> Vec<usize> {
+    let Ok(rd) = std::fs::read_dir(out_root.join(study)) else {
+        return vec![];
+    };
+    let mut participants: Vec<PathBuf> = rd.flatten().map(|e| e.path()).collect();
+    participants.sort();
+    participants
+        .iter()
+        .filter_map(|p| p.file_name()?.to_str().map(str::to_string))
+        .flat_map(|p| sessions(out_root, study, &p))
+        .filter(|d| is_complete(d))
+        .filter_map(|d| log::read_manifest(&d).ok()?.latin_square_row)
+        .map(|r| r as usize)
+        .collect()
+}

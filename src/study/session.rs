@@ -1,0 +1,903 @@
+//! The session as a state machine, independent of any window.
+//!
+//! A front end (the egui program, or the headless runner) shows [`Session::screen`] and feeds
+//! [`Input`]s to [`Session::handle`] with its clock; the session steps the world, drives the
+//! robot, logs everything the moment it happens and decides what comes next. Screens: launcher
+//! (see [`LauncherForm`]), demographics, instructions, practice, countdown, trial, surveys, breaks,
+//! end. Operator actions: pause, abort-and-redo (the aborted attempt is logged as aborted), skip,
+//! quit safely.
+
+use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
+use super::interaction::EventTracker;
+use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow};
+use super::plan::{self, Order, Step, TrialSlot};
+use super::protocol::{self, Block, Study};
+use super::robot::{RobotController, RobotFactory};
+use super::survey::{DemographicsForm, SurveyError, SurveyForm};
+use crate::influence::history::InteractionEvents;
+use crate::world::{CarState, Control, State, TrialMeasures, World};
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Operator actions, bound in the GUI to keys a participant will not press by accident
+/// ([`OPERATOR_KEYS`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Operator {
+    Pause,
+    Unpause,
+    /// Stop the current trial, log it as aborted, run it again from the same start.
+    AbortRedo,
+    /// Leave the current screen; a trial is logged as aborted (reason skip) and not redone.
+    Skip,
+    /// Stop now; the current trial is logged as aborted (reason quit) and redone on resume.
+    Quit,
+}
+
+/// The operator overlay's legend: (action, suggested key chord, what it does).
+pub const OPERATOR_KEYS: &[(Operator, &str, &str)] = &[
+    (Operator::Pause, "Ctrl+Shift+P", "pause the trial (the world stops)"),
+    (Operator::Unpause, "Ctrl+Shift+P", "continue after a countdown"),
+    (Operator::AbortRedo, "Ctrl+Shift+R", "abort the trial (logged as aborted) and run it again"),
+    (Operator::Skip, "Ctrl+Shift+S", "skip this screen or trial (a trial is logged as aborted)"),
+    (Operator::Quit, "Ctrl+Shift+Q", "save and quit; the session can be resumed"),
+];
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Input {
+    /// Only the clock moved (ends countdowns).
+    Time,
+    /// The participant pressed "continue" on a text, break or end screen.
+    Continue,
+    /// One physics tick with the human's control.
+    Tick { human: Control },
+    SurveySelect { item: usize, value: u8 },
+    SurveySubmit,
+    DemographicsSet { field: usize, value: String },
+    DemographicsSubmit,
+    Operator(Operator),
+}
+
+/// What became of an input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Response {
+    Accepted,
+    /// Not meaningful on this screen (e.g. a tick during a countdown).
+    Ignored,
+    /// Refused, with the message to show (e.g. an unanswered survey item).
+    Rejected(String),
+}
+
+/// What a front end shows for a trial.
+#[derive(Clone, Copy, Debug)]
+pub struct TrialView<'a> {
+    pub block: &'a Block,
+    pub world: &'a World,
+    pub state: &'a State,
+    pub practice: bool,
+    pub trial_in_block: usize,
+    pub trials_in_block: usize,
+    /// 0 for practice.
+    pub trial_overall: usize,
+    pub total_trials: usize,
+    /// The human's score so far (eq. U2), for the score display.
+    pub score: f64,
+    pub robot_present: bool,
+    pub paused: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum Screen<'a> {
+    Demographics(&'a DemographicsForm),
+    Text { title: &'a str, text: &'a str },
+    Countdown { remaining_s: f64, trial: TrialView<'a> },
+    Trial(TrialView<'a>),
+    Survey(&'a SurveyForm),
+    Break { remaining_s: f64 },
+    End { text: &'a str },
+    /// The operator quit; the session can be resumed.
+    Quit { dir: &'a Path },
+    /// A disk error (or an unbuildable block) stopped the session; what is written is kept.
+    Stopped { message: &'a str },
+}
+
+/// A trial in progress.
+pub struct TrialRun {
+    pub block: Block,
+    pub world: World,
+    pub state: State,
+    pub seed: u64,
+    pub attempt: u32,
+    pub practice: bool,
+    pub slot: Option<TrialSlot>,
+    pub trial_in_block: usize,
+    pub history: Vec<InteractionEvents>,
+    pub robot_present: bool,
+    pub paused: bool,
+    pub countdown_until: Option<f64>,
+    measures: TrialMeasures,
+    ticks: Vec<TickRow>,
+    robot: Box<dyn RobotController>,
+    last_human: Control,
+    overruns: u32,
+    events: EventTracker,
+}
+
+impl TrialRun {
+    /// The robot's control on the last tick (zero before the first).
+    pub fn last_robot(&self) -> Control {
+        self.ticks.last().map_or(Control::ZERO, |r| r.controls().1)
+    }
+
+    /// Ticks recorded so far (row 0 is the start state).
+    pub fn ticks(&self) -> &[TickRow] {
+        &self.ticks
+    }
+}
+
+enum Phase {
+    Demographics(DemographicsForm),
+    Text { title: String, text: String },
+    Trial(Box<TrialRun>),
+    Survey(SurveyForm),
+    Break { until: f64 },
+    End,
+    Quit,
+    Stopped(String),
+}
+
+/// What identifies a session.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionIds {
+    pub participant: String,
+    pub session: String,
+    pub seed: u64,
+}
+
+/// How to start a new session.
+#[derive(Clone, Debug, Default)]
+pub struct NewSession {
+    /// Sessions go to `<out_root>/<study>/<participant>/<session-start>/`.
+    pub out_root: PathBuf,
+    pub protocol_path: PathBuf,
+    pub participant: String,
+    pub seed_override: Option<u64>,
+    pub planner_override: Option<String>,
+    pub simulated_human: Option<String>,
+}
+
+pub struct Session {
+    study: Study,
+    ids: SessionIds,
+    steps: Vec<Step>,
+    cursor: usize,
+    phase: Phase,
+    log: SessionLog,
+    factory: Box<dyn RobotFactory>,
+    /// Completed trials' events per block name (each block's planner and human see its own).
+    histories: BTreeMap<String, Vec<InteractionEvents>>,
+    /// Highest attempt logged per trial_overall.
+    attempts: BTreeMap<usize, u32>,
+    now: f64,
+    resumed: bool,
+}
+
+impl Session {
+    /// Starts a new session: validates the protocol, picks the order, writes the manifest.
+    pub fn create(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
+        let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
+            anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
+        })?;
+        let mut study = protocol::parse(&text, &cfg.protocol_path)?;
+        if let Some(p) = &cfg.planner_override {
+            study.override_planner(p)?;
+        }
+        let seed = cfg.seed_override.unwrap_or(study.seed);
+        let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
+        let completed = super::resume::completed_rows(&cfg.out_root, &study.name);
+        let row = counterbalance::row_for(
+            study.counterbalance.assign,
+            &cfg.participant,
+            n_rows,
+            &completed,
+        )
+        .map_err(anyhow::Error::msg)?;
+        let order = Order::for_participant(&study, &cfg.participant, seed, row);
+        let (condition_order, block_order) = order.names(&study);
+        let base = cfg.out_root.join(&study.name).join(&cfg.participant);
+        let (session, dir) = fresh_session_dir(&base);
+        let manifest = Manifest {
+            format: 1,
+            program: env!("CARGO_PKG_NAME").into(),
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            study: study.name.clone(),
+            protocol_path: cfg.protocol_path.display().to_string(),
+            protocol_sha256: protocol::hash(&text),
+            protocol_text: text,
+            participant: cfg.participant.clone(),
+            participant_number: counterbalance::participant_number(&cfg.participant),
+            session: session.clone(),
+            created_at: log::utc_now(),
+            seed,
+            latin_square_row: order.latin_square_row,
+            condition_order,
+            block_order,
+            planner_override: cfg.planner_override.clone(),
+            simulated_human: cfg.simulated_human.clone(),
+            resolved: study.clone(),
+        };
+        let log = SessionLog::create(&dir, &manifest)?;
+        log.event(0.0, "session_start", &format!("participant {} seed {seed}", cfg.participant))?;
+        let ids = SessionIds {
+            participant: cfg.participant.clone(),
+            session,
+            seed,
+        };
+        let steps = plan::steps(&study, &order);
+        let mut s = Session {
+            study,
+            ids,
+            steps,
+            cursor: 0,
+            phase: Phase::End,
+            log,
+            factory,
+            histories: BTreeMap::new(),
+            attempts: BTreeMap::new(),
+            now: 0.0,
+            resumed: false,
+        };
+        s.enter_step();
+        Ok(s)
+    }
+
+    /// Continues an unfinished session from its folder: same protocol (from the manifest), same
+    /// order, same seeds, at the step after the last one finished.
+    pub fn resume(dir: &Path, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        let manifest = log::read_manifest(dir)?;
+        let study = manifest.resolved.clone();
+        let order = Order::from_names(
+            &study,
+            &manifest.condition_order,
+            &manifest.block_order,
+            manifest.latin_square_row,
+        )?;
+        let log = SessionLog::reopen(dir)?;
+        let steps = plan::steps(&study, &order);
+        let progress = super::resume::Progress::read(dir, &study, &steps)?;
+        let ids = SessionIds {
+            participant: manifest.participant.clone(),
+            session: manifest.session.clone(),
+            seed: manifest.seed,
+        };
+        log.event(0.0, "resume", &format!("at step {}", progress.cursor))?;
+        let mut s = Session {
+            study,
+            ids,
+            steps,
+            cursor: progress.cursor,
+            phase: Phase::End,
+            log,
+            factory,
+            histories: progress.histories,
+            attempts: progress.attempts,
+            now: 0.0,
+            resumed: true,
+        };
+        s.enter_step();
+        Ok(s)
+    }
+
+    pub fn study(&self) -> &Study {
+        &self.study
+    }
+
+    pub fn ids(&self) -> &SessionIds {
+        &self.ids
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.log.dir
+    }
+
+    pub fn was_resumed(&self) -> bool {
+        self.resumed
+    }
+
+    /// The current step's key (as in events.log), e.g. "trial:17".
+    pub fn step_key(&self) -> String {
+        self.steps
+            .get(self.cursor)
+            .map_or_else(|| "end".into(), |s| s.key(&self.study))
+    }
+
+    /// (current step index, number of steps), for a progress bar.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.cursor, self.steps.len())
+    }
+
+    /// The trial in progress (also during its countdown), for simulated participants.
+    pub fn trial(&self) -> Option<&TrialRun> {
+        match &self.phase {
+            Phase::Trial(run) => Some(run),
+            _ => None,
+        }
+    }
+
+    pub fn is_finished(&self) -> bool {
+        matches!(self.phase, Phase::End | Phase::Quit | Phase::Stopped(_))
+    }
+
+    pub fn screen(&self) -> Screen<'_> {
+        match &self.phase {
+            Phase::Demographics(f) => Screen::Demographics(f),
+            Phase::Text { title, text } => Screen::Text { title, text },
+            Phase::Trial(run) => {
+                let view = TrialView {
+                    block: &run.block,
+                    world: &run.world,
+                    state: &run.state,
+                    practice: run.practice,
+                    trial_in_block: run.trial_in_block,
+                    trials_in_block: run.block.trials,
+                    trial_overall: run.slot.map_or(0, |s| s.trial_overall),
+                    total_trials: self.study.total_trials(),
+                    score: run.measures.human_score,
+                    robot_present: run.robot_present,
+                    paused: run.paused,
+                };
+                match run.countdown_until {
+                    Some(until) => Screen::Countdown {
+                        remaining_s: (until - self.now).max(0.0),
+                        trial: view,
+                    },
+                    None => Screen::Trial(view),
+                }
+            }
+            Phase::Survey(f) => Screen::Survey(f),
+            Phase::Break { until } => Screen::Break {
+                remaining_s: (until - self.now).max(0.0),
+            },
+            Phase::End => Screen::End {
+                text: &self.study.session.end_text,
+            },
+            Phase::Quit => Screen::Quit { dir: &self.log.dir },
+            Phase::Stopped(m) => Screen::Stopped { message: m },
+        }
+    }
+
+    /// Feeds one input at session clock `now` (seconds, monotonic, from the front end).
+    pub fn handle(&mut self, now: f64, input: Input) -> Response {
+        if now.is_finite() {
+            self.now = self.now.max(now);
+        }
+        if matches!(self.phase, Phase::Stopped(_) | Phase::Quit) {
+            return Response::Ignored;
+        }
+        let result = match input {
+            Input::Operator(op) => self.operator(op),
+            other => self.participant(other),
+        };
+        match result {
+            Ok(r) => r,
+            Err(e) => {
+                let message = e.to_string();
+                // Best effort: the log itself may be what failed.
+                let _ = self.log.event(self.now, "stopped", &message);
+                self.phase = Phase::Stopped(message);
+                Response::Rejected("the session has stopped".into())
+            }
+        }
+    }
+
+    fn participant(&mut self, input: Input) -> Result<Response, LogError> {
+        let now = self.now;
+        match (&mut self.phase, input) {
+            (Phase::Trial(run), Input::Tick { human }) => {
+                if run.paused {
+                    return Ok(Response::Ignored);
+                }
+                if let Some(until) = run.countdown_until {
+                    if now < until {
+                        return Ok(Response::Ignored);
+                    }
+                    run.countdown_until = None;
+                }
+                if tick(run, human) {
+                    self.finish_trial()?;
+                }
+                Ok(Response::Accepted)
+            }
+            (Phase::Trial(run), Input::Time | Input::Continue) => {
+                if let Some(until) = run.countdown_until
+                    && now >= until
+                    && !run.paused
+                {
+                    run.countdown_until = None;
+                    return Ok(Response::Accepted);
+                }
+                Ok(Response::Ignored)
+            }
+            (Phase::Text { .. }, Input::Continue) => {
+                self.finish_step()?;
+                Ok(Response::Accepted)
+            }
+            (Phase::Break { until }, Input::Continue) => {
+                if now < *until {
+                    return Ok(Response::Rejected(format!(
+                        "the break lasts {:.0} more seconds",
+                        *until - now
+                    )));
+                }
+                self.finish_step()?;
+                Ok(Response::Accepted)
+            }
+            (Phase::Survey(form), Input::SurveySelect { item, value }) => Ok(answer(form.select(item, value, now))),
+            (Phase::Survey(_), Input::SurveySubmit) => self.submit_survey(),
+            (Phase::Demographics(form), Input::DemographicsSet { field, value }) => {
+                Ok(answer(form.set(field, &value, now)))
+            }
+            (Phase::Demographics(_), Input::DemographicsSubmit) => self.submit_demographics(),
+            _ => Ok(Response::Ignored),
+        }
+    }
+
+    fn operator(&mut self, op: Operator) -> Result<Response, LogError> {
+        let now = self.now;
+        let key = self.step_key();
+        match (&mut self.phase, op) {
+            (Phase::Trial(run), Operator::Pause) => {
+                if run.paused {
+                    return Ok(Response::Ignored);
+                }
+                run.paused = true;
+                self.log.event(now, "pause", &key)?;
+            }
+            (Phase::Trial(run), Operator::Unpause) => {
+                if !run.paused {
+                    return Ok(Response::Ignored);
+                }
+                run.paused = false;
+                run.countdown_until = Some(now + self.study.session.countdown_s);
+                self.log.event(now, "unpause", &key)?;
+            }
+            (Phase::Trial(_), Operator::AbortRedo) => {
+                self.log.event(now, "abort_redo", &key)?;
+                self.abort_trial("redo")?;
+                self.enter_step();
+                if let Phase::Trial(run) = &mut self.phase {
+                    run.countdown_until = Some(now + self.study.session.countdown_s);
+                }
+            }
+            (Phase::Trial(_), Operator::Skip) => {
+                self.log.event(now, "skip", &key)?;
+                self.abort_trial("skip")?;
+                self.finish_step()?;
+            }
+            (Phase::Trial(_), Operator::Quit) => {
+                self.abort_trial("quit")?;
+                self.log.event(now, "quit", &key)?;
+                self.phase = Phase::Quit;
+            }
+            (Phase::End, Operator::Quit) => return Ok(Response::Ignored),
+            (_, Operator::Quit) => {
+                self.log.event(now, "quit", &key)?;
+                self.phase = Phase::Quit;
+            }
+            (Phase::End, Operator::Skip) => return Ok(Response::Ignored),
+            (_, Operator::Skip) => {
+                self.log.event(now, "skip", &key)?;
+                self.finish_step()?;
+            }
+            _ => return Ok(Response::Ignored),
+        }
+        Ok(Response::Accepted)
+    }
+
+    fn submit_survey(&mut self) -> Result<Response, LogError> {
+        let Phase::Survey(form) = &mut self.phase else {
+            return Ok(Response::Ignored);
+        };
+        let answers = match form.submit() {
+            Ok(a) => a,
+            Err(e) => return Ok(Response::Rejected(e.to_string())),
+        };
+        let cpos = match self.steps.get(self.cursor) {
+            Some(Step::Survey {
+                condition_position, ..
+            }) => *condition_position,
+            _ => 0,
+        };
+        let rows: Vec<SurveyRow> = answers
+            .into_iter()
+            .map(|a| SurveyRow {
+                participant: self.ids.participant.clone(),
+                session: self.ids.session.clone(),
+                block: form.spec.name.clone(),
+                condition: form.condition.clone(),
+                condition_position: cpos,
+                item: a.item,
+                response: a.response,
+                response_time_s: a.response_time_s,
+            })
+            .collect();
+        self.log.append_surveys(&rows)?;
+        self.finish_step()?;
+        Ok(Response::Accepted)
+    }
+
+    fn submit_demographics(&mut self) -> Result<Response, LogError> {
+        let Phase::Demographics(form) = &mut self.phase else {
+            return Ok(Response::Ignored);
+        };
+        let answers = match form.submit() {
+            Ok(a) => a,
+            Err(e) => return Ok(Response::Rejected(e.to_string())),
+        };
+        let rows: Vec<SurveyRow> = answers
+            .into_iter()
+            .map(|a| SurveyRow {
+                participant: self.ids.participant.clone(),
+                session: self.ids.session.clone(),
+                block: "demographics".into(),
+                condition: String::new(),
+                condition_position: 0,
+                item: a.item,
+                response: a.response,
+                response_time_s: a.response_time_s,
+            })
+            .collect();
+        self.log.append_surveys(&rows)?;
+        self.finish_step()?;
+        Ok(Response::Accepted)
+    }
+
+    /// Marks the current step done in events.log and enters the next one.
+    fn finish_step(&mut self) -> Result<(), LogError> {
+        let key = self.step_key();
+        self.log.event(self.now, "step_done", &key)?;
+        self.cursor += 1;
+        self.enter_step();
+        if matches!(self.phase, Phase::End) {
+            self.log.event(self.now, "session_complete", "")?;
+        }
+        Ok(())
+    }
+
+    /// Sets up the phase of the step at the cursor.
+    fn enter_step(&mut self) {
+        let now = self.now;
+        let Some(step) = self.steps.get(self.cursor).cloned() else {
+            self.phase = Phase::End;
+            return;
+        };
+        self.phase = match step {
+            Step::Demographics => match &self.study.demographics {
+                Some(d) => Phase::Demographics(DemographicsForm::new(d.clone(), now)),
+                None => Phase::Text {
+                    title: String::new(),
+                    text: String::new(),
+                },
+            },
+            Step::Instructions(i) => {
+                let ins = &self.study.instructions[i];
+                Phase::Text {
+                    title: ins.title.clone(),
+                    text: ins.text.clone(),
+                }
+            }
+            Step::Text { title, text, .. } => Phase::Text { title, text },
+            Step::Practice { block, trial, index } => {
+                let b = self.study.practice[block].clone();
+                let seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Practice, index as u64);
+                let first = trial == 1 || self.resumed_here();
+                match self.start_run(b, seed, None, trial, 1, first) {
+                    Ok(run) => Phase::Trial(Box::new(run)),
+                    Err(e) => Phase::Stopped(format!("{e:#}")),
+                }
+            }
+            Step::Trial(slot) => {
+                let b = plan::block_of(&self.study, &slot).clone();
+                let seed = trial_seed(self.ids.seed, &self.ids.participant, slot.trial_overall);
+                let attempt = self.attempts.get(&slot.trial_overall).copied().unwrap_or(0) + 1;
+                let first = slot.trial_in_block == 1 || self.resumed_here();
+                match self.start_run(b, seed, Some(slot), slot.trial_in_block, attempt, first) {
+                    Ok(run) => Phase::Trial(Box::new(run)),
+                    Err(e) => Phase::Stopped(format!("{e:#}")),
+                }
+            }
+            Step::Survey {
+                survey, condition, ..
+            } => Phase::Survey(SurveyForm::new(
+                self.study.surveys[survey].clone(),
+                self.study.conditions[condition].name.clone(),
+                now,
+            )),
+            Step::Break { .. } => Phase::Break {
+                until: now + self.study.session.break_between_conditions_s,
+            },
+            Step::End => Phase::End,
+        };
+        self.resumed = false;
+    }
+
+    /// True for the first step entered after a resume (it gets a countdown).
+    fn resumed_here(&self) -> bool {
+        self.resumed
+    }
+
+    fn start_run(
+        &mut self,
+        block: Block,
+        seed: u64,
+        slot: Option<TrialSlot>,
+        trial_in_block: usize,
+        attempt: u32,
+        first_of_block: bool,
+    ) -> anyhow::Result<TrialRun> {
+        let world = protocol::world_for(&block);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut state = world.start(block.jitter.then_some(&mut rng));
+        let robot_present = block.planner.is_some();
+        if !robot_present {
+            // No autonomous car: park it far outside the scene, where it never meets the human.
+            state.robot = CarState::new(DVec2::new(1.0e6, 1.0e6), 0.0, 0.0);
+        }
+        let history = self.histories.get(&block.name).cloned().unwrap_or_default();
+        let planner_seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Planner, seed);
+        let mut robot = self.factory.build(&block, planner_seed)?;
+        robot.begin_trial(&world, &history);
+        let countdown = (first_of_block || self.study.session.countdown_every_trial)
+            && self.study.session.countdown_s > 0.0;
+        Ok(TrialRun {
+            ticks: vec![TickRow::start(&state, block.dt)],
+            countdown_until: countdown.then_some(self.now + self.study.session.countdown_s),
+            world,
+            state,
+            seed,
+            attempt,
+            practice: slot.is_none(),
+            slot,
+            trial_in_block,
+            history,
+            robot_present,
+            paused: false,
+            measures: TrialMeasures::default(),
+            robot,
+            last_human: Control::ZERO,
+            overruns: 0,
+            events: EventTracker::default(),
+            block,
+        })
+    }
+
+    fn trial_row(&self, run: &TrialRun, status: Status, reason: &str, tick_file: String) -> TrialRow {
+        let slot = run.slot.expect("recorded trial");
+        let m = &run.measures;
+        TrialRow {
+            participant: self.ids.participant.clone(),
+            session: self.ids.session.clone(),
+            block: run.block.name.clone(),
+            condition: run.block.condition.clone(),
+            environment: run.block.scene.name().into(),
+            trial_in_block: slot.trial_in_block,
+            trial_overall: slot.trial_overall,
+            seed: run.seed,
+            status,
+            ticks: m.ticks,
+            lane_progress: m.lane_progress,
+            collisions: m.collisions,
+            robot_reward: m.robot_reward,
+            human_score: m.human_score,
+            min_distance: m.min_distance,
+            off_road_ticks: m.off_road_ticks,
+            planner_overruns: run.overruns,
+            robot_first: run.events.robot_first,
+            planner: run.block.planner.as_ref().map_or("none".into(), |p| p.name.clone()),
+            condition_position: slot.condition_position,
+            block_position: slot.block_position,
+            attempt: run.attempt,
+            abort_reason: reason.into(),
+            dt: run.block.dt,
+            steps: run.block.steps,
+            tick_file,
+        }
+    }
+
+    fn finish_trial(&mut self) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
+        if run.practice {
+            self.log.event(
+                self.now,
+                "practice_done",
+                &format!("{} trial {} score {}", run.block.name, run.trial_in_block, run.measures.human_score),
+            )?;
+            return self.finish_step();
+        }
+        let slot = run.slot.expect("recorded trial");
+        let file = format!("{}/trial_{:03}.csv", log::TICKS, slot.trial_overall);
+        self.log.write_ticks(&file, &run.ticks)?;
+        let row = self.trial_row(run, Status::Completed, "", file);
+        self.log.append_trial(&row)?;
+        if run.overruns > 0 {
+            self.log.event(self.now, "planner_overruns", &format!("trial {} count {}", slot.trial_overall, run.overruns))?;
+        }
+        self.histories
+            .entry(row.block.clone())
+            .or_default()
+            .push(events_of(&row));
+        self.finish_step()
+    }
+
+    /// Logs the trial in progress as aborted (its tick file and row).
+    fn abort_trial(&mut self, reason: &str) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
+        let Some(slot) = run.slot else {
+            return Ok(()); // practice: nothing recorded
+        };
+        let file = format!(
+            "{}/trial_{:03}_aborted_{}.csv",
+            log::TICKS,
+            slot.trial_overall,
+            run.attempt
+        );
+        self.log.write_ticks(&file, &run.ticks)?;
+        let row = self.trial_row(run, Status::Aborted, reason, file);
+        self.log.append_trial(&row)?;
+        self.attempts.insert(slot.trial_overall, run.attempt);
+        Ok(())
+    }
+}
+
+/// Steps the trial by one tick; true when it has reached its length.
+fn tick(run: &mut TrialRun, human: Control) -> bool {
+    let human = human.sanitized();
+    let interaction = run.trial_in_block - 1;
+    let r = run
+        .robot
+        .control(&run.world, &run.state, run.last_human, interaction, &run.history);
+    let mut robot = r.control;
+    if !(robot.steer.is_finite() && robot.accel.is_finite()) {
+        robot = Control::ZERO;
+        run.overruns += 1;
+    }
+    run.overruns += r.overrun as u32;
+    let (next, t) = run
+        .world
+        .step(&run.state, human, robot)
+        .expect("sanitized controls are finite");
+    run.robot.observe(&run.world, &run.state, human, robot);
+    run.measures.add(&t);
+    run.events.observe(&run.world, &next, &t);
+    run.ticks
+        .push(TickRow::new(&next, human, robot, &t, r.planned, run.block.dt));
+    run.state = next;
+    run.last_human = human;
+    run.state.tick >= run.block.steps
+}
+
+fn answer(r: Result<(), SurveyError>) -> Response {
+    match r {
+        Ok(()) => Response::Accepted,
+        Err(e) => Response::Rejected(e.to_string()),
+    }
+}
+
+/// The seed of recorded trial `trial_overall` (1-based): start-pose jitter, and the root of the
+/// planner's and the simulated human's seeds. A redo gets the same seed.
+pub fn trial_seed(study_seed: u64, participant: &str, trial_overall: usize) -> u64 {
+    derive_seed(study_seed, participant, Stream::Trial, trial_overall as u64)
+}
+
+/// The InteractionEvents a completed trial leaves in the history, from its row, so that a resumed
+/// session (which reads rows back) gets bit-identical history.
+pub fn events_of(row: &TrialRow) -> InteractionEvents {
+    InteractionEvents {
+        index: row.trial_in_block - 1,
+        robot_first: row.robot_first,
+        collision: row.collisions > 0,
+        lane_progress: row.lane_progress,
+    }
+}
+
+fn fresh_session_dir(base: &Path) -> (String, PathBuf) {
+    let name = log::session_name_now();
+    let mut candidate = name.clone();
+    let mut k = 1;
+    while base.join(&candidate).exists() {
+        k += 1;
+        candidate = format!("{name}-{k}");
+    }
+    (candidate.clone(), base.join(candidate))
+}
+
+/// The launcher screen as data: which protocol, which participant, whether the input device
+/// works, and whether there is an unfinished session to resume.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LauncherForm {
+    pub protocols: Vec<PathBuf>,
+    pub selected: usize,
+    pub participant: String,
+    pub out_root: PathBuf,
+    /// Set by the front end after its device check.
+    pub input_ok: bool,
+    pub error: Option<String>,
+    /// The unfinished session found for this participant, if any (offer "resume").
+    pub resumable: Option<PathBuf>,
+}
+
+impl LauncherForm {
+    /// Lists the protocols in `dir`, with `default` (e.g. demo.toml) selected if present.
+    pub fn new(dir: &Path, default: &str, out_root: &Path) -> Self {
+        let mut protocols: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map(|rd| {
+                rd.flatten()
+                    .map(|e| e.path())
+                    .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        protocols.sort();
+        let selected = protocols
+            .iter()
+            .position(|p| p.file_name().is_some_and(|n| n == default))
+            .unwrap_or(0);
+        LauncherForm {
+            protocols,
+            selected,
+            out_root: out_root.to_path_buf(),
+            ..Default::default()
+        }
+    }
+
+    /// Updates the participant ID and looks for an unfinished session of theirs.
+    pub fn set_participant(&mut self, id: &str) {
+        self.participant = id.trim().to_string();
+        self.resumable = None;
+        self.error = validate_participant_id(&self.participant).err();
+        if self.error.is_none()
+            && let Some(p) = self.protocols.get(self.selected)
+            && let Ok(study) = protocol::load(p)
+        {
+            self.resumable =
+                super::resume::find_unfinished(&self.out_root, &study.name, &self.participant);
+        }
+    }
+
+    /// The protocol to start, once everything is in order.
+    pub fn start(&mut self) -> Result<NewSession, String> {
+        validate_participant_id(&self.participant)?;
+        if !self.input_ok {
+            return Err("no working input device: connect the wheel or choose the keyboard".into());
+        }
+        let p = self
+            .protocols
+            .get(self.selected)
+            .ok_or("no protocol selected: put .toml protocols in study_protocols/")?;
+        protocol::load(p).map_err(|e| e.to_string())?;
+        Ok(NewSession {
+            out_root: self.out_root.clone(),
+            protocol_path: p.clone(),
+            participant: self.participant.clone(),
+            ..Default::default()
+        })
+    }
+}
+
+/// Items already answered, by (survey block, condition), for resume.
+pub(super) fn answered_items(rows: &[SurveyRow]) -> BTreeMap<(String, String), BTreeSet<String>> {
+    let mut out: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
+    for r in rows {
+        out.entry((r.block.clone(), r.condition.clone()))
+            .or_default()
+            .insert(r.item.clone());
+    }
+    out
+}
