@@ -1,7 +1,15 @@
-//! Simulated humans: the role-switching Stackelberg driver, rule-based humans, static humans.
+//! Simulated humans: the role-switching Stackelberg driver (simulation 1), the rule-based humans
+//! of simulation 2, and static humans (controls that never adapt), each from a spec file.
+
+pub mod rule_based;
+pub mod spec;
+pub mod static_human;
 
 use crate::influence::history::InteractionEvents;
 use crate::world::{Control, State, World};
+
+pub use rule_based::{ToyHuman, ToyResponse};
+pub use spec::HumanSpec;
 
 /// A simulated driver of the human's car, for headless sessions and the paper's simulations.
 pub trait HumanDriver: Send {
@@ -14,4 +22,27 @@ pub trait HumanDriver: Send {
 
     /// The human's true short-term strategy z and adaptation rule phi, for logging.
     fn truth(&self) -> (String, String);
+}
+
+/// A simulation-2 human for one environment from a spec; `seed` picks its start rule and z (and
+/// seeds its random switches), so that the same seed gives the same person for every method.
+pub fn toy_human(
+    spec: &HumanSpec,
+    kind: crate::toys::ToyKind,
+    seed: u64,
+) -> anyhow::Result<ToyHuman> {
+    use rand::{Rng, SeedableRng};
+    let (toy, adaptive) = match spec {
+        HumanSpec::RuleBased(s) => (s, true),
+        HumanSpec::Static(s) => (s, false),
+        HumanSpec::RoleSwitching(_) => anyhow::bail!(
+            "a role_switching human drives the highway of simulation 1; simulation 2 needs a \
+             rule_based or static spec"
+        ),
+    };
+    let params = toy.resolve(kind, adaptive)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let phi = params.start[rng.random_range(0..params.start.len())];
+    let z = kind.env().random_z(&mut rng);
+    Ok(ToyHuman::new(kind, params.adaptation, phi, z, rng.random()))
 }

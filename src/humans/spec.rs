@@ -1,0 +1,362 @@
+//! Human spec files (TOML): which simulated human, with every number and rule switchable.
+//!
+//! A spec has a `kind`: `role_switching` (the Stackelberg driver of simulation 1),
+//! `rule_based` (the adaptive humans of simulation 2) or `static` (never adapts). Every field
+//! has a default (docs/humans.md lists them), unknown fields are refused, and validation errors
+//! name the field and say what a valid value is.
+
+use crate::toys::adaptation::{Adaptation, OnExploited};
+use crate::toys::{Environment, ToyKind};
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A parsed, validated human spec.
+#[derive(Clone, Debug, PartialEq)]
+pub enum HumanSpec {
+    RoleSwitching(RoleSwitchingSpec),
+    RuleBased(ToySpec),
+    Static(ToySpec),
+}
+
+impl HumanSpec {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            HumanSpec::RoleSwitching(_) => "role_switching",
+            HumanSpec::RuleBased(_) => "rule_based",
+            HumanSpec::Static(_) => "static",
+        }
+    }
+
+    /// Reads and validates a spec file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read the human spec {}", path.display()))?;
+        Self::parse(&text).with_context(|| format!("in the human spec {}", path.display()))
+    }
+
+    /// Parses and validates spec text.
+    pub fn parse(text: &str) -> Result<Self> {
+        let table: toml::Table = toml::from_str(text).context("not valid TOML")?;
+        let kind = match table.get("kind") {
+            Some(toml::Value::String(k)) => k.clone(),
+            Some(other) => bail!("`kind` must be a string, got {other}"),
+            None => {
+                bail!("missing `kind`: use kind = \"role_switching\", \"rule_based\" or \"static\"")
+            }
+        };
+        let mut rest = table;
+        rest.remove("kind");
+        let value = toml::Value::Table(rest);
+        let spec = match kind.as_str() {
+            "role_switching" => {
+                HumanSpec::RoleSwitching(value.try_into().context("in a role_switching spec")?)
+            }
+            "rule_based" => HumanSpec::RuleBased(value.try_into().context("in a rule_based spec")?),
+            "static" => HumanSpec::Static(value.try_into().context("in a static spec")?),
+            other => bail!(
+                "unknown kind '{other}': use \"role_switching\" (simulation 1), \"rule_based\" or \
+                 \"static\" (simulation 2)"
+            ),
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            HumanSpec::RoleSwitching(s) => s.validate(),
+            HumanSpec::RuleBased(s) | HumanSpec::Static(s) => s.validate(),
+        }
+    }
+}
+
+/// The Boltzmann driver's role in the Stackelberg game (the human's z in simulation 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Plays second: responds to the robot's plan (yields when it merges).
+    Follower,
+    /// Plays first: expects the robot to respond (holds its speed or accelerates to pass).
+    Leader,
+}
+
+/// What counts as "the robot merged in front of the human" for the switching rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MergeRule {
+    /// The interaction's `robot_first` event (the robot got in front on the human's route).
+    RobotFirst,
+    /// The robot ended the interaction in the human's lane, ahead of it by at most `merge_gap`.
+    CutIn,
+}
+
+/// The role-switching Stackelberg driver of simulation 1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RoleSwitchingSpec {
+    /// Rationality of the Boltzmann driver (facts.md section 2: beta = 1).
+    pub beta: f64,
+    pub start_role: Role,
+    /// k: switch to leader when the robot merged in front in more than k ...
+    pub threshold: usize,
+    /// ... of the last m interactions.
+    pub window: usize,
+    pub merge: MergeRule,
+    /// For `merge = "cut_in"`: the largest gap (m) ahead of the human that counts.
+    pub merge_gap: f64,
+    /// Revert to follower after an interaction with a collision.
+    pub revert_on_crash: bool,
+    /// Forget the remembered merges when the role changes.
+    pub forget_on_switch: bool,
+    /// Ticks between seeing the state and acting on it.
+    pub reaction_delay: usize,
+    /// Standard deviation of Gaussian noise on the steering (1/m) and pedals (m/s^2).
+    pub steer_noise: f64,
+    pub pedal_noise: f64,
+}
+
+impl Default for RoleSwitchingSpec {
+    fn default() -> Self {
+        RoleSwitchingSpec {
+            beta: 1.0,
+            start_role: Role::Follower,
+            threshold: 3,
+            window: 6,
+            merge: MergeRule::RobotFirst,
+            merge_gap: 20.0,
+            revert_on_crash: true,
+            forget_on_switch: false,
+            reaction_delay: 0,
+            steer_noise: 0.0,
+            pedal_noise: 0.0,
+        }
+    }
+}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<()> {
+    if ok { Ok(()) } else { bail!(msg()) }
+}
+
+fn check_window(threshold: usize, window: usize, what: &str) -> Result<()> {
+    check((1..=32).contains(&window), || {
+        format!("window = {window} is invalid: remember between 1 and 32 interactions")
+    })?;
+    check(threshold < window, || {
+        format!(
+            "threshold = {threshold} must be smaller than window = {window}: the human switches \
+             when {what} in more than `threshold` of the last `window` interactions"
+        )
+    })
+}
+
+fn check_sd(name: &str, v: f64) -> Result<()> {
+    check(v.is_finite() && v >= 0.0, || {
+        format!("{name} = {v} is invalid: use a standard deviation >= 0")
+    })
+}
+
+impl RoleSwitchingSpec {
+    pub fn validate(&self) -> Result<()> {
+        check(self.beta.is_finite() && self.beta > 0.0, || {
+            format!(
+                "beta = {} is invalid: use a rationality > 0 (1 is the paper's)",
+                self.beta
+            )
+        })?;
+        check_window(self.threshold, self.window, "the robot merged in front")?;
+        check(self.merge_gap.is_finite() && self.merge_gap > 0.0, || {
+            format!(
+                "merge_gap = {} is invalid: use a positive distance in metres",
+                self.merge_gap
+            )
+        })?;
+        check(self.reaction_delay <= 100, || {
+            format!(
+                "reaction_delay = {} ticks is invalid: use 0 to 100 ticks",
+                self.reaction_delay
+            )
+        })?;
+        check_sd("steer_noise", self.steer_noise)?;
+        check_sd("pedal_noise", self.pedal_noise)
+    }
+}
+
+/// The adaptation numbers of a simulation-2 human (see [`Adaptation`]); each optional so that
+/// an environment's section can override the spec-wide ones.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdaptationSpec {
+    pub window: Option<usize>,
+    pub threshold: Option<usize>,
+    pub calm: Option<usize>,
+    pub random_switch: Option<f64>,
+}
+
+impl AdaptationSpec {
+    fn or(&self, base: &AdaptationSpec) -> AdaptationSpec {
+        AdaptationSpec {
+            window: self.window.or(base.window),
+            threshold: self.threshold.or(base.threshold),
+            calm: self.calm.or(base.calm),
+            random_switch: self.random_switch.or(base.random_switch),
+        }
+    }
+}
+
+/// Defaults of [`AdaptationSpec`]: k = 3 of m = 6 as in simulation 1, calm after 3.
+pub const DEFAULT_WINDOW: usize = 6;
+pub const DEFAULT_THRESHOLD: usize = 3;
+pub const DEFAULT_CALM: usize = 3;
+
+/// One environment's section of a simulation-2 spec.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ToyEnvSpec {
+    /// Rules a human may start with (each simulated human draws one); default: the
+    /// environment's responsive rules.
+    pub start: Option<Vec<String>>,
+    /// Rule -> the rule it switches to when exploited; default: see [`default_on_exploited`].
+    pub on_exploited: Option<std::collections::BTreeMap<String, String>>,
+    /// Overrides of the spec-wide `[adaptation]` numbers for this environment.
+    pub window: Option<usize>,
+    pub threshold: Option<usize>,
+    pub calm: Option<usize>,
+    pub random_switch: Option<f64>,
+}
+
+impl ToyEnvSpec {
+    fn adaptation(&self) -> AdaptationSpec {
+        AdaptationSpec {
+            window: self.window,
+            threshold: self.threshold,
+            calm: self.calm,
+            random_switch: self.random_switch,
+        }
+    }
+}
+
+/// A simulation-2 human (`rule_based` or `static`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ToySpec {
+    pub adaptation: AdaptationSpec,
+    pub circle: ToyEnvSpec,
+    pub driving: ToyEnvSpec,
+    pub robot: ToyEnvSpec,
+}
+
+/// The rules a human starts with by default: the ones the robot can influence.
+pub fn default_start(kind: ToyKind) -> Vec<usize> {
+    match kind {
+        ToyKind::Circle => vec![0, 1],
+        ToyKind::Driving => vec![0, 3],
+        ToyKind::Robot => vec![0, 1],
+    }
+}
+
+/// Where an exploited human goes by default: from a responsive rule to one that ignores the
+/// robot (or, in Driving, "avoid" becomes "follow", a blocker).
+pub fn default_on_exploited(kind: ToyKind) -> Vec<usize> {
+    match kind {
+        ToyKind::Circle => vec![2, 3, 2, 3],
+        ToyKind::Driving => vec![1, 1, 2, 2],
+        ToyKind::Robot => vec![2, 3, 2, 3],
+    }
+}
+
+/// One environment's human, resolved to indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToyHumanParams {
+    pub start: Vec<usize>,
+    pub adaptation: Adaptation,
+}
+
+fn phi_index(env: &dyn Environment, name: &str, field: &str) -> Result<usize> {
+    env.phi_names()
+        .iter()
+        .position(|n| *n == name)
+        .with_context(|| {
+            format!(
+                "[{}] {field}: unknown rule '{name}'; the {} rules are {}",
+                env.kind().name(),
+                env.kind().name(),
+                env.phi_names().join(", ")
+            )
+        })
+}
+
+impl ToySpec {
+    fn section(&self, kind: ToyKind) -> &ToyEnvSpec {
+        match kind {
+            ToyKind::Circle => &self.circle,
+            ToyKind::Driving => &self.driving,
+            ToyKind::Robot => &self.robot,
+        }
+    }
+
+    /// The human of one environment; `adaptive = false` for a static spec.
+    pub fn resolve(&self, kind: ToyKind, adaptive: bool) -> Result<ToyHumanParams> {
+        let env = kind.env();
+        let sec = self.section(kind);
+        let start = match &sec.start {
+            Some(names) => {
+                if names.is_empty() {
+                    bail!("[{}] start is empty: list at least one rule", kind.name());
+                }
+                names
+                    .iter()
+                    .map(|n| phi_index(env, n, "start"))
+                    .collect::<Result<Vec<_>>>()?
+            }
+            None => default_start(kind),
+        };
+        if !adaptive {
+            return Ok(ToyHumanParams {
+                start,
+                adaptation: Adaptation::never(),
+            });
+        }
+        let mut map = default_on_exploited(kind);
+        if let Some(m) = &sec.on_exploited {
+            for (from, to) in m {
+                let f = phi_index(env, from, "on_exploited")?;
+                map[f] = phi_index(env, to, "on_exploited")?;
+            }
+        }
+        let a = sec.adaptation().or(&self.adaptation);
+        let window = a.window.unwrap_or(DEFAULT_WINDOW);
+        let threshold = a.threshold.unwrap_or(DEFAULT_THRESHOLD);
+        check_window(threshold, window, "the robot succeeded")
+            .with_context(|| format!("[{}]", kind.name()))?;
+        let random_switch = a.random_switch.unwrap_or(0.0);
+        check((0.0..=1.0).contains(&random_switch), || {
+            format!(
+                "[{}] random_switch = {random_switch} is invalid: use a probability in [0, 1]",
+                kind.name()
+            )
+        })?;
+        Ok(ToyHumanParams {
+            start,
+            adaptation: Adaptation {
+                window,
+                threshold,
+                on_exploited: OnExploited::Map(map),
+                calm: a.calm.unwrap_or(DEFAULT_CALM),
+                random_switch,
+            },
+        })
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for kind in ToyKind::ALL {
+            self.resolve(kind, true)?;
+        }
+        Ok(())
+    }
+}
+
+/// The default simulation-2 spec (humans/rule_based.toml says the same).
+pub fn default_rule_based() -> HumanSpec {
+    HumanSpec::RuleBased(ToySpec::default())
+}

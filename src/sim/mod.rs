@@ -1,0 +1,96 @@
+//! The paper's simulations, headless: simulation 1 (Unified vs Stackelberg on the highway) and
+//! simulation 2 (Unified vs Latent in Circle, Driving and Robot), with sharding for cluster job
+//! arrays and merging of the shards.
+//!
+//! A run is a pure function of its configuration and seed: every (environment, human, method)
+//! gets its own seed, humans run in parallel (rayon) and rows are collected in a fixed order,
+//! so a parallel run, a serial run and a sharded-then-merged run write the same CSV.
+
+pub mod output;
+pub mod plots;
+pub mod sim2;
+pub mod stats;
+
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+
+/// One row of `interactions.csv`: one interaction of one human with one method.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    pub human: usize,
+    pub method: String,
+    pub environment: String,
+    pub interaction: usize,
+    /// The human's lane progress (m); blank where the environment has none.
+    pub lane_progress: Option<f64>,
+    /// Collision events; blank where the environment has none.
+    pub collisions: Option<u32>,
+    pub robot_reward: f64,
+    /// 1 when the robot influenced the human as the paper counts it, else 0.
+    pub success: u8,
+    pub true_z: String,
+    pub true_phi: String,
+    /// The robot's belief in the human's true phi; blank for methods without a belief.
+    pub belief_true_phi: Option<f64>,
+}
+
+/// `--shard i/n`: this job runs the humans h with h % n == i - 1 (i counts from 1, as Slurm's
+/// `$SLURM_ARRAY_TASK_ID` usually does).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    pub fn parse(s: &str) -> Result<Shard> {
+        let Some((i, n)) = s.split_once('/') else {
+            bail!("--shard '{s}' is not of the form i/n (e.g. 3/10)");
+        };
+        let (Ok(index), Ok(count)) = (i.trim().parse::<usize>(), n.trim().parse::<usize>()) else {
+            bail!("--shard '{s}': i and n must be whole numbers (e.g. 3/10)");
+        };
+        if count == 0 || index == 0 || index > count {
+            bail!("--shard {index}/{count}: use 1 <= i <= n");
+        }
+        Ok(Shard { index, count })
+    }
+
+    pub fn has(&self, human: usize) -> bool {
+        human % self.count == self.index - 1
+    }
+}
+
+/// A seed for one part of a run, mixed from the run's seed and the part's indices (splitmix64),
+/// so that human 7 is the same person whatever else runs.
+pub fn derive_seed(seed: u64, parts: &[u64]) -> u64 {
+    let mut x = seed ^ 0x9E37_79B9_7F4A_7C15;
+    for &p in parts {
+        x = x.wrapping_add(p).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        x ^= x >> 31;
+    }
+    x
+}
+
+/// What a run (or a shard) was: written to `run.json` beside the CSV so that `merge` can check
+/// that its inputs belong together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunMeta {
+    pub simulation: String,
+    pub humans: usize,
+    pub interactions: usize,
+    pub seed: u64,
+    pub shard: Shard,
+    /// The human spec's text, so that shards run with different specs are not merged.
+    pub human_spec: String,
+    /// Solver budgets and other settings that change results.
+    pub settings: serde_json::Value,
+    pub elapsed_s: f64,
+    /// The paper's method first, then its baseline.
+    pub methods: Vec<String>,
+    pub environments: Vec<String>,
+}

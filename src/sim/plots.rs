@@ -1,0 +1,295 @@
+//! PNG plots like the paper's: lane progress and collisions per interaction with standard-error
+//! bands (simulation 1), success counts per environment with standard-error bars (simulation 2).
+
+use super::stats::{mean, se};
+use super::{Row, RunMeta};
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Once;
+
+pub const SIM1_PNG: &str = "sim1_highway.png";
+pub const SIM2_PNG: &str = "sim2_success.png";
+pub const SIM2_LINES_PNG: &str = "sim2_success_per_interaction.png";
+
+const FONT: &str = "sans-serif";
+
+/// plotters draws text only with a registered font; the egui font crate ships one.
+fn fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            let _ = register_font(FONT, style, epaint_default_fonts::UBUNTU_LIGHT);
+        }
+    });
+}
+
+fn colour(i: usize) -> RGBColor {
+    // The paper's pair: Unified in orange-red, the baseline in blue.
+    [
+        RGBColor(217, 72, 15),
+        RGBColor(33, 102, 172),
+        RGBColor(90, 160, 60),
+    ][i % 3]
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing a plot failed: {e:?}")
+}
+
+/// Mean and s.e. over humans of `value(row)` per interaction index.
+fn per_interaction(
+    rows: &[Row],
+    env: &str,
+    method: &str,
+    value: impl Fn(&Row) -> Option<f64>,
+) -> Vec<(usize, f64, f64)> {
+    let mut by: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+    for r in rows
+        .iter()
+        .filter(|r| r.environment == env && r.method == method)
+    {
+        if let Some(v) = value(r) {
+            by.entry(r.interaction).or_default().push(v);
+        }
+    }
+    by.into_iter().map(|(i, v)| (i, mean(&v), se(&v))).collect()
+}
+
+fn label(method: &str) -> String {
+    let mut c = method.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
+}
+
+fn line_panel(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    rows: &[Row],
+    meta: &RunMeta,
+    env: &str,
+    title: &str,
+    y_label: &str,
+    value: &dyn Fn(&Row) -> Option<f64>,
+) -> Result<()> {
+    let series: Vec<_> = meta
+        .methods
+        .iter()
+        .map(|m| (m, per_interaction(rows, env, m, value)))
+        .collect();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, s) in &series {
+        for &(_, m, e) in s {
+            lo = lo.min(m - e);
+            hi = hi.max(m + e);
+        }
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    let n = meta.interactions.max(2);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 26))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(1f64..n as f64, (lo - pad)..(hi + pad))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("Interaction")
+        .y_desc(y_label)
+        .label_style((FONT, 17))
+        .axis_desc_style((FONT, 19))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(err)?;
+    for (i, (method, s)) in series.iter().enumerate() {
+        let c = colour(i);
+        let band: Vec<(f64, f64)> = s
+            .iter()
+            .map(|&(x, m, e)| (x as f64 + 1.0, m + e))
+            .chain(s.iter().rev().map(|&(x, m, e)| (x as f64 + 1.0, m - e)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled())))
+            .map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(
+                s.iter().map(|&(x, m, _)| (x as f64 + 1.0, m)),
+                c.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(label(method))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 18))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Simulation 1: lane progress and collisions per interaction, and the robot reward over all.
+fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
+    let path = out.join(SIM1_PNG);
+    let root = BitMapBackend::new(&path, (1500, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let panels = root.split_evenly((1, 3));
+    let env = "highway";
+    line_panel(
+        &panels[0],
+        rows,
+        meta,
+        env,
+        "Lane progress",
+        "Lane progress (m)",
+        &|r| r.lane_progress,
+    )?;
+    line_panel(
+        &panels[1],
+        rows,
+        meta,
+        env,
+        "Collisions",
+        "Collisions per interaction",
+        &|r| r.collisions.map(f64::from),
+    )?;
+    line_panel(
+        &panels[2],
+        rows,
+        meta,
+        env,
+        "Robot reward",
+        "Robot reward (eq. U1)",
+        &|r| Some(r.robot_reward),
+    )?;
+    root.present().map_err(err)
+}
+
+/// Per-human success counts (sum over interactions) of one method in one environment.
+fn success_counts(rows: &[Row], env: &str, method: &str) -> Vec<f64> {
+    let mut by: BTreeMap<usize, f64> = BTreeMap::new();
+    for r in rows
+        .iter()
+        .filter(|r| r.environment == env && r.method == method)
+    {
+        *by.entry(r.human).or_default() += f64::from(r.success);
+    }
+    by.into_values().collect()
+}
+
+/// Simulation 2: mean number of successful interactions per human, per environment and method.
+fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
+    let path = out.join(SIM2_PNG);
+    let k = meta.environments.len().max(1);
+    let root = BitMapBackend::new(&path, (460 * k as u32, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let panels = root.split_evenly((1, k));
+    let n = meta.interactions as f64;
+    for (panel, env) in panels.iter().zip(&meta.environments) {
+        let bars: Vec<(f64, f64)> = meta
+            .methods
+            .iter()
+            .map(|m| {
+                let c = success_counts(rows, env, m);
+                (mean(&c), se(&c))
+            })
+            .collect();
+        let top = bars
+            .iter()
+            .map(|(m, e)| m + e)
+            .fold(0.0, f64::max)
+            .max(1.0)
+            .min(n)
+            * 1.15;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(label(env), (FONT, 26))
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..meta.methods.len() as f64, 0f64..top)
+            .map_err(err)?;
+        let names = meta.methods.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(meta.methods.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                if (x - i as f64 - 0.5).abs() < 0.01 && i < names.len() {
+                    label(&names[i])
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(format!(
+                "Successful interactions (of {})",
+                meta.interactions
+            ))
+            .label_style((FONT, 18))
+            .axis_desc_style((FONT, 19))
+            .draw()
+            .map_err(err)?;
+        for (i, &(m, e)) in bars.iter().enumerate() {
+            let x0 = i as f64 + 0.2;
+            let x1 = i as f64 + 0.8;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, 0.0), (x1, m)],
+                    colour(i).mix(0.85).filled(),
+                )))
+                .map_err(err)?;
+            let xc = i as f64 + 0.5;
+            let w = 0.08;
+            chart
+                .draw_series([
+                    PathElement::new(vec![(xc, m - e), (xc, m + e)], BLACK.stroke_width(2)),
+                    PathElement::new(
+                        vec![(xc - w, m - e), (xc + w, m - e)],
+                        BLACK.stroke_width(2),
+                    ),
+                    PathElement::new(
+                        vec![(xc - w, m + e), (xc + w, m + e)],
+                        BLACK.stroke_width(2),
+                    ),
+                ])
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{m:.1}"),
+                    (xc - 0.12, m + e + top * 0.02),
+                    (FONT, 18),
+                )))
+                .map_err(err)?;
+        }
+    }
+    root.present().map_err(err)?;
+    // Success per interaction, to show how influence holds up over the repeated interactions.
+    let path = out.join(SIM2_LINES_PNG);
+    let root = BitMapBackend::new(&path, (460 * k as u32, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let panels = root.split_evenly((1, k));
+    for (panel, env) in panels.iter().zip(&meta.environments) {
+        line_panel(panel, rows, meta, env, &label(env), "Success rate", &|r| {
+            Some(f64::from(r.success))
+        })?;
+    }
+    root.present().map_err(err)
+}
+
+pub fn write_plots(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
+    fonts();
+    if meta.simulation == "sim1" {
+        sim1(out, rows, meta)
+    } else {
+        sim2(out, rows, meta)
+    }
+}

@@ -1,0 +1,139 @@
+//! Simulation 2: Unified vs Latent against the rule-based humans of Circle, Driving and Robot.
+
+use super::output::sort_rows;
+use super::{Row, RunMeta, Shard, derive_seed};
+use crate::humans::{HumanSpec, toy_human};
+use crate::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
+use crate::toys::{RobotMemory, ToyKind, run_actions};
+use anyhow::Result;
+use rayon::prelude::*;
+
+/// Builds a planner for one (environment, method, seed).
+pub type PlannerFactory<'a> = dyn Fn(ToyKind, &str, u64) -> Result<Box<dyn ToyPlanner>> + Sync + 'a;
+
+#[derive(Clone, Debug)]
+pub struct Sim2Config {
+    pub environments: Vec<ToyKind>,
+    pub methods: Vec<String>,
+    pub humans: usize,
+    pub interactions: usize,
+    pub seed: u64,
+    pub shard: Shard,
+    pub spec: HumanSpec,
+    pub spec_text: String,
+    pub settings: serde_json::Value,
+    /// Run the humans one after the other (for checking that parallel runs agree).
+    pub serial: bool,
+}
+
+/// One human's interactions with one method.
+pub fn run_human(
+    cfg: &Sim2Config,
+    kind: ToyKind,
+    human: usize,
+    method: &str,
+    factory: &PlannerFactory,
+) -> Result<Vec<Row>> {
+    let env = kind.env();
+    let env_idx = ToyKind::ALL.iter().position(|k| *k == kind).unwrap_or(0) as u64;
+    let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
+    // The human's seed does not depend on the method: both robots meet the same person.
+    let mut person = toy_human(
+        &cfg.spec,
+        kind,
+        derive_seed(cfg.seed, &[env_idx, human as u64]),
+    )?;
+    let mut planner = factory(
+        kind,
+        method,
+        derive_seed(cfg.seed, &[env_idx, human as u64, 1000 + method_idx]),
+    )?;
+    let mut memory = RobotMemory::default();
+    let mut rows = Vec::with_capacity(cfg.interactions);
+    for i in 0..cfg.interactions {
+        let z = person.z;
+        let phi = person.phi();
+        let belief = planner.belief_in(phi);
+        let actions = planner.plan(&ToyObservation {
+            interaction: i,
+            z,
+            memory,
+        });
+        let inter = run_actions(env, z, &actions);
+        let response = person.respond(inter.robot_final, &memory);
+        let crashed =
+            kind == ToyKind::Driving && inter.robot_reward <= -crate::toys::driving::CRASH_PENALTY;
+        rows.push(Row {
+            human,
+            method: method.to_string(),
+            environment: kind.name().to_string(),
+            interaction: i,
+            lane_progress: None,
+            collisions: (kind == ToyKind::Driving).then_some(crashed as u32),
+            robot_reward: inter.robot_reward,
+            success: response.success as u8,
+            true_z: format!("{z:.4}"),
+            true_phi: env.phi_names()[phi].to_string(),
+            belief_true_phi: belief,
+        });
+        planner.observe(&ToyStep {
+            z,
+            memory,
+            robot_final: inter.robot_final,
+            z_next: response.z_next,
+            success: response.success,
+        });
+        memory.push(inter.robot_final);
+    }
+    Ok(rows)
+}
+
+/// Runs the configured environments, methods and this shard's humans; rows in canonical order.
+pub fn run(
+    cfg: &Sim2Config,
+    factory: &PlannerFactory,
+    progress: &indicatif::ProgressBar,
+) -> Result<(Vec<Row>, RunMeta)> {
+    let start = std::time::Instant::now();
+    let mut jobs = Vec::new();
+    for &kind in &cfg.environments {
+        for h in (0..cfg.humans).filter(|h| cfg.shard.has(*h)) {
+            for m in &cfg.methods {
+                jobs.push((kind, h, m.clone()));
+            }
+        }
+    }
+    progress.set_length(jobs.len() as u64);
+    let work = |(kind, h, m): &(ToyKind, usize, String)| {
+        let r = run_human(cfg, *kind, *h, m, factory);
+        progress.inc(1);
+        r
+    };
+    let results: Vec<Result<Vec<Row>>> = if cfg.serial {
+        jobs.iter().map(work).collect()
+    } else {
+        jobs.par_iter().map(work).collect()
+    };
+    let mut rows = Vec::new();
+    for r in results {
+        rows.extend(r?);
+    }
+    let meta = RunMeta {
+        simulation: "sim2".into(),
+        humans: cfg.humans,
+        interactions: cfg.interactions,
+        seed: cfg.seed,
+        shard: cfg.shard,
+        human_spec: cfg.spec_text.clone(),
+        settings: cfg.settings.clone(),
+        elapsed_s: start.elapsed().as_secs_f64(),
+        methods: cfg.methods.clone(),
+        environments: cfg
+            .environments
+            .iter()
+            .map(|k| k.name().to_string())
+            .collect(),
+    };
+    sort_rows(&mut rows, &meta);
+    Ok((rows, meta))
+}

@@ -1,0 +1,154 @@
+//! The long-term dynamics g_l (eq. I4) of the simulation-2 humans: how the rule phi changes with
+//! what the robot did.
+//!
+//! A human remembers whether the robot succeeded (influenced it) in each of its last `window`
+//! interactions. When the robot succeeded in more than `threshold` of them, the human has been
+//! exploited: it switches to an evasive rule (`on_exploited`) and forgets. While evasive, once the
+//! robot has gone `calm` interactions in a row without success, the human returns to the rule it
+//! had before. Optionally phi also changes at random with probability `random_switch`. The same
+//! code drives the simulated humans and the hypotheses of the Unified robot's belief, so the
+//! robot's model and the humans differ only in the numbers.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Where an exploited human goes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnExploited {
+    /// phi -> map[phi] (a fixed rule; map[phi] == phi means "never switches").
+    Map(Vec<usize>),
+    /// Any other rule, uniformly (the robot's model when it does not know the evasive rule).
+    AnyOther,
+}
+
+/// The parameters of g_l.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Adaptation {
+    /// m: interactions remembered.
+    pub window: usize,
+    /// k: the human switches when the robot succeeded in more than k of the last m.
+    pub threshold: usize,
+    pub on_exploited: OnExploited,
+    /// While evasive, interactions in a row without success after which the human returns to
+    /// its previous rule (0 = never returns).
+    pub calm: usize,
+    /// Probability per interaction of switching to a uniformly drawn other rule.
+    pub random_switch: f64,
+}
+
+impl Adaptation {
+    /// A human that never adapts.
+    pub fn never() -> Self {
+        Adaptation {
+            window: 1,
+            threshold: usize::MAX,
+            on_exploited: OnExploited::AnyOther,
+            calm: 0,
+            random_switch: 0.0,
+        }
+    }
+}
+
+/// The human's adaptation state: current rule, the rule to return to, and its memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct AdaptState {
+    pub phi: u8,
+    /// The rule held before the last exploitation switch (`None` while not evasive).
+    pub home: Option<u8>,
+    /// Successes in the remembered interactions, newest in bit 0.
+    pub memory: u32,
+    pub remembered: u8,
+    pub fails_in_row: u8,
+}
+
+/// Why phi changed at the end of an interaction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Switch {
+    None,
+    Exploited,
+    Calmed,
+    Random,
+}
+
+impl AdaptState {
+    pub fn new(phi: usize) -> Self {
+        AdaptState {
+            phi: phi as u8,
+            home: None,
+            memory: 0,
+            remembered: 0,
+            fails_in_row: 0,
+        }
+    }
+
+    pub fn successes(&self) -> u32 {
+        self.memory.count_ones()
+    }
+
+    fn forget(&mut self) {
+        self.memory = 0;
+        self.remembered = 0;
+        self.fails_in_row = 0;
+    }
+
+    /// g_l: updates phi after an interaction whose outcome was `success`. `n_phi` is the number
+    /// of rules of the environment. Randomness only for `AnyOther` and `random_switch`.
+    pub fn update<R: Rng + ?Sized>(
+        &mut self,
+        rule: &Adaptation,
+        n_phi: usize,
+        success: bool,
+        rng: &mut R,
+    ) -> Switch {
+        let window = rule.window.clamp(1, 32);
+        let mask = if window == 32 {
+            u32::MAX
+        } else {
+            (1u32 << window) - 1
+        };
+        self.memory = ((self.memory << 1) | success as u32) & mask;
+        self.remembered = (self.remembered + 1).min(window as u8);
+        self.fails_in_row = if success {
+            0
+        } else {
+            self.fails_in_row.saturating_add(1)
+        };
+        let mut switch = Switch::None;
+        if let Some(home) = self.home {
+            if rule.calm > 0 && self.fails_in_row as usize >= rule.calm {
+                self.phi = home;
+                self.home = None;
+                self.forget();
+                switch = Switch::Calmed;
+            }
+        } else if self.successes() as usize > rule.threshold {
+            let to = match &rule.on_exploited {
+                OnExploited::Map(map) => map.get(self.phi as usize).copied().unwrap_or(0),
+                OnExploited::AnyOther => other(self.phi as usize, n_phi, rng),
+            };
+            if to != self.phi as usize {
+                self.home = Some(self.phi);
+                self.phi = to as u8;
+                self.forget();
+                switch = Switch::Exploited;
+            }
+        }
+        if rule.random_switch > 0.0 && n_phi > 1 && rng.random_bool(rule.random_switch.min(1.0)) {
+            self.phi = other(self.phi as usize, n_phi, rng) as u8;
+            self.home = None;
+            self.forget();
+            switch = Switch::Random;
+        }
+        switch
+    }
+}
+
+/// A uniformly drawn rule other than `phi`.
+fn other<R: Rng + ?Sized>(phi: usize, n: usize, rng: &mut R) -> usize {
+    if n <= 1 {
+        return phi;
+    }
+    let j = rng.random_range(0..n - 1);
+    if j >= phi { j + 1 } else { j }
+}
