@@ -1,0 +1,178 @@
+//! The robot's model of a simulation-2 interaction, at the level of whole interactions: the
+//! MOMDP that Unified and Latent plan over (eqs. I5, I6).
+//!
+//! Observed x: the human's z and the robot's memory of its last final positions. Latent y: the
+//! human's rule phi with its adaptation state and the parameters of its long-term dynamics
+//! (k, m, calm), which the robot does not know. An action is where the robot ends the
+//! interaction (continuous); [`super::actions_to`] turns it into the T continuous actions. A
+//! transition runs the T steps (reward), applies g_s (the human's next z) and g_l (the next
+//! phi). The observation is the next z.
+
+use super::adaptation::{AdaptState, Adaptation, OnExploited};
+use super::{Environment, RobotMemory, run_to};
+use glam::DVec3;
+use rand::Rng;
+
+/// The observed part of the augmented state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observed {
+    pub z: f64,
+    pub memory: RobotMemory,
+}
+
+/// One hypothesis about the human: its rule and adaptation state, and which of the model's
+/// long-term dynamics ([`ToyModel::rules`]) it follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Hypothesis {
+    pub state: AdaptState,
+    pub rule: u16,
+}
+
+/// z rounded to an integer key, so that observations compare exactly.
+pub fn z_key(z: f64) -> i64 {
+    (z * 1e6).round() as i64
+}
+
+/// The robot's model of a human in one environment.
+#[derive(Clone)]
+pub struct ToyModel {
+    pub env: &'static dyn Environment,
+    /// The hypotheses about the long-term dynamics g_l; [`Adaptation::never`] among them for
+    /// humans that never adapt.
+    pub rules: Vec<Adaptation>,
+    /// Likelihood of an observed z that the hypothesis did not predict (a human outside the
+    /// model keeps the belief from collapsing).
+    pub miss_likelihood: f64,
+    pub discount: f64,
+}
+
+/// What a model transition produced.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelStep {
+    pub x: Observed,
+    pub y: Hypothesis,
+    pub reward: f64,
+    pub obs: i64,
+}
+
+impl ToyModel {
+    /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
+    /// calm in {2, 3, 4}, exploited humans going to an unknown other rule, plus "never adapts";
+    /// every hypothesis also allows a small chance of a random switch.
+    pub fn unified_rules(random_switch: f64) -> Vec<Adaptation> {
+        let mut rules = vec![Adaptation {
+            random_switch,
+            ..Adaptation::never()
+        }];
+        for window in [4usize, 6, 8] {
+            for threshold in 1..window {
+                for calm in [2usize, 3, 4] {
+                    rules.push(Adaptation {
+                        window,
+                        threshold,
+                        on_exploited: OnExploited::AnyOther,
+                        calm,
+                        random_switch,
+                    });
+                }
+            }
+        }
+        rules
+    }
+
+    pub fn n_phi(&self) -> usize {
+        self.env.phi_names().len()
+    }
+
+    /// The z a hypothesis predicts after the robot ends at `robot_final`.
+    pub fn predict_z(&self, x: &Observed, y: &Hypothesis, robot_final: DVec3) -> f64 {
+        self.env
+            .next_z(y.state.phi as usize, x.z, robot_final, &x.memory)
+    }
+
+    /// g_l for a hypothesis, given whether the interaction succeeded.
+    pub fn next_latent<R: Rng + ?Sized>(&self, y: &Hypothesis, success: bool, rng: &mut R) -> Hypothesis {
+        let mut next = *y;
+        next.state
+            .update(&self.rules[y.rule as usize], self.n_phi(), success, rng);
+        next
+    }
+
+    /// One interaction under hypothesis `y` with the robot ending at `target`.
+    pub fn step<R: Rng + ?Sized>(
+        &self,
+        x: &Observed,
+        y: &Hypothesis,
+        target: DVec3,
+        rng: &mut R,
+    ) -> ModelStep {
+        let inter = run_to(self.env, x.z, target);
+        let z_next = self.predict_z(x, y, inter.robot_final);
+        let success = self.env.success(z_next);
+        let mut memory = x.memory;
+        memory.push(inter.robot_final);
+        ModelStep {
+            x: Observed {
+                z: z_next,
+                memory,
+            },
+            y: self.next_latent(y, success, rng),
+            reward: inter.robot_reward,
+            obs: z_key(z_next),
+        }
+    }
+
+    /// The likelihood of observing `z_next` after the robot ended at `robot_final`.
+    pub fn likelihood(&self, x: &Observed, y: &Hypothesis, robot_final: DVec3, z_next: f64) -> f64 {
+        if self.env.same_z(self.predict_z(x, y, robot_final), z_next) {
+            1.0
+        } else {
+            self.miss_likelihood
+        }
+    }
+
+    /// The prior: every rule phi and every hypothesis about g_l equally likely, not evasive,
+    /// with an empty memory (the robot never starts from the true type).
+    pub fn prior_sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Hypothesis {
+        Hypothesis {
+            state: AdaptState::new(rng.random_range(0..self.n_phi())),
+            rule: rng.random_range(0..self.rules.len()) as u16,
+        }
+    }
+
+    /// Where to try ending the interaction: the environment's candidates, jittered.
+    pub fn sample_target<R: Rng + ?Sized>(&self, x: &Observed, rng: &mut R) -> DVec3 {
+        let c = self.env.candidate_targets(x.z);
+        let base = c[rng.random_range(0..c.len())];
+        let scale = match self.env.kind() {
+            super::ToyKind::Circle => 0.05,
+            super::ToyKind::Driving => 0.25,
+            super::ToyKind::Robot => 0.05,
+        };
+        let jitter = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * scale;
+        base + jitter
+    }
+}
+
+/// Latent's point estimate of phi from the interaction history, assuming phi never changed:
+/// the rule that explains the most observed transitions (ties: the one that explained the most
+/// recent transition, then the lowest index).
+pub fn point_estimate(env: &dyn Environment, history: &[(Observed, DVec3, f64)]) -> usize {
+    let n = env.phi_names().len();
+    let mut score = vec![(0usize, 0usize); n];
+    for (t, (x, robot_final, z_next)) in history.iter().enumerate() {
+        for (phi, s) in score.iter_mut().enumerate() {
+            if env.same_z(env.next_z(phi, x.z, *robot_final, &x.memory), *z_next) {
+                s.0 += 1;
+                s.1 = t + 1;
+            }
+        }
+    }
+    (0..n)
+        .max_by(|&a, &b| score[a].cmp(&score[b]).then(b.cmp(&a)))
+        .unwrap_or(0)
+}
