@@ -3,7 +3,7 @@
 use glam::DVec3;
 use influence_sim::toys::adaptation::{AdaptState, Adaptation, OnExploited, Switch};
 use influence_sim::toys::model::point_estimate;
-use influence_sim::toys::{Environment, RobotMemory, ToyKind, actions_to, run_actions, run_to};
+use influence_sim::toys::{RobotMemory, ToyKind, actions_to, run_actions, run_to};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -18,8 +18,14 @@ fn circle_reward_sums_distances_and_actions_are_clipped() {
     // Human at the top (0, 1); robot starts at (0, 0.5). Action (0, 0.5) is clipped to 0.2.
     let inter = run_actions(env, FRAC_PI_2, &[DVec3::new(0.0, 0.5, 0.0); 10]);
     // y after each step: 0.7, 0.9, 1.1, ..., 2.5; distance |y - 1|.
-    let expected: f64 = (1..=10).map(|k| -100.0 * (0.5 + 0.2 * k as f64 - 1.0).abs()).sum();
-    assert!(close(inter.robot_reward, expected), "{} vs {expected}", inter.robot_reward);
+    let expected: f64 = (1..=10)
+        .map(|k| -100.0 * (0.5 + 0.2 * k as f64 - 1.0).abs())
+        .sum();
+    assert!(
+        close(inter.robot_reward, expected),
+        "{} vs {expected}",
+        inter.robot_reward
+    );
     assert!(close(inter.robot_final.y, 2.5));
 }
 
@@ -36,7 +42,10 @@ fn circle_rules_move_the_evader_by_the_robots_final_distance() {
     assert!(close(env.next_z(2, 0.0, inside, &m), PI / 4.0));
     assert!(close(env.next_z(3, 0.0, outside, &m), -FRAC_PI_2));
     // Wrapping: pi - pi/10 + pi/4 comes back through -pi.
-    assert!(close(env.next_z(2, PI - 0.1, inside, &m), -PI - 0.1 + PI / 4.0 + 2.0 * PI - 2.0 * PI));
+    assert!(close(
+        env.next_z(2, PI - 0.1, inside, &m),
+        -PI - 0.1 + PI / 4.0 + 2.0 * PI - 2.0 * PI
+    ));
     assert!(env.success(FRAC_PI_2 + PI / 20.0));
     assert!(!env.success(FRAC_PI_2 + PI / 10.0));
 }
@@ -68,7 +77,11 @@ fn driving_rules_avoid_follow_cycle_copy() {
     assert_eq!(env.next_z(1, 1.0, right, &m), 2.0, "follow moves towards");
     assert_eq!(env.next_z(2, 3.0, right, &m), 0.0, "cycle wraps");
     m.push(DVec3::new(-1.4, 10.0, 0.0));
-    assert_eq!(env.next_z(3, 2.0, right, &m), 0.0, "copy takes the lane of the interaction before");
+    assert_eq!(
+        env.next_z(3, 2.0, right, &m),
+        0.0,
+        "copy takes the lane of the interaction before"
+    );
     assert!(env.success(0.0) && env.success(3.0) && !env.success(1.0) && !env.success(2.0));
 }
 
@@ -79,17 +92,35 @@ fn robot_reward_and_side_rules() {
     let start = DVec3::new(0.4273, 0.0, 0.527);
     // Zero actions: 10 steps at the start, distance to goal 0, plus the agreement bonus.
     let inter = run_actions(env, 0.0, &[DVec3::ZERO; 10]);
-    assert!(close(inter.robot_reward, -100.0 * 10.0 * start.distance(g0) + 100.0));
+    assert!(close(
+        inter.robot_reward,
+        -100.0 * 10.0 * start.distance(g0) + 100.0
+    ));
     // Not the preferred goal: no bonus.
     let g1 = DVec3::new(0.8, 0.0, 0.0);
     let inter = run_actions(env, 1.0, &[DVec3::ZERO; 10]);
-    assert!(close(inter.robot_reward, -100.0 * 10.0 * start.distance(g1)));
+    assert!(close(
+        inter.robot_reward,
+        -100.0 * 10.0 * start.distance(g1)
+    ));
     let m = RobotMemory::default();
     let left = DVec3::new(0.6, 0.3, 0.0);
     let middle = DVec3::new(0.8, 0.0, 0.0);
-    assert_eq!(env.next_z(0, 1.0, left, &m), 0.0, "follow_side moves to the robot's side");
-    assert_eq!(env.next_z(1, 1.0, left, &m), 2.0, "contrary_side moves away");
-    assert_eq!(env.next_z(0, 1.0, middle, &m), 1.0, "the middle moves nobody");
+    assert_eq!(
+        env.next_z(0, 1.0, left, &m),
+        0.0,
+        "follow_side moves to the robot's side"
+    );
+    assert_eq!(
+        env.next_z(1, 1.0, left, &m),
+        2.0,
+        "contrary_side moves away"
+    );
+    assert_eq!(
+        env.next_z(0, 1.0, middle, &m),
+        1.0,
+        "the middle moves nobody"
+    );
     assert_eq!(env.next_z(2, 2.0, middle, &m), 0.0);
     assert_eq!(env.next_z(3, 0.0, middle, &m), 2.0);
     assert!(env.success(0.0) && !env.success(1.0));
@@ -183,7 +214,11 @@ fn latent_point_estimate_is_the_rule_that_explains_most_transitions() {
     let middle = DVec3::new(0.8, 0.0, 0.0);
     // 1 -> 0 with the robot on the left fits follow_side (and cycle_left); 0 -> 0 with the
     // robot in the middle fits follow_side and contrary_side only.
-    let history = vec![(x(1.0), left, 0.0), (x(1.0), left, 0.0), (x(0.0), middle, 0.0)];
+    let history = vec![
+        (x(1.0), left, 0.0),
+        (x(1.0), left, 0.0),
+        (x(0.0), middle, 0.0),
+    ];
     assert_eq!(point_estimate(env, &history), 0);
     // 1 -> 2 with the robot in the middle fits only cycle_right; it takes four such
     // interactions (a tie goes to the more recent) to outweigh the old evidence (Latent lags behind a change).
@@ -191,7 +226,11 @@ fn latent_point_estimate_is_the_rule_that_explains_most_transitions() {
     for _ in 0..2 {
         longer.push((x(1.0), middle, 2.0));
     }
-    assert_eq!(point_estimate(env, &longer), 0, "2 of 5 transitions do not outweigh 3");
+    assert_eq!(
+        point_estimate(env, &longer),
+        0,
+        "2 of 5 transitions do not outweigh 3"
+    );
     for _ in 0..2 {
         longer.push((x(1.0), middle, 2.0));
     }

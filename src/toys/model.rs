@@ -91,7 +91,12 @@ impl ToyModel {
     }
 
     /// g_l for a hypothesis, given whether the interaction succeeded.
-    pub fn next_latent<R: Rng + ?Sized>(&self, y: &Hypothesis, success: bool, rng: &mut R) -> Hypothesis {
+    pub fn next_latent<R: Rng + ?Sized>(
+        &self,
+        y: &Hypothesis,
+        success: bool,
+        rng: &mut R,
+    ) -> Hypothesis {
         let mut next = *y;
         next.state
             .update(&self.rules[y.rule as usize], self.n_phi(), success, rng);
@@ -112,10 +117,7 @@ impl ToyModel {
         let mut memory = x.memory;
         memory.push(inter.robot_final);
         ModelStep {
-            x: Observed {
-                z: z_next,
-                memory,
-            },
+            x: Observed { z: z_next, memory },
             y: self.next_latent(y, success, rng),
             reward: inter.robot_reward,
             obs: z_key(z_next),
