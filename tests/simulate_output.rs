@@ -1,0 +1,182 @@
+//! The simulation runner: deterministic from the seed, parallel equals serial, shards merged
+//! equal a whole run, and the summary and plots are written. A simple scripted robot stands in
+//! for the planners here (tests/simulate_sim2.rs runs the real ones).
+
+use glam::DVec3;
+use influence_sim::humans::HumanSpec;
+use influence_sim::sim::output::{self, CSV_NAME, SUMMARY_NAME};
+use influence_sim::sim::sim2::{Sim2Config, run};
+use influence_sim::sim::{Shard, derive_seed};
+use influence_sim::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
+use influence_sim::toys::{T, ToyKind, actions_to};
+use rand::{Rng, SeedableRng};
+
+/// Ends each interaction at a random one of the environment's candidate targets.
+struct Scripted {
+    kind: ToyKind,
+    rng: rand_chacha::ChaCha8Rng,
+    name: &'static str,
+}
+
+impl ToyPlanner for Scripted {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
+        let env = self.kind.env();
+        let c = env.candidate_targets(obs.z);
+        actions_to(env, c[self.rng.random_range(0..c.len())])
+    }
+    fn observe(&mut self, _step: &ToyStep) {}
+    fn belief_in(&self, _phi: usize) -> Option<f64> {
+        None
+    }
+}
+
+fn factory(kind: ToyKind, method: &str, seed: u64) -> anyhow::Result<Box<dyn ToyPlanner>> {
+    let name = if method == "a" { "a" } else { "b" };
+    Ok(Box::new(Scripted {
+        kind,
+        rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+        name,
+    }))
+}
+
+fn config(shard: Shard, serial: bool, seed: u64) -> Sim2Config {
+    let text = include_str!("../humans/rule_based.toml");
+    Sim2Config {
+        environments: ToyKind::ALL.to_vec(),
+        methods: vec!["a".into(), "b".into()],
+        humans: 5,
+        interactions: 24,
+        seed,
+        shard,
+        spec: HumanSpec::parse(text).unwrap(),
+        spec_text: text.into(),
+        settings: serde_json::json!({"scripted": true}),
+        serial,
+    }
+}
+
+fn csv_of(cfg: &Sim2Config) -> (String, influence_sim::sim::RunMeta, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let (rows, meta) = run(cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
+    output::write_run(dir.path(), &rows, &meta).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join(CSV_NAME)).unwrap();
+    (csv, meta, dir)
+}
+
+#[test]
+fn same_seed_same_csv_and_parallel_equals_serial() {
+    let (a, _, _d1) = csv_of(&config(Shard::WHOLE, false, 4));
+    let (b, _, _d2) = csv_of(&config(Shard::WHOLE, true, 4));
+    let (c, _, _d3) = csv_of(&config(Shard::WHOLE, false, 5));
+    assert_eq!(a, b, "parallel and serial runs differ");
+    assert_ne!(a, c, "a different seed gave the same run");
+    let header = a.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "human,method,environment,interaction,lane_progress,collisions,robot_reward,success,\
+         true_z,true_phi,belief_true_phi"
+    );
+    // 3 environments x 2 methods x 5 humans x 24 interactions.
+    assert_eq!(a.lines().count(), 1 + 3 * 2 * 5 * 24);
+}
+
+#[test]
+fn shards_merged_equal_the_whole_run() {
+    let (whole, _, whole_dir) = csv_of(&config(Shard::WHOLE, false, 9));
+    let shards: Vec<_> = (1..=3)
+        .map(|i| csv_of(&config(Shard { index: i, count: 3 }, false, 9)))
+        .collect();
+    for (_, _, d) in &shards {
+        assert!(
+            !d.path().join(SUMMARY_NAME).exists(),
+            "a shard wrote a summary"
+        );
+    }
+    let out = tempfile::tempdir().unwrap();
+    // Given in any order.
+    let inputs = vec![
+        shards[2].2.path().to_path_buf(),
+        shards[0].2.path().to_path_buf(),
+        shards[1].2.path().to_path_buf(),
+    ];
+    output::merge(&inputs, out.path()).unwrap();
+    let merged = std::fs::read_to_string(out.path().join(CSV_NAME)).unwrap();
+    assert_eq!(merged, whole);
+    let strip = |p: &std::path::Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p.join(SUMMARY_NAME)).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("elapsed_s");
+        v
+    };
+    assert_eq!(strip(out.path()), strip(whole_dir.path()));
+    // A missing shard, a duplicated one, or one of another run is refused.
+    let e = output::merge(&inputs[..2], out.path())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shard 2/3 is missing"), "{e}");
+    let dup = vec![inputs[0].clone(), inputs[0].clone(), inputs[1].clone()];
+    let e = output::merge(&dup, out.path()).unwrap_err().to_string();
+    assert!(e.contains("given twice"), "{e}");
+    let other = csv_of(&config(Shard { index: 2, count: 3 }, false, 10));
+    let mixed = vec![
+        inputs[0].clone(),
+        inputs[1].clone(),
+        other.2.path().to_path_buf(),
+    ];
+    let e = output::merge(&mixed, out.path()).unwrap_err().to_string();
+    assert!(e.contains("not a shard of the same run"), "{e}");
+}
+
+#[test]
+fn summary_has_the_issue_shape_and_plots_are_written() {
+    let (_, _, dir) = csv_of(&config(Shard::WHOLE, false, 2));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join(SUMMARY_NAME)).unwrap())
+            .unwrap();
+    for key in ["humans", "interactions", "seed", "elapsed_s"] {
+        assert!(v.get(key).is_some(), "summary lacks {key}");
+    }
+    let driving = &v["environments"]["driving"];
+    let a = &driving["methods"]["a"];
+    for m in ["collisions", "robot_reward", "success"] {
+        assert!(
+            a[m]["mean"].is_number() && a[m]["se"].is_number(),
+            "{m}: {a}"
+        );
+    }
+    let tests = driving["tests"].as_array().unwrap();
+    assert!(
+        tests
+            .iter()
+            .any(|t| t["measure"] == "success" && t["a"] == "a" && t["b"] == "b")
+    );
+    assert!(driving["first10_vs_last10"]["b"]["success"]["first"].is_number());
+    for png in ["sim2_success.png", "sim2_success_per_interaction.png"] {
+        let bytes = std::fs::read(dir.path().join(png)).unwrap();
+        assert!(bytes.len() > 5000 && bytes.starts_with(b"\x89PNG"), "{png}");
+    }
+}
+
+#[test]
+fn shard_strings_parse_and_cover_every_human_once() {
+    assert_eq!(
+        Shard::parse("3/10").unwrap(),
+        Shard {
+            index: 3,
+            count: 10
+        }
+    );
+    for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
+        assert!(Shard::parse(bad).is_err(), "{bad}");
+    }
+    for h in 0..50 {
+        let owners = (1..=7)
+            .filter(|&i| Shard { index: i, count: 7 }.has(h))
+            .count();
+        assert_eq!(owners, 1);
+    }
+    assert_ne!(derive_seed(1, &[0, 1]), derive_seed(1, &[1, 0]));
+}
