@@ -11,6 +11,7 @@ pub mod cli;
 pub mod humans;
 pub mod influence;
 pub mod planners;
+pub mod replay;
 pub mod sim;
 pub mod solver;
 pub mod study;
