@@ -1,0 +1,394 @@
+//! End to end through the binary: record headless sessions, verify them with `replay`, analyze
+//! a study folder and a single session; run `simulate` and analyze its output. Every file
+//! `analyze` lists exists and reads back, and every plot is a non-blank PNG with data drawn.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
+
+/// Three conditions (so RM-ANOVA, Mauchly and Bonferroni pairs run), two environments, four
+/// short trials per block (per-trial curves), a two-item survey after each condition.
+const PROTOCOL: &str = r#"
+[study]
+name = "e2e"
+seed = 3
+
+[defaults]
+dt = 0.05
+steps = 20
+planning_period = 2
+
+[counterbalance]
+conditions = "latin_square"
+blocks = "fixed"
+
+[session]
+countdown_s = 0.5
+
+[[surveys]]
+name = "after"
+[[surveys.items]]
+id = "predictable"
+text = "The autonomous car's response was predictable."
+left = "Strongly disagree"
+right = "Strongly agree"
+[[surveys.items]]
+id = "change"
+text = "I changed my inputs based on what the autonomous car was doing."
+left = "Strongly disagree"
+right = "Strongly agree"
+
+[[conditions]]
+name = "hold"
+planner = "hold_lane"
+survey = "after"
+[[conditions.blocks]]
+name = "hold_highway"
+scene = "highway"
+trials = 4
+jitter = true
+[[conditions.blocks]]
+name = "hold_intersection"
+scene = "intersection"
+trials = 4
+jitter = true
+
+[[conditions]]
+name = "noise"
+planner = "noise"
+survey = "after"
+[[conditions.blocks]]
+name = "noise_highway"
+scene = "highway"
+trials = 4
+jitter = true
+[[conditions.blocks]]
+name = "noise_intersection"
+scene = "intersection"
+trials = 4
+jitter = true
+
+[[conditions]]
+name = "stackelberg"
+planner = "stackelberg"
+survey = "after"
+[[conditions.blocks]]
+name = "stackelberg_highway"
+scene = "highway"
+trials = 4
+jitter = true
+[[conditions.blocks]]
+name = "stackelberg_intersection"
+scene = "intersection"
+trials = 4
+jitter = true
+"#;
+
+fn run(args: &[&str], paths: &[&Path]) -> Output {
+    let out = Command::new(BIN)
+        .args(args)
+        .args(paths)
+        .output()
+        .expect("the binary runs");
+    out
+}
+
+fn ok_json(args: &[&str], paths: &[&Path]) -> serde_json::Value {
+    let out = run(args, paths);
+    assert!(
+        out.status.success(),
+        "influence-sim {args:?} {paths:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "influence-sim {args:?}: stdout is not JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// A PNG that decodes, is a real figure's size, is not one flat colour, and has data drawn in
+/// colour (the condition lines, bands and bars; axes and text are black or grey).
+fn assert_plot(path: &Path) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{} is not a PNG: {e}", path.display()))
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    assert!(w >= 300 && h >= 200, "{} is {w}x{h}", path.display());
+    let background = *img.get_pixel(0, 0);
+    let total = (w * h) as usize;
+    let differing = img.pixels().filter(|p| **p != background).count();
+    let coloured = img
+        .pixels()
+        .filter(|p| {
+            let (max, min) = (p.0.iter().max().unwrap(), p.0.iter().min().unwrap());
+            max - min > 60
+        })
+        .count();
+    assert!(
+        differing * 100 > total,
+        "{} is nearly blank ({differing} of {total} pixels drawn)",
+        path.display()
+    );
+    assert!(
+        coloured >= 200,
+        "{} has no data drawn ({coloured} coloured pixels)",
+        path.display()
+    );
+}
+
+/// Runs `analyze DATA --out OUT` and checks every file it lists; returns the summary.
+fn analyze(data: &Path, out: &Path) -> serde_json::Value {
+    let summary = ok_json(&["analyze"], &[data, Path::new("--out"), out]);
+    let files: Vec<String> = summary["files"]
+        .as_array()
+        .expect("analyze lists its files")
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    for required in ["stats.json", "stats.csv", "report.md"] {
+        assert!(
+            files.contains(&required.to_string()),
+            "{required} missing from {files:?}"
+        );
+    }
+    for f in &files {
+        let path = out.join(f);
+        let len = std::fs::metadata(&path)
+            .unwrap_or_else(|e| panic!("{} listed but not written: {e}", path.display()))
+            .len();
+        assert!(len > 0, "{} is empty", path.display());
+        if f.ends_with(".png") {
+            assert_plot(&path);
+        }
+    }
+    // Nothing written that the summary does not list.
+    let on_disk: BTreeSet<String> = std::fs::read_dir(out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(on_disk, files.iter().cloned().collect::<BTreeSet<_>>());
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap();
+    assert!(stats.is_object());
+    let csv = std::fs::read_to_string(out.join("stats.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "section,environment,measure,condition,comparison,index,statistic,value"
+    );
+    assert!(
+        csv.lines().count() > 50,
+        "stats.csv has only {} lines",
+        csv.lines().count()
+    );
+    summary
+}
+
+/// A fresh working folder: a temp dir, or `$INFLUENCE_SIM_KEEP_E2E/<name>` (kept, to look at
+/// the report and plots afterwards).
+fn workdir(name: &str) -> (Option<tempfile::TempDir>, PathBuf) {
+    match std::env::var_os("INFLUENCE_SIM_KEEP_E2E") {
+        Some(root) => {
+            let dir = PathBuf::from(root).join(name);
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            (None, dir)
+        }
+        None => {
+            let tmp = tempfile::tempdir().unwrap();
+            let dir = tmp.path().to_path_buf();
+            (Some(tmp), dir)
+        }
+    }
+}
+
+fn sessions_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.join("manifest.json").is_file() {
+            found.push(p);
+        } else if p.is_dir() {
+            found.extend(sessions_under(&p));
+        }
+    }
+    found.sort();
+    found
+}
+
+#[test]
+fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
+    let (_keep, tmp) = workdir("study");
+    let protocol = tmp.join("e2e.toml");
+    std::fs::write(&protocol, PROTOCOL).unwrap();
+    let data = tmp.join("data");
+    for participant in ["P01", "P02", "P03", "P04"] {
+        let report = ok_json(
+            &[
+                "headless",
+                "--participant",
+                participant,
+                "--human",
+                "lane_keeper",
+                "--protocol",
+            ],
+            &[&protocol, Path::new("--out"), &data],
+        );
+        assert_eq!(report["trials_logged"], 24);
+    }
+    let sessions = sessions_under(&data);
+    assert_eq!(sessions.len(), 4);
+    // Freshly recorded sessions replay bit for bit (the golden logs check old recordings).
+    for s in &sessions {
+        let r = ok_json(&["replay"], &[s]);
+        assert_eq!(
+            (r["ok"].as_bool(), r["trials_checked"].as_u64()),
+            (Some(true), Some(24))
+        );
+        assert_eq!(r["ticks_checked"], 24 * 20);
+    }
+
+    let study = data.join("e2e");
+    let out = tmp.join("analysis_study");
+    let summary = analyze(&study, &out);
+    assert_eq!(summary["subjects"], 4);
+    assert_eq!(summary["observations"], 4 * 24);
+    assert_eq!(
+        summary["conditions"],
+        serde_json::json!(["hold", "noise", "stackelberg"])
+    );
+    let files = summary["files"].to_string();
+    for plot in ["lane_progress.png", "human_score.png", "likert.png"] {
+        assert!(files.contains(plot), "{plot} missing: {files}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for expected in [
+        "## Environment: highway",
+        "## Environment: intersection",
+        "RM-ANOVA",
+        "F(2, 6) = ",
+        "Bonferroni",
+        "predictable",
+    ] {
+        assert!(report.contains(expected), "report.md lacks '{expected}'");
+    }
+
+    // One session alone: one subject, so the tests are listed as not computed, but every file
+    // is still written.
+    let out = tmp.join("analysis_session");
+    let summary = analyze(&sessions[0], &out);
+    assert_eq!(summary["subjects"], 1);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("not computed"), "{report}");
+}
+
+/// `simulate sim1` at a tiny size, then `analyze` on its output. Until `simulate` lands on main
+/// (it answers "not implemented yet", exit 2), the simulate output analysed is written through
+/// the library's simulation runner (sim2's runner with a scripted robot, as
+/// tests/simulate_output.rs does) so the analyze half is still checked end to end.
+#[test]
+fn a_simulate_output_analyzes_into_a_report() {
+    let (_keep, tmp) = workdir("simulate");
+    let sim_out = tmp.join("sim1");
+    let out = run(
+        &[
+            "simulate",
+            "sim1",
+            "--humans",
+            "2",
+            "--interactions",
+            "4",
+            "--seed",
+            "5",
+            "--out",
+        ],
+        &[&sim_out],
+    );
+    match out.status.code() {
+        Some(0) => {}
+        Some(2) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(stderr.contains("not implemented yet"), "{stderr}");
+            eprintln!("NOTE: `simulate` is not implemented yet; analysing a library-written run");
+            library_simulation(&sim_out);
+        }
+        _ => panic!(
+            "simulate sim1 failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    }
+    let analysis = tmp.join("analysis_sim");
+    let summary = analyze(&sim_out, &analysis);
+    assert_eq!(summary["subjects"], 2);
+    let conditions = summary["conditions"].as_array().unwrap();
+    assert_eq!(conditions.len(), 2, "{conditions:?}");
+    let report = std::fs::read_to_string(analysis.join("report.md")).unwrap();
+    assert!(
+        report.contains("t(1) = ") && report.contains("V = "),
+        "{report}"
+    );
+}
+
+/// A simulation-2-shaped run (3 environments, 2 methods, 2 humans, 4 interactions) through
+/// `sim::sim2::run` and `sim::output::write_run`, with a seeded robot that ends each interaction
+/// at a random candidate target.
+fn library_simulation(out: &Path) {
+    use glam::DVec3;
+    use influence_sim::humans::HumanSpec;
+    use influence_sim::sim::Shard;
+    use influence_sim::sim::output;
+    use influence_sim::sim::sim2::{Sim2Config, run};
+    use influence_sim::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
+    use influence_sim::toys::{T, ToyKind, actions_to};
+    use rand::{Rng, SeedableRng};
+
+    struct Scripted {
+        kind: ToyKind,
+        rng: rand_chacha::ChaCha8Rng,
+        name: &'static str,
+    }
+    impl ToyPlanner for Scripted {
+        fn name(&self) -> &'static str {
+            self.name
+        }
+        fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
+            let env = self.kind.env();
+            let c = env.candidate_targets(obs.z);
+            actions_to(env, c[self.rng.random_range(0..c.len())])
+        }
+        fn observe(&mut self, _step: &ToyStep) {}
+        fn belief_in(&self, _phi: usize) -> Option<f64> {
+            None
+        }
+    }
+    let factory = |kind: ToyKind, method: &str, seed: u64| -> anyhow::Result<Box<dyn ToyPlanner>> {
+        Ok(Box::new(Scripted {
+            kind,
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+            name: if method == "scripted_a" {
+                "scripted_a"
+            } else {
+                "scripted_b"
+            },
+        }))
+    };
+    let text = include_str!("../humans/rule_based.toml");
+    let cfg = Sim2Config {
+        environments: ToyKind::ALL.to_vec(),
+        methods: vec!["scripted_a".into(), "scripted_b".into()],
+        humans: 2,
+        interactions: 4,
+        seed: 5,
+        shard: Shard::WHOLE,
+        spec: HumanSpec::parse(text).unwrap(),
+        spec_text: text.into(),
+        settings: serde_json::json!({"scripted": true}),
+        serial: true,
+    };
+    let (rows, meta) = run(&cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
+    output::write_run(out, &rows, &meta).unwrap();
+}
