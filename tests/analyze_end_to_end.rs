@@ -87,12 +87,11 @@ jitter = true
 "#;
 
 fn run(args: &[&str], paths: &[&Path]) -> Output {
-    let out = Command::new(BIN)
+    Command::new(BIN)
         .args(args)
         .args(paths)
         .output()
-        .expect("the binary runs");
-    out
+        .expect("the binary runs")
 }
 
 fn ok_json(args: &[&str], paths: &[&Path]) -> serde_json::Value {

@@ -30,6 +30,30 @@ impl TrialCheck {
     }
 }
 
+/// The ticks re-simulated: the sums so far, how many matched, and the first difference.
+struct TickReplay {
+    measures: TrialMeasures,
+    events: EventTracker,
+    checked: u64,
+    mismatch: Option<Mismatch>,
+}
+
+impl TickReplay {
+    fn new() -> Self {
+        TickReplay {
+            measures: TrialMeasures::default(),
+            events: EventTracker::default(),
+            checked: 0,
+            mismatch: None,
+        }
+    }
+
+    fn stop(mut self, m: Mismatch) -> Self {
+        self.mismatch = Some(m);
+        self
+    }
+}
+
 /// Replays the trial of one trials.csv row. Errors are logs that cannot be read at all (a
 /// missing tick file, a block the manifest does not know); everything readable that disagrees
 /// is a [`Mismatch`].
@@ -52,13 +76,13 @@ pub fn replay_trial(session_dir: &Path, manifest: &Manifest, row: &TrialRow) -> 
         )
     })?;
     let world = world_for(block);
-    let (measures, events, checked) = match replay_ticks(&world, row, &ticks) {
-        Ok(done) => done,
-        Err((checked, m)) => return Ok(TrialCheck::failed(checked, m)),
-    };
+    let r = replay_ticks(&world, row, &ticks);
+    let mismatch = r
+        .mismatch
+        .or_else(|| check_measures(row, block, &r.measures, &r.events));
     Ok(TrialCheck {
-        ticks_checked: checked,
-        mismatch: check_measures(row, block, &measures, &events),
+        ticks_checked: r.checked,
+        mismatch,
     })
 }
 
@@ -87,44 +111,37 @@ fn check_block(row: &TrialRow, block: &Block) -> Option<Mismatch> {
     None
 }
 
-type Replayed = (TrialMeasures, EventTracker, u64);
-
-/// Steps through the tick file; on the first difference returns the ticks checked so far and
-/// the mismatch.
-fn replay_ticks(
-    world: &World,
-    row: &TrialRow,
-    ticks: &[TickRow],
-) -> Result<Replayed, (u64, Mismatch)> {
+/// Steps through the tick file, stopping at the first difference.
+fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay {
+    let mut r = TickReplay::new();
     let Some(first) = ticks.first() else {
         let m = Mismatch::new(row, Some(0), "tick", Value::Count(0), Value::Count(0))
             .with_note("the tick file has no rows; row 0 (the start state) is missing");
-        return Err((0, m));
+        return r.stop(m);
     };
     let mut state = first.state();
     let start = TickRow::start(&state, world.dt);
-    if let Some((field, l, r)) = first_difference(first, &start) {
-        let m = Mismatch::new(row, Some(0), field, l, r)
+    if let Some((field, l, rep)) = first_difference(first, &start) {
+        let m = Mismatch::new(row, Some(0), field, l, rep)
             .with_note("row 0 must be the start state with zero controls and zero measures");
-        return Err((0, m));
+        return r.stop(m);
     }
-    let mut measures = TrialMeasures::default();
-    let mut events = EventTracker::default();
     for (i, logged) in ticks.iter().enumerate().skip(1) {
-        let checked = i as u64 - 1;
         let (human, robot) = logged.controls();
-        let (next, tick) = world
-            .step(&state, human, robot)
-            .map_err(|e| (checked, refused(row, i as u32, logged, &e.to_string())))?;
+        let (next, tick) = match world.step(&state, human, robot) {
+            Ok(stepped) => stepped,
+            Err(e) => return r.stop(refused(row, i as u32, logged, &e.to_string())),
+        };
         let replayed = TickRow::new(&next, human, robot, &tick, logged.planned, world.dt);
-        if let Some((field, l, r)) = first_difference(logged, &replayed) {
-            return Err((checked, Mismatch::new(row, Some(i as u32), field, l, r)));
+        if let Some((field, l, rep)) = first_difference(logged, &replayed) {
+            return r.stop(Mismatch::new(row, Some(i as u32), field, l, rep));
         }
-        measures.add(&tick);
-        events.observe(world, &next, &tick);
+        r.measures.add(&tick);
+        r.events.observe(world, &next, &tick);
+        r.checked += 1;
         state = next;
     }
-    Ok((measures, events, ticks.len() as u64 - 1))
+    r
 }
 
 /// A logged control World::step refuses (not finite): the logger only records finite controls,
