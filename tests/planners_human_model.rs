@@ -30,11 +30,14 @@ fn paper_rule_switches_after_more_than_three_of_six_and_reverts_after_a_crash() 
     assert_eq!(g_l(phi, &h).mode, Z::Leader, "4 of the last 6");
     h.push(ev(true, true));
     assert_eq!(g_l(phi, &h).mode, Z::Follower, "a crash reverts");
-    // Old merges slide out of the window.
+    // Once leader, the human stays leader when old merges slide out of the window...
     let h: Vec<_> = (0..4)
         .map(|_| ev(true, false))
-        .chain((0..3).map(|_| ev(false, false)))
+        .chain((0..6).map(|_| ev(false, false)))
         .collect();
+    assert_eq!(g_l(phi, &h).mode, Z::Leader);
+    // ...but merges spread thinner than 4 in 6 never make it leader.
+    let h: Vec<_> = (0..12).map(|i| ev(i % 2 == 0, false)).collect();
     assert_eq!(g_l(phi, &h).mode, Z::Follower);
     // Without the crash revert the human stays leader through a crash.
     let no_revert = Phi::initial(Rule::Switch {

@@ -59,9 +59,10 @@ impl Z {
 pub enum Rule {
     /// Never adapts: always plays this role.
     Fixed(Z),
-    /// Plays first once the robot got in front of it in more than `k` of the last `m`
-    /// interactions; plays second otherwise. With `crash_reverts`, a crash wipes the slate: only
-    /// interactions after the last collision count (the paper's simulation 1 uses k = 3, m = 6).
+    /// Plays second until the robot got in front of it in more than `k` of the last `m`
+    /// interactions, then plays first. With `crash_reverts` it plays second again after a crash,
+    /// and only interactions after the last crash count; without, it never goes back. (The
+    /// paper's simulation 1 uses k = 3, m = 6, with crash revert.)
     Switch {
         k: usize,
         m: usize,
@@ -90,12 +91,24 @@ impl Rule {
                 m,
                 crash_reverts,
             } => {
-                let mut window = &history[history.len().saturating_sub(m)..];
-                if crash_reverts && let Some(i) = window.iter().rposition(|e| e.collision) {
-                    window = &window[i + 1..];
+                // Replay the history: the human turns leader once the robot got in front in
+                // more than k of the last m interactions (since the last crash, with
+                // crash_reverts) and stays leader until a crash (or for good without it).
+                let mut mode = Z::Follower;
+                let mut since_crash = 0;
+                for (i, e) in history.iter().enumerate() {
+                    if crash_reverts && e.collision {
+                        mode = Z::Follower;
+                        since_crash = i + 1;
+                        continue;
+                    }
+                    let from = (i + 1).saturating_sub(m).max(since_crash);
+                    let firsts = history[from..=i].iter().filter(|e| e.robot_first).count();
+                    if firsts > k {
+                        mode = Z::Leader;
+                    }
                 }
-                let firsts = window.iter().filter(|e| e.robot_first).count();
-                if firsts > k { Z::Leader } else { Z::Follower }
+                mode
             }
         }
     }
