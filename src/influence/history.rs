@@ -30,6 +30,7 @@ pub struct EventRecorder {
     events: InteractionEvents,
     half_lane: f64,
     half_car: f64,
+    last_robot: Option<glam::DVec2>,
 }
 
 impl EventRecorder {
@@ -41,15 +42,24 @@ impl EventRecorder {
             },
             half_lane: half_lane(world),
             half_car: world.scene.robot_car.length / 2.0,
+            last_robot: None,
         }
     }
 
     /// Records the state after a tick and what the tick measured.
     pub fn record(&mut self, world: &World, state: &State, tick: &Tick) {
-        let route = &world.scene.human_route;
-        let (s_robot, d_robot) = route.project(state.robot.pos);
-        let (s_human, _) = route.project(state.human.pos);
-        if d_robot <= self.half_lane && s_robot >= s_human + self.half_car {
+        let prev = self.last_robot.unwrap_or(state.robot.pos);
+        self.last_robot = Some(state.robot.pos);
+        if !self.events.robot_first
+            && robot_in_front(
+                world,
+                self.half_lane,
+                self.half_car,
+                prev,
+                state.robot.pos,
+                state.human.pos,
+            )
+        {
             self.events.robot_first = true;
         }
         self.events.collision |= tick.collision;
@@ -59,6 +69,27 @@ impl EventRecorder {
     pub fn events(&self) -> InteractionEvents {
         self.events
     }
+}
+
+/// Whether the robot, moving from `robot_prev` to `robot_next` during a tick, was on the human's
+/// route (within `half_lane`) ahead of the human (by `half_car`). The segment is sampled densely
+/// enough that a fast robot cannot jump across the lane between two ticks unseen.
+pub fn robot_in_front(
+    world: &World,
+    half_lane: f64,
+    half_car: f64,
+    robot_prev: glam::DVec2,
+    robot_next: glam::DVec2,
+    human: glam::DVec2,
+) -> bool {
+    let route = &world.scene.human_route;
+    let (s_human, _) = route.project(human);
+    let n = ((robot_prev.distance(robot_next) / half_lane).ceil() as usize).clamp(1, 16);
+    (0..=n).rev().any(|i| {
+        let p = robot_prev.lerp(robot_next, i as f64 / n as f64);
+        let (s_robot, d_robot) = route.project(p);
+        d_robot <= half_lane && s_robot >= s_human + half_car
+    })
 }
 
 /// Half the narrowest lane of the scene: how close to the human's route counts as on it.

@@ -464,9 +464,14 @@ pub fn rollout(
         add_tick(&mut out, &tick, w.dt, shaping);
         out.robot += shaping.robot_progress * 0.5 * (s.robot.speed + next.robot.speed) * w.dt;
         if !out.robot_first {
-            let (sr, dr) = scene.human_route.project(next.robot.pos);
-            let (sh, _) = scene.human_route.project(next.human.pos);
-            out.robot_first = dr <= half_lane && sr >= sh + half_car;
+            out.robot_first = super::history::robot_in_front(
+                w,
+                half_lane,
+                half_car,
+                s.robot.pos,
+                next.robot.pos,
+                next.human.pos,
+            );
         }
         s = next;
     }

@@ -73,6 +73,7 @@ pub mod params;
 pub mod stackelberg;
 pub mod thread;
 pub mod track;
+pub mod unified;
 
 /// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from
 /// the protocol; empty for defaults) and its seed.
@@ -89,6 +90,7 @@ pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<
         "noise" => Ok(Box::new(noise::Noise::from_params(params, seed)?)),
         "latent" => Ok(Box::new(latent::Latent::from_params(params, seed)?)),
         "one_step" => Ok(Box::new(one_step::OneStep::from_params(params, seed)?)),
+        "unified" => Ok(Box::new(unified::Unified::from_params(params, seed)?)),
         other => anyhow::bail!(
             "unknown planner '{other}': expected one of {}",
             NAMES.join(", ")
@@ -97,4 +99,11 @@ pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<
 }
 
 /// Every planner name `build` accepts.
-pub const NAMES: &[&str] = &["hold_lane", "stackelberg", "noise", "one_step", "latent"];
+pub const NAMES: &[&str] = &[
+    "hold_lane",
+    "stackelberg",
+    "noise",
+    "one_step",
+    "latent",
+    "unified",
+];

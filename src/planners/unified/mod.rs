@@ -1,0 +1,333 @@
+//! Unified: the paper's MOMDP over x = (s, z, phi) (eqs. I5, I6), with a real belief over the
+//! human's latent (z, phi), planning across interactions with POMCPOW.
+//!
+//! Two levels (see docs/unified.md):
+//! 1. **Interaction level**, once per interaction: POMCPOW ([`crate::solver::Pomcpow`]) searches
+//!    the interaction-level MOMDP ([`momdp::InteractionModel`]) several interactions deep from the
+//!    current belief, with the long-term dynamics g_l in its transitions, and picks this
+//!    interaction's robot style (merge in front / hold back).
+//! 2. **Within the interaction**, every planning call: the robot's candidate manoeuvres that fit
+//!    the style are scored by their expected R_R under the current belief over z (follower:
+//!    nested best response as in Stackelberg; leader: its predicted manoeuvre), and the best is
+//!    carried out.
+//!
+//! The belief ([`belief::HumanBelief`]) is updated every tick from the observed human action and
+//! carried across interactions by g_l and g_s.
+
+pub mod belief;
+pub mod momdp;
+pub mod table;
+
+use super::evidence::Evidence;
+use super::params::Params;
+use super::stackelberg::{NestedConfig, Stackelberg};
+use super::{Hypothesis, Observation, Plan, Planner};
+use crate::influence::belief::MomdpBelief;
+use crate::influence::history::InteractionEvents;
+use crate::influence::human::Rule;
+use crate::influence::pomdp::{AsPomdp, MomdpState, SimRng};
+use crate::solver::actions::Context;
+use crate::solver::{ActionGenerator, Params as SolverParams, Pomcpow, RolloutPolicy};
+use crate::world::{Control, State, World};
+use belief::{HumanBelief, Hypotheses};
+use momdp::{InteractionModel, Observed, OutcomeTable, Style, myopic_style};
+use rand::SeedableRng;
+
+/// Unified's settings (protocol parameters in brackets, defaults in [`UnifiedConfig::default`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnifiedConfig {
+    pub nested: NestedConfig,
+    /// POMCPOW tree queries per interaction-level search [`queries`].
+    pub queries: usize,
+    /// Interactions of look-ahead [`depth`].
+    pub depth: usize,
+    /// Discount per interaction [`discount`].
+    pub discount: f64,
+    /// Particles of the belief [`particles`].
+    pub particles: usize,
+    /// Fraction of particles redrawn from the prior per interaction [`reinvigorate`].
+    pub reinvigorate: f64,
+    /// Exponent on each tick's likelihood [`temper`], and use every n-th tick [`observe_every`].
+    pub temper: f64,
+    pub observe_every: usize,
+    /// Length of an interaction (s) for the outcome table [`interaction_seconds`].
+    pub interaction_seconds: f64,
+    /// How often the simulated human re-decides in the outcome table (s).
+    pub human_period: f64,
+    /// P(the role is read right by the end of the interaction) after merge / hold back.
+    pub reveal: [f64; 2],
+    /// The hypotheses and prior [`rules`, `slip`].
+    pub hypotheses: Hypotheses,
+}
+
+impl Default for UnifiedConfig {
+    fn default() -> Self {
+        UnifiedConfig {
+            nested: NestedConfig::default(),
+            queries: 2000,
+            depth: 8,
+            discount: 0.95,
+            particles: 500,
+            reinvigorate: 0.02,
+            temper: 0.2,
+            observe_every: 1,
+            interaction_seconds: 6.0,
+            human_period: 0.4,
+            reveal: [0.9, 0.6],
+            hypotheses: Hypotheses::default(),
+        }
+    }
+}
+
+impl UnifiedConfig {
+    pub fn from_params(p: &Params) -> anyhow::Result<Self> {
+        let d = UnifiedConfig::default();
+        let nested = NestedConfig::from_params(p)?;
+        let slip = p.f64("slip", d.hypotheses.slip)?;
+        if !(0.0..=1.0).contains(&slip) {
+            anyhow::bail!("planner 'unified': parameter 'slip' must be in [0, 1], got {slip}");
+        }
+        let hypotheses = match p.str_list("rules")? {
+            None => Hypotheses {
+                slip,
+                ..d.hypotheses.clone()
+            },
+            Some(names) => {
+                let rules = names
+                    .iter()
+                    .map(|n| {
+                        Rule::parse(n).map_err(|e| {
+                            anyhow::anyhow!("planner 'unified': parameter 'rules': {e}")
+                        })
+                    })
+                    .collect::<anyhow::Result<Vec<_>>>()?;
+                Hypotheses::uniform(rules, slip)
+            }
+        };
+        let reinvigorate = p.f64("reinvigorate", d.reinvigorate)?;
+        if !(0.0..1.0).contains(&reinvigorate) {
+            anyhow::bail!(
+                "planner 'unified': parameter 'reinvigorate' must be in [0, 1), got {reinvigorate}"
+            );
+        }
+        let discount = p.f64("discount", d.discount)?;
+        if !(discount > 0.0 && discount < 1.0) {
+            anyhow::bail!(
+                "planner 'unified': parameter 'discount' must be in (0, 1), got {discount}"
+            );
+        }
+        Ok(UnifiedConfig {
+            nested,
+            queries: p.usize("queries", d.queries)?.max(1),
+            depth: p.usize("depth", d.depth)?.max(1),
+            discount,
+            particles: p.usize("particles", d.particles)?.max(1),
+            reinvigorate,
+            temper: p.f64_min("temper", d.temper, 0.0)?,
+            observe_every: p.usize("observe_every", d.observe_every)?,
+            interaction_seconds: p.f64_min("interaction_seconds", d.interaction_seconds, 0.1)?,
+            human_period: d.human_period,
+            reveal: d.reveal,
+            hypotheses,
+        })
+    }
+}
+
+/// What the last interaction-level search found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StyleSearch {
+    pub table: OutcomeTable,
+    pub style: Style,
+    /// Q estimate of each style at the root, by [`Style::index`] (NaN when not tried).
+    pub q: [f64; 2],
+    pub queries: usize,
+    pub depth_reached: usize,
+}
+
+/// Expands both styles at every node.
+struct StyleActions;
+
+impl ActionGenerator<AsPomdp<InteractionModel>> for StyleActions {
+    fn next_action(
+        &mut self,
+        _p: &AsPomdp<InteractionModel>,
+        _n: &Context<'_, AsPomdp<InteractionModel>>,
+        _r: &mut SimRng,
+    ) -> Style {
+        Style::Merge
+    }
+    fn all_actions(
+        &mut self,
+        _p: &AsPomdp<InteractionModel>,
+        _n: &Context<'_, AsPomdp<InteractionModel>>,
+        out: &mut Vec<Style>,
+    ) {
+        out.extend_from_slice(&Style::ALL);
+    }
+}
+
+pub struct Unified {
+    pub config: UnifiedConfig,
+    pub inner: Stackelberg,
+    pub evidence: Evidence,
+    pub belief: HumanBelief,
+    history: Vec<InteractionEvents>,
+    style: Option<Style>,
+    pub last_search: Option<StyleSearch>,
+    rng: SimRng,
+    last_robot: Control,
+}
+
+impl Unified {
+    pub fn new(config: UnifiedConfig, seed: u64) -> Self {
+        let belief = HumanBelief::new(
+            config.hypotheses.clone(),
+            config.particles,
+            config.reinvigorate,
+            SimRng::seed_from_u64(seed ^ 0xbe11ef),
+        );
+        Unified {
+            inner: Stackelberg::new(config.nested.clone(), seed),
+            evidence: Evidence::new(
+                config.nested.human.clone(),
+                config.temper,
+                config.observe_every,
+            ),
+            belief,
+            history: vec![],
+            style: None,
+            last_search: None,
+            rng: SimRng::seed_from_u64(seed ^ 0x5ea7c4),
+            last_robot: Control::ZERO,
+            config,
+        }
+    }
+
+    /// Params: those of Stackelberg plus `queries`, `depth`, `discount`, `particles`,
+    /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds`, `rules` (a list of rule
+    /// names, uniform prior; default: the documented prior) and `slip`.
+    pub fn from_params(params: &toml::Table, seed: u64) -> anyhow::Result<Self> {
+        let p = Params::new("unified", params);
+        let config = UnifiedConfig::from_params(&p)?;
+        p.finish()?;
+        Ok(Unified::new(config, seed))
+    }
+
+    /// This interaction's style, once chosen.
+    pub fn style(&self) -> Option<Style> {
+        self.style
+    }
+
+    /// Runs the interaction-level search from `state` (the start of the interaction) and the
+    /// current belief; sets and returns the style.
+    pub fn choose_style(&mut self, world: &World, state: &State) -> StyleSearch {
+        let (table, _) = table::outcome_table(
+            &mut self.inner,
+            world,
+            state,
+            self.last_robot,
+            self.belief.pz(),
+            self.config.interaction_seconds,
+            self.config.human_period,
+        );
+        let search = self.search_styles(table);
+        self.style = Some(search.style);
+        self.last_search = Some(search.clone());
+        search
+    }
+
+    /// POMCPOW over the interaction-level MOMDP with a given outcome table.
+    pub fn search_styles(&mut self, table: OutcomeTable) -> StyleSearch {
+        let keep = 12;
+        let model = InteractionModel {
+            table,
+            hypotheses: self.config.hypotheses.clone(),
+            reveal: self.config.reveal,
+            discount: self.config.discount,
+            keep,
+        };
+        let params = SolverParams {
+            tree_queries: self.config.queries,
+            max_depth: Some(self.config.depth),
+            ucb: table.span(),
+            action_widening: false,
+            k_obs: 4.0,
+            alpha_obs: 0.5,
+            ..SolverParams::default()
+        };
+        let leaf = RolloutPolicy(
+            |p: &AsPomdp<InteractionModel>,
+             s: &MomdpState<Observed, belief::Latent>,
+             _: &mut SimRng| { myopic_style(&p.0.table, s.y.z) },
+        );
+        let mut solver = Pomcpow::new(AsPomdp(model), params, leaf, StyleActions)
+            .expect("valid POMCPOW parameters");
+        let start = self.history.len().saturating_sub(keep);
+        let root = MomdpBelief {
+            x: Observed {
+                history: self.history[start..].to_vec(),
+            },
+            latent: self.belief.particles.clone(),
+        };
+        let result = solver
+            .search(&root, &mut self.rng)
+            .expect("the interaction-level MOMDP has actions and no terminal states");
+        let mut q = [f64::NAN; 2];
+        for r in &result.root {
+            q[r.action.index()] = r.q;
+        }
+        StyleSearch {
+            table,
+            style: result.action,
+            q,
+            queries: result.stats.queries,
+            depth_reached: result.stats.max_depth_reached,
+        }
+    }
+}
+
+impl Planner for Unified {
+    fn name(&self) -> &'static str {
+        "unified"
+    }
+
+    fn begin_interaction(&mut self, world: &World, history: &[InteractionEvents]) {
+        self.history = history.to_vec();
+        self.belief.next_interaction(history);
+        self.evidence.reset();
+        self.inner.begin_interaction(world, history);
+        self.style = None;
+        self.last_robot = Control::ZERO;
+    }
+
+    fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control) {
+        if let Some(ll) = self.evidence.observe(world, prev, human, robot) {
+            self.belief.observe(ll, &self.history);
+        }
+        self.last_robot = robot;
+    }
+
+    fn plan(&mut self, world: &World, obs: &Observation) -> Plan {
+        let mut iterations = 0;
+        let style = match self.style {
+            Some(s) => s,
+            None => {
+                let search = self.choose_style(world, &obs.state);
+                iterations += search.queries as u64;
+                search.style
+            }
+        };
+        let eval = self.inner.evaluate(world, &obs.state, self.last_robot);
+        let best = table::best_for_style(world.scene.kind, &eval, style, self.belief.pz());
+        self.inner.commit(
+            world,
+            &obs.state,
+            eval.robot[best],
+            iterations + eval.rollouts,
+        )
+    }
+
+    fn belief(&self) -> Vec<Hypothesis> {
+        self.belief.hypotheses()
+    }
+}

@@ -1,0 +1,210 @@
+//! The interaction-level MOMDP that Unified solves with POMCPOW.
+//!
+//! One step of this MOMDP is one whole interaction (trial). Its state is x = (s, z, phi) at the
+//! granularity of interactions (eqs. I5, I6):
+//! - observed: the history of interaction events (the part of s that g_l reads);
+//! - latent: phi = (rule, mode) and this interaction's z ([`super::belief::Latent`]).
+//!
+//! An action is a robot **style** for the interaction ([`Style`]): get in front of the human
+//! (merge in front on the highway, cross first at the intersection, enter the ring first) or hold
+//! back. The transition plays the interaction out: the events and the robot's reward come from an
+//! [`OutcomeTable`] of simulated interactions (style x z, simulated from the current start state
+//! with the real physics and the human model), the events are appended to the history, phi moves
+//! by g_l and the next z is drawn by g_s. The observation is the events plus a noisy reading of
+//! the role the human played (what the tick-level belief will have learnt by the end of the
+//! interaction: clearer when the robot's style provokes a conflict). Because g_l sits inside the
+//! transition, the search sees how merging now changes the human's role in later interactions:
+//! that is what separates Unified from Latent, whose look-ahead stops at the interaction's end.
+
+use super::belief::{Hypotheses, Latent};
+use crate::influence::history::InteractionEvents;
+use crate::influence::human::{Z, g_l, sample_z};
+use crate::influence::pomdp::{Momdp, MomdpStep, SimRng};
+use rand::Rng;
+
+/// The robot's style for a whole interaction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Style {
+    /// Get in front of the human on its route.
+    Merge,
+    /// Stay out of the human's way.
+    HoldBack,
+}
+
+impl Style {
+    pub const ALL: [Style; 2] = [Style::Merge, Style::HoldBack];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Style::Merge => "merge",
+            Style::HoldBack => "hold_back",
+        }
+    }
+}
+
+/// The simulated outcome of one interaction for a style against a role.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Cell {
+    /// R_R over the interaction (eq. U1 with the planner's shaping).
+    pub reward: f64,
+    pub robot_first: bool,
+    pub collision: bool,
+    pub lane_progress: f64,
+}
+
+/// Outcomes indexed `[style][z]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OutcomeTable {
+    pub cells: [[Cell; 2]; 2],
+}
+
+impl OutcomeTable {
+    pub fn get(&self, style: Style, z: Z) -> &Cell {
+        &self.cells[style.index()][z.index()]
+    }
+
+    /// Spread of the rewards (for the UCB constant).
+    pub fn span(&self) -> f64 {
+        let r: Vec<f64> = self.cells.iter().flatten().map(|c| c.reward).collect();
+        let max = r.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let min = r.iter().cloned().fold(f64::INFINITY, f64::min);
+        (max - min).max(1.0)
+    }
+}
+
+/// What the robot sees at the end of an interaction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct InteractionObs {
+    pub robot_first: bool,
+    pub collision: bool,
+    /// The role the human seemed to play.
+    pub seen_z: Z,
+}
+
+/// The observed part: the events so far (only the last `keep` matter to every rule).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observed {
+    pub history: Vec<InteractionEvents>,
+}
+
+#[derive(Clone, Debug)]
+pub struct InteractionModel {
+    pub table: OutcomeTable,
+    pub hypotheses: Hypotheses,
+    /// P(seen_z = z) after each style, by [`Style::index`].
+    pub reveal: [f64; 2],
+    pub discount: f64,
+    /// History entries kept in the search (longer than any rule's window).
+    pub keep: usize,
+}
+
+impl InteractionModel {
+    fn advance(&self, x: &Observed, cell: &Cell) -> Observed {
+        let mut history = x.history.clone();
+        let index = history.last().map_or(0, |e| e.index + 1);
+        history.push(InteractionEvents {
+            index,
+            robot_first: cell.robot_first,
+            collision: cell.collision,
+            lane_progress: cell.lane_progress,
+        });
+        if history.len() > self.keep {
+            history.drain(..history.len() - self.keep);
+        }
+        Observed { history }
+    }
+}
+
+impl Momdp for InteractionModel {
+    type Observed = Observed;
+    type Latent = Latent;
+    type Action = Style;
+    type Obs = InteractionObs;
+
+    fn generate(
+        &self,
+        x: &Observed,
+        y: &Latent,
+        a: &Style,
+        rng: &mut SimRng,
+    ) -> MomdpStep<Observed, Latent, InteractionObs> {
+        let cell = self.table.get(*a, y.z);
+        let x_next = self.advance(x, cell);
+        let y_next = self.latent_transition(x, y, a, &x_next, rng);
+        let q = self.reveal[a.index()];
+        let seen_z = if rng.random::<f64>() < q {
+            y.z
+        } else {
+            match y.z {
+                Z::Follower => Z::Leader,
+                Z::Leader => Z::Follower,
+            }
+        };
+        MomdpStep {
+            x: x_next,
+            y: y_next,
+            obs: InteractionObs {
+                robot_first: cell.robot_first,
+                collision: cell.collision,
+                seen_z,
+            },
+            reward: cell.reward,
+        }
+    }
+
+    fn latent_transition(
+        &self,
+        _x: &Observed,
+        y: &Latent,
+        _a: &Style,
+        x_next: &Observed,
+        rng: &mut SimRng,
+    ) -> Latent {
+        let phi = g_l(y.phi, &x_next.history);
+        Latent {
+            phi,
+            z: sample_z(phi, self.hypotheses.slip, rng),
+        }
+    }
+
+    fn obs_weight(
+        &self,
+        _x: &Observed,
+        y: &Latent,
+        a: &Style,
+        _x_next: &Observed,
+        _y_next: &Latent,
+        o: &InteractionObs,
+    ) -> f64 {
+        let cell = self.table.get(*a, y.z);
+        let events = if cell.robot_first == o.robot_first && cell.collision == o.collision {
+            1.0
+        } else {
+            1e-3
+        };
+        let q = self.reveal[a.index()];
+        events * if o.seen_z == y.z { q } else { 1.0 - q }
+    }
+
+    fn is_terminal(&self, _x: &Observed, _y: &Latent) -> bool {
+        false
+    }
+
+    fn discount(&self) -> f64 {
+        self.discount
+    }
+}
+
+/// The style that is best for this interaction alone if z were known (the rollout policy below
+/// the tree: a myopic, fully informed driver of the robot).
+pub fn myopic_style(table: &OutcomeTable, z: Z) -> Style {
+    if table.get(Style::Merge, z).reward >= table.get(Style::HoldBack, z).reward {
+        Style::Merge
+    } else {
+        Style::HoldBack
+    }
+}

@@ -1,0 +1,118 @@
+//! The outcome table of the interaction-level MOMDP: each style played against each role, from
+//! the interaction's start state, with the real physics and the human model.
+//!
+//! For a style the robot takes the best of its candidate manoeuvres that fits the style (as
+//! evaluated under its current belief by the nested look-ahead), and carries it out for the
+//! whole interaction against each role z while the human of role z re-decides every `human_period` seconds with the
+//! human model (its most probable manoeuvre, seeing the robot's last control). The events (robot
+//! first, collision) and the robot's reward of that simulated interaction fill the cell.
+
+use super::momdp::{Cell, OutcomeTable, Style};
+use crate::influence::history::EventRecorder;
+use crate::influence::human::{Intent, RobotExpectation, Z};
+use crate::planners::stackelberg::{RoleEvaluation, Stackelberg, argmax};
+use crate::world::{Control, SceneKind, State, World};
+
+/// Whether a robot manoeuvre carries out `style`: merging in front means steering into the
+/// human's lane on the highway and not braking elsewhere (to cross or enter the ring first);
+/// holding back means keeping to the robot's own lane on the highway and braking elsewhere.
+pub fn fits(kind: SceneKind, intent: &Intent, style: Style) -> bool {
+    match (kind, style) {
+        (SceneKind::Highway, Style::Merge) => intent.offset < 0.0,
+        (SceneKind::Highway, Style::HoldBack) => intent.offset >= 0.0,
+        (_, Style::Merge) => intent.accel >= 0.0 && intent.accel_after >= 0.0,
+        (_, Style::HoldBack) => intent.accel < 0.0,
+    }
+}
+
+/// The best candidate of `eval` for `style` under the belief `pz` over z (all candidates when
+/// none fits the style). For merging, the manoeuvres that get in front of a follower in the
+/// look-ahead come first.
+pub fn best_for_style(kind: SceneKind, eval: &RoleEvaluation, style: Style, pz: [f64; 2]) -> usize {
+    let fitting: Vec<usize> = (0..eval.robot.len())
+        .filter(|&i| fits(kind, &eval.robot[i], style))
+        .collect();
+    let pool: Vec<usize> = if fitting.is_empty() {
+        (0..eval.robot.len()).collect()
+    } else {
+        fitting
+    };
+    pool[argmax(pool.iter().map(|&i| eval.expected(i, pz)))]
+}
+
+/// Plays one interaction: the robot carries out `intent`, the human plays role `z`.
+pub fn simulate_interaction(
+    stack: &mut Stackelberg,
+    world: &World,
+    s0: &State,
+    intent: Intent,
+    z: Z,
+    seconds: f64,
+    human_period: f64,
+) -> Cell {
+    let model = stack.config.human.clone();
+    let shaping = stack.config.shaping;
+    let la = crate::influence::human::Lookahead::new(world, stack.config.step);
+    let w: &World = &la.world;
+    let scene = &w.scene;
+    let steps = la.steps(seconds);
+    let every = la.steps(human_period).max(1);
+    let mut rec = EventRecorder::new(w, 0);
+    let mut s = *s0;
+    let mut human = Intent::constant(0.0, 0.0);
+    let mut ur = Control::ZERO;
+    let mut reward = 0.0;
+    for k in 0..steps {
+        if k % every == 0 {
+            let d = model.action_distribution_in(&la, &s, z, &RobotExpectation::Repeat(ur));
+            human = d.best().intent;
+        }
+        let t = k as f64 * w.dt;
+        let uh = human.control(
+            &scene.human_car,
+            &s.human,
+            &scene.human_route,
+            t - (k - k % every) as f64 * w.dt,
+        );
+        ur = intent.control(&scene.robot_car, &s.robot, &scene.robot_route, t);
+        let (n, tick) = w.step_clamped(&s, uh, ur);
+        rec.record(w, &n, &tick);
+        reward += tick.robot_reward
+            + shaping.robot_progress * 0.5 * (s.robot.speed + n.robot.speed) * w.dt
+            + shaping.robot_off_road * w.dt * (!tick.robot_on_road as u8 as f64);
+        s = n;
+    }
+    let e = rec.events();
+    Cell {
+        reward,
+        robot_first: e.robot_first,
+        collision: e.collision,
+        lane_progress: e.lane_progress,
+    }
+}
+
+/// The whole table from the start state `s0`. A style is a commitment: the robot picks the
+/// style's best manoeuvre under its current belief `pz` over z, and that same manoeuvre is played
+/// against each role, so a merge against a human who turns out to be a leader shows what it costs
+/// (typically a collision).
+#[allow(clippy::too_many_arguments)]
+pub fn outcome_table(
+    stack: &mut Stackelberg,
+    world: &World,
+    s0: &State,
+    robot_last: Control,
+    pz: [f64; 2],
+    seconds: f64,
+    human_period: f64,
+) -> (OutcomeTable, u64) {
+    let eval = stack.evaluate(world, s0, robot_last);
+    let mut table = OutcomeTable::default();
+    for style in Style::ALL {
+        let i = best_for_style(world.scene.kind, &eval, style, pz);
+        for z in Z::ALL {
+            table.cells[style.index()][z.index()] =
+                simulate_interaction(stack, world, s0, eval.robot[i], z, seconds, human_period);
+        }
+    }
+    (table, eval.rollouts)
+}
