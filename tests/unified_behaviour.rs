@@ -278,3 +278,46 @@ fn unified_is_deterministic_from_a_seed_and_reports_its_belief() {
         );
     }
 }
+
+#[test]
+fn unified_drives_repeated_interactions_against_the_papers_switching_human() {
+    // A short headless loop: 5 interactions of 50 ticks, the human playing the paper's rule.
+    for kind in SceneKind::ALL {
+        let world = World::from_kind(kind, 0.1);
+        let mut u = Unified::new(UnifiedConfig::default(), 21);
+        let model = HumanModel::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(22);
+        let mut history: Vec<InteractionEvents> = vec![];
+        for i in 0..5 {
+            let z = Rule::PAPER.mode_after(&history);
+            u.begin_interaction(&world, &history);
+            let mut s = world.start(Some(&mut rng));
+            let mut rec = EventRecorder::new(&world, i);
+            let (mut plan, mut k, mut ur) = (vec![], 0, Control::ZERO);
+            for t in 0..50 {
+                if t % 5 == 0 || k >= plan.len() {
+                    let obs = Observation {
+                        state: s,
+                        last_human: Control::ZERO,
+                        interaction: i,
+                        history: &history,
+                    };
+                    plan = u.plan(&world, &obs).controls;
+                    k = 0;
+                }
+                let uh = model.sample(&world, &s, z, &RobotExpectation::Repeat(ur), &mut rng);
+                ur = plan[k];
+                k += 1;
+                u.observe(&world, &s, uh, ur);
+                let (n, tick) = world.step(&s, uh, ur).unwrap();
+                rec.record(&world, &n, &tick);
+                s = n;
+            }
+            assert!(s.robot.is_finite() && s.human.is_finite(), "{kind:?}");
+            assert!(u.style().is_some());
+            history.push(rec.events());
+        }
+        let total: f64 = u.belief.rule_probabilities().iter().map(|r| r.1).sum();
+        assert!((total - 1.0).abs() < 1e-9);
+    }
+}
