@@ -182,6 +182,8 @@ pub struct Session {
     attempts: BTreeMap<usize, u32>,
     now: f64,
     resumed: bool,
+    /// The next step entered is the first after a resume (it gets a countdown).
+    countdown_pending: bool,
 }
 
 impl Session {
@@ -249,6 +251,7 @@ impl Session {
             attempts: BTreeMap::new(),
             now: 0.0,
             resumed: false,
+            countdown_pending: false,
         };
         s.enter_step();
         Ok(s)
@@ -286,6 +289,7 @@ impl Session {
             attempts: progress.attempts,
             now: 0.0,
             resumed: true,
+            countdown_pending: true,
         };
         s.enter_step();
         Ok(s)
@@ -621,12 +625,12 @@ impl Session {
             },
             Step::End => Phase::End,
         };
-        self.resumed = false;
+        self.countdown_pending = false;
     }
 
     /// True for the first step entered after a resume (it gets a countdown).
     fn resumed_here(&self) -> bool {
-        self.resumed
+        self.countdown_pending
     }
 
     fn start_run(
