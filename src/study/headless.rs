@@ -73,6 +73,13 @@ pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
     })
 }
 
+/// Advances the simulated clock, staying on a grid of 1/1024 s so that every difference of clock
+/// readings (survey response times) is exact and does not depend on when the run started, which
+/// makes a resumed run write the same bytes as an uninterrupted one.
+fn advance(now: &mut f64, by: f64) {
+    *now = ((*now + by) * 1024.0).ceil() / 1024.0;
+}
+
 /// Plays the participant's part until the session ends; returns the ticks simulated.
 pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Result<u64> {
     let mut now = 0.0;
@@ -90,11 +97,11 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
             Screen::Stopped { message } => anyhow::bail!("{message}"),
             Screen::Text { .. } => Input::Continue,
             Screen::Break { remaining_s } => {
-                now += remaining_s;
+                advance(&mut now, remaining_s);
                 Input::Continue
             }
             Screen::Countdown { remaining_s, .. } => {
-                now += remaining_s;
+                advance(&mut now, remaining_s);
                 Input::Time
             }
             Screen::Demographics(form) => {
@@ -102,7 +109,7 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
                 let n = form.spec.fields.len();
                 for i in 0..n {
                     let v = human.demographic(session.study(), i, &mut rng);
-                    now += 1.0;
+                    advance(&mut now, 1.0);
                     session.handle(now, Input::DemographicsSet { field: i, value: v });
                 }
                 Input::DemographicsSubmit
@@ -110,11 +117,10 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
             Screen::Survey(form) => {
                 let mut rng = rng_for(&key);
                 let (n, scale) = (form.spec.items.len(), form.spec.scale);
-                let start = now;
                 for i in 0..n {
                     let (v, rt) = human.likert(&mut rng, scale);
-                    session.handle(start + rt, Input::SurveySelect { item: i, value: v });
-                    now = now.max(start + rt);
+                    advance(&mut now, rt);
+                    session.handle(now, Input::SurveySelect { item: i, value: v });
                 }
                 Input::SurveySubmit
             }
@@ -130,7 +136,7 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
                 let d = &mut driver.as_mut().expect("driver built above").2;
                 let u = d.act(&run.world, &run.state, run.last_robot());
                 ticks += 1;
-                now += run.block.dt;
+                advance(&mut now, run.block.dt);
                 Input::Tick { human: u }
             }
         };

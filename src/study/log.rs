@@ -357,11 +357,12 @@ impl SessionLog {
             dir: dir.to_path_buf(),
         };
         fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        log.ensure_headers()?;
+        log.append(EVENTS, b"")?;
+        // The manifest lands last, in one rename: a folder without one is not a session (a kill
+        // during creation leaves nothing that could be mistaken for one).
         let json = serde_json::to_vec_pretty(manifest).map_err(|e| log.error(dir, e.into()))?;
         log.write_atomic(&dir.join(MANIFEST), &json)?;
-        log.append(TRIALS, &header_of(&example_trial()))?;
-        log.append(SURVEYS, &header_of(&example_survey()))?;
-        log.append(EVENTS, b"")?;
         sync_dir(dir).map_err(|e| log.error(dir, e))?;
         Ok(log)
     }
@@ -375,6 +376,7 @@ impl SessionLog {
         for name in [TRIALS, SURVEYS, EVENTS] {
             log.truncate_partial_line(&dir.join(name))?;
         }
+        log.ensure_headers()?;
         if let Ok(entries) = fs::read_dir(dir.join(TICKS)) {
             for e in entries.flatten() {
                 if e.path().extension().is_some_and(|x| x == "tmp") {
@@ -383,6 +385,20 @@ impl SessionLog {
             }
         }
         Ok(log)
+    }
+
+    /// Writes the CSV headers into files that are missing or empty.
+    fn ensure_headers(&self) -> Result<(), LogError> {
+        for (name, header) in [
+            (TRIALS, header_of(&example_trial())),
+            (SURVEYS, header_of(&example_survey())),
+        ] {
+            let empty = fs::metadata(self.dir.join(name)).map_or(true, |m| m.len() == 0);
+            if empty {
+                self.append(name, &header)?;
+            }
+        }
+        Ok(())
     }
 
     fn error(&self, path: &Path, source: std::io::Error) -> LogError {

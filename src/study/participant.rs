@@ -124,7 +124,8 @@ impl SimulatedParticipant {
             Answers::Random => rng.random_range(1..=scale),
             Answers::Midpoint => scale.div_ceil(2),
         };
-        (v, rng.random_range(1.0..6.0))
+        // Whole 1/1024 s, so that the headless clock stays on its grid.
+        (v, rng.random_range(1024..6144) as f64 / 1024.0)
     }
 
     /// Answers to demographics field `i`.

@@ -1,0 +1,161 @@
+//! Kill safety, for real: a headless session in a child process is killed with SIGKILL at random
+//! (seeded) moments, resumed each time, and in the end its files equal those of an uninterrupted
+//! run with the same seed, with every trial exactly once.
+
+use influence_sim::study::log::{self, Status};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn headless(out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_influence-sim"));
+    c.arg("headless")
+        .arg("--protocol")
+        .arg(root().join("tests/fixtures/protocols/small.toml"))
+        .args(["--participant", "P07", "--seed", "5", "--human"])
+        .arg(root().join("tests/fixtures/humans/lane_keeper.toml"))
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn session_dir(out: &Path) -> PathBuf {
+    let base = out.join("small/P07");
+    let dirs: Vec<PathBuf> = std::fs::read_dir(&base)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join(log::MANIFEST).exists())
+        .collect();
+    assert_eq!(dirs.len(), 1, "exactly one session: {dirs:?}");
+    dirs[0].clone()
+}
+
+/// A CSV without its `session` column (the session's start time, the only wall-clock value).
+fn without_session(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "session").unwrap();
+    text.lines()
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.remove(col);
+            f.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn is_complete(out: &Path) -> bool {
+    let Ok(rd) = std::fs::read_dir(out.join("small/P07")) else {
+        return false;
+    };
+    rd.flatten().any(|e| {
+        log::read_events(&e.path())
+            .map(|ev| ev.iter().any(|x| x.kind == "session_complete"))
+            .unwrap_or(false)
+    })
+}
+
+#[test]
+fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
+    let reference = tempfile::tempdir().unwrap();
+    let t0 = Instant::now();
+    let out = headless(reference.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let full = t0.elapsed();
+
+    let killed = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2026);
+    let (mut kills, mut runs) = (0, 0);
+    // Kill moments spread over the first part of a full run's duration (which includes process
+    // start), so that most runs are cut while they write.
+    let span = (full.as_micros() as u64 / 15).max(2_000);
+    loop {
+        runs += 1;
+        assert!(runs < 2_000, "the session never finished ({kills} kills)");
+        let mut child = headless(killed.path()).spawn().unwrap();
+        let delay = if kills < 25 { rng.random_range(500..span) } else { 60_000_000 };
+        let deadline = Instant::now() + Duration::from_micros(delay);
+        let status = loop {
+            if let Some(st) = child.try_wait().unwrap() {
+                break Some(st);
+            }
+            if Instant::now() >= deadline {
+                break None;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        };
+        match status {
+            None => {
+                child.kill().unwrap(); // SIGKILL on Unix
+                child.wait().unwrap();
+                kills += 1;
+                // Killed after the session completed but before the process exited: the session
+                // is finished (a further run would rightly start a new one).
+                if is_complete(killed.path()) {
+                    if kills >= 20 {
+                        break;
+                    }
+                    std::fs::remove_dir_all(killed.path().join("small")).unwrap();
+                    kills = 0;
+                }
+            }
+            Some(st) => {
+                let mut err = String::new();
+                std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+                assert!(st.success(), "a resumed run failed: {err}");
+                if kills >= 20 {
+                    break;
+                }
+                // Finished before enough kills: start over in a fresh folder, so that all the
+                // kills counted hit one session.
+                std::fs::remove_dir_all(killed.path().join("small")).unwrap();
+                kills = 0;
+            }
+        }
+    }
+    assert!(kills >= 20, "only {kills} kills");
+
+    let a = session_dir(reference.path());
+    let b = session_dir(killed.path());
+    let rows = log::read_trials(&b).expect("trials.csv parses completely");
+    assert_eq!(
+        rows.iter().map(|r| r.trial_overall).collect::<Vec<_>>(),
+        (1..=20).collect::<Vec<_>>(),
+        "every trial exactly once, in order"
+    );
+    assert!(rows.iter().all(|r| r.status == Status::Completed));
+    assert_eq!(
+        without_session(&a.join(log::TRIALS)),
+        without_session(&b.join(log::TRIALS)),
+        "trials.csv differs from the uninterrupted run"
+    );
+    assert_eq!(
+        without_session(&a.join(log::SURVEYS)),
+        without_session(&b.join(log::SURVEYS)),
+        "surveys.csv differs from the uninterrupted run"
+    );
+    for r in &rows {
+        assert_eq!(
+            std::fs::read(a.join(&r.tick_file)).unwrap(),
+            std::fs::read(b.join(&r.tick_file)).unwrap(),
+            "{} differs",
+            r.tick_file
+        );
+    }
+    let resumes = log::read_events(&b)
+        .unwrap()
+        .iter()
+        .filter(|e| e.kind == "resume")
+        .count();
+    eprintln!("{kills} kills in {runs} runs, {resumes} resumes; uninterrupted run {full:?}");
+    assert!(resumes >= 1);
+}
