@@ -92,8 +92,12 @@ impl SimulatedParticipant {
         let file: SpecFile = toml::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
         if file.kind != "lane_keeper" {
+            // A humans:: spec: validate it so that its own errors show, then say what is missing.
+            crate::humans::HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))?;
             anyhow::bail!(
-                "{spec}: human kind '{}' is not available in this build\n  fix: use kind = \"lane_keeper\"",
+                "{spec}: a '{}' human cannot drive a headless study session yet (no driving \
+                 HumanDriver for it in this build)\n  fix: use --human lane_keeper or a spec \
+                 with kind = \"lane_keeper\"",
                 file.kind
             );
         }

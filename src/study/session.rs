@@ -659,7 +659,6 @@ impl Session {
         Ok(TrialRun {
             ticks: vec![TickRow::start(&state, block.dt)],
             countdown_until: countdown.then_some(self.now + self.study.session.countdown_s),
-            world,
             state,
             seed,
             attempt,
@@ -673,7 +672,8 @@ impl Session {
             robot,
             last_human: Control::ZERO,
             overruns: 0,
-            events: EventTracker::default(),
+            events: EventTracker::new(&world, trial_in_block - 1),
+            world,
             block,
         })
     }
@@ -699,7 +699,7 @@ impl Session {
             min_distance: m.min_distance,
             off_road_ticks: m.off_road_ticks,
             planner_overruns: run.overruns,
-            robot_first: run.events.robot_first,
+            robot_first: run.events.robot_first(),
             planner: run.block.planner.as_ref().map_or("none".into(), |p| p.name.clone()),
             condition_position: slot.condition_position,
             block_position: slot.block_position,
