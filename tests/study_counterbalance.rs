@@ -12,7 +12,11 @@ fn latin_square_is_balanced_for_2_to_6_conditions() {
         for row in &rows {
             let mut sorted = row.clone();
             sorted.sort();
-            assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "n = {n}: {row:?} is not an order");
+            assert_eq!(
+                sorted,
+                (0..n).collect::<Vec<_>>(),
+                "n = {n}: {row:?} is not an order"
+            );
         }
         let per_position = rows.len() / n;
         for pos in 0..n {
@@ -51,7 +55,10 @@ fn odd_squares_alone_are_not_balanced_which_is_why_they_are_paired() {
 fn participants_cycle_through_the_rows() {
     let rows = balanced_latin_square(3);
     for p in 0..12u64 {
-        assert_eq!(order(3, Ordering::LatinSquare, p, 1, "x", 0), rows[p as usize % 6]);
+        assert_eq!(
+            order(3, Ordering::LatinSquare, p, 1, "x", 0),
+            rows[p as usize % 6]
+        );
     }
     assert_eq!(order(4, Ordering::Fixed, 5, 1, "x", 0), vec![0, 1, 2, 3]);
 }
@@ -66,5 +73,8 @@ fn random_order_is_seeded_and_a_permutation() {
     let distinct: std::collections::BTreeSet<_> = (0..20)
         .map(|i| order(6, Ordering::Random, 0, 42, &format!("P{i:02}"), 0))
         .collect();
-    assert!(distinct.len() > 10, "random orders barely differ between participants");
+    assert!(
+        distinct.len() > 10,
+        "random orders barely differ between participants"
+    );
 }

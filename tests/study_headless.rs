@@ -11,7 +11,10 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
     let report = headless::run(&HeadlessOptions {
         protocol: root.join("study_protocols/driving_study.toml"),
         participant: "P04".into(),
-        human: root.join("tests/fixtures/humans/lane_keeper.toml").display().to_string(),
+        human: root
+            .join("tests/fixtures/humans/lane_keeper.toml")
+            .display()
+            .to_string(),
         out: out.path().to_path_buf(),
         seed: None,
         // The paper's planners are slow and live on another branch; the order and the logging
@@ -23,7 +26,10 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
     let m = log::read_manifest(&report.session_dir).unwrap();
     let rows = log::read_trials(&report.session_dir).unwrap();
     assert_eq!(rows.len(), 180);
-    assert!(rows.iter().all(|r| r.status == Status::Completed && r.ticks == 200));
+    assert!(
+        rows.iter()
+            .all(|r| r.status == Status::Completed && r.ticks == 200)
+    );
     let mut expected = vec![];
     for (cpos, blocks) in m.block_order.iter().enumerate() {
         for b in blocks {
@@ -47,9 +53,21 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
     // P04 -> row 4 of the 6-row paired square for 3 conditions.
     assert_eq!(m.latin_square_row, Some(4));
     let surveys = log::read_surveys(&report.session_dir).unwrap();
-    let likert: Vec<_> = surveys.iter().filter(|r| r.block == "after_algorithm").collect();
+    let likert: Vec<_> = surveys
+        .iter()
+        .filter(|r| r.block == "after_algorithm")
+        .collect();
     assert_eq!(likert.len(), 6);
-    let survey_order: Vec<_> = likert.iter().step_by(2).map(|r| r.condition.clone()).collect();
+    let survey_order: Vec<_> = likert
+        .iter()
+        .step_by(2)
+        .map(|r| r.condition.clone())
+        .collect();
     assert_eq!(survey_order, m.condition_order);
-    assert_eq!(std::fs::read_dir(report.session_dir.join("ticks")).unwrap().count(), 180);
+    assert_eq!(
+        std::fs::read_dir(report.session_dir.join("ticks"))
+            .unwrap()
+            .count(),
+        180
+    );
 }

@@ -69,7 +69,11 @@ fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
     let reference = tempfile::tempdir().unwrap();
     let t0 = Instant::now();
     let out = headless(reference.path()).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let full = t0.elapsed();
 
     let killed = tempfile::tempdir().unwrap();
@@ -82,7 +86,11 @@ fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
         runs += 1;
         assert!(runs < 2_000, "the session never finished ({kills} kills)");
         let mut child = headless(killed.path()).spawn().unwrap();
-        let delay = if kills < 25 { rng.random_range(500..span) } else { 60_000_000 };
+        let delay = if kills < 25 {
+            rng.random_range(500..span)
+        } else {
+            60_000_000
+        };
         let deadline = Instant::now() + Duration::from_micros(delay);
         let status = loop {
             if let Some(st) = child.try_wait().unwrap() {

@@ -21,7 +21,10 @@ fn every_shipped_protocol_validates() {
             n += 1;
         }
     }
-    assert!(n >= 3, "expected driving_study, existing_methods_study and demo");
+    assert!(
+        n >= 3,
+        "expected driving_study, existing_methods_study and demo"
+    );
 }
 
 #[test]
@@ -47,8 +50,12 @@ fn shipped_protocols_match_the_paper() {
     }
     let e = protocol::load(&root().join("study_protocols/existing_methods_study.toml")).unwrap();
     assert_eq!(e.total_trials(), 36);
-    assert!(e.conditions.iter().flat_map(|c| &c.blocks).all(|b| b.trials == 12
-        && b.planner.as_ref().unwrap().name == "stackelberg"));
+    assert!(
+        e.conditions
+            .iter()
+            .flat_map(|c| &c.blocks)
+            .all(|b| b.trials == 12 && b.planner.as_ref().unwrap().name == "stackelberg")
+    );
     let demo = protocol::load(&root().join("study_protocols/demo.toml")).unwrap();
     let secs: f64 = demo
         .practice
@@ -69,18 +76,73 @@ fn broken(name: &str) -> ProtocolError {
 
 /// (fixture, line, words in the message, words in the fix)
 const CASES: &[(&str, usize, &str, &str)] = &[
-    ("broken_missing_trials.toml", 13, "missing field `trials`", "add `trials = ...`"),
-    ("broken_wrong_type.toml", 16, "invalid type", "type the message expects"),
-    ("broken_unknown_planner.toml", 17, "unknown planner 'telepathy'", "hold_lane"),
-    ("broken_zero_trials.toml", 16, "trials = 0", "at least 1 trial"),
-    ("broken_negative_dt.toml", 17, "dt = -0.05", "positive number"),
-    ("broken_duplicate_block.toml", 19, "duplicate block name 'a_highway'", "unique"),
-    ("broken_unknown_scene.toml", 15, "unknown scene 'motorway'", "\"highway\""),
-    ("broken_unknown_survey.toml", 13, "survey 'afterwards'", "[[surveys]]"),
-    ("broken_unknown_field.toml", 16, "unknown field `trails`", "rename"),
+    (
+        "broken_missing_trials.toml",
+        13,
+        "missing field `trials`",
+        "add `trials = ...`",
+    ),
+    (
+        "broken_wrong_type.toml",
+        16,
+        "invalid type",
+        "type the message expects",
+    ),
+    (
+        "broken_unknown_planner.toml",
+        17,
+        "unknown planner 'telepathy'",
+        "hold_lane",
+    ),
+    (
+        "broken_zero_trials.toml",
+        16,
+        "trials = 0",
+        "at least 1 trial",
+    ),
+    (
+        "broken_negative_dt.toml",
+        17,
+        "dt = -0.05",
+        "positive number",
+    ),
+    (
+        "broken_duplicate_block.toml",
+        19,
+        "duplicate block name 'a_highway'",
+        "unique",
+    ),
+    (
+        "broken_unknown_scene.toml",
+        15,
+        "unknown scene 'motorway'",
+        "\"highway\"",
+    ),
+    (
+        "broken_unknown_survey.toml",
+        13,
+        "survey 'afterwards'",
+        "[[surveys]]",
+    ),
+    (
+        "broken_unknown_field.toml",
+        16,
+        "unknown field `trails`",
+        "rename",
+    ),
     ("broken_syntax.toml", 14, "", "TOML syntax"),
-    ("broken_no_conditions.toml", 1, "no conditions", "[[conditions]]"),
-    ("broken_practice_without_length.toml", 19, "neither duration_s nor trials", "duration_s = 300"),
+    (
+        "broken_no_conditions.toml",
+        1,
+        "no conditions",
+        "[[conditions]]",
+    ),
+    (
+        "broken_practice_without_length.toml",
+        19,
+        "neither duration_s nor trials",
+        "duration_s = 300",
+    ),
 ];
 
 #[test]
@@ -89,17 +151,33 @@ fn each_broken_protocol_gives_its_own_clear_error() {
     for &(file, line, msg, fix) in CASES {
         let e = broken(file);
         let shown = e.to_string();
-        assert!(shown.contains(file), "{file}: the error must name the file: {shown}");
+        assert!(
+            shown.contains(file),
+            "{file}: the error must name the file: {shown}"
+        );
         assert_eq!(e.line, Some(line), "{file}: {shown}");
         assert!(shown.contains(&format!(":{line}:")), "{file}: {shown}");
-        assert!(e.message.contains(msg), "{file}: message {:?} lacks {msg:?}", e.message);
+        assert!(
+            e.message.contains(msg),
+            "{file}: message {:?} lacks {msg:?}",
+            e.message
+        );
         assert!(e.fix.contains(fix), "{file}: fix {:?} lacks {fix:?}", e.fix);
-        assert!(messages.insert(e.message.clone()), "{file}: same message as another case");
+        assert!(
+            messages.insert(e.message.clone()),
+            "{file}: same message as another case"
+        );
     }
     // Every fixture in the folder is covered.
     let n = std::fs::read_dir(root().join("tests/fixtures/protocols"))
         .unwrap()
-        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("broken_"))
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("broken_")
+        })
         .count();
     assert_eq!(n, CASES.len());
 }

@@ -47,8 +47,20 @@ fn kind(s: &Session) -> &'static str {
 fn step(s: &mut Session, now: &mut f64) -> Response {
     let input = match s.screen() {
         Screen::Demographics(_) => {
-            s.handle(*now, Input::DemographicsSet { field: 0, value: "30".into() });
-            s.handle(*now, Input::DemographicsSet { field: 1, value: "left".into() });
+            s.handle(
+                *now,
+                Input::DemographicsSet {
+                    field: 0,
+                    value: "30".into(),
+                },
+            );
+            s.handle(
+                *now,
+                Input::DemographicsSet {
+                    field: 1,
+                    value: "left".into(),
+                },
+            );
             Input::DemographicsSubmit
         }
         Screen::Text { .. } => Input::Continue,
@@ -62,7 +74,9 @@ fn step(s: &mut Session, now: &mut f64) -> Response {
         }
         Screen::Trial(_) => {
             *now += 0.05;
-            Input::Tick { human: Control::new(0.0, 1.0) }
+            Input::Tick {
+                human: Control::new(0.0, 1.0),
+            }
         }
         Screen::Survey(_) => {
             s.handle(*now, Input::SurveySelect { item: 0, value: 4 });
@@ -95,10 +109,25 @@ fn survey_cannot_be_passed_with_an_unanswered_item() {
     let mut now = 0.0;
     // Demographics first: empty, then half-filled, cannot be left.
     assert_eq!(kind(&s), "demographics");
-    assert!(matches!(s.handle(0.0, Input::DemographicsSubmit), Response::Rejected(_)));
-    s.handle(0.0, Input::DemographicsSet { field: 0, value: "30".into() });
     assert!(matches!(
-        s.handle(0.0, Input::DemographicsSet { field: 0, value: "300".into() }),
+        s.handle(0.0, Input::DemographicsSubmit),
+        Response::Rejected(_)
+    ));
+    s.handle(
+        0.0,
+        Input::DemographicsSet {
+            field: 0,
+            value: "30".into(),
+        },
+    );
+    assert!(matches!(
+        s.handle(
+            0.0,
+            Input::DemographicsSet {
+                field: 0,
+                value: "300".into()
+            }
+        ),
         Response::Rejected(_)
     ));
     match s.handle(0.0, Input::DemographicsSubmit) {
@@ -107,23 +136,45 @@ fn survey_cannot_be_passed_with_an_unanswered_item() {
     }
     assert_eq!(kind(&s), "demographics");
     until(&mut s, &mut now, "survey");
-    let Screen::Survey(form) = s.screen() else { unreachable!() };
-    assert!(form.answers.iter().all(Option::is_none), "an answer was pre-selected");
+    let Screen::Survey(form) = s.screen() else {
+        unreachable!()
+    };
+    assert!(
+        form.answers.iter().all(Option::is_none),
+        "an answer was pre-selected"
+    );
     assert_eq!(form.spec.scale, 7);
     assert!(!form.spec.items[0].left.is_empty() && !form.spec.items[0].right.is_empty());
     let shown = now;
-    assert!(matches!(s.handle(now, Input::SurveySubmit), Response::Rejected(_)));
-    assert!(matches!(s.handle(now, Input::SurveySelect { item: 0, value: 8 }), Response::Rejected(_)));
-    assert!(matches!(s.handle(now, Input::SurveySelect { item: 0, value: 0 }), Response::Rejected(_)));
-    assert_eq!(s.handle(now + 2.5, Input::SurveySelect { item: 0, value: 6 }), Response::Accepted);
+    assert!(matches!(
+        s.handle(now, Input::SurveySubmit),
+        Response::Rejected(_)
+    ));
+    assert!(matches!(
+        s.handle(now, Input::SurveySelect { item: 0, value: 8 }),
+        Response::Rejected(_)
+    ));
+    assert!(matches!(
+        s.handle(now, Input::SurveySelect { item: 0, value: 0 }),
+        Response::Rejected(_)
+    ));
+    assert_eq!(
+        s.handle(now + 2.5, Input::SurveySelect { item: 0, value: 6 }),
+        Response::Accepted
+    );
     match s.handle(now + 3.0, Input::SurveySubmit) {
         Response::Rejected(m) => assert!(m.contains("change"), "{m}"),
         r => panic!("submitted with an unanswered item: {r:?}"),
     }
-    let Screen::Survey(form) = s.screen() else { panic!("left the survey at {}", kind(&s)) };
+    let Screen::Survey(form) = s.screen() else {
+        panic!("left the survey at {}", kind(&s))
+    };
     assert!(form.error.is_some(), "the refusal is shown on the screen");
     assert!(!form.can_continue());
-    assert_eq!(s.handle(now + 4.0, Input::SurveySelect { item: 1, value: 2 }), Response::Accepted);
+    assert_eq!(
+        s.handle(now + 4.0, Input::SurveySelect { item: 1, value: 2 }),
+        Response::Accepted
+    );
     assert_eq!(s.handle(now + 4.5, Input::SurveySubmit), Response::Accepted);
     assert_ne!(kind(&s), "survey");
     let rows = log::read_surveys(s.dir()).unwrap();
@@ -145,23 +196,44 @@ fn abort_and_redo_logs_the_aborted_attempt_and_reruns_the_same_start() {
     for _ in 0..10 {
         step(&mut s, &mut now);
     }
-    assert_eq!(s.handle(now, Input::Operator(Operator::AbortRedo)), Response::Accepted);
+    assert_eq!(
+        s.handle(now, Input::Operator(Operator::AbortRedo)),
+        Response::Accepted
+    );
     let rows = log::read_trials(s.dir()).unwrap();
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0].status, Status::Aborted);
     assert_eq!(rows[0].abort_reason, "redo");
-    assert_eq!((rows[0].trial_overall, rows[0].attempt, rows[0].ticks), (1, 1, 10));
+    assert_eq!(
+        (rows[0].trial_overall, rows[0].attempt, rows[0].ticks),
+        (1, 1, 10)
+    );
     let aborted = log::read_ticks(&s.dir().join(&rows[0].tick_file)).unwrap();
     assert_eq!(aborted.len(), 11);
     assert_eq!(kind(&s), "countdown", "a redo counts down first");
     let run = s.trial().unwrap();
     assert_eq!(run.attempt, 2);
-    assert_eq!(run.ticks()[0], start, "the redo starts where the aborted attempt started");
+    assert_eq!(
+        run.ticks()[0],
+        start,
+        "the redo starts where the aborted attempt started"
+    );
     // Pause: ticks are ignored until unpaused (after another countdown).
     until(&mut s, &mut now, "trial");
-    assert_eq!(s.handle(now, Input::Operator(Operator::Pause)), Response::Accepted);
+    assert_eq!(
+        s.handle(now, Input::Operator(Operator::Pause)),
+        Response::Accepted
+    );
     let tick = s.trial().unwrap().state.tick;
-    assert_eq!(s.handle(now, Input::Tick { human: Control::ZERO }), Response::Ignored);
+    assert_eq!(
+        s.handle(
+            now,
+            Input::Tick {
+                human: Control::ZERO
+            }
+        ),
+        Response::Ignored
+    );
     assert_eq!(s.trial().unwrap().state.tick, tick);
     s.handle(now, Input::Operator(Operator::Unpause));
     assert_eq!(kind(&s), "countdown");
@@ -176,7 +248,10 @@ fn abort_and_redo_logs_the_aborted_attempt_and_reruns_the_same_start() {
     let rows = log::read_trials(s.dir()).unwrap();
     let total = protocol::load(&small()).unwrap().total_trials();
     assert_eq!(rows.len(), total + 1);
-    let completed: Vec<_> = rows.iter().filter(|r| r.status == Status::Completed).collect();
+    let completed: Vec<_> = rows
+        .iter()
+        .filter(|r| r.status == Status::Completed)
+        .collect();
     assert_eq!(completed.len(), total - 1);
     let events = log::read_events(s.dir()).unwrap();
     for k in ["abort_redo", "pause", "unpause", "skip", "session_complete"] {
@@ -200,7 +275,10 @@ fn quit_then_resume_continues_with_the_same_trial_and_order() {
     assert_eq!(kind(&s), "quit");
     let dir = s.dir().to_path_buf();
     drop(s);
-    assert_eq!(resume::find_unfinished(out.path(), "small", "P03"), Some(dir.clone()));
+    assert_eq!(
+        resume::find_unfinished(out.path(), "small", "P03"),
+        Some(dir.clone())
+    );
     let mut r = Session::resume(&dir, Box::new(SyncFactory)).unwrap();
     assert!(r.was_resumed());
     assert_eq!(kind(&r), "countdown");
@@ -255,8 +333,20 @@ fn a_disk_error_stops_the_session_and_keeps_what_was_written() {
     };
     assert!(message.contains("trials.csv"), "{message}");
     assert!(message.contains("resume"), "{message}");
-    assert_eq!(s.handle(now, Input::Tick { human: Control::ZERO }), Response::Ignored);
-    assert_eq!(std::fs::read(&saved).unwrap(), kept, "what was written is kept");
+    assert_eq!(
+        s.handle(
+            now,
+            Input::Tick {
+                human: Control::ZERO
+            }
+        ),
+        Response::Ignored
+    );
+    assert_eq!(
+        std::fs::read(&saved).unwrap(),
+        kept,
+        "what was written is kept"
+    );
     // Put the file back: the session resumes at the trial whose row could not be written.
     std::fs::remove_file(&trials).unwrap();
     std::fs::rename(&saved, &trials).unwrap();
@@ -302,7 +392,10 @@ fn different_participants_get_different_orders_and_the_manifest_says_which() {
     let ma = log::read_manifest(a.dir()).unwrap();
     let mb = log::read_manifest(b.dir()).unwrap();
     assert_ne!(ma.condition_order, mb.condition_order);
-    assert_eq!(ma.protocol_sha256, protocol::hash(&std::fs::read_to_string(small()).unwrap()));
+    assert_eq!(
+        ma.protocol_sha256,
+        protocol::hash(&std::fs::read_to_string(small()).unwrap())
+    );
     assert_eq!(ma.seed, 99);
     // The manifest is written before any trial.
     assert!(log::read_trials(a.dir()).unwrap().is_empty());
