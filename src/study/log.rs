@@ -198,7 +198,14 @@ impl TickRow {
         Self::new(s, Control::ZERO, Control::ZERO, &Tick::default(), false, dt)
     }
 
-    pub fn new(s: &State, human: Control, robot: Control, tick: &Tick, planned: bool, dt: f64) -> Self {
+    pub fn new(
+        s: &State,
+        human: Control,
+        robot: Control,
+        tick: &Tick,
+        planned: bool,
+        dt: f64,
+    ) -> Self {
         let h = car_cols(&s.human);
         let r = car_cols(&s.robot);
         TickRow {
@@ -278,7 +285,10 @@ fn to_csv<T: Serialize>(rows: &[T], header: bool) -> csv::Result<Vec<u8>> {
 /// The header line of a CSV of `T`s (serde derives it from the first row).
 fn header_of<T: Serialize>(example: &T) -> Vec<u8> {
     let full = to_csv(std::slice::from_ref(example), true).unwrap_or_default();
-    let end = full.iter().position(|&b| b == b'\n').map_or(full.len(), |i| i + 1);
+    let end = full
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(full.len(), |i| i + 1);
     full[..end].to_vec()
 }
 
@@ -288,9 +298,7 @@ pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<Vec
         .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
     r.deserialize()
         .enumerate()
-        .map(|(i, row)| {
-            row.map_err(|e| anyhow::anyhow!("{} row {}: {e}", path.display(), i + 1))
-        })
+        .map(|(i, row)| row.map_err(|e| anyhow::anyhow!("{} row {}: {e}", path.display(), i + 1)))
         .collect()
 }
 
@@ -357,11 +365,12 @@ impl SessionLog {
             dir: dir.to_path_buf(),
         };
         fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        log.ensure_headers()?;
+        log.append(EVENTS, b"")?;
+        // The manifest lands last, in one rename: a folder without one is not a session (a kill
+        // during creation leaves nothing that could be mistaken for one).
         let json = serde_json::to_vec_pretty(manifest).map_err(|e| log.error(dir, e.into()))?;
         log.write_atomic(&dir.join(MANIFEST), &json)?;
-        log.append(TRIALS, &header_of(&example_trial()))?;
-        log.append(SURVEYS, &header_of(&example_survey()))?;
-        log.append(EVENTS, b"")?;
         sync_dir(dir).map_err(|e| log.error(dir, e))?;
         Ok(log)
     }
@@ -375,6 +384,7 @@ impl SessionLog {
         for name in [TRIALS, SURVEYS, EVENTS] {
             log.truncate_partial_line(&dir.join(name))?;
         }
+        log.ensure_headers()?;
         if let Ok(entries) = fs::read_dir(dir.join(TICKS)) {
             for e in entries.flatten() {
                 if e.path().extension().is_some_and(|x| x == "tmp") {
@@ -383,6 +393,20 @@ impl SessionLog {
             }
         }
         Ok(log)
+    }
+
+    /// Writes the CSV headers into files that are missing or empty.
+    fn ensure_headers(&self) -> Result<(), LogError> {
+        for (name, header) in [
+            (TRIALS, header_of(&example_trial())),
+            (SURVEYS, header_of(&example_survey())),
+        ] {
+            let empty = fs::metadata(self.dir.join(name)).map_or(true, |m| m.len() == 0);
+            if empty {
+                self.append(name, &header)?;
+            }
+        }
+        Ok(())
     }
 
     fn error(&self, path: &Path, source: std::io::Error) -> LogError {
@@ -561,11 +585,11 @@ mod tests {
         let rows: Vec<TickRow> = xs
             .iter()
             .map(|&x| {
-                let mut r = TickRow::start(&crate::world::World::from_kind(
-                    crate::world::SceneKind::Highway,
+                let mut r = TickRow::start(
+                    &crate::world::World::from_kind(crate::world::SceneKind::Highway, 0.05)
+                        .start::<rand_chacha::ChaCha8Rng>(None),
                     0.05,
-                )
-                .start::<rand_chacha::ChaCha8Rng>(None), 0.05);
+                );
                 r.human_x = x;
                 r
             })

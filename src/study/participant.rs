@@ -89,11 +89,15 @@ impl SimulatedParticipant {
                  name lane_keeper"
             )
         })?;
-        let file: SpecFile = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
+        let file: SpecFile =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
         if file.kind != "lane_keeper" {
+            // A humans:: spec: validate it so that its own errors show, then say what is missing.
+            crate::humans::HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))?;
             anyhow::bail!(
-                "{spec}: human kind '{}' is not available in this build\n  fix: use kind = \"lane_keeper\"",
+                "{spec}: a '{}' human cannot drive a headless study session yet (no driving \
+                 HumanDriver for it in this build)\n  fix: use --human lane_keeper or a spec \
+                 with kind = \"lane_keeper\"",
                 file.kind
             );
         }
@@ -110,7 +114,11 @@ impl SimulatedParticipant {
     pub fn driver(&self, seed: u64, history: &[InteractionEvents]) -> Box<dyn HumanDriver> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [lo, hi] = self.spec.speed;
-        let base = if hi > lo { rng.random_range(lo..hi) } else { lo };
+        let base = if hi > lo {
+            rng.random_range(lo..hi)
+        } else {
+            lo
+        };
         let pushed = history.iter().filter(|e| e.robot_first).count() as f64;
         Box::new(LaneKeeper {
             speed: base + self.spec.adapt * pushed,
@@ -124,7 +132,8 @@ impl SimulatedParticipant {
             Answers::Random => rng.random_range(1..=scale),
             Answers::Midpoint => scale.div_ceil(2),
         };
-        (v, rng.random_range(1.0..6.0))
+        // Whole 1/1024 s, so that the headless clock stays on its grid.
+        (v, rng.random_range(1024..6144) as f64 / 1024.0)
     }
 
     /// Answers to demographics field `i`.
@@ -161,6 +170,9 @@ impl HumanDriver for LaneKeeper {
     }
 
     fn truth(&self) -> (String, String) {
-        (format!("speed {:.2}", self.speed), format!("adapt {}", self.spec.adapt))
+        (
+            format!("speed {:.2}", self.speed),
+            format!("adapt {}", self.spec.adapt),
+        )
     }
 }
