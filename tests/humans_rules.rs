@@ -32,9 +32,9 @@ fn exploiting_a_circle_human_makes_it_evasive_then_it_calms_down() {
         [Switch::None, Switch::None, Switch::None, Switch::Exploited]
     );
     assert_eq!(h.phi_name(), "ccw_quarter");
-    // The evasive rule moves +pi/4 whatever the robot does; three failures calm it.
+    // The evasive rule moves +pi/4 whatever the robot does; after 5 interactions it calms.
     let mut last = Switch::None;
-    for _ in 0..3 {
+    for _ in 0..5 {
         let r = h.respond(inside, &m);
         assert!(!r.success);
         last = r.switch;

@@ -52,7 +52,7 @@ fn rule_based_defaults_and_overrides_resolve() {
         (circle.adaptation.threshold, circle.adaptation.window),
         (5, 8)
     );
-    assert_eq!(circle.adaptation.calm, 3);
+    assert_eq!(circle.adaptation.calm, 5);
     let robot = s.resolve(ToyKind::Robot, true).unwrap();
     assert_eq!(
         (robot.adaptation.threshold, robot.adaptation.window),

@@ -204,10 +204,10 @@ impl AdaptationSpec {
     }
 }
 
-/// Defaults of [`AdaptationSpec`]: k = 3 of m = 6 as in simulation 1, calm after 3.
+/// Defaults of [`AdaptationSpec`]: k = 3 of m = 6 as in simulation 1, evasive for 5 interactions.
 pub const DEFAULT_WINDOW: usize = 6;
 pub const DEFAULT_THRESHOLD: usize = 3;
-pub const DEFAULT_CALM: usize = 3;
+pub const DEFAULT_CALM: usize = 5;
 
 /// One environment's section of a simulation-2 spec.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

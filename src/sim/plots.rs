@@ -101,6 +101,7 @@ fn line_panel(
     chart
         .configure_mesh()
         .x_desc("Interaction")
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc(y_label)
         .label_style((FONT, 17))
         .axis_desc_style((FONT, 19))
@@ -265,7 +266,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
             chart
                 .draw_series(std::iter::once(Text::new(
                     format!("{m:.1}"),
-                    (xc - 0.12, m + e + top * 0.02),
+                    (xc + 0.1, m + top * 0.03),
                     (FONT, 18),
                 )))
                 .map_err(err)?;

@@ -3,9 +3,8 @@
 //!
 //! A human remembers whether the robot succeeded (influenced it) in each of its last `window`
 //! interactions. When the robot succeeded in more than `threshold` of them, the human has been
-//! exploited: it switches to an evasive rule (`on_exploited`) and forgets. While evasive, once the
-//! robot has gone `calm` interactions in a row without success, the human returns to the rule it
-//! had before. Optionally phi also changes at random with probability `random_switch`. The same
+//! exploited: it switches to an evasive rule (`on_exploited`) and forgets. It stays evasive for
+//! `calm` interactions, then returns to the rule it had before. Optionally phi also changes at random with probability `random_switch`. The same
 //! code drives the simulated humans and the hypotheses of the Unified robot's belief, so the
 //! robot's model and the humans differ only in the numbers.
 
@@ -30,8 +29,8 @@ pub struct Adaptation {
     /// k: the human switches when the robot succeeded in more than k of the last m.
     pub threshold: usize,
     pub on_exploited: OnExploited,
-    /// While evasive, interactions in a row without success after which the human returns to
-    /// its previous rule (0 = never returns).
+    /// Interactions an exploited human stays evasive before it returns to its previous rule
+    /// (0 = never returns).
     pub calm: usize,
     /// Probability per interaction of switching to a uniformly drawn other rule.
     pub random_switch: f64,
@@ -59,7 +58,8 @@ pub struct AdaptState {
     /// Successes in the remembered interactions, newest in bit 0.
     pub memory: u32,
     pub remembered: u8,
-    pub fails_in_row: u8,
+    /// Interactions spent in the evasive rule so far.
+    pub evasive_for: u8,
 }
 
 /// Why phi changed at the end of an interaction.
@@ -78,7 +78,7 @@ impl AdaptState {
             home: None,
             memory: 0,
             remembered: 0,
-            fails_in_row: 0,
+            evasive_for: 0,
         }
     }
 
@@ -89,7 +89,7 @@ impl AdaptState {
     fn forget(&mut self) {
         self.memory = 0;
         self.remembered = 0;
-        self.fails_in_row = 0;
+        self.evasive_for = 0;
     }
 
     /// g_l: updates phi after an interaction whose outcome was `success`. `n_phi` is the number
@@ -109,14 +109,10 @@ impl AdaptState {
         };
         self.memory = ((self.memory << 1) | success as u32) & mask;
         self.remembered = (self.remembered + 1).min(window as u8);
-        self.fails_in_row = if success {
-            0
-        } else {
-            self.fails_in_row.saturating_add(1)
-        };
         let mut switch = Switch::None;
         if let Some(home) = self.home {
-            if rule.calm > 0 && self.fails_in_row as usize >= rule.calm {
+            self.evasive_for = self.evasive_for.saturating_add(1);
+            if rule.calm > 0 && self.evasive_for as usize >= rule.calm {
                 self.phi = home;
                 self.home = None;
                 self.forget();
