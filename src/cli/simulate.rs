@@ -1,7 +1,13 @@
 //! `influence-sim simulate`: the paper's simulations, headless.
 
+use crate::humans::HumanSpec;
+use crate::sim::output::{self, Summary};
+use crate::sim::{Shard, sim2};
+use crate::toys::ToyKind;
+use crate::toys::methods::{self, ToyPlannerConfig};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Simulation {
@@ -28,17 +34,209 @@ pub struct SimulateArgs {
     pub out: PathBuf,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Run only shard i of n (e.g. 3/10), for cluster job arrays.
+    /// Run only shard i of n (e.g. 3/10), for cluster job arrays; merge with `simulate merge`.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Simulated human spec (TOML) instead of the default.
+    /// Simulated human spec (TOML) instead of the default (see humans/ and docs/humans.md).
     #[arg(long)]
     pub human: Option<PathBuf>,
     /// For `merge`: the shard output folders.
     #[arg(long, num_args = 1..)]
     pub inputs: Vec<PathBuf>,
+    /// sim2: the environments to run (default: all three).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub envs: Vec<ToyKind>,
+    /// POMCPOW tree queries per decision (sim2: per interaction).
+    #[arg(long)]
+    pub queries: Option<usize>,
+    /// sim2: Unified's particles.
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// sim2: interactions of look-ahead.
+    #[arg(long)]
+    pub depth: Option<usize>,
+    /// Run the humans one after the other instead of in parallel (same results, for checks).
+    #[arg(long)]
+    pub serial: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
-pub fn run(_args: &SimulateArgs) -> anyhow::Result<()> {
-    Err(super::NotImplemented("simulate").into())
+/// The default simulation-2 human, built in so that `simulate sim2` works from any folder.
+pub const DEFAULT_SIM2_SPEC: &str = include_str!("../../humans/rule_based.toml");
+
+fn load_spec(path: Option<&Path>, default: &str) -> Result<(HumanSpec, String)> {
+    let text = match path {
+        Some(p) => std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read the human spec {}", p.display()))?,
+        None => default.to_string(),
+    };
+    let spec = HumanSpec::parse(&text).with_context(|| match path {
+        Some(p) => format!("in the human spec {}", p.display()),
+        None => "in the built-in human spec".to_string(),
+    })?;
+    Ok((spec, text))
+}
+
+fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} human runs, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    pb
+}
+
+/// The sim2 configuration from the command line (also used by tests).
+pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerConfig)> {
+    let (spec, spec_text) = load_spec(args.human.as_deref(), DEFAULT_SIM2_SPEC)?;
+    let mut planner = ToyPlannerConfig::default();
+    if let Some(q) = args.queries {
+        planner.queries = q;
+    }
+    if let Some(p) = args.particles {
+        planner.particles = p;
+    }
+    if let Some(d) = args.depth {
+        planner.depth = d;
+    }
+    if planner.queries == 0 || planner.particles == 0 || planner.depth == 0 {
+        bail!("--queries, --particles and --depth must be at least 1");
+    }
+    if args.interactions == 0 {
+        bail!("--interactions must be at least 1");
+    }
+    let humans = args.humans.unwrap_or(50);
+    if humans == 0 {
+        bail!("--humans must be at least 1");
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    let environments = if args.envs.is_empty() {
+        ToyKind::ALL.to_vec()
+    } else {
+        args.envs.clone()
+    };
+    let cfg = sim2::Sim2Config {
+        environments,
+        methods: methods::METHODS.iter().map(|m| m.to_string()).collect(),
+        humans,
+        interactions: args.interactions,
+        seed: args.seed,
+        shard,
+        spec,
+        spec_text,
+        settings: serde_json::to_value(&planner)?,
+        serial: args.serial,
+    };
+    Ok((cfg, planner))
+}
+
+fn run_sim2(args: &SimulateArgs) -> Result<()> {
+    let (cfg, planner) = sim2_config(args)?;
+    let pb = progress_bar(args.quiet);
+    let factory =
+        |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
+    let (rows, meta) = sim2::run(&cfg, &factory, &pb)?;
+    pb.finish_and_clear();
+    let summary = output::write_run(&args.out, &rows, &meta)?;
+    report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);
+    Ok(())
+}
+
+fn fmt_opt(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.abs() >= 1e6 => format!("{v:.1e}"),
+        Some(v) => format!("{v:.digits$}"),
+        None => "-".into(),
+    }
+}
+
+fn fmt_p(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 0.001 => "< .001".into(),
+        Some(p) => format!("{p:.3}"),
+        None => "-".into(),
+    }
+}
+
+/// The headline table printed at the end of a run (the README shows it).
+pub fn headline(summary: &Summary) -> String {
+    let mut out = String::new();
+    out.push_str("| environment | measure | ");
+    let methods: Vec<String> = summary
+        .environments
+        .values()
+        .next()
+        .map(|e| {
+            e.tests
+                .first()
+                .map(|t| vec![t.a.clone(), t.b.clone()])
+                .unwrap_or_default()
+        })
+        .unwrap_or_default();
+    for m in &methods {
+        out.push_str(&format!("{m} (mean ± s.e.) | "));
+    }
+    out.push_str("paired t | df | p |\n|---|---|");
+    for _ in &methods {
+        out.push_str("---|");
+    }
+    out.push_str("---|---|---|\n");
+    for (env, e) in &summary.environments {
+        for t in &e.tests {
+            out.push_str(&format!("| {env} | {} | ", t.measure));
+            for m in &methods {
+                let ms = e.methods.get(m).and_then(|x| x.get(&t.measure));
+                out.push_str(&match ms {
+                    Some(v) => format!("{:.3} ± {:.3} | ", v.mean, v.se),
+                    None => "- | ".into(),
+                });
+            }
+            out.push_str(&format!(
+                "{} | {} | {} |\n",
+                fmt_opt(t.t, 2),
+                t.df,
+                fmt_p(t.p)
+            ));
+        }
+    }
+    out
+}
+
+fn report(out: &Path, summary: Option<&Summary>, elapsed: f64, shard: Shard) {
+    if let Some(s) = summary {
+        println!("{}", headline(s));
+    } else {
+        println!(
+            "shard {}/{} written to {}; combine the shards with `influence-sim simulate merge \
+             --inputs DIR... --out DIR`",
+            shard.index,
+            shard.count,
+            out.display()
+        );
+    }
+    println!("elapsed_s = {elapsed:.1} (written to {})", out.display());
+}
+
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    match args.which {
+        Simulation::Sim2 => run_sim2(args),
+        Simulation::Merge => {
+            let (summary, meta) = output::merge(&args.inputs, &args.out)?;
+            report(&args.out, Some(&summary), meta.elapsed_s, meta.shard);
+            Ok(())
+        }
+        Simulation::Sim1 => Err(super::NotImplemented("simulate sim1").into()),
+    }
 }

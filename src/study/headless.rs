@@ -36,33 +36,34 @@ pub struct HeadlessReport {
 pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
     let human = SimulatedParticipant::load(&opts.human)?;
     let study = protocol::load(&opts.protocol)?;
-    let mut session = match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
-        Some(dir) => {
-            let m = super::log::read_manifest(&dir)?;
-            if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
-                anyhow::bail!(
-                    "{} is an unfinished session of {} with seed {} and planner override {:?}; \
+    let mut session =
+        match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
+            Some(dir) => {
+                let m = super::log::read_manifest(&dir)?;
+                if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
+                    anyhow::bail!(
+                        "{} is an unfinished session of {} with seed {} and planner override {:?}; \
                      resume it with the same --seed/--planner, or move it away to start anew",
-                    dir.display(),
-                    opts.participant,
-                    m.seed,
-                    m.planner_override
-                );
+                        dir.display(),
+                        opts.participant,
+                        m.seed,
+                        m.planner_override
+                    );
+                }
+                Session::resume(&dir, Box::new(SyncFactory))?
             }
-            Session::resume(&dir, Box::new(SyncFactory))?
-        }
-        None => Session::create(
-            &NewSession {
-                out_root: opts.out.clone(),
-                protocol_path: opts.protocol.clone(),
-                participant: opts.participant.clone(),
-                seed_override: opts.seed,
-                planner_override: opts.planner.clone(),
-                simulated_human: Some(human.name.clone()),
-            },
-            Box::new(SyncFactory),
-        )?,
-    };
+            None => Session::create(
+                &NewSession {
+                    out_root: opts.out.clone(),
+                    protocol_path: opts.protocol.clone(),
+                    participant: opts.participant.clone(),
+                    seed_override: opts.seed,
+                    planner_override: opts.planner.clone(),
+                    simulated_human: Some(human.name.clone()),
+                },
+                Box::new(SyncFactory),
+            )?,
+        };
     let resumed = session.was_resumed();
     let ticks = drive(&mut session, &human)?;
     Ok(HeadlessReport {
@@ -82,7 +83,9 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
     loop {
         let key = session.step_key();
         let rng_for = |key: &str| {
-            let h = key.bytes().fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
+            let h = key
+                .bytes()
+                .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
             ChaCha8Rng::seed_from_u64(derive_seed(seed, &participant, Stream::Survey, h))
         };
         let input = match session.screen() {

@@ -198,7 +198,14 @@ impl TickRow {
         Self::new(s, Control::ZERO, Control::ZERO, &Tick::default(), false, dt)
     }
 
-    pub fn new(s: &State, human: Control, robot: Control, tick: &Tick, planned: bool, dt: f64) -> Self {
+    pub fn new(
+        s: &State,
+        human: Control,
+        robot: Control,
+        tick: &Tick,
+        planned: bool,
+        dt: f64,
+    ) -> Self {
         let h = car_cols(&s.human);
         let r = car_cols(&s.robot);
         TickRow {
@@ -278,7 +285,10 @@ fn to_csv<T: Serialize>(rows: &[T], header: bool) -> csv::Result<Vec<u8>> {
 /// The header line of a CSV of `T`s (serde derives it from the first row).
 fn header_of<T: Serialize>(example: &T) -> Vec<u8> {
     let full = to_csv(std::slice::from_ref(example), true).unwrap_or_default();
-    let end = full.iter().position(|&b| b == b'\n').map_or(full.len(), |i| i + 1);
+    let end = full
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(full.len(), |i| i + 1);
     full[..end].to_vec()
 }
 
@@ -288,9 +298,7 @@ pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<Vec
         .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
     r.deserialize()
         .enumerate()
-        .map(|(i, row)| {
-            row.map_err(|e| anyhow::anyhow!("{} row {}: {e}", path.display(), i + 1))
-        })
+        .map(|(i, row)| row.map_err(|e| anyhow::anyhow!("{} row {}: {e}", path.display(), i + 1)))
         .collect()
 }
 
@@ -561,11 +569,11 @@ mod tests {
         let rows: Vec<TickRow> = xs
             .iter()
             .map(|&x| {
-                let mut r = TickRow::start(&crate::world::World::from_kind(
-                    crate::world::SceneKind::Highway,
+                let mut r = TickRow::start(
+                    &crate::world::World::from_kind(crate::world::SceneKind::Highway, 0.05)
+                        .start::<rand_chacha::ChaCha8Rng>(None),
                     0.05,
-                )
-                .start::<rand_chacha::ChaCha8Rng>(None), 0.05);
+                );
                 r.human_x = x;
                 r
             })

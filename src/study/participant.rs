@@ -89,8 +89,8 @@ impl SimulatedParticipant {
                  name lane_keeper"
             )
         })?;
-        let file: SpecFile = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
+        let file: SpecFile =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
         if file.kind != "lane_keeper" {
             anyhow::bail!(
                 "{spec}: human kind '{}' is not available in this build\n  fix: use kind = \"lane_keeper\"",
@@ -110,7 +110,11 @@ impl SimulatedParticipant {
     pub fn driver(&self, seed: u64, history: &[InteractionEvents]) -> Box<dyn HumanDriver> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [lo, hi] = self.spec.speed;
-        let base = if hi > lo { rng.random_range(lo..hi) } else { lo };
+        let base = if hi > lo {
+            rng.random_range(lo..hi)
+        } else {
+            lo
+        };
         let pushed = history.iter().filter(|e| e.robot_first).count() as f64;
         Box::new(LaneKeeper {
             speed: base + self.spec.adapt * pushed,
@@ -161,6 +165,9 @@ impl HumanDriver for LaneKeeper {
     }
 
     fn truth(&self) -> (String, String) {
-        (format!("speed {:.2}", self.speed), format!("adapt {}", self.spec.adapt))
+        (
+            format!("speed {:.2}", self.speed),
+            format!("adapt {}", self.spec.adapt),
+        )
     }
 }

@@ -20,14 +20,31 @@ impl Order {
     /// The order for a participant whose Latin-square row is `row`.
     pub fn for_participant(study: &Study, participant: &str, seed: u64, row: u64) -> Order {
         let cb = &study.counterbalance;
-        let conditions = counterbalance::order(study.conditions.len(), cb.conditions, row, seed, participant, 0);
+        let conditions = counterbalance::order(
+            study.conditions.len(),
+            cb.conditions,
+            row,
+            seed,
+            participant,
+            0,
+        );
         let blocks = study
             .conditions
             .iter()
             .enumerate()
-            .map(|(i, c)| counterbalance::order(c.blocks.len(), cb.blocks, row, seed, participant, 1 + i as u64))
+            .map(|(i, c)| {
+                counterbalance::order(
+                    c.blocks.len(),
+                    cb.blocks,
+                    row,
+                    seed,
+                    participant,
+                    1 + i as u64,
+                )
+            })
             .collect();
-        let uses_square = cb.conditions == Ordering::LatinSquare || cb.blocks == Ordering::LatinSquare;
+        let uses_square =
+            cb.conditions == Ordering::LatinSquare || cb.blocks == Ordering::LatinSquare;
         Order {
             conditions,
             blocks,
@@ -67,9 +84,14 @@ impl Order {
                 .conditions
                 .iter()
                 .position(|c| &c.name == n)
-                .ok_or_else(|| anyhow::anyhow!("manifest names condition '{n}', which the protocol lacks"))
+                .ok_or_else(|| {
+                    anyhow::anyhow!("manifest names condition '{n}', which the protocol lacks")
+                })
         };
-        let cidx = conditions.iter().map(find_c).collect::<anyhow::Result<Vec<_>>>()?;
+        let cidx = conditions
+            .iter()
+            .map(find_c)
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let mut bidx = vec![Vec::new(); study.conditions.len()];
         for (pos, &c) in cidx.iter().enumerate() {
             let names = blocks.get(pos).cloned().unwrap_or_default();
@@ -80,7 +102,9 @@ impl Order {
                         .blocks
                         .iter()
                         .position(|b| &b.name == n)
-                        .ok_or_else(|| anyhow::anyhow!("manifest names block '{n}', which the protocol lacks"))
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("manifest names block '{n}', which the protocol lacks")
+                        })
                 })
                 .collect::<anyhow::Result<Vec<_>>>()?;
         }
@@ -110,13 +134,27 @@ pub enum Step {
     Demographics,
     Instructions(usize),
     /// A text screen before a condition or block (`key` names it in events.log).
-    Text { key: String, title: String, text: String },
+    Text {
+        key: String,
+        title: String,
+        text: String,
+    },
     /// Practice trial `trial` (1-based) of practice block `block`; `index` counts all practice
     /// trials (for seeds).
-    Practice { block: usize, trial: usize, index: usize },
+    Practice {
+        block: usize,
+        trial: usize,
+        index: usize,
+    },
     Trial(TrialSlot),
-    Survey { survey: usize, condition: usize, condition_position: usize },
-    Break { after_position: usize },
+    Survey {
+        survey: usize,
+        condition: usize,
+        condition_position: usize,
+    },
+    Break {
+        after_position: usize,
+    },
     End,
 }
 
@@ -131,7 +169,9 @@ impl Step {
                 format!("practice:{}:{trial}", study.practice[*block].name)
             }
             Step::Trial(t) => format!("trial:{}", t.trial_overall),
-            Step::Survey { survey, condition, .. } => format!(
+            Step::Survey {
+                survey, condition, ..
+            } => format!(
                 "survey:{}:{}",
                 study.surveys[*survey].name, study.conditions[*condition].name
             ),

@@ -417,7 +417,11 @@ pub fn hash(text: &str) -> String {
 fn line_of(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
     // A span may start inside a multi-byte character only if toml is wrong; stay safe anyway.
-    text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// A toml/serde error with the most helpful fix we can name for its kind.
@@ -456,7 +460,11 @@ fn check_planner_name(name: &str) -> Result<(), (String, String)> {
         return Ok(());
     }
     let mut known: Vec<&str> = planners::NAMES.to_vec();
-    known.extend(PAPER_PLANNERS.iter().filter(|n| !planners::NAMES.contains(n)));
+    known.extend(
+        PAPER_PLANNERS
+            .iter()
+            .filter(|n| !planners::NAMES.contains(n)),
+    );
     Err((
         format!("unknown planner '{name}'"),
         format!("use one of: {}", known.join(", ")),
@@ -481,7 +489,12 @@ struct Validator<'a> {
 type V<T> = Result<T, ProtocolError>;
 
 impl Validator<'_> {
-    fn err(&self, span: Range<usize>, message: impl Into<String>, fix: impl Into<String>) -> ProtocolError {
+    fn err(
+        &self,
+        span: Range<usize>,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> ProtocolError {
         let line = (span != (0..0)).then(|| line_of(self.text, span.start));
         ProtocolError {
             file: self.file.to_path_buf(),
@@ -538,7 +551,10 @@ impl Validator<'_> {
             title: raw.study.title.clone(),
             seed: raw.study.seed,
             counterbalance: Counterbalance {
-                conditions: raw.counterbalance.conditions.unwrap_or(Ordering::LatinSquare),
+                conditions: raw
+                    .counterbalance
+                    .conditions
+                    .unwrap_or(Ordering::LatinSquare),
                 blocks: raw.counterbalance.blocks.unwrap_or(Ordering::Fixed),
                 assign: raw
                     .counterbalance
@@ -570,8 +586,7 @@ impl Validator<'_> {
         let v = s.get_ref();
         let ok = !v.is_empty()
             && v.len() <= 64
-            && v
-                .chars()
+            && v.chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
         if !ok {
             return Err(self.err(
@@ -743,7 +758,11 @@ impl Validator<'_> {
 
     fn scene(&self, s: &Spanned<String>) -> V<SceneKind> {
         s.get_ref().parse::<SceneKind>().map_err(|msg| {
-            self.err(s.span(), msg, "set scene = \"highway\", \"intersection\" or \"roundabout\"")
+            self.err(
+                s.span(),
+                msg,
+                "set scene = \"highway\", \"intersection\" or \"roundabout\"",
+            )
         })
     }
 
@@ -780,7 +799,9 @@ impl Validator<'_> {
     }
 
     fn count(&self, v: Option<&Spanned<i64>>, default: i64, what: &str, fix: &str) -> V<u32> {
-        let Some(v) = v else { return Ok(default as u32) };
+        let Some(v) = v else {
+            return Ok(default as u32);
+        };
         let n = *v.get_ref();
         if !(1..=10_000_000).contains(&n) {
             return Err(self.err(v.span(), format!("{what} = {n} must be at least 1"), fix));
@@ -801,7 +822,11 @@ impl Validator<'_> {
             w.human_collision,
         ];
         if all.iter().any(|x| !x.is_finite()) {
-            return Err(self.err(r.span(), "a reward weight is not a finite number", "use plain numbers"));
+            return Err(self.err(
+                r.span(),
+                "a reward weight is not a finite number",
+                "use plain numbers",
+            ));
         }
         Ok(*w)
     }
@@ -861,7 +886,12 @@ impl Validator<'_> {
             steps,
             dt,
             planner,
-            planning_period: self.count(d.planning_period, 2, "planning_period", "use 1 or more ticks")?,
+            planning_period: self.count(
+                d.planning_period,
+                2,
+                "planning_period",
+                "use 1 or more ticks",
+            )?,
             reward: self.reward(d.reward)?,
             score_display: d.score_display.unwrap_or(true),
             jitter: d.jitter.unwrap_or(true),
@@ -895,7 +925,10 @@ impl Validator<'_> {
                         let known: Vec<&str> = surveys.iter().map(|x| x.name.as_str()).collect();
                         self.err(
                             s.span(),
-                            format!("condition '{cname}' asks for survey '{}', which is not defined", s.get_ref()),
+                            format!(
+                                "condition '{cname}' asks for survey '{}', which is not defined",
+                                s.get_ref()
+                            ),
                             if known.is_empty() {
                                 "define it in a [[surveys]] table, or remove `survey`".to_string()
                             } else {
@@ -975,8 +1008,18 @@ impl Validator<'_> {
 fn sanitize(s: &str) -> String {
     let out: String = s
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .take(64)
         .collect();
-    if out.is_empty() { "my_name".into() } else { out }
+    if out.is_empty() {
+        "my_name".into()
+    } else {
+        out
+    }
 }

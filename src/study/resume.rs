@@ -48,7 +48,10 @@ impl Progress {
                 );
             }
             if row.status == Status::Completed {
-                histories.entry(row.block.clone()).or_default().push(events_of(row));
+                histories
+                    .entry(row.block.clone())
+                    .or_default()
+                    .push(events_of(row));
             }
         }
         let answered = answered_items(&surveys);

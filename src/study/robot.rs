@@ -53,7 +53,14 @@ pub struct NoRobot;
 
 impl RobotController for NoRobot {
     fn begin_trial(&mut self, _: &World, _: &[InteractionEvents]) {}
-    fn control(&mut self, _: &World, _: &State, _: Control, _: usize, _: &[InteractionEvents]) -> RobotTick {
+    fn control(
+        &mut self,
+        _: &World,
+        _: &State,
+        _: Control,
+        _: usize,
+        _: &[InteractionEvents],
+    ) -> RobotTick {
         RobotTick::default()
     }
     fn observe(&mut self, _: &World, _: &State, _: Control, _: Control) {}

@@ -38,11 +38,31 @@ pub enum Operator {
 
 /// The operator overlay's legend: (action, suggested key chord, what it does).
 pub const OPERATOR_KEYS: &[(Operator, &str, &str)] = &[
-    (Operator::Pause, "Ctrl+Shift+P", "pause the trial (the world stops)"),
-    (Operator::Unpause, "Ctrl+Shift+P", "continue after a countdown"),
-    (Operator::AbortRedo, "Ctrl+Shift+R", "abort the trial (logged as aborted) and run it again"),
-    (Operator::Skip, "Ctrl+Shift+S", "skip this screen or trial (a trial is logged as aborted)"),
-    (Operator::Quit, "Ctrl+Shift+Q", "save and quit; the session can be resumed"),
+    (
+        Operator::Pause,
+        "Ctrl+Shift+P",
+        "pause the trial (the world stops)",
+    ),
+    (
+        Operator::Unpause,
+        "Ctrl+Shift+P",
+        "continue after a countdown",
+    ),
+    (
+        Operator::AbortRedo,
+        "Ctrl+Shift+R",
+        "abort the trial (logged as aborted) and run it again",
+    ),
+    (
+        Operator::Skip,
+        "Ctrl+Shift+S",
+        "skip this screen or trial (a trial is logged as aborted)",
+    ),
+    (
+        Operator::Quit,
+        "Ctrl+Shift+Q",
+        "save and quit; the session can be resumed",
+    ),
 ];
 
 #[derive(Clone, Debug, PartialEq)]
@@ -52,10 +72,18 @@ pub enum Input {
     /// The participant pressed "continue" on a text, break or end screen.
     Continue,
     /// One physics tick with the human's control.
-    Tick { human: Control },
-    SurveySelect { item: usize, value: u8 },
+    Tick {
+        human: Control,
+    },
+    SurveySelect {
+        item: usize,
+        value: u8,
+    },
     SurveySubmit,
-    DemographicsSet { field: usize, value: String },
+    DemographicsSet {
+        field: usize,
+        value: String,
+    },
     DemographicsSubmit,
     Operator(Operator),
 }
@@ -91,16 +119,30 @@ pub struct TrialView<'a> {
 #[derive(Clone, Copy, Debug)]
 pub enum Screen<'a> {
     Demographics(&'a DemographicsForm),
-    Text { title: &'a str, text: &'a str },
-    Countdown { remaining_s: f64, trial: TrialView<'a> },
+    Text {
+        title: &'a str,
+        text: &'a str,
+    },
+    Countdown {
+        remaining_s: f64,
+        trial: TrialView<'a>,
+    },
     Trial(TrialView<'a>),
     Survey(&'a SurveyForm),
-    Break { remaining_s: f64 },
-    End { text: &'a str },
+    Break {
+        remaining_s: f64,
+    },
+    End {
+        text: &'a str,
+    },
     /// The operator quit; the session can be resumed.
-    Quit { dir: &'a Path },
+    Quit {
+        dir: &'a Path,
+    },
     /// A disk error (or an unbuildable block) stopped the session; what is written is kept.
-    Stopped { message: &'a str },
+    Stopped {
+        message: &'a str,
+    },
 }
 
 /// A trial in progress.
@@ -230,7 +272,11 @@ impl Session {
             resolved: study.clone(),
         };
         let log = SessionLog::create(&dir, &manifest)?;
-        log.event(0.0, "session_start", &format!("participant {} seed {seed}", cfg.participant))?;
+        log.event(
+            0.0,
+            "session_start",
+            &format!("participant {} seed {seed}", cfg.participant),
+        )?;
         let ids = SessionIds {
             participant: cfg.participant.clone(),
             session,
@@ -435,7 +481,9 @@ impl Session {
                 self.finish_step()?;
                 Ok(Response::Accepted)
             }
-            (Phase::Survey(form), Input::SurveySelect { item, value }) => Ok(answer(form.select(item, value, now))),
+            (Phase::Survey(form), Input::SurveySelect { item, value }) => {
+                Ok(answer(form.select(item, value, now)))
+            }
             (Phase::Survey(_), Input::SurveySubmit) => self.submit_survey(),
             (Phase::Demographics(form), Input::DemographicsSet { field, value }) => {
                 Ok(answer(form.set(field, &value, now)))
@@ -590,9 +638,18 @@ impl Session {
                 }
             }
             Step::Text { title, text, .. } => Phase::Text { title, text },
-            Step::Practice { block, trial, index } => {
+            Step::Practice {
+                block,
+                trial,
+                index,
+            } => {
                 let b = self.study.practice[block].clone();
-                let seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Practice, index as u64);
+                let seed = derive_seed(
+                    self.ids.seed,
+                    &self.ids.participant,
+                    Stream::Practice,
+                    index as u64,
+                );
                 let first = trial == 1 || self.resumed_here();
                 match self.start_run(b, seed, None, trial, 1, first) {
                     Ok(run) => Phase::Trial(Box::new(run)),
@@ -674,7 +731,13 @@ impl Session {
         })
     }
 
-    fn trial_row(&self, run: &TrialRun, status: Status, reason: &str, tick_file: String) -> TrialRow {
+    fn trial_row(
+        &self,
+        run: &TrialRun,
+        status: Status,
+        reason: &str,
+        tick_file: String,
+    ) -> TrialRow {
         let slot = run.slot.expect("recorded trial");
         let m = &run.measures;
         TrialRow {
@@ -696,7 +759,11 @@ impl Session {
             off_road_ticks: m.off_road_ticks,
             planner_overruns: run.overruns,
             robot_first: run.events.robot_first,
-            planner: run.block.planner.as_ref().map_or("none".into(), |p| p.name.clone()),
+            planner: run
+                .block
+                .planner
+                .as_ref()
+                .map_or("none".into(), |p| p.name.clone()),
             condition_position: slot.condition_position,
             block_position: slot.block_position,
             attempt: run.attempt,
@@ -715,7 +782,10 @@ impl Session {
             self.log.event(
                 self.now,
                 "practice_done",
-                &format!("{} trial {} score {}", run.block.name, run.trial_in_block, run.measures.human_score),
+                &format!(
+                    "{} trial {} score {}",
+                    run.block.name, run.trial_in_block, run.measures.human_score
+                ),
             )?;
             return self.finish_step();
         }
@@ -725,7 +795,11 @@ impl Session {
         let row = self.trial_row(run, Status::Completed, "", file);
         self.log.append_trial(&row)?;
         if run.overruns > 0 {
-            self.log.event(self.now, "planner_overruns", &format!("trial {} count {}", slot.trial_overall, run.overruns))?;
+            self.log.event(
+                self.now,
+                "planner_overruns",
+                &format!("trial {} count {}", slot.trial_overall, run.overruns),
+            )?;
         }
         self.histories
             .entry(row.block.clone())
@@ -760,9 +834,13 @@ impl Session {
 fn tick(run: &mut TrialRun, human: Control) -> bool {
     let human = human.sanitized();
     let interaction = run.trial_in_block - 1;
-    let r = run
-        .robot
-        .control(&run.world, &run.state, run.last_human, interaction, &run.history);
+    let r = run.robot.control(
+        &run.world,
+        &run.state,
+        run.last_human,
+        interaction,
+        &run.history,
+    );
     let mut robot = r.control;
     if !(robot.steer.is_finite() && robot.accel.is_finite()) {
         robot = Control::ZERO;
@@ -776,8 +854,14 @@ fn tick(run: &mut TrialRun, human: Control) -> bool {
     run.robot.observe(&run.world, &run.state, human, robot);
     run.measures.add(&t);
     run.events.observe(&run.world, &next, &t);
-    run.ticks
-        .push(TickRow::new(&next, human, robot, &t, r.planned, run.block.dt));
+    run.ticks.push(TickRow::new(
+        &next,
+        human,
+        robot,
+        &t,
+        r.planned,
+        run.block.dt,
+    ));
     run.state = next;
     run.last_human = human;
     run.state.tick >= run.block.steps

@@ -12,6 +12,7 @@
 pub mod adaptation;
 pub mod circle;
 pub mod driving;
+pub mod methods;
 pub mod model;
 pub mod planners;
 pub mod robot;

@@ -1,0 +1,326 @@
+//! Unified and Latent for the simulation-2 environments, built on the POMCPOW solver.
+
+use super::actions_to;
+use super::adaptation::{AdaptState, Adaptation};
+use super::model::{Hypothesis, Observed, ToyModel, point_estimate, z_key};
+use super::planners::{ToyObservation, ToyPlanner, ToyStep};
+use super::{T, ToyKind};
+use crate::influence::belief::{BeliefConfig, FnSampler, ParticleBelief};
+use crate::influence::pomdp::{Pomdp, SimRng, Step};
+use crate::solver::{FnActions, Params, Pomcpow, RolloutPolicy};
+use glam::DVec3;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+/// The augmented state x = (s, z, phi) at the interaction level (eq. I5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToyState {
+    pub x: Observed,
+    pub y: Hypothesis,
+}
+
+/// The MOMDP over whole interactions as the solver sees it: actions are where the robot ends
+/// the interaction, observations the human's next z.
+#[derive(Clone)]
+pub struct InteractionPomdp(pub ToyModel);
+
+impl Pomdp for InteractionPomdp {
+    type State = ToyState;
+    type Action = DVec3;
+    type Obs = i64;
+
+    fn generate(&self, s: &ToyState, a: &DVec3, rng: &mut SimRng) -> Step<ToyState, i64> {
+        let step = self.0.step(&s.x, &s.y, *a, rng);
+        Step {
+            next: ToyState {
+                x: step.x,
+                y: step.y,
+            },
+            obs: step.obs,
+            reward: step.reward,
+        }
+    }
+
+    fn obs_weight(&self, _s: &ToyState, _a: &DVec3, sp: &ToyState, o: &i64) -> f64 {
+        if z_key(sp.x.z) == *o {
+            1.0
+        } else {
+            self.0.miss_likelihood
+        }
+    }
+
+    fn is_terminal(&self, _s: &ToyState) -> bool {
+        false
+    }
+
+    fn discount(&self) -> f64 {
+        self.0.discount
+    }
+}
+
+/// Solver and belief settings shared by Unified and Latent (the same budget for both).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ToyPlannerConfig {
+    /// POMCPOW tree queries per interaction.
+    pub queries: usize,
+    /// Interactions of look-ahead.
+    pub depth: usize,
+    /// Discount per interaction.
+    pub discount: f64,
+    pub ucb: f64,
+    pub k_action: f64,
+    pub alpha_action: f64,
+    pub k_obs: f64,
+    pub alpha_obs: f64,
+    /// Unified's particles over (phi, adaptation state, g_l hypothesis).
+    pub particles: usize,
+    /// Fraction of particles redrawn from the prior at every update.
+    pub reinvigorate: f64,
+    /// Unified's model: chance per interaction of a switch no rule explains.
+    pub model_random_switch: f64,
+    /// Likelihood of a z the hypothesis did not predict.
+    pub miss_likelihood: f64,
+}
+
+impl Default for ToyPlannerConfig {
+    fn default() -> Self {
+        ToyPlannerConfig {
+            queries: 800,
+            depth: 10,
+            discount: 0.95,
+            ucb: 100.0,
+            k_action: 4.0,
+            alpha_action: 0.5,
+            k_obs: 3.0,
+            alpha_obs: 0.3,
+            particles: 2000,
+            reinvigorate: 0.01,
+            model_random_switch: 0.02,
+            miss_likelihood: 1e-3,
+        }
+    }
+}
+
+impl ToyPlannerConfig {
+    fn params(&self) -> Params {
+        Params {
+            tree_queries: self.queries,
+            max_depth: Some(self.depth),
+            ucb: self.ucb,
+            k_action: self.k_action,
+            alpha_action: self.alpha_action,
+            k_obs: self.k_obs,
+            alpha_obs: self.alpha_obs,
+            check_repeat_act: false,
+            ..Params::default()
+        }
+    }
+}
+
+/// Plans one interaction with POMCPOW from states drawn by `draw`.
+fn search(
+    pomdp: &InteractionPomdp,
+    cfg: &ToyPlannerConfig,
+    draw: &dyn Fn(&mut SimRng) -> ToyState,
+    rng: &mut SimRng,
+) -> DVec3 {
+    let env = pomdp.0.env;
+    let actions = FnActions(
+        |p: &&InteractionPomdp,
+         node: &crate::solver::actions::Context<'_, &InteractionPomdp>,
+         rng: &mut SimRng| {
+            let s = node.sample_state(rng);
+            p.0.sample_target(&s.x, rng)
+        },
+    );
+    let leaf = RolloutPolicy(|p: &&InteractionPomdp, s: &ToyState, rng: &mut SimRng| {
+        p.0.sample_target(&s.x, rng)
+    });
+    let mut planner = match Pomcpow::new(pomdp, cfg.params(), leaf, actions) {
+        Ok(p) => p,
+        Err(_) => return env.candidate_targets(0.0)[0],
+    };
+    let sampler = FnSampler(draw);
+    match planner.search(&sampler, rng) {
+        Ok(r) => r.action,
+        // Only with an invalid configuration: fall back to the first candidate.
+        Err(_) => {
+            let s = draw(rng);
+            env.candidate_targets(s.x.z)[0]
+        }
+    }
+}
+
+/// Unified: a particle belief over (phi, its adaptation state, its long-term dynamics) from a
+/// uniform prior, updated from every observed z, and POMCPOW over the MOMDP whose transitions
+/// include g_l, so that the plan accounts for how this interaction changes phi later.
+pub struct Unified {
+    pomdp: InteractionPomdp,
+    cfg: ToyPlannerConfig,
+    belief: ParticleBelief<Hypothesis>,
+    rng: SimRng,
+}
+
+impl Unified {
+    pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> anyhow::Result<Self> {
+        let model = ToyModel {
+            env: kind.env(),
+            rules: ToyModel::unified_rules(cfg.model_random_switch),
+            miss_likelihood: cfg.miss_likelihood,
+            discount: cfg.discount,
+        };
+        let mut rng = SimRng::seed_from_u64(seed);
+        let m = model.clone();
+        let belief = ParticleBelief::from_prior(
+            cfg.particles.max(1),
+            &mut |rng| m.prior_sample(rng),
+            BeliefConfig {
+                resample_below_ess: 0.5,
+                reinvigorate_fraction: cfg.reinvigorate,
+            },
+            &mut rng,
+        )?;
+        Ok(Unified {
+            pomdp: InteractionPomdp(model),
+            cfg,
+            belief,
+            rng,
+        })
+    }
+
+    pub fn belief(&self) -> &ParticleBelief<Hypothesis> {
+        &self.belief
+    }
+}
+
+impl ToyPlanner for Unified {
+    fn name(&self) -> &'static str {
+        "unified"
+    }
+
+    fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
+        let x = Observed {
+            z: obs.z,
+            memory: obs.memory,
+        };
+        let belief = &self.belief;
+        let draw = |rng: &mut SimRng| {
+            use crate::influence::belief::BeliefSampler;
+            ToyState {
+                x,
+                y: belief.sample(rng),
+            }
+        };
+        let target = search(&self.pomdp, &self.cfg, &draw, &mut self.rng);
+        actions_to(self.pomdp.0.env, target)
+    }
+
+    fn observe(&mut self, step: &ToyStep) {
+        let model = &self.pomdp.0;
+        let x = Observed {
+            z: step.z,
+            memory: step.memory,
+        };
+        self.belief.update_with(
+            |y, rng| {
+                let lik = model.likelihood(&x, y, step.robot_final, step.z_next);
+                (model.next_latent(y, step.success, rng), lik)
+            },
+            &mut |rng| model.prior_sample(rng),
+            &mut self.rng,
+        );
+    }
+
+    fn belief_in(&self, phi: usize) -> Option<f64> {
+        Some(self.belief.probability(|y| y.state.phi as usize == phi))
+    }
+}
+
+/// Latent (eq. E4, QMDP): a point estimate of phi from the history under the assumption that it
+/// never changes, and the same POMCPOW planner over a model without g_l.
+pub struct Latent {
+    pomdp: InteractionPomdp,
+    cfg: ToyPlannerConfig,
+    history: Vec<(Observed, DVec3, f64)>,
+    phi_hat: usize,
+    rng: SimRng,
+}
+
+impl Latent {
+    pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> Self {
+        let model = ToyModel {
+            env: kind.env(),
+            rules: vec![Adaptation::never()],
+            miss_likelihood: cfg.miss_likelihood,
+            discount: cfg.discount,
+        };
+        Latent {
+            pomdp: InteractionPomdp(model),
+            cfg,
+            history: Vec::new(),
+            phi_hat: 0,
+            rng: SimRng::seed_from_u64(seed),
+        }
+    }
+
+    pub fn estimate(&self) -> usize {
+        self.phi_hat
+    }
+}
+
+impl ToyPlanner for Latent {
+    fn name(&self) -> &'static str {
+        "latent"
+    }
+
+    fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
+        let state = ToyState {
+            x: Observed {
+                z: obs.z,
+                memory: obs.memory,
+            },
+            y: Hypothesis {
+                state: AdaptState::new(self.phi_hat),
+                rule: 0,
+            },
+        };
+        let target = search(&self.pomdp, &self.cfg, &|_| state, &mut self.rng);
+        actions_to(self.pomdp.0.env, target)
+    }
+
+    fn observe(&mut self, step: &ToyStep) {
+        self.history.push((
+            Observed {
+                z: step.z,
+                memory: step.memory,
+            },
+            step.robot_final,
+            step.z_next,
+        ));
+        self.phi_hat = point_estimate(self.pomdp.0.env, &self.history);
+    }
+
+    fn belief_in(&self, phi: usize) -> Option<f64> {
+        Some(if phi == self.phi_hat { 1.0 } else { 0.0 })
+    }
+}
+
+/// The simulation-2 methods by name.
+pub const METHODS: &[&str] = &["unified", "latent"];
+
+pub fn build(
+    kind: ToyKind,
+    method: &str,
+    cfg: &ToyPlannerConfig,
+    seed: u64,
+) -> anyhow::Result<Box<dyn ToyPlanner>> {
+    match method {
+        "unified" => Ok(Box::new(Unified::new(kind, cfg.clone(), seed)?)),
+        "latent" => Ok(Box::new(Latent::new(kind, cfg.clone(), seed))),
+        other => anyhow::bail!(
+            "unknown simulation-2 method '{other}': expected {}",
+            METHODS.join(" or ")
+        ),
+    }
+}
