@@ -40,10 +40,125 @@ pub struct RunArgs {
     /// Exit after this many seconds (for screenshots and tests).
     #[arg(long)]
     pub exit_after: Option<f64>,
+    /// Print a JSON line with the frames per second when the window closes.
+    #[arg(long)]
+    pub fps: bool,
+    /// Present frames as fast as possible instead of at the display's refresh rate.
+    #[arg(long)]
+    pub no_vsync: bool,
+    /// Window size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Wheel profile (default: the one `influence-sim calibrate` saved in the config directory).
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
 }
 
-pub fn run(_args: &RunArgs) -> anyhow::Result<()> {
-    Err(super::NotImplemented("run").into())
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let err = || format!("expected WIDTHxHEIGHT such as 1280x720, got '{s}'");
+    let (w, h) = s.split_once('x').ok_or_else(err)?;
+    let w: u32 = w.trim().parse().map_err(|_| err())?;
+    let h: u32 = h.trim().parse().map_err(|_| err())?;
+    if w < 64 || h < 64 || w > 8192 || h > 8192 {
+        return Err(format!("window size {w}x{h} is outside 64..8192"));
+    }
+    Ok((w, h))
+}
+
+/// Physics step of practice driving (s), the protocol default (DESIGN.md, "Time").
+pub const PRACTICE_DT: f64 = 0.05;
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    if !args.practice {
+        // Protocol sessions come with the study manager.
+        return Err(super::NotImplemented("run (study sessions; use --practice)").into());
+    }
+    if let Some(s) = args.exit_after
+        && !(s.is_finite() && s > 0.0)
+    {
+        anyhow::bail!("--exit-after must be a positive number of seconds, got {s}");
+    }
+    if args.screenshot.is_some() && args.exit_after.is_none() {
+        anyhow::bail!("--screenshot needs --exit-after SECONDS (when to take it)");
+    }
+    practice(args)
+}
+
+#[cfg(not(feature = "gui"))]
+fn practice(_args: &RunArgs) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "this influence-sim was built without the `gui` feature, so it has no window; \
+         run `influence-sim headless ...`, or rebuild with default features"
+    )
+}
+
+#[cfg(feature = "gui")]
+fn practice(args: &RunArgs) -> anyhow::Result<()> {
+    use crate::app::{self, Drive, Practice, robot};
+    use crate::world::World;
+    let robot = robot::by_name(args.robot.as_deref().unwrap_or("none"))?;
+    let world = World::from_kind(args.scene, PRACTICE_DT);
+    let drive = Drive::new(world, robot);
+    let input = input_hub(args.input, args.profile.as_deref())?;
+    let opts = app::Options {
+        title: format!("influence-sim - practice - {}", args.scene.name()),
+        size: args.size,
+        screenshot: args.screenshot.clone(),
+        exit_after: args.exit_after,
+        vsync: !args.no_vsync,
+    };
+    let summary = app::window::run(Box::new(Practice::new(drive)), input, opts)?;
+    if args.fps {
+        println!("{}", serde_json::to_string(&summary)?);
+    }
+    if let Some(p) = &args.screenshot
+        && summary.screenshot.is_none()
+    {
+        anyhow::bail!("the window closed before the screenshot {} was taken", p.display());
+    }
+    Ok(())
+}
+
+/// The input hub for `--input`, with the wheel profile and gilrs when a wheel may be used.
+#[cfg(feature = "gui")]
+pub fn input_hub(
+    choice: InputChoice,
+    profile: Option<&std::path::Path>,
+) -> anyhow::Result<crate::input::hub::InputHub> {
+    use crate::input::gamepad::GilrsSource;
+    use crate::input::hub::{InputHub, InputMode};
+    use crate::input::{Profile, RawEvent};
+    let path = match profile {
+        Some(p) => p.to_path_buf(),
+        None => Profile::default_path()?,
+    };
+    let (profile, found) = Profile::load_or_default(&path)?;
+    let mode = match choice {
+        InputChoice::Auto => InputMode::Auto,
+        InputChoice::Wheel => InputMode::Wheel,
+        InputChoice::Keyboard => InputMode::Keyboard,
+    };
+    let mut hub = InputHub::new(mode, profile);
+    if mode != InputMode::Keyboard {
+        match GilrsSource::new() {
+            Ok(src) => {
+                if src.initially_connected() {
+                    hub.wheel.name = src.device_name().unwrap_or_else(|| "wheel".into());
+                    hub.wheel.handle(0.0, RawEvent::Connected);
+                    if !found {
+                        tracing::warn!(
+                            "no wheel profile at {}; using defaults - run `influence-sim calibrate`",
+                            path.display()
+                        );
+                    }
+                }
+                hub.add_source(Box::new(src));
+            }
+            Err(e) if mode == InputMode::Wheel => return Err(e),
+            Err(e) => tracing::warn!("no game controller support: {e:#}; using the keyboard"),
+        }
+    }
+    Ok(hub)
 }
 
 /// The bare `influence-sim`: the launcher with the default protocol.

@@ -1,1 +1,17 @@
 //! wgpu drawing of the scenes, and offscreen capture.
+//!
+//! [`mesh`] and [`view`] are CPU-only (tessellation, camera, instances); [`renderer`] owns the GPU
+//! resources; [`capture`] reads frames back (tests, screenshots).
+
+pub mod camera;
+pub mod capture;
+pub mod gpu;
+pub mod mesh;
+pub mod palette;
+pub mod renderer;
+pub mod view;
+
+pub use camera::Camera;
+pub use gpu::Gpu;
+pub use renderer::SceneRenderer;
+pub use view::FrameView;

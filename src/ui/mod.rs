@@ -1,1 +1,9 @@
 //! egui: HUD, launcher, operator panel, surveys, calibration wizard.
+//!
+//! Screens take plain data (no world or device types) so that the study manager's screens can be
+//! added beside them.
+
+pub mod calibration;
+pub mod hud;
+
+pub use hud::{HudInfo, draw_hud};

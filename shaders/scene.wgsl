@@ -1,0 +1,106 @@
+// Top-down scene: procedural grass background, static scene geometry, instanced cars.
+// Colours arrive in sRGB; when the target format is *Srgb they are converted to linear here.
+
+struct Camera {
+    // Camera centre minus the scene origin (m).
+    offset: vec2<f32>,
+    // Clip-space units per metre.
+    scale: vec2<f32>,
+    grass: vec4<f32>,
+    srgb_target: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+};
+
+@group(0) @binding(0) var<uniform> cam: Camera;
+
+fn to_target(c: vec4<f32>) -> vec4<f32> {
+    if (cam.srgb_target == 0u) {
+        return c;
+    }
+    let rgb = c.rgb;
+    let lo = rgb / 12.92;
+    let hi = pow((rgb + vec3<f32>(0.055)) / 1.055, vec3<f32>(2.4));
+    return vec4<f32>(select(hi, lo, rgb <= vec3<f32>(0.04045)), c.a);
+}
+
+// ---- background ----
+
+struct BgOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec2<f32>,
+};
+
+@vertex
+fn vs_bg(@builtin(vertex_index) i: u32) -> BgOut {
+    // One triangle covering the viewport.
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    let ndc = uv * 2.0 - vec2<f32>(1.0);
+    var out: BgOut;
+    out.clip = vec4<f32>(ndc, 0.0, 1.0);
+    out.world = cam.offset + ndc / cam.scale;
+    return out;
+}
+
+fn hash(p: vec2<f32>) -> f32 {
+    let q = fract(p * vec2<f32>(0.1031, 0.1030));
+    let r = q + dot(q, q.yx + 33.33);
+    return fract((r.x + r.y) * r.x);
+}
+
+@fragment
+fn fs_bg(in: BgOut) -> @location(0) vec4<f32> {
+    // Mowing stripes across the road direction and a coarse speckle: texture that shows motion.
+    let stripe = select(-0.035, 0.035, fract(in.world.y / 12.0) < 0.5);
+    let speckle = (hash(floor(in.world / 1.5)) - 0.5) * 0.05;
+    let c = cam.grass.rgb * (1.0 + stripe + speckle);
+    return to_target(vec4<f32>(c, 1.0));
+}
+
+// ---- static scene geometry ----
+
+struct SceneOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec4<f32>,
+};
+
+@vertex
+fn vs_scene(@location(0) pos: vec2<f32>, @location(1) color: vec4<f32>) -> SceneOut {
+    var out: SceneOut;
+    out.clip = vec4<f32>((pos - cam.offset) * cam.scale, 0.0, 1.0);
+    out.color = color;
+    return out;
+}
+
+@fragment
+fn fs_scene(in: SceneOut) -> @location(0) vec4<f32> {
+    return to_target(in.color);
+}
+
+// ---- cars, instanced ----
+
+@vertex
+fn vs_car(
+    @location(0) unit: vec2<f32>,
+    @location(1) fixed_color: vec4<f32>,
+    @location(2) part: u32,
+    // Per instance: centre relative to the camera (m), heading as (cos, sin), size (m), colour.
+    @location(3) centre: vec2<f32>,
+    @location(4) dir: vec2<f32>,
+    @location(5) size: vec2<f32>,
+    @location(6) body: vec4<f32>,
+) -> SceneOut {
+    let local = unit * size;
+    let world = centre + vec2<f32>(local.x * dir.x - local.y * dir.y, local.x * dir.y + local.y * dir.x);
+    var out: SceneOut;
+    out.clip = vec4<f32>(world * cam.scale, 0.0, 1.0);
+    if (part == 0u) {
+        out.color = body;
+    } else if (part == 1u) {
+        out.color = vec4<f32>(body.rgb * 0.62, body.a);
+    } else {
+        out.color = fixed_color;
+    }
+    return out;
+}

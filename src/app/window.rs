@@ -1,0 +1,468 @@
+//! The winit event loop: a window with a wgpu surface, the activity updated every frame (physics
+//! inside it at fixed dt), the scene and the egui layer drawn at the display rate.
+//! Resizing and minimising reconfigure or skip frames; losing focus pauses the activity.
+
+use super::activity::{Activity, Frame, UiKey};
+use crate::input::hub::InputHub;
+use crate::render::capture::read_texture;
+use crate::render::gpu::{Gpu, new_instance};
+use crate::render::{FrameView, SceneRenderer};
+use crate::world::SceneKind;
+use anyhow::Context;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, KeyEvent, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub title: String,
+    pub size: (u32, u32),
+    /// Write the frame shown at `exit_after` to this PNG.
+    pub screenshot: Option<PathBuf>,
+    pub exit_after: Option<f64>,
+    pub vsync: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            title: "influence-sim".into(),
+            size: (1280, 720),
+            screenshot: None,
+            exit_after: None,
+            vsync: true,
+        }
+    }
+}
+
+/// What a window session did, for the machine-readable summary.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Summary {
+    pub label: String,
+    pub frames: u64,
+    pub seconds: f64,
+    pub fps: f64,
+    pub adapter: String,
+    pub size: (u32, u32),
+    pub screenshot: Option<PathBuf>,
+}
+
+/// No display to open a window on: say so and point at the headless mode.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "cannot open a window: {0}. The windowed simulator needs a display (DISPLAY or \
+     WAYLAND_DISPLAY); on a machine without one, run `influence-sim headless ...` instead, or \
+     wrap the command in `xvfb-run -a`"
+)]
+pub struct NoDisplay(pub String);
+
+/// Runs `activity` in a window until it is done, the window is closed or `exit_after` passes.
+pub fn run(activity: Box<dyn Activity>, input: InputHub, opts: Options) -> anyhow::Result<Summary> {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        return Err(NoDisplay("neither DISPLAY nor WAYLAND_DISPLAY is set".into()).into());
+    }
+    let event_loop = EventLoop::new().map_err(|e| NoDisplay(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App::new(activity, input, opts);
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| NoDisplay(e.to_string()))?;
+    if let Some(e) = app.error.take() {
+        return Err(e);
+    }
+    Ok(app.summary())
+}
+
+struct Gfx {
+    window: Arc<Window>,
+    gpu: Gpu,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    can_copy: bool,
+    scene: Option<(SceneKind, SceneRenderer)>,
+    egui: egui_wgpu::Renderer,
+    egui_state: egui_winit::State,
+}
+
+struct App {
+    activity: Box<dyn Activity>,
+    input: InputHub,
+    opts: Options,
+    gfx: Option<Gfx>,
+    egui_ctx: egui::Context,
+    start: Instant,
+    last: Instant,
+    focused: bool,
+    minimised: bool,
+    pressed: Vec<UiKey>,
+    frames: u64,
+    first_frame: Option<Instant>,
+    last_frame: Option<Instant>,
+    screenshot_written: Option<PathBuf>,
+    error: Option<anyhow::Error>,
+}
+
+impl App {
+    fn new(activity: Box<dyn Activity>, input: InputHub, opts: Options) -> Self {
+        let now = Instant::now();
+        App {
+            activity,
+            input,
+            opts,
+            gfx: None,
+            egui_ctx: egui::Context::default(),
+            start: now,
+            last: now,
+            focused: true,
+            minimised: false,
+            pressed: Vec::new(),
+            frames: 0,
+            first_frame: None,
+            last_frame: None,
+            screenshot_written: None,
+            error: None,
+        }
+    }
+
+    fn summary(&self) -> Summary {
+        let seconds = match (self.first_frame, self.last_frame) {
+            (Some(a), Some(b)) => (b - a).as_secs_f64(),
+            _ => 0.0,
+        };
+        Summary {
+            label: self.activity.label(),
+            frames: self.frames,
+            seconds,
+            fps: if seconds > 0.0 {
+                (self.frames.saturating_sub(1)) as f64 / seconds
+            } else {
+                0.0
+            },
+            adapter: self.gfx.as_ref().map(|g| g.gpu.describe()).unwrap_or_default(),
+            size: self
+                .gfx
+                .as_ref()
+                .map(|g| (g.config.width, g.config.height))
+                .unwrap_or_default(),
+            screenshot: self.screenshot_written.clone(),
+        }
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+
+    fn create_gfx(&self, event_loop: &ActiveEventLoop) -> anyhow::Result<Gfx> {
+        let attrs = Window::default_attributes()
+            .with_title(self.opts.title.clone())
+            .with_inner_size(winit::dpi::PhysicalSize::new(self.opts.size.0, self.opts.size.1));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| NoDisplay(e.to_string()))?,
+        );
+        let instance = new_instance();
+        let surface = instance
+            .create_surface(window.clone())
+            .context("creating the window's drawing surface")?;
+        let gpu = Gpu::new(instance, Some(&surface))?;
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&gpu.adapter);
+        // Prefer a non-sRGB format: the palette is sRGB and egui expects to write it as is.
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| !f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .context("the window surface offers no pixel format")?;
+        let can_copy = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if can_copy {
+            usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            color_space: Default::default(),
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: if self.opts.vsync {
+                wgpu::PresentMode::AutoVsync
+            } else {
+                wgpu::PresentMode::AutoNoVsync
+            },
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or_default(),
+            view_formats: vec![],
+        };
+        surface.configure(&gpu.device, &config);
+        let egui = egui_wgpu::Renderer::new(&gpu.device, format, Default::default());
+        let egui_state = egui_winit::State::new(
+            self.egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        tracing::info!(adapter = %gpu.describe(), ?format, can_copy, "window ready");
+        Ok(Gfx {
+            window,
+            gpu,
+            surface,
+            config,
+            can_copy,
+            scene: None,
+            egui,
+            egui_state,
+        })
+    }
+
+    fn key(&mut self, ev: &KeyEvent) {
+        let down = ev.state == ElementState::Pressed;
+        let PhysicalKey::Code(code) = ev.physical_key else {
+            return;
+        };
+        let k = &mut self.input.keyboard.keys;
+        match code {
+            KeyCode::ArrowLeft | KeyCode::KeyA => k.left = down,
+            KeyCode::ArrowRight | KeyCode::KeyD => k.right = down,
+            KeyCode::ArrowUp | KeyCode::KeyW => k.up = down,
+            KeyCode::ArrowDown | KeyCode::KeyS => k.down = down,
+            KeyCode::Enter | KeyCode::NumpadEnter if down && !ev.repeat => {
+                self.pressed.push(UiKey::Enter)
+            }
+            KeyCode::Escape if down && !ev.repeat => self.pressed.push(UiKey::Escape),
+            KeyCode::Space if down && !ev.repeat => self.pressed.push(UiKey::Space),
+            _ => {}
+        }
+    }
+
+    fn resize(&mut self, w: u32, h: u32) {
+        self.minimised = w == 0 || h == 0;
+        if let Some(g) = &mut self.gfx
+            && !self.minimised
+        {
+            g.config.width = w;
+            g.config.height = h;
+            g.surface.configure(&g.gpu.device, &g.config);
+        }
+    }
+
+    /// One frame: update the activity, then draw it unless the window is minimised.
+    fn frame(&mut self, event_loop: &ActiveEventLoop) {
+        let now = Instant::now();
+        let dt = (now - self.last).as_secs_f64();
+        self.last = now;
+        let t = (now - self.start).as_secs_f64();
+        self.input.update(t, dt);
+        if !self.focused {
+            // Keys released while unfocused never arrive: forget them.
+            self.input.keyboard.keys = Default::default();
+        }
+        let pressed = std::mem::take(&mut self.pressed);
+        self.activity.update(&mut Frame {
+            now: t,
+            dt,
+            input: &mut self.input,
+            focused: self.focused,
+            pressed: &pressed,
+        });
+        if self.activity.done() {
+            event_loop.exit();
+            return;
+        }
+        let due = self.opts.exit_after.is_some_and(|e| t >= e);
+        if self.minimised {
+            if due {
+                event_loop.exit();
+            }
+            return;
+        }
+        let shot = if due { self.opts.screenshot.clone() } else { None };
+        match self.draw(shot.as_deref()) {
+            Ok(true) => {
+                self.frames += 1;
+                self.first_frame.get_or_insert(now);
+                self.last_frame = Some(Instant::now());
+                if shot.is_some() {
+                    self.screenshot_written = shot;
+                }
+                if due {
+                    event_loop.exit();
+                }
+            }
+            // No frame this time (surface busy, outdated or occluded): try again next frame.
+            Ok(false) => {
+                if due && self.opts.screenshot.is_none() {
+                    event_loop.exit();
+                }
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    /// Draws one frame; Ok(false) when the surface gave no texture this time.
+    fn draw(&mut self, screenshot: Option<&std::path::Path>) -> anyhow::Result<bool> {
+        let Some(g) = &mut self.gfx else {
+            return Ok(false);
+        };
+        let raw = g.egui_state.take_egui_input(&g.window);
+        let activity = &mut self.activity;
+        let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
+        g.egui_state
+            .handle_platform_output(&g.window, out.platform_output);
+        let prims = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+        let tex = match g.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) => t,
+            wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+                // Use this one, reconfigure for the next.
+                g.surface.configure(&g.gpu.device, &g.config);
+                t
+            }
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                let s = g.window.inner_size();
+                g.config.width = s.width.max(1);
+                g.config.height = s.height.max(1);
+                g.surface.configure(&g.gpu.device, &g.config);
+                return Ok(false);
+            }
+            _ => return Ok(false),
+        };
+        let size = (g.config.width, g.config.height);
+        let view = tex.texture.create_view(&Default::default());
+        let device = &g.gpu.device;
+        let queue = &g.gpu.queue;
+        let mut enc = device.create_command_encoder(&Default::default());
+        match activity.scene() {
+            Some(sf) => {
+                if g.scene.as_ref().map(|s| s.0) != Some(sf.scene.kind) {
+                    g.scene = Some((
+                        sf.scene.kind,
+                        SceneRenderer::new(&g.gpu, g.config.format, sf.scene),
+                    ));
+                }
+                let r = &mut g.scene.as_mut().expect("just set").1;
+                let fv = FrameView::new(sf.scene, &sf.human, sf.robot.as_ref(), size);
+                r.prepare(queue, &fv);
+                r.record(device, &mut enc, &view, size);
+            }
+            None => clear(&mut enc, &view),
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [size.0, size.1],
+            pixels_per_point: out.pixels_per_point,
+        };
+        for (id, deltas) in &out.textures_delta.set {
+            for delta in deltas {
+                g.egui.update_texture(device, queue, *id, delta);
+            }
+        }
+        let extra = g
+            .egui
+            .update_buffers(device, queue, &mut enc, &prims, &screen);
+        {
+            let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            g.egui.render(&mut pass.forget_lifetime(), &prims, &screen);
+        }
+        for id in &out.textures_delta.free {
+            g.egui.free_texture(id);
+        }
+        queue.submit(extra.into_iter().chain([enc.finish()]));
+        if let Some(path) = screenshot {
+            if !g.can_copy {
+                anyhow::bail!(
+                    "this window surface cannot be read back, so no screenshot can be taken"
+                );
+            }
+            let img = read_texture(&g.gpu, &tex.texture, size)?;
+            img.save(path)
+                .with_context(|| format!("writing the screenshot {}", path.display()))?;
+        }
+        queue.present(tex);
+        Ok(true)
+    }
+}
+
+fn clear(enc: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
+    let _ = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("clear"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: 0.08,
+                    g: 0.09,
+                    b: 0.1,
+                    a: 1.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_some() {
+            return;
+        }
+        match self.create_gfx(event_loop) {
+            Ok(g) => {
+                self.gfx = Some(g);
+                self.start = Instant::now();
+                self.last = self.start;
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        if let Some(g) = &mut self.gfx {
+            let _ = g.egui_state.on_window_event(&g.window, &event);
+        }
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(s) => self.resize(s.width, s.height),
+            WindowEvent::Focused(f) => self.focused = f,
+            WindowEvent::Occluded(o) => self.minimised = o,
+            WindowEvent::KeyboardInput { event, .. } => self.key(&event),
+            WindowEvent::RedrawRequested => self.frame(event_loop),
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! The wgpu instance, adapter, device and queue, for a window or for offscreen rendering.
+
+use anyhow::Context;
+
+pub struct Gpu {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+/// No usable graphics adapter: the error suggests the headless mode.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "no graphics adapter found ({0}); install Mesa's Vulkan drivers (mesa-vulkan-drivers) or run \
+     without a window: `influence-sim headless`"
+)]
+pub struct NoAdapter(pub String);
+
+pub fn new_instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+impl Gpu {
+    /// A device that can present to `surface` (None: offscreen only).
+    pub fn new(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> anyhow::Result<Gpu> {
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: surface,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| NoAdapter(e.to_string()))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("influence-sim"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .context("could not open the graphics device")?;
+        Ok(Gpu {
+            instance,
+            adapter,
+            device,
+            queue,
+        })
+    }
+
+    pub fn offscreen() -> anyhow::Result<Gpu> {
+        Gpu::new(new_instance(), None)
+    }
+
+    /// Largest MSAA sample count up to 4 the adapter supports for `format`.
+    pub fn sample_count(&self, format: wgpu::TextureFormat) -> u32 {
+        let f = self.adapter.get_texture_format_features(format).flags;
+        if f.sample_count_supported(4) { 4 } else { 1 }
+    }
+
+    pub fn describe(&self) -> String {
+        let i = self.adapter.get_info();
+        format!("{} ({:?})", i.name, i.backend)
+    }
+}

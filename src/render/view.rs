@@ -1,0 +1,74 @@
+//! What one frame shows, computed on the CPU from the (interpolated) world state: the camera and
+//! one instance per car.
+
+use super::camera::Camera;
+use super::palette;
+use crate::world::{CarState, Scene};
+use bytemuck::{Pod, Zeroable};
+
+/// One car for the instanced draw.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct CarInstance {
+    /// Centre relative to the camera (m).
+    pub centre: [f32; 2],
+    /// (cos, sin) of the heading.
+    pub dir: [f32; 2],
+    /// Length and width (m).
+    pub size: [f32; 2],
+    pub color: [f32; 4],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameView {
+    pub camera: Camera,
+    pub cars: Vec<CarInstance>,
+}
+
+/// Which car is drawn how.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarDraw<'a> {
+    pub state: &'a CarState,
+    pub length: f64,
+    pub width: f64,
+    pub color: palette::Rgba,
+}
+
+impl FrameView {
+    /// The frame for the human's car and, when present, the autonomous car.
+    pub fn new(
+        scene: &Scene,
+        human: &CarState,
+        robot: Option<&CarState>,
+        viewport: (u32, u32),
+    ) -> FrameView {
+        let camera = Camera::for_scene(scene, human.pos, viewport);
+        let mut cars = Vec::with_capacity(2);
+        if let Some(r) = robot {
+            cars.push(CarDraw {
+                state: r,
+                length: scene.robot_car.length,
+                width: scene.robot_car.width,
+                color: palette::ROBOT_CAR,
+            });
+        }
+        cars.push(CarDraw {
+            state: human,
+            length: scene.human_car.length,
+            width: scene.human_car.width,
+            color: palette::HUMAN_CAR,
+        });
+        let cars = cars.iter().map(|c| instance(&camera, c)).collect();
+        FrameView { camera, cars }
+    }
+}
+
+pub fn instance(camera: &Camera, c: &CarDraw<'_>) -> CarInstance {
+    let (s, co) = c.state.heading.sin_cos();
+    CarInstance {
+        centre: camera.relative(c.state.pos).to_array(),
+        dir: [co as f32, s as f32],
+        size: [c.length as f32, c.width as f32],
+        color: c.color,
+    }
+}

@@ -1,0 +1,105 @@
+//! The participant's heads-up display: score r_H (eq. U2) as it changes, speed, trial number,
+//! countdown and pause messages. Nothing on it tells which planner drives the other car.
+
+use egui::{Align2, Color32, FontId, RichText};
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HudInfo {
+    /// Running score of this trial (r_H summed over ticks).
+    pub score: f64,
+    pub speed_kmh: f64,
+    /// e.g. "Practice 2" or "Trial 7 of 30".
+    pub trial_label: String,
+    /// Seconds before the start, while counting down.
+    pub countdown: Option<f64>,
+    /// A pause or waiting message, shown in the middle.
+    pub message: Option<String>,
+    /// The last trial's score, shown briefly after it ends.
+    pub result: Option<f64>,
+    /// Small print at the bottom (input device, keys).
+    pub footer: String,
+}
+
+fn panel() -> egui::Frame {
+    egui::Frame::new()
+        .fill(Color32::from_black_alpha(150))
+        .corner_radius(8.0)
+        .inner_margin(egui::Margin::symmetric(16, 10))
+}
+
+pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
+    egui::Area::new(egui::Id::unique("hud-score"))
+        .anchor(Align2::LEFT_TOP, [16.0, 16.0])
+        .interactable(false)
+        .show(ctx, |ui| {
+            panel().show(ui, |ui| {
+                ui.label(RichText::new("SCORE").size(14.0).color(Color32::LIGHT_GRAY));
+                ui.label(
+                    RichText::new(format!("{:.0}", hud.score))
+                        .size(36.0)
+                        .strong()
+                        .color(Color32::WHITE),
+                );
+            });
+        });
+    egui::Area::new(egui::Id::unique("hud-trial"))
+        .anchor(Align2::RIGHT_TOP, [-16.0, 16.0])
+        .interactable(false)
+        .show(ctx, |ui| {
+            panel().show(ui, |ui| {
+                ui.label(
+                    RichText::new(&hud.trial_label)
+                        .size(20.0)
+                        .color(Color32::WHITE),
+                );
+            });
+        });
+    egui::Area::new(egui::Id::unique("hud-speed"))
+        .anchor(Align2::RIGHT_BOTTOM, [-16.0, -16.0])
+        .interactable(false)
+        .show(ctx, |ui| {
+            panel().show(ui, |ui| {
+                ui.label(
+                    RichText::new(format!("{:.0} km/h", hud.speed_kmh))
+                        .size(30.0)
+                        .strong()
+                        .color(Color32::WHITE),
+                );
+            });
+        });
+    if !hud.footer.is_empty() {
+        egui::Area::new(egui::Id::unique("hud-footer"))
+            .anchor(Align2::LEFT_BOTTOM, [16.0, -16.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                ui.label(
+                    RichText::new(&hud.footer)
+                        .size(13.0)
+                        .color(Color32::from_white_alpha(200)),
+                );
+            });
+    }
+    let centre = if let Some(m) = &hud.message {
+        Some((m.clone(), 26.0))
+    } else if let Some(c) = hud.countdown {
+        Some((format!("{}", c.ceil().max(1.0) as u32), 72.0))
+    } else {
+        hud.result.map(|r| (format!("Trial over - score {r:.0}"), 34.0))
+    };
+    if let Some((text, size)) = centre {
+        egui::Area::new(egui::Id::unique("hud-centre"))
+            .anchor(Align2::CENTER_CENTER, [0.0, 0.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                panel().show(ui, |ui| {
+                    ui.set_max_width(640.0);
+                    ui.label(
+                        RichText::new(text)
+                            .font(FontId::proportional(size))
+                            .strong()
+                            .color(Color32::WHITE),
+                    );
+                });
+            });
+    }
+}
