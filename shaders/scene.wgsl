@@ -8,10 +8,14 @@ struct Camera {
     scale: vec2<f32>,
     grass: vec4<f32>,
     srgb_target: u32,
-    _pad0: u32,
+    // Pixels per metre.
+    zoom: f32,
     _pad1: u32,
     _pad2: u32,
 };
+
+// Lines are drawn at least this many pixels wide.
+const MIN_LINE_PX: f32 = 1.3;
 
 @group(0) @binding(0) var<uniform> cam: Camera;
 
@@ -49,11 +53,23 @@ fn hash(p: vec2<f32>) -> f32 {
     return fract((r.x + r.y) * r.x);
 }
 
+// Smooth value noise in 0..1.
+fn value_noise(p: vec2<f32>) -> f32 {
+    let i = floor(p);
+    let f = fract(p);
+    let u = f * f * (3.0 - 2.0 * f);
+    let a = hash(i);
+    let b = hash(i + vec2<f32>(1.0, 0.0));
+    let c = hash(i + vec2<f32>(0.0, 1.0));
+    let d = hash(i + vec2<f32>(1.0, 1.0));
+    return mix(mix(a, b, u.x), mix(c, d, u.x), u.y);
+}
+
 @fragment
 fn fs_bg(in: BgOut) -> @location(0) vec4<f32> {
     // Mowing stripes across the road direction and a coarse speckle: texture that shows motion.
     let stripe = select(-0.035, 0.035, fract(in.world.y / 12.0) < 0.5);
-    let speckle = (hash(floor(in.world / 1.5)) - 0.5) * 0.05;
+    let speckle = (value_noise(in.world / 2.5) - 0.5) * 0.07 + (hash(floor(in.world * 4.0)) - 0.5) * 0.03;
     let c = cam.grass.rgb * (1.0 + stripe + speckle);
     return to_target(vec4<f32>(c, 1.0));
 }
@@ -66,10 +82,21 @@ struct SceneOut {
 };
 
 @vertex
-fn vs_scene(@location(0) pos: vec2<f32>, @location(1) color: vec4<f32>) -> SceneOut {
+fn vs_scene(
+    @location(0) pos: vec2<f32>,
+    @location(1) extrude: vec2<f32>,
+    @location(2) color: vec4<f32>,
+) -> SceneOut {
+    // A line thinner than MIN_LINE_PX is widened to it and faded by the same factor, which keeps
+    // its apparent weight (a cheap coverage anti-aliasing).
+    let width_px = 2.0 * length(extrude) * cam.zoom;
+    var grow = 1.0;
+    if (width_px > 0.0) {
+        grow = max(1.0, MIN_LINE_PX / width_px);
+    }
     var out: SceneOut;
-    out.clip = vec4<f32>((pos - cam.offset) * cam.scale, 0.0, 1.0);
-    out.color = color;
+    out.clip = vec4<f32>((pos + extrude * grow - cam.offset) * cam.scale, 0.0, 1.0);
+    out.color = vec4<f32>(color.rgb, color.a / grow);
     return out;
 }
 

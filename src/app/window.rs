@@ -98,6 +98,9 @@ struct App {
     start: Instant,
     last: Instant,
     focused: bool,
+    /// Focus counts only once the window has had it: under a bare X server (no window manager)
+    /// it never gets focus, and that is not "losing" it.
+    had_focus: bool,
     minimised: bool,
     pressed: Vec<UiKey>,
     frames: u64,
@@ -110,15 +113,18 @@ struct App {
 impl App {
     fn new(activity: Box<dyn Activity>, input: InputHub, opts: Options) -> Self {
         let now = Instant::now();
+        let egui_ctx = egui::Context::default();
+        crate::ui::fonts::install(&egui_ctx);
         App {
             activity,
             input,
             opts,
             gfx: None,
-            egui_ctx: egui::Context::default(),
+            egui_ctx,
             start: now,
             last: now,
             focused: true,
+            had_focus: false,
             minimised: false,
             pressed: Vec::new(),
             frames: 0,
@@ -314,12 +320,6 @@ impl App {
         let Some(g) = &mut self.gfx else {
             return Ok(false);
         };
-        let raw = g.egui_state.take_egui_input(&g.window);
-        let activity = &mut self.activity;
-        let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
-        g.egui_state
-            .handle_platform_output(&g.window, out.platform_output);
-        let prims = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
         let tex = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) => t,
             wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
@@ -338,6 +338,12 @@ impl App {
         };
         let size = (g.config.width, g.config.height);
         let view = tex.texture.create_view(&Default::default());
+        let raw = g.egui_state.take_egui_input(&g.window);
+        let activity = &mut self.activity;
+        let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
+        g.egui_state
+            .handle_platform_output(&g.window, out.platform_output);
+        let prims = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
         let device = &g.gpu.device;
         let queue = &g.gpu.queue;
         let mut enc = device.create_command_encoder(&Default::default());
@@ -390,6 +396,8 @@ impl App {
         for id in &out.textures_delta.free {
             g.egui.free_texture(id);
         }
+        let mut deltas = out.textures_delta;
+        deltas.clear();
         queue.submit(extra.into_iter().chain([enc.finish()]));
         if let Some(path) = screenshot {
             if !g.can_copy {
@@ -452,7 +460,10 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(s) => self.resize(s.width, s.height),
-            WindowEvent::Focused(f) => self.focused = f,
+            WindowEvent::Focused(f) => {
+                self.had_focus |= f;
+                self.focused = f || !self.had_focus;
+            }
             WindowEvent::Occluded(o) => self.minimised = o,
             WindowEvent::KeyboardInput { event, .. } => self.key(&event),
             WindowEvent::RedrawRequested => self.frame(event_loop),

@@ -53,14 +53,41 @@ impl Gpu {
         Gpu::new(new_instance(), None)
     }
 
-    /// Largest MSAA sample count up to 4 the adapter supports for `format`.
+    /// MSAA sample count: 4 where supported on a real GPU; 1 on software rasterisers (llvmpipe),
+    /// where 4x costs more frame rate than it is worth. `INFLUENCE_SIM_MSAA=1|4` overrides.
     pub fn sample_count(&self, format: wgpu::TextureFormat) -> u32 {
         let f = self.adapter.get_texture_format_features(format).flags;
-        if f.sample_count_supported(4) { 4 } else { 1 }
+        let software = self.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let wanted = match std::env::var("INFLUENCE_SIM_MSAA").ok().as_deref() {
+            Some("1") => 1,
+            Some("4") => 4,
+            _ if software => 1,
+            _ => 4,
+        };
+        if wanted == 4 && f.sample_count_supported(4) { 4 } else { 1 }
     }
 
     pub fn describe(&self) -> String {
         let i = self.adapter.get_info();
         format!("{} ({:?})", i.name, i.backend)
+    }
+}
+
+/// CI sets `INFLUENCE_SIM_REQUIRE_DISPLAY=1`: display and GPU tests must then fail instead of
+/// skipping.
+pub fn display_required() -> bool {
+    std::env::var("INFLUENCE_SIM_REQUIRE_DISPLAY").is_ok_and(|v| v == "1")
+}
+
+/// For tests: an offscreen GPU, or None (with a message) when there is no adapter and
+/// [`display_required`] is off. Panics when an adapter is required and missing.
+pub fn offscreen_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::offscreen() {
+        Ok(g) => Some(g),
+        Err(e) if !display_required() => {
+            eprintln!("skipping {test}: {e:#} (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)");
+            None
+        }
+        Err(e) => panic!("{test}: a GPU adapter is required but none was found: {e:#}"),
     }
 }

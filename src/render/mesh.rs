@@ -5,7 +5,7 @@
 //! offset is subtracted in the shader. Over the highway's 3 km the f32 error is below 0.3 mm.
 
 use super::palette::{self, Rgba};
-use crate::world::geometry::{Shape, rect_corners};
+use crate::world::geometry::Shape;
 use crate::world::scene::{Marking, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::DVec2;
@@ -13,8 +13,7 @@ use lyon::math::{Box2D, point};
 use lyon::path::builder::BorderRadii;
 use lyon::path::{FillRule, Path, Winding};
 use lyon::tessellation::{
-    BuffersBuilder, FillOptions, FillTessellator, FillVertex, StrokeOptions, StrokeTessellator,
-    StrokeVertex, VertexBuffers,
+    BuffersBuilder, FillOptions, FillTessellator, FillVertex, VertexBuffers,
 };
 
 /// Curve flattening tolerance (m): invisible at 10 px/m.
@@ -23,7 +22,12 @@ const TOLERANCE: f32 = 0.02;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Vertex {
+    /// Position on the centre of a line, or the point itself for fills.
     pub pos: [f32; 2],
+    /// Offset from `pos` to this side of a line (m); zero for fills. The shader widens lines that
+    /// would be thinner than about a pixel (and fades them in proportion), so that paint never
+    /// vanishes between pixel centres at low zoom.
+    pub extrude: [f32; 2],
     pub color: [f32; 4],
 }
 
@@ -37,7 +41,11 @@ impl Mesh {
     fn push_polygon(&mut self, pts: &[[f32; 2]], color: Rgba) {
         let base = self.vertices.len() as u32;
         self.vertices
-            .extend(pts.iter().map(|&pos| Vertex { pos, color }));
+            .extend(pts.iter().map(|&pos| Vertex {
+                pos,
+                extrude: [0.0; 2],
+                color,
+            }));
         for i in 1..pts.len().saturating_sub(1) as u32 {
             self.indices.extend([base, base + i, base + i + 1]);
         }
@@ -46,8 +54,64 @@ impl Mesh {
     fn append(&mut self, b: VertexBuffers<[f32; 2], u32>, color: Rgba) {
         let base = self.vertices.len() as u32;
         self.vertices
-            .extend(b.vertices.iter().map(|&pos| Vertex { pos, color }));
+            .extend(b.vertices.iter().map(|&pos| Vertex {
+                pos,
+                extrude: [0.0; 2],
+                color,
+            }));
         self.indices.extend(b.indices.iter().map(|i| base + i));
+    }
+
+    /// A strip of paint of `width` along a polyline (closed: joined back to the start), with
+    /// per-vertex extrusion so the shader can keep it at least a pixel wide.
+    fn push_strip(&mut self, pts: &[[f32; 2]], width: f32, closed: bool, color: Rgba) {
+        let n = pts.len();
+        if n < 2 {
+            return;
+        }
+        let base = self.vertices.len() as u32;
+        let dir = |a: [f32; 2], b: [f32; 2]| {
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+            [dx / l, dy / l]
+        };
+        for i in 0..n {
+            let prev = if i > 0 {
+                Some(pts[i - 1])
+            } else if closed {
+                Some(pts[n - 1])
+            } else {
+                None
+            };
+            let next = if i + 1 < n {
+                Some(pts[i + 1])
+            } else if closed {
+                Some(pts[0])
+            } else {
+                None
+            };
+            let t = match (prev, next) {
+                (Some(p), Some(q)) => dir(p, q),
+                (Some(p), None) => dir(p, pts[i]),
+                (None, Some(q)) => dir(pts[i], q),
+                (None, None) => [1.0, 0.0],
+            };
+            let h = width / 2.0;
+            for side in [1.0f32, -1.0] {
+                self.vertices.push(Vertex {
+                    pos: pts[i],
+                    extrude: [-t[1] * h * side, t[0] * h * side],
+                    color,
+                });
+            }
+        }
+        let segs = if closed { n } else { n - 1 } as u32;
+        let count = n as u32;
+        for i in 0..segs {
+            let (a, b) = (2 * i, 2 * ((i + 1) % count));
+            self.indices
+                .extend([base + a, base + a + 1, base + b, base + b, base + a + 1, base + b + 1]);
+        }
     }
 
     pub fn triangles(&self) -> usize {
@@ -60,7 +124,6 @@ pub struct SceneMesher {
     origin: DVec2,
     mesh: Mesh,
     fill: FillTessellator,
-    stroke: StrokeTessellator,
 }
 
 impl SceneMesher {
@@ -69,7 +132,6 @@ impl SceneMesher {
             origin,
             mesh: Mesh::default(),
             fill: FillTessellator::new(),
-            stroke: StrokeTessellator::new(),
         }
     }
 
@@ -90,19 +152,6 @@ impl SceneMesher {
             path,
             &opts,
             &mut BuffersBuilder::new(&mut b, |v: FillVertex| v.position().to_array()),
-        );
-        if r.is_ok() {
-            self.mesh.append(b, color);
-        }
-    }
-
-    fn stroke_path(&mut self, path: &Path, width: f32, color: Rgba) {
-        let mut b: VertexBuffers<[f32; 2], u32> = VertexBuffers::new();
-        let opts = StrokeOptions::tolerance(TOLERANCE).with_line_width(width);
-        let r = self.stroke.tessellate_path(
-            path,
-            &opts,
-            &mut BuffersBuilder::new(&mut b, |v: StrokeVertex| v.position().to_array()),
         );
         if r.is_ok() {
             self.mesh.append(b, color);
@@ -150,43 +199,32 @@ impl SceneMesher {
         let mut s = 0.0;
         while s < len {
             let e = (s + on).min(len);
-            let centre = from + dir * ((s + e) / 2.0);
-            let q = rect_corners(centre, DVec2::new(e - s, width), dir.y.atan2(dir.x));
-            let pts: Vec<[f32; 2]> = q.iter().map(|&p| self.local(p)).collect();
-            self.mesh.push_polygon(&pts, c);
+            let pts = [self.local(from + dir * s), self.local(from + dir * e)];
+            self.mesh.push_strip(&pts, width as f32, false, c);
             s += on + off;
         }
     }
 
-    /// A circular line of paint, solid or dashed.
+    /// A circular line of paint, solid or dashed, flattened to within [`TOLERANCE`].
     fn circle_line(&mut self, c: DVec2, r: f64, width: f64, dash: Option<(f64, f64)>, col: Rgba) {
+        let tau = std::f64::consts::TAU;
+        // Chord error r (1 - cos(da / 2)) <= tolerance.
+        let da = 2.0 * (1.0 - TOLERANCE as f64 / r.max(TOLERANCE as f64)).clamp(-1.0, 1.0).acos();
+        let arc = |m: &mut Self, a0: f64, sweep: f64, closed: bool| {
+            let steps = ((sweep / da.max(1e-3)).ceil() as usize).max(2);
+            let last = if closed { steps - 1 } else { steps };
+            let pts: Vec<[f32; 2]> = (0..=last)
+                .map(|i| m.local(c + DVec2::from_angle(a0 + sweep * i as f64 / steps as f64) * r))
+                .collect();
+            m.mesh.push_strip(&pts, width as f32, closed, col);
+        };
         match dash {
-            None => {
-                let mut b = Path::builder();
-                b.add_circle(self.lpoint(c), (r + width / 2.0) as f32, Winding::Positive);
-                b.add_circle(self.lpoint(c), (r - width / 2.0) as f32, Winding::Negative);
-                self.fill_path(&b.build(), FillRule::EvenOdd, col);
-            }
+            None => arc(self, 0.0, tau, true),
             Some((on, off)) => {
-                let tau = std::f64::consts::TAU;
                 let n = (tau * r / (on + off)).round().max(1.0);
                 let period = tau / n;
-                let sweep = period * on / (on + off);
                 for k in 0..n as usize {
-                    let a0 = k as f64 * period;
-                    let steps = ((sweep * r / 0.25).ceil() as usize).max(2);
-                    let mut b = Path::builder();
-                    for i in 0..=steps {
-                        let a = a0 + sweep * i as f64 / steps as f64;
-                        let p = self.lpoint(c + DVec2::from_angle(a) * r);
-                        if i == 0 {
-                            b.begin(p);
-                        } else {
-                            b.line_to(p);
-                        }
-                    }
-                    b.end(false);
-                    self.stroke_path(&b.build(), width as f32, col);
+                    arc(self, k as f64 * period, period * on / (on + off), false);
                 }
             }
         }

@@ -18,7 +18,9 @@ struct CameraUniform {
     scale: [f32; 2],
     grass: [f32; 4],
     srgb_target: u32,
-    _pad: [u32; 3],
+    /// Pixels per metre.
+    zoom: f32,
+    _pad: [u32; 2],
 }
 
 /// Cars drawn per frame at most (the human and the autonomous car; room for more).
@@ -44,8 +46,8 @@ pub struct SceneRenderer {
     msaa: Option<(wgpu::TextureView, (u32, u32))>,
 }
 
-fn vertex_attrs() -> [wgpu::VertexAttribute; 2] {
-    wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4]
+fn vertex_attrs() -> [wgpu::VertexAttribute; 3] {
+    wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2, 2 => Float32x4]
 }
 
 impl SceneRenderer {
@@ -204,7 +206,8 @@ impl SceneRenderer {
             scale: cam.scale().to_array(),
             grass: palette::GRASS,
             srgb_target: self.format.is_srgb() as u32,
-            _pad: [0; 3],
+            zoom: cam.zoom as f32,
+            _pad: [0; 2],
         };
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         let n = frame.cars.len().min(MAX_CARS);

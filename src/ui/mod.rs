@@ -4,6 +4,7 @@
 //! added beside them.
 
 pub mod calibration;
+pub mod fonts;
 pub mod hud;
 
 pub use hud::{HudInfo, draw_hud};

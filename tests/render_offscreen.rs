@@ -1,0 +1,165 @@
+//! Offscreen rendering of each scene, checked pixel by pixel against what must be where: asphalt
+//! on the road, both cars in their colours at their positions, paint on the lane markings,
+//! buildings and grass.
+
+#![cfg(feature = "gui")]
+
+use glam::DVec2;
+use influence_sim::render::capture::render_offscreen;
+use influence_sim::render::gpu::offscreen_or_skip;
+use influence_sim::render::palette::{self, Rgba};
+use influence_sim::render::{Camera, FrameView, Gpu};
+use influence_sim::world::scene::Marking;
+use influence_sim::world::{SceneKind, World};
+
+const SIZE: (u32, u32) = (960, 540);
+
+fn close(px: &image::Rgba<u8>, c: Rgba, tol: i32) -> bool {
+    (0..3).all(|i| (px[i] as i32 - (c[i] * 255.0).round() as i32).abs() <= tol)
+}
+
+fn pixel(img: &image::RgbaImage, cam: &Camera, p: DVec2) -> Option<image::Rgba<u8>> {
+    let (x, y) = cam.to_pixel(p);
+    (x >= 0.0 && y >= 0.0 && x < img.width() as f64 && y < img.height() as f64)
+        .then(|| *img.get_pixel(x as u32, y as u32))
+}
+
+struct Rendered {
+    world: World,
+    img: image::RgbaImage,
+    frame: FrameView,
+}
+
+fn render(gpu: &Gpu, kind: SceneKind) -> Rendered {
+    let world = World::from_kind(kind, 0.05);
+    let s = world.start::<rand_chacha::ChaCha8Rng>(None);
+    let (img, frame) =
+        render_offscreen(gpu, &world.scene, &s.human, Some(&s.robot), SIZE).expect("render");
+    if let Ok(dir) = std::env::var("INFLUENCE_SIM_RENDER_OUT") {
+        img.save(format!("{dir}/offscreen_{}.png", kind.name())).unwrap();
+    }
+    Rendered { world, img, frame }
+}
+
+fn check_scene(gpu: &Gpu, kind: SceneKind) {
+    let r = render(gpu, kind);
+    let cam = &r.frame.camera;
+    let s = r.world.start::<rand_chacha::ChaCha8Rng>(None);
+    // The two cars: body colour at the centre of the roof-free part, behind the windscreen.
+    for (car, colour, name) in [
+        (&s.human, palette::HUMAN_CAR, "human"),
+        (&s.robot, palette::ROBOT_CAR, "robot"),
+    ] {
+        let rear = car.pos + glam::DVec2::from_angle(car.heading) * 1.4;
+        let px = pixel(&r.img, cam, rear).unwrap_or_else(|| panic!("{name} car off screen"));
+        assert!(
+            close(&px, colour, 20),
+            "{kind:?}: {name} car colour expected at {rear:?}, got {px:?}"
+        );
+    }
+    // Asphalt along the human's route ahead of the car, a lane-width away from paint.
+    let mut asphalt = 0;
+    let mut tried = 0;
+    let along0 = r.world.progress(&s.human);
+    for k in 0..20 {
+        let (p, t) = r.world.scene.human_route.at(along0 + 6.0 + k as f64 * 2.0);
+        let p = p + t.perp() * 0.6;
+        if let Some(px) = pixel(&r.img, cam, p) {
+            tried += 1;
+            asphalt += close(&px, palette::ASPHALT, 6) as u32;
+        }
+    }
+    assert!(tried >= 10, "{kind:?}: route not on screen");
+    assert!(
+        asphalt as f64 >= 0.7 * tried as f64,
+        "{kind:?}: only {asphalt}/{tried} route points are asphalt"
+    );
+    // Paint on every marking that is on screen: at least one painted pixel along it.
+    for m in &r.world.scene.markings {
+        let samples: Vec<DVec2> = match m {
+            Marking::Line { from, to, .. } => (0..400)
+                .map(|i| from.lerp(*to, i as f64 / 399.0))
+                .collect(),
+            Marking::Circle { center, radius, .. } => (0..400)
+                .map(|i| *center + DVec2::from_angle(i as f64 * 0.0157) * *radius)
+                .collect(),
+            Marking::Patch(shape) => {
+                let v = shape.vertices();
+                vec![v.iter().copied().sum::<DVec2>() / v.len() as f64]
+            }
+        };
+        let on: Vec<_> = samples.iter().filter_map(|&p| pixel(&r.img, cam, p)).collect();
+        if on.is_empty() {
+            continue;
+        }
+        // Thin lines are drawn faded to a pixel's width: paint is clearly lighter than asphalt.
+        let asphalt: i32 = (0..3).map(|i| (palette::ASPHALT[i] * 255.0) as i32).sum();
+        let painted = on
+            .iter()
+            .filter(|px| (0..3).map(|i| px[i] as i32).sum::<i32>() > asphalt + 90)
+            .count();
+        assert!(painted > 0, "{kind:?}: no paint visible on {m:?}");
+    }
+    // Buildings: the roof colour inside each rectangular building on screen.
+    for b in &r.world.scene.buildings {
+        if let influence_sim::world::Shape::Rect { center, size, .. } = b {
+            let p = *center + DVec2::new(size.x * 0.25, size.y * 0.25);
+            if let Some(px) = pixel(&r.img, cam, p) {
+                assert!(close(&px, palette::BUILDING, 8), "{kind:?}: building at {p:?} is {px:?}");
+            }
+        }
+    }
+    // Grass somewhere off the road: green dominates.
+    let corner = *r.img.get_pixel(4, SIZE.1 / 2);
+    assert!(
+        corner[1] > corner[0] + 20 && corner[1] > corner[2] + 20,
+        "{kind:?}: expected grass at the left edge, got {corner:?}"
+    );
+}
+
+#[test]
+fn render_highway_shows_road_cars_and_markings() {
+    if let Some(gpu) = offscreen_or_skip("render_highway") {
+        check_scene(&gpu, SceneKind::Highway);
+    }
+}
+
+#[test]
+fn render_intersection_shows_road_cars_and_markings() {
+    if let Some(gpu) = offscreen_or_skip("render_intersection") {
+        check_scene(&gpu, SceneKind::Intersection);
+    }
+}
+
+#[test]
+fn render_roundabout_shows_road_cars_island_and_ring() {
+    if let Some(gpu) = offscreen_or_skip("render_roundabout") {
+        check_scene(&gpu, SceneKind::Roundabout);
+        let r = render(&gpu, SceneKind::Roundabout);
+        let cam = &r.frame.camera;
+        // The island is planted, not paved: its kerb-free inside is island green.
+        let px = pixel(&r.img, cam, DVec2::new(10.0, -10.0)).unwrap();
+        assert!(close(&px, palette::ISLAND, 6), "island colour, got {px:?}");
+    }
+}
+
+#[test]
+fn render_follow_camera_moves_with_the_human_on_the_highway() {
+    let Some(gpu) = offscreen_or_skip("render_follow_camera") else {
+        return;
+    };
+    let world = World::from_kind(SceneKind::Highway, 0.05);
+    let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
+    s.human.pos.y += 2000.0;
+    let (img, frame) = render_offscreen(&gpu, &world.scene, &s.human, None, SIZE).unwrap();
+    // 2 km on, the car is still where the camera puts it, and drawn in full precision.
+    let rear = s.human.pos + DVec2::new(0.0, 1.4);
+    let px = pixel(&img, &frame.camera, rear).unwrap();
+    assert!(close(&px, palette::HUMAN_CAR, 20), "human car after 2 km: {px:?}");
+    let (x, y) = frame.camera.to_pixel(s.human.pos);
+    assert!((y - SIZE.1 as f64 / 2.0).abs() < SIZE.1 as f64 / 4.0, "car near the middle, y {y}");
+    assert!((x - SIZE.0 as f64 / 2.0).abs() < 60.0, "road centred, car x {x}");
+    // No robot requested: no orange anywhere.
+    let orange = img.pixels().filter(|p| close(p, palette::ROBOT_CAR, 20)).count();
+    assert_eq!(orange, 0, "an absent robot must not be drawn");
+}
