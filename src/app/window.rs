@@ -101,7 +101,10 @@ struct App {
     /// Focus counts only once the window has had it: under a bare X server (no window manager)
     /// it never gets focus, and that is not "losing" it.
     had_focus: bool,
+    /// Zero-sized (minimised on some platforms): nothing can be drawn.
     minimised: bool,
+    /// Fully covered: frames are skipped, except the one a screenshot needs.
+    occluded: bool,
     pressed: Vec<UiKey>,
     frames: u64,
     first_frame: Option<Instant>,
@@ -126,6 +129,7 @@ impl App {
             focused: true,
             had_focus: false,
             minimised: false,
+            occluded: false,
             pressed: Vec::new(),
             frames: 0,
             first_frame: None,
@@ -286,7 +290,8 @@ impl App {
             return;
         }
         let due = self.opts.exit_after.is_some_and(|e| t >= e);
-        if self.minimised {
+        let shot_due = due && self.opts.screenshot.is_some();
+        if self.minimised || (self.occluded && !shot_due) {
             if due {
                 event_loop.exit();
             }
@@ -464,7 +469,7 @@ impl ApplicationHandler for App {
                 self.had_focus |= f;
                 self.focused = f || !self.had_focus;
             }
-            WindowEvent::Occluded(o) => self.minimised = o,
+            WindowEvent::Occluded(o) => self.occluded = o,
             WindowEvent::KeyboardInput { event, .. } => self.key(&event),
             WindowEvent::RedrawRequested => self.frame(event_loop),
             _ => {}

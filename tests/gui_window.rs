@@ -1,0 +1,109 @@
+//! The real window: `run --practice --scene S --screenshot F --exit-after 2` opens, draws each
+//! scene, writes a PNG that is not blank and exits 0. Skips without a display unless
+//! INFLUENCE_SIM_REQUIRE_DISPLAY=1 (CI, under xvfb-run), where it must pass.
+
+#![cfg(feature = "gui")]
+
+use influence_sim::render::gpu::display_required;
+use influence_sim::render::palette;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
+
+fn have_display(test: &str) -> bool {
+    let ok = std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
+    if !ok {
+        assert!(
+            !display_required(),
+            "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but there is no DISPLAY/WAYLAND_DISPLAY"
+        );
+        eprintln!("skipping {test}: no display (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)");
+    }
+    ok
+}
+
+fn count_close(img: &image::RgbaImage, c: palette::Rgba, tol: i32) -> usize {
+    img.pixels()
+        .filter(|p| (0..3).all(|i| (p[i] as i32 - (c[i] * 255.0).round() as i32).abs() <= tol))
+        .count()
+}
+
+fn screenshot(scene: &str, robot: Option<&str>) {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join(format!("{scene}.png"));
+    let mut cmd = Command::new(BIN);
+    cmd.args(["run", "--practice", "--scene", scene, "--input", "keyboard"])
+        .arg("--screenshot")
+        .arg(&png)
+        .args(["--exit-after", "2", "--fps"]);
+    if let Some(r) = robot {
+        cmd.args(["--robot", r]);
+    }
+    let out = cmd.output().expect("run the binary");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{scene}: exit {:?}\n{stderr}", out.status);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("fps summary JSON");
+    assert!(summary["frames"].as_u64().unwrap() >= 1, "{summary}");
+    eprintln!("{scene}: {summary}");
+    let img = image::open(&png).expect("screenshot PNG").to_rgba8();
+    assert_eq!((img.width(), img.height()), (1280, 720));
+    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 50, "{scene}: blank screenshot ({} colours)", colours.len());
+    assert!(count_close(&img, palette::ASPHALT, 6) > 5_000, "{scene}: no road in the window");
+    assert!(count_close(&img, palette::HUMAN_CAR, 20) > 20, "{scene}: no human car");
+    let robot_px = count_close(&img, palette::ROBOT_CAR, 20);
+    if robot.is_some() {
+        assert!(robot_px > 20, "{scene}: robot requested but not drawn");
+    } else {
+        assert_eq!(robot_px, 0, "{scene}: practice without a robot shows none");
+    }
+}
+
+#[test]
+fn gui_window_highway_screenshot() {
+    if have_display("gui_window_highway_screenshot") {
+        screenshot("highway", None);
+    }
+}
+
+#[test]
+fn gui_window_intersection_screenshot_with_robot() {
+    if have_display("gui_window_intersection_screenshot") {
+        screenshot("intersection", Some("hold-lane"));
+    }
+}
+
+#[test]
+fn gui_window_roundabout_screenshot() {
+    if have_display("gui_window_roundabout_screenshot") {
+        screenshot("roundabout", None);
+    }
+}
+
+#[test]
+fn gui_without_a_display_suggests_headless() {
+    let out = Command::new(BIN)
+        .args(["run", "--practice", "--scene", "highway", "--exit-after", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("influence-sim headless"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn gui_unknown_planner_is_a_clear_error() {
+    let out = Command::new(BIN)
+        .args(["run", "--practice", "--robot", "telepathy", "--exit-after", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("hold-lane"), "lists what is available: {stderr}");
+}
