@@ -36,33 +36,34 @@ pub struct HeadlessReport {
 pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
     let human = SimulatedParticipant::load(&opts.human)?;
     let study = protocol::load(&opts.protocol)?;
-    let mut session = match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
-        Some(dir) => {
-            let m = super::log::read_manifest(&dir)?;
-            if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
-                anyhow::bail!(
-                    "{} is an unfinished session of {} with seed {} and planner override {:?}; \
+    let mut session =
+        match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
+            Some(dir) => {
+                let m = super::log::read_manifest(&dir)?;
+                if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
+                    anyhow::bail!(
+                        "{} is an unfinished session of {} with seed {} and planner override {:?}; \
                      resume it with the same --seed/--planner, or move it away to start anew",
-                    dir.display(),
-                    opts.participant,
-                    m.seed,
-                    m.planner_override
-                );
+                        dir.display(),
+                        opts.participant,
+                        m.seed,
+                        m.planner_override
+                    );
+                }
+                Session::resume(&dir, Box::new(SyncFactory))?
             }
-            Session::resume(&dir, Box::new(SyncFactory))?
-        }
-        None => Session::create(
-            &NewSession {
-                out_root: opts.out.clone(),
-                protocol_path: opts.protocol.clone(),
-                participant: opts.participant.clone(),
-                seed_override: opts.seed,
-                planner_override: opts.planner.clone(),
-                simulated_human: Some(human.name.clone()),
-            },
-            Box::new(SyncFactory),
-        )?,
-    };
+            None => Session::create(
+                &NewSession {
+                    out_root: opts.out.clone(),
+                    protocol_path: opts.protocol.clone(),
+                    participant: opts.participant.clone(),
+                    seed_override: opts.seed,
+                    planner_override: opts.planner.clone(),
+                    simulated_human: Some(human.name.clone()),
+                },
+                Box::new(SyncFactory),
+            )?,
+        };
     let resumed = session.was_resumed();
     let ticks = drive(&mut session, &human)?;
     Ok(HeadlessReport {
@@ -71,6 +72,13 @@ pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
         trials_logged: super::log::read_trials(session.dir())?.len(),
         ticks_simulated: ticks,
     })
+}
+
+/// Advances the simulated clock, staying on a grid of 1/1024 s so that every difference of clock
+/// readings (survey response times) is exact and does not depend on when the run started, which
+/// makes a resumed run write the same bytes as an uninterrupted one.
+fn advance(now: &mut f64, by: f64) {
+    *now = ((*now + by) * 1024.0).ceil() / 1024.0;
 }
 
 /// Plays the participant's part until the session ends; returns the ticks simulated.
@@ -82,7 +90,9 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
     loop {
         let key = session.step_key();
         let rng_for = |key: &str| {
-            let h = key.bytes().fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
+            let h = key
+                .bytes()
+                .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
             ChaCha8Rng::seed_from_u64(derive_seed(seed, &participant, Stream::Survey, h))
         };
         let input = match session.screen() {
@@ -90,11 +100,11 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
             Screen::Stopped { message } => anyhow::bail!("{message}"),
             Screen::Text { .. } => Input::Continue,
             Screen::Break { remaining_s } => {
-                now += remaining_s;
+                advance(&mut now, remaining_s);
                 Input::Continue
             }
             Screen::Countdown { remaining_s, .. } => {
-                now += remaining_s;
+                advance(&mut now, remaining_s);
                 Input::Time
             }
             Screen::Demographics(form) => {
@@ -102,7 +112,7 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
                 let n = form.spec.fields.len();
                 for i in 0..n {
                     let v = human.demographic(session.study(), i, &mut rng);
-                    now += 1.0;
+                    advance(&mut now, 1.0);
                     session.handle(now, Input::DemographicsSet { field: i, value: v });
                 }
                 Input::DemographicsSubmit
@@ -110,11 +120,10 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
             Screen::Survey(form) => {
                 let mut rng = rng_for(&key);
                 let (n, scale) = (form.spec.items.len(), form.spec.scale);
-                let start = now;
                 for i in 0..n {
                     let (v, rt) = human.likert(&mut rng, scale);
-                    session.handle(start + rt, Input::SurveySelect { item: i, value: v });
-                    now = now.max(start + rt);
+                    advance(&mut now, rt);
+                    session.handle(now, Input::SurveySelect { item: i, value: v });
                 }
                 Input::SurveySubmit
             }
@@ -130,7 +139,7 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
                 let d = &mut driver.as_mut().expect("driver built above").2;
                 let u = d.act(&run.world, &run.state, run.last_robot());
                 ticks += 1;
-                now += run.block.dt;
+                advance(&mut now, run.block.dt);
                 Input::Tick { human: u }
             }
         };
