@@ -285,109 +285,93 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
     assert!(report.contains("not computed"), "{report}");
 }
 
-/// `simulate sim1` at a tiny size, then `analyze` on its output. Until `simulate` lands on main
-/// (it answers "not implemented yet", exit 2), the simulate output analysed is written through
-/// the library's simulation runner (sim2's runner with a scripted robot, as
-/// tests/simulate_output.rs does) so the analyze half is still checked end to end.
-#[test]
-fn a_simulate_output_analyzes_into_a_report() {
-    let (_keep, tmp) = workdir("simulate");
-    let sim_out = tmp.join("sim1");
-    let out = run(
-        &[
-            "simulate",
-            "sim1",
-            "--humans",
-            "2",
-            "--interactions",
-            "4",
-            "--seed",
-            "5",
-            "--out",
-        ],
-        &[&sim_out],
+/// Runs `simulate ARGS --out <dir>/<name>` and `analyze` on its output; checks the report of a
+/// two-method comparison over two humans. Returns the analyze summary.
+fn simulate_and_analyze(dir: &Path, name: &str, args: &[&str]) -> serde_json::Value {
+    let sim_out = dir.join(name);
+    let out = run(args, &[Path::new("--out"), &sim_out]);
+    assert!(
+        out.status.success(),
+        "simulate {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    match out.status.code() {
-        Some(0) => {}
-        Some(2) => {
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            assert!(stderr.contains("not implemented yet"), "{stderr}");
-            eprintln!("NOTE: `simulate` is not implemented yet; analysing a library-written run");
-            library_simulation(&sim_out);
-        }
-        _ => panic!(
-            "simulate sim1 failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    }
-    let analysis = tmp.join("analysis_sim");
+    assert!(sim_out.join("interactions.csv").is_file());
+    let analysis = dir.join(format!("analysis_{name}"));
     let summary = analyze(&sim_out, &analysis);
     assert_eq!(summary["subjects"], 2);
     let conditions = summary["conditions"].as_array().unwrap();
     assert_eq!(conditions.len(), 2, "{conditions:?}");
     let report = std::fs::read_to_string(analysis.join("report.md")).unwrap();
-    assert!(
-        report.contains("t(1) = ") && report.contains("V = "),
-        "{report}"
-    );
+    assert!(report.contains("t(1) = "), "{report}");
+    assert!(report.contains("Influence decay"), "{report}");
+    summary
 }
 
-/// A simulation-2-shaped run (3 environments, 2 methods, 2 humans, 4 interactions) through
-/// `sim::sim2::run` and `sim::output::write_run`, with a seeded robot that ends each interaction
-/// at a random candidate target.
-fn library_simulation(out: &Path) {
-    use glam::DVec3;
-    use influence_sim::humans::HumanSpec;
-    use influence_sim::sim::Shard;
-    use influence_sim::sim::output;
-    use influence_sim::sim::sim2::{Sim2Config, run};
-    use influence_sim::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
-    use influence_sim::toys::{T, ToyKind, actions_to};
-    use rand::{Rng, SeedableRng};
+const TINY: [&str; 6] = ["--humans", "2", "--interactions", "4", "--seed", "5"];
 
-    struct Scripted {
-        kind: ToyKind,
-        rng: rand_chacha::ChaCha8Rng,
-        name: &'static str,
+/// `simulate sim1` at a tiny size, then `analyze`. While sim1 is not on main the command must
+/// refuse cleanly ("not implemented yet", exit 2); the test then leaves a note, and checks sim1
+/// for real as soon as it lands.
+#[test]
+fn a_simulate_sim1_output_analyzes_into_a_report() {
+    let (_keep, tmp) = workdir("sim1");
+    let probe = run(
+        &[
+            "simulate",
+            "sim1",
+            "--humans",
+            "1",
+            "--interactions",
+            "1",
+            "--out",
+        ],
+        &[&tmp.join("probe")],
+    );
+    if probe.status.code() == Some(2) {
+        let stderr = String::from_utf8_lossy(&probe.stderr);
+        assert!(stderr.contains("not implemented yet"), "{stderr}");
+        eprintln!("NOTE: `simulate sim1` is not implemented yet; only sim2 is analysed end to end");
+        return;
     }
-    impl ToyPlanner for Scripted {
-        fn name(&self) -> &'static str {
-            self.name
-        }
-        fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
-            let env = self.kind.env();
-            let c = env.candidate_targets(obs.z);
-            actions_to(env, c[self.rng.random_range(0..c.len())])
-        }
-        fn observe(&mut self, _step: &ToyStep) {}
-        fn belief_in(&self, _phi: usize) -> Option<f64> {
-            None
-        }
+    let args: Vec<&str> = ["simulate", "sim1", "--quiet"]
+        .into_iter()
+        .chain(TINY)
+        .collect();
+    let summary = simulate_and_analyze(&tmp, "sim1", &args);
+    let files = summary["files"].to_string();
+    assert!(files.contains("lane_progress.png"), "{files}");
+}
+
+/// `simulate sim2` (all three environments) at a tiny size and small solver budgets, then
+/// `analyze`: the success counts figure and the pooled environment appear.
+#[test]
+fn a_simulate_sim2_output_analyzes_into_a_report() {
+    let (_keep, tmp) = workdir("sim2");
+    let budgets = [
+        "--queries",
+        "50",
+        "--particles",
+        "50",
+        "--depth",
+        "2",
+        "--quiet",
+    ];
+    let args: Vec<&str> = ["simulate", "sim2"]
+        .into_iter()
+        .chain(TINY)
+        .chain(budgets)
+        .collect();
+    let summary = simulate_and_analyze(&tmp, "sim2", &args);
+    assert_eq!(
+        summary["conditions"],
+        serde_json::json!(["latent", "unified"])
+    );
+    let envs = summary["environments"].to_string();
+    for env in ["circle", "driving", "robot", "all environments"] {
+        assert!(envs.contains(env), "{env} missing: {envs}");
     }
-    let factory = |kind: ToyKind, method: &str, seed: u64| -> anyhow::Result<Box<dyn ToyPlanner>> {
-        Ok(Box::new(Scripted {
-            kind,
-            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-            name: if method == "scripted_a" {
-                "scripted_a"
-            } else {
-                "scripted_b"
-            },
-        }))
-    };
-    let text = include_str!("../humans/rule_based.toml");
-    let cfg = Sim2Config {
-        environments: ToyKind::ALL.to_vec(),
-        methods: vec!["scripted_a".into(), "scripted_b".into()],
-        humans: 2,
-        interactions: 4,
-        seed: 5,
-        shard: Shard::WHOLE,
-        spec: HumanSpec::parse(text).unwrap(),
-        spec_text: text.into(),
-        settings: serde_json::json!({"scripted": true}),
-        serial: true,
-    };
-    let (rows, meta) = run(&cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
-    output::write_run(out, &rows, &meta).unwrap();
+    let files = summary["files"].to_string();
+    for plot in ["success_counts.png", "robot_reward.png"] {
+        assert!(files.contains(plot), "{plot} missing: {files}");
+    }
 }

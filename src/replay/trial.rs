@@ -39,10 +39,11 @@ struct TickReplay {
 }
 
 impl TickReplay {
-    fn new() -> Self {
+    /// The tracker gets the trial's interaction index (0-based within its block), as the study's.
+    fn new(world: &World, row: &TrialRow) -> Self {
         TickReplay {
             measures: TrialMeasures::default(),
-            events: EventTracker::default(),
+            events: EventTracker::new(world, row.trial_in_block.saturating_sub(1)),
             checked: 0,
             mismatch: None,
         }
@@ -113,7 +114,7 @@ fn check_block(row: &TrialRow, block: &Block) -> Option<Mismatch> {
 
 /// Steps through the tick file, stopping at the first difference.
 fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay {
-    let mut r = TickReplay::new();
+    let mut r = TickReplay::new(world, row);
     let Some(first) = ticks.first() else {
         let m = Mismatch::new(row, Some(0), "tick", Value::Count(0), Value::Count(0))
             .with_note("the tick file has no rows; row 0 (the start state) is missing");
@@ -197,7 +198,7 @@ fn check_measures(
             Count(row.off_road_ticks as u64),
             Count(m.off_road_ticks as u64),
         ),
-        ("robot_first", Flag(row.robot_first), Flag(e.robot_first)),
+        ("robot_first", Flag(row.robot_first), Flag(e.robot_first())),
     ];
     if let Some((field, l, r)) = pairs.into_iter().find(|(_, l, r)| !l.same(*r)) {
         return Some(
