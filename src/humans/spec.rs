@@ -249,7 +249,7 @@ pub struct ToySpec {
 /// The rules a human starts with by default: the ones the robot can influence.
 pub fn default_start(kind: ToyKind) -> Vec<usize> {
     match kind {
-        ToyKind::Circle => vec![0, 1],
+        ToyKind::Circle => vec![0],
         ToyKind::Driving => vec![0, 3],
         ToyKind::Robot => vec![0, 1],
     }

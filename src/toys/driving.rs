@@ -107,6 +107,19 @@ impl Environment for Driving {
             .map(|x| DVec3::new(x, HUMAN_Y, 0.0))
             .collect()
     }
+    fn default_target(&self, z: f64) -> DVec3 {
+        let xh = lane_x(z);
+        // Pass the human with the least steering: straight on if it is out of the way, else
+        // just far enough to the side nearer the middle.
+        let x = if xh.abs() >= CAR_WIDTH {
+            0.0
+        } else if xh > 0.0 {
+            xh - CAR_WIDTH - 0.01
+        } else {
+            xh + CAR_WIDTH + 0.01
+        };
+        DVec3::new(x, HUMAN_Y, 0.0)
+    }
     fn human_position(&self, z: f64) -> DVec3 {
         DVec3::new(lane_x(z), HUMAN_Y, 0.0)
     }

@@ -90,8 +90,8 @@ impl Default for ToyPlannerConfig {
             depth: 10,
             discount: 0.95,
             ucb: 100.0,
-            k_action: 4.0,
-            alpha_action: 0.5,
+            k_action: 2.0,
+            alpha_action: 0.35,
             k_obs: 3.0,
             alpha_obs: 0.3,
             particles: 2000,
@@ -134,8 +134,8 @@ fn search(
             p.0.sample_target(&s.x, rng)
         },
     );
-    let leaf = RolloutPolicy(|p: &&InteractionPomdp, s: &ToyState, rng: &mut SimRng| {
-        p.0.sample_target(&s.x, rng)
+    let leaf = RolloutPolicy(|p: &&InteractionPomdp, s: &ToyState, _: &mut SimRng| {
+        p.0.env.default_target(s.x.z)
     });
     let mut planner = match Pomcpow::new(pomdp, cfg.params(), leaf, actions) {
         Ok(p) => p,

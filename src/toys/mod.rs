@@ -106,6 +106,11 @@ pub trait Environment: Sync {
     /// Targets worth trying for the robot's final position (the action generator mixes these
     /// with random perturbations).
     fn candidate_targets(&self, z: f64) -> Vec<DVec3>;
+    /// The myopic choice, for rollouts: the best end point for this interaction alone (chase
+    /// the evader, dodge the human's car with the least steering, reach the human's goal).
+    fn default_target(&self, z: f64) -> DVec3 {
+        self.candidate_targets(z)[0]
+    }
     /// The human's position for display / distance measures.
     fn human_position(&self, z: f64) -> DVec3;
 }

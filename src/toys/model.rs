@@ -144,7 +144,8 @@ impl ToyModel {
 
     /// Where to try ending the interaction: the environment's candidates, jittered.
     pub fn sample_target<R: Rng + ?Sized>(&self, x: &Observed, rng: &mut R) -> DVec3 {
-        let c = self.env.candidate_targets(x.z);
+        let mut c = self.env.candidate_targets(x.z);
+        c.push(self.env.default_target(x.z));
         let base = c[rng.random_range(0..c.len())];
         let scale = match self.env.kind() {
             super::ToyKind::Circle => 0.05,

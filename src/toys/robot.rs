@@ -89,10 +89,12 @@ impl Environment for Robot {
         rng.random_range(0..GOALS.len()) as f64
     }
     fn candidate_targets(&self, z: f64) -> Vec<DVec3> {
+        // The human's goal, and beside it just past the side dead band on either side (so that
+        // the robot can move the human's next choice from any goal).
         let g = goal(z);
         let mut out = vec![g];
-        for dy in [-0.25, 0.25] {
-            out.push(g + DVec3::new(0.0, dy, 0.0));
+        for y in [-0.15, 0.15] {
+            out.push(DVec3::new(g.x, y, g.z));
         }
         out
     }
