@@ -121,6 +121,10 @@ impl Planner for Latent {
         self.inner.begin_interaction(world, history);
     }
 
+    fn carries_belief(&self) -> bool {
+        true
+    }
+
     fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control) {
         self.evidence.observe(world, prev, human, robot);
         self.observed += 1;

@@ -56,6 +56,14 @@ pub trait Planner: Send {
     /// Plans from the observation; must return at least one control.
     fn plan(&mut self, world: &World, obs: &Observation) -> Plan;
 
+    /// Whether what [`Planner::observe`] learns carries over to later interactions (a belief over
+    /// the human). A study session builds a fresh planner for every trial, so that a resumed
+    /// session meets the same robot as an uninterrupted one; for such planners it first replays
+    /// the logged ticks of the block's earlier trials through `begin_interaction` and `observe`.
+    fn carries_belief(&self) -> bool {
+        false
+    }
+
     /// The robot's current belief over hypotheses about the human, if it keeps one.
     fn belief(&self) -> Vec<Hypothesis> {
         Vec::new()

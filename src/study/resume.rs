@@ -20,6 +20,8 @@ pub struct Progress {
     pub cursor: usize,
     /// Completed trials' events per block name, in trial order.
     pub histories: BTreeMap<String, Vec<InteractionEvents>>,
+    /// Completed trials' tick files per block name, in trial order.
+    pub tick_files: BTreeMap<String, Vec<String>>,
     /// Highest attempt logged per trial_overall (aborted attempts included).
     pub attempts: BTreeMap<usize, u32>,
 }
@@ -36,6 +38,7 @@ impl Progress {
         let mut finished_trials = BTreeSet::new();
         let mut attempts = BTreeMap::new();
         let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();
+        let mut tick_files: BTreeMap<String, Vec<String>> = BTreeMap::new();
         for row in &trials {
             let a = attempts.entry(row.trial_overall).or_insert(0);
             *a = (*a).max(row.attempt);
@@ -52,6 +55,10 @@ impl Progress {
                     .entry(row.block.clone())
                     .or_default()
                     .push(events_of(row));
+                tick_files
+                    .entry(row.block.clone())
+                    .or_default()
+                    .push(row.tick_file.clone());
             }
         }
         let answered = answered_items(&surveys);
@@ -77,6 +84,7 @@ impl Progress {
         Ok(Progress {
             cursor,
             histories,
+            tick_files,
             attempts,
         })
     }

@@ -39,6 +39,12 @@ pub trait RobotController {
 
     /// What was actually applied on the tick from `prev` (for beliefs).
     fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control);
+
+    /// Whether the robot learns from what it observes across trials (see
+    /// [`Planner::carries_belief`]): the session then replays earlier trials' ticks into it.
+    fn carries_belief(&self) -> bool {
+        false
+    }
 }
 
 /// Makes a block's robot for one trial. The session builds a fresh one for every trial, seeded
@@ -136,6 +142,10 @@ impl RobotController for SyncPlanner {
 
     fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control) {
         self.planner.observe(world, prev, human, robot);
+    }
+
+    fn carries_belief(&self) -> bool {
+        self.planner.carries_belief()
     }
 }
 

@@ -220,6 +220,8 @@ pub struct Session {
     factory: Box<dyn RobotFactory>,
     /// Completed trials' events per block name (each block's planner and human see its own).
     histories: BTreeMap<String, Vec<InteractionEvents>>,
+    /// Completed trials' tick files per block, in trial order (for robots that carry a belief).
+    tick_files: BTreeMap<String, Vec<String>>,
     /// Highest attempt logged per trial_overall.
     attempts: BTreeMap<usize, u32>,
     now: f64,
@@ -294,6 +296,7 @@ impl Session {
             log,
             factory,
             histories: BTreeMap::new(),
+            tick_files: BTreeMap::new(),
             attempts: BTreeMap::new(),
             now: 0.0,
             resumed: false,
@@ -332,6 +335,7 @@ impl Session {
             log,
             factory,
             histories: progress.histories,
+            tick_files: progress.tick_files,
             attempts: progress.attempts,
             now: 0.0,
             resumed: true,
@@ -690,6 +694,27 @@ impl Session {
         self.countdown_pending
     }
 
+    /// Feeds the block's completed trials, as logged, into a freshly built robot that learns
+    /// across trials, so that its belief is the one an uninterrupted session would have.
+    fn replay_earlier_trials(
+        &self,
+        robot: &mut dyn RobotController,
+        world: &World,
+        block: &str,
+        history: &[InteractionEvents],
+    ) -> anyhow::Result<()> {
+        let files = self.tick_files.get(block).map_or(&[][..], Vec::as_slice);
+        for (j, file) in files.iter().enumerate() {
+            let rows = log::read_ticks(&self.log.dir.join(file))?;
+            robot.begin_trial(world, &history[..j.min(history.len())]);
+            for pair in rows.windows(2) {
+                let (human, robot_control) = pair[1].controls();
+                robot.observe(world, &pair[0].state(), human, robot_control);
+            }
+        }
+        Ok(())
+    }
+
     fn start_run(
         &mut self,
         block: Block,
@@ -710,6 +735,9 @@ impl Session {
         let history = self.histories.get(&block.name).cloned().unwrap_or_default();
         let planner_seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Planner, seed);
         let mut robot = self.factory.build(&block, planner_seed)?;
+        if robot.carries_belief() {
+            self.replay_earlier_trials(robot.as_mut(), &world, &block.name, &history)?;
+        }
         robot.begin_trial(&world, &history);
         let countdown = (first_of_block || self.study.session.countdown_every_trial)
             && self.study.session.countdown_s > 0.0;
@@ -809,6 +837,10 @@ impl Session {
             .entry(row.block.clone())
             .or_default()
             .push(events_of(&row));
+        self.tick_files
+            .entry(row.block.clone())
+            .or_default()
+            .push(row.tick_file.clone());
         self.finish_step()
     }
 

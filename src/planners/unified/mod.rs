@@ -300,6 +300,10 @@ impl Planner for Unified {
         self.last_robot = Control::ZERO;
     }
 
+    fn carries_belief(&self) -> bool {
+        true
+    }
+
     fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control) {
         if let Some(ll) = self.evidence.observe(world, prev, human, robot) {
             self.belief.observe(ll, &self.history);
