@@ -11,7 +11,9 @@ use influence_sim::input::keyboard::KeyboardInput;
 use influence_sim::input::virtual_device::{VirtualDevice, normalise};
 use influence_sim::input::wheel::{WheelBlock, WheelInput};
 use influence_sim::input::wizard::{CalibrationWizard, Step};
-use influence_sim::input::{AxisCode, DriverInput, EventSource, ResponseCurve, SteeringFeel, to_control};
+use influence_sim::input::{
+    AxisCode, DriverInput, EventSource, ResponseCurve, SteeringFeel, to_control,
+};
 use influence_sim::world::{SceneKind, World};
 
 fn feed(w: &mut WheelInput, dev: &mut VirtualDevice, now: f64) {
@@ -51,7 +53,10 @@ fn gui_wheel_calibration_is_centred_and_reaches_both_locks() {
         lock_to_lock_deg: 900.0,
     };
     assert_eq!(w.position(0.1), 0.0);
-    assert!((w.position(-0.8) - 1.0).abs() < 1e-6, "left lock is +1 (left positive)");
+    assert!(
+        (w.position(-0.8) - 1.0).abs() < 1e-6,
+        "left lock is +1 (left positive)"
+    );
     assert!((w.position(0.9) + 1.0).abs() < 1e-6);
     assert!((w.position(-0.35) - 0.5).abs() < 1e-6);
     // Profile: full steering authority at half the physical rotation (450 of 900 degrees).
@@ -102,7 +107,10 @@ fn gui_trial_waits_until_every_pedal_has_reported() {
         ]))
     );
     feed(&mut w, &mut dev, 0.35);
-    assert_eq!(w.block(), Some(WheelBlock::PedalsSilent(vec![AxisCode::Clutch])));
+    assert_eq!(
+        w.block(),
+        Some(WheelBlock::PedalsSilent(vec![AxisCode::Clutch]))
+    );
     assert!(w.block().unwrap().message().contains("clutch"));
     feed(&mut w, &mut dev, 1.0);
     assert_eq!(w.block(), None);
@@ -140,11 +148,18 @@ fn gui_nan_and_out_of_range_values_never_pass() {
     let after = w.input();
     assert_eq!(before, after, "non-finite values keep the last good value");
     assert_eq!(w.rejected(), 3);
-    assert!(before.steer > 0.45 && before.steer < 0.55, "an eighth of the lock to the left is half steering: {}", before.steer);
+    assert!(
+        before.steer > 0.45 && before.steer < 0.55,
+        "an eighth of the lock to the left is half steering: {}",
+        before.steer
+    );
     assert!((before.throttle - 1.0).abs() < 0.02);
     feed(&mut w, &mut dev, 0.25);
     let clamped = w.input();
-    assert!((clamped.brake - 1.0).abs() < 0.02, "-7 clamps to fully pressed");
+    assert!(
+        (clamped.brake - 1.0).abs() < 0.02,
+        "-7 clamps to fully pressed"
+    );
     for x in [clamped.steer, clamped.throttle, clamped.brake] {
         assert!(x.is_finite());
     }
@@ -200,18 +215,33 @@ fn gui_unplug_mid_trial_pauses_and_replug_resumes() {
                 drive.phase
             );
             let n = drive.state().tick;
-            assert_eq!(*ticks_while_unplugged.get_or_insert(n), n, "physics frozen while unplugged");
+            assert_eq!(
+                *ticks_while_unplugged.get_or_insert(n),
+                n,
+                "physics frozen while unplugged"
+            );
         }
         phases.push((t, drive.phase.clone()));
     }
     assert!(hub.uses_wheel());
     let events = hub.wheel.device_events();
-    assert_eq!(events.len(), 3, "connect, disconnect, reconnect: {events:?}");
+    assert_eq!(
+        events.len(),
+        3,
+        "connect, disconnect, reconnect: {events:?}"
+    );
     assert!(!events[1].connected && (events[1].t - 5.0).abs() < 1e-9);
     assert!(drive.events.iter().any(|e| e.what.starts_with("pause")));
     assert!(drive.events.iter().any(|e| e.what == "resume"));
-    assert!(matches!(drive.phase, Phase::Running), "running again: {:?}", drive.phase);
-    assert!(drive.state().tick > ticks_while_unplugged.unwrap(), "physics resumed");
+    assert!(
+        matches!(drive.phase, Phase::Running),
+        "running again: {:?}",
+        drive.phase
+    );
+    assert!(
+        drive.state().tick > ticks_while_unplugged.unwrap(),
+        "physics resumed"
+    );
     // Between replug and the pedals reporting again it waited (pedals silent message).
     assert!(phases.iter().any(|(t, p)| (7.0..7.5).contains(t)
         && matches!(p, Phase::Paused { reason } if reason.contains("Press each pedal"))));
@@ -275,7 +305,11 @@ fn gui_keyboard_ramps_are_smooth_not_bang_bang() {
     k.keys.left = true;
     k.keys.up = true;
     let first = k.update(0.05);
-    assert!(first.steer > 0.0 && first.steer < 0.2, "ramps up: {}", first.steer);
+    assert!(
+        first.steer > 0.0 && first.steer < 0.2,
+        "ramps up: {}",
+        first.steer
+    );
     assert!(first.throttle > 0.0 && first.throttle < 0.2);
     let mut last = first;
     for _ in 0..40 {
@@ -287,7 +321,11 @@ fn gui_keyboard_ramps_are_smooth_not_bang_bang() {
     assert_eq!(last.throttle, 1.0);
     k.keys = Default::default();
     let rel = k.update(0.1);
-    assert!(rel.steer < 1.0 && rel.steer > 0.0, "returns gradually: {}", rel.steer);
+    assert!(
+        rel.steer < 1.0 && rel.steer > 0.0,
+        "returns gradually: {}",
+        rel.steer
+    );
     for _ in 0..20 {
         k.update(0.05);
     }
@@ -381,5 +419,8 @@ fn gui_calibration_wizard_with_the_virtual_device_and_profile_roundtrip() {
     assert_eq!(Profile::load(&path).unwrap(), p);
     std::fs::write(&path, "wheel = 3").unwrap();
     let err = format!("{:#}", Profile::load(&path).unwrap_err());
-    assert!(err.contains("calibrate"), "bad profile error says what to do: {err}");
+    assert!(
+        err.contains("calibrate"),
+        "bad profile error says what to do: {err}"
+    );
 }

@@ -17,7 +17,9 @@ fn have_display(test: &str) -> bool {
             !display_required(),
             "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but there is no DISPLAY/WAYLAND_DISPLAY"
         );
-        eprintln!("skipping {test}: no display (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)");
+        eprintln!(
+            "skipping {test}: no display (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)"
+        );
     }
     ok
 }
@@ -41,7 +43,11 @@ fn screenshot(scene: &str, robot: Option<&str>) {
     }
     let out = cmd.output().expect("run the binary");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{scene}: exit {:?}\n{stderr}", out.status);
+    assert!(
+        out.status.success(),
+        "{scene}: exit {:?}\n{stderr}",
+        out.status
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("fps summary JSON");
     assert!(summary["frames"].as_u64().unwrap() >= 1, "{summary}");
@@ -51,9 +57,19 @@ fn screenshot(scene: &str, robot: Option<&str>) {
     let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
     colours.sort_unstable();
     colours.dedup();
-    assert!(colours.len() > 50, "{scene}: blank screenshot ({} colours)", colours.len());
-    assert!(count_close(&img, palette::ASPHALT, 6) > 5_000, "{scene}: no road in the window");
-    assert!(count_close(&img, palette::HUMAN_CAR, 20) > 20, "{scene}: no human car");
+    assert!(
+        colours.len() > 50,
+        "{scene}: blank screenshot ({} colours)",
+        colours.len()
+    );
+    assert!(
+        count_close(&img, palette::ASPHALT, 6) > 5_000,
+        "{scene}: no road in the window"
+    );
+    assert!(
+        count_close(&img, palette::HUMAN_CAR, 20) > 20,
+        "{scene}: no human car"
+    );
     let robot_px = count_close(&img, palette::ROBOT_CAR, 20);
     if robot.is_some() {
         assert!(robot_px > 20, "{scene}: robot requested but not drawn");
@@ -86,7 +102,14 @@ fn gui_window_roundabout_screenshot() {
 #[test]
 fn gui_without_a_display_suggests_headless() {
     let out = Command::new(BIN)
-        .args(["run", "--practice", "--scene", "highway", "--exit-after", "1"])
+        .args([
+            "run",
+            "--practice",
+            "--scene",
+            "highway",
+            "--exit-after",
+            "1",
+        ])
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .output()
@@ -100,10 +123,20 @@ fn gui_without_a_display_suggests_headless() {
 #[test]
 fn gui_unknown_planner_is_a_clear_error() {
     let out = Command::new(BIN)
-        .args(["run", "--practice", "--robot", "telepathy", "--exit-after", "1"])
+        .args([
+            "run",
+            "--practice",
+            "--robot",
+            "telepathy",
+            "--exit-after",
+            "1",
+        ])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("hold-lane"), "lists what is available: {stderr}");
+    assert!(
+        stderr.contains("hold-lane"),
+        "lists what is available: {stderr}"
+    );
 }

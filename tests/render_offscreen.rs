@@ -36,7 +36,8 @@ fn render(gpu: &Gpu, kind: SceneKind) -> Rendered {
     let (img, frame) =
         render_offscreen(gpu, &world.scene, &s.human, Some(&s.robot), SIZE).expect("render");
     if let Ok(dir) = std::env::var("INFLUENCE_SIM_RENDER_OUT") {
-        img.save(format!("{dir}/offscreen_{}.png", kind.name())).unwrap();
+        img.save(format!("{dir}/offscreen_{}.png", kind.name()))
+            .unwrap();
     }
     Rendered { world, img, frame }
 }
@@ -77,9 +78,9 @@ fn check_scene(gpu: &Gpu, kind: SceneKind) {
     // Paint on every marking that is on screen: at least one painted pixel along it.
     for m in &r.world.scene.markings {
         let samples: Vec<DVec2> = match m {
-            Marking::Line { from, to, .. } => (0..400)
-                .map(|i| from.lerp(*to, i as f64 / 399.0))
-                .collect(),
+            Marking::Line { from, to, .. } => {
+                (0..400).map(|i| from.lerp(*to, i as f64 / 399.0)).collect()
+            }
             Marking::Circle { center, radius, .. } => (0..400)
                 .map(|i| *center + DVec2::from_angle(i as f64 * 0.0157) * *radius)
                 .collect(),
@@ -88,7 +89,10 @@ fn check_scene(gpu: &Gpu, kind: SceneKind) {
                 vec![v.iter().copied().sum::<DVec2>() / v.len() as f64]
             }
         };
-        let on: Vec<_> = samples.iter().filter_map(|&p| pixel(&r.img, cam, p)).collect();
+        let on: Vec<_> = samples
+            .iter()
+            .filter_map(|&p| pixel(&r.img, cam, p))
+            .collect();
         if on.is_empty() {
             continue;
         }
@@ -105,7 +109,10 @@ fn check_scene(gpu: &Gpu, kind: SceneKind) {
         if let influence_sim::world::Shape::Rect { center, size, .. } = b {
             let p = *center + DVec2::new(size.x * 0.25, size.y * 0.25);
             if let Some(px) = pixel(&r.img, cam, p) {
-                assert!(close(&px, palette::BUILDING, 8), "{kind:?}: building at {p:?} is {px:?}");
+                assert!(
+                    close(&px, palette::BUILDING, 8),
+                    "{kind:?}: building at {p:?} is {px:?}"
+                );
             }
         }
     }
@@ -155,11 +162,23 @@ fn render_follow_camera_moves_with_the_human_on_the_highway() {
     // 2 km on, the car is still where the camera puts it, and drawn in full precision.
     let rear = s.human.pos + DVec2::new(0.0, 1.4);
     let px = pixel(&img, &frame.camera, rear).unwrap();
-    assert!(close(&px, palette::HUMAN_CAR, 20), "human car after 2 km: {px:?}");
+    assert!(
+        close(&px, palette::HUMAN_CAR, 20),
+        "human car after 2 km: {px:?}"
+    );
     let (x, y) = frame.camera.to_pixel(s.human.pos);
-    assert!((y - SIZE.1 as f64 / 2.0).abs() < SIZE.1 as f64 / 4.0, "car near the middle, y {y}");
-    assert!((x - SIZE.0 as f64 / 2.0).abs() < 60.0, "road centred, car x {x}");
+    assert!(
+        (y - SIZE.1 as f64 / 2.0).abs() < SIZE.1 as f64 / 4.0,
+        "car near the middle, y {y}"
+    );
+    assert!(
+        (x - SIZE.0 as f64 / 2.0).abs() < 60.0,
+        "road centred, car x {x}"
+    );
     // No robot requested: no orange anywhere.
-    let orange = img.pixels().filter(|p| close(p, palette::ROBOT_CAR, 20)).count();
+    let orange = img
+        .pixels()
+        .filter(|p| close(p, palette::ROBOT_CAR, 20))
+        .count();
     assert_eq!(orange, 0, "an absent robot must not be drawn");
 }

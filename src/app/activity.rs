@@ -3,9 +3,9 @@
 //! same way, through an adapter here in `app` (the core never sees winit or egui).
 
 use super::drive::{Drive, Hold, Phase};
+use crate::input::Profile;
 use crate::input::hub::InputHub;
 use crate::input::wizard::{CalibrationWizard, Step};
-use crate::input::Profile;
 use crate::ui::calibration::{WizardView, draw_wizard};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::{CarState, Scene};
@@ -76,7 +76,11 @@ impl Activity for Practice {
             device: f.input.block().map(|b| b.message()),
         };
         for e in f.input.wheel.drain_events() {
-            let what = if e.connected { "connected" } else { "disconnected" };
+            let what = if e.connected {
+                "connected"
+            } else {
+                "disconnected"
+            };
             tracing::info!(t = e.t, device = %e.name, "input device {what}");
         }
         let input = f.input.input();

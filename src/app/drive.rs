@@ -5,8 +5,8 @@
 use super::clock::FixedStep;
 use super::interpolate::lerp_car;
 use super::robot::RobotSource;
-use crate::input::mapping::{SteeringFeel, to_control};
 use crate::input::DriverInput;
+use crate::input::mapping::{SteeringFeel, to_control};
 use crate::world::{CarState, State, Tick, TrialMeasures, World};
 use glam::DVec2;
 
@@ -21,12 +21,18 @@ pub const MAX_TRIAL_TIME: f64 = 120.0;
 pub enum Phase {
     /// Cannot start: the reason is shown (e.g. "press each pedal once").
     Waiting(String),
-    Countdown { left: f64 },
+    Countdown {
+        left: f64,
+    },
     Running,
     /// A trial interrupted; `reason` is shown until it clears, then a countdown resumes.
-    Paused { reason: String },
+    Paused {
+        reason: String,
+    },
     /// The trial ended; its score is shown for a moment.
-    Finished { left: f64 },
+    Finished {
+        left: f64,
+    },
 }
 
 /// What may stop the car this frame, besides the phase machine itself.
@@ -121,7 +127,11 @@ impl Drive {
 
     /// Advances by `elapsed` real seconds with the driver's current input.
     pub fn update(&mut self, elapsed: f64, input: DriverInput, hold: &Hold) {
-        let elapsed = if elapsed.is_finite() { elapsed.clamp(0.0, 0.25) } else { 0.0 };
+        let elapsed = if elapsed.is_finite() {
+            elapsed.clamp(0.0, 0.25)
+        } else {
+            0.0
+        };
         self.session_time += elapsed;
         let reason = hold.reason();
         let old = std::mem::replace(&mut self.phase, Phase::Running);
@@ -207,7 +217,10 @@ impl Drive {
         self.last_score = Some(self.measures.human_score);
         self.log(format!(
             "trial {} end: score {:.1}, progress {:.1} m, collisions {}",
-            self.trial, self.measures.human_score, self.measures.lane_progress, self.measures.collisions
+            self.trial,
+            self.measures.human_score,
+            self.measures.lane_progress,
+            self.measures.collisions
         ));
         Phase::Finished { left: RESULT_TIME }
     }

@@ -153,7 +153,11 @@ impl App {
             } else {
                 0.0
             },
-            adapter: self.gfx.as_ref().map(|g| g.gpu.describe()).unwrap_or_default(),
+            adapter: self
+                .gfx
+                .as_ref()
+                .map(|g| g.gpu.describe())
+                .unwrap_or_default(),
             size: self
                 .gfx
                 .as_ref()
@@ -171,7 +175,10 @@ impl App {
     fn create_gfx(&self, event_loop: &ActiveEventLoop) -> anyhow::Result<Gfx> {
         let attrs = Window::default_attributes()
             .with_title(self.opts.title.clone())
-            .with_inner_size(winit::dpi::PhysicalSize::new(self.opts.size.0, self.opts.size.1));
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.opts.size.0,
+                self.opts.size.1,
+            ));
         let window = Arc::new(
             event_loop
                 .create_window(attrs)
@@ -297,7 +304,11 @@ impl App {
             }
             return;
         }
-        let shot = if due { self.opts.screenshot.clone() } else { None };
+        let shot = if due {
+            self.opts.screenshot.clone()
+        } else {
+            None
+        };
         match self.draw(shot.as_deref()) {
             Ok(true) => {
                 self.frames += 1;

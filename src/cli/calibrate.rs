@@ -15,7 +15,9 @@ pub struct CalibrateArgs {
 
 #[cfg(not(feature = "gui"))]
 pub fn run(_args: &CalibrateArgs) -> anyhow::Result<()> {
-    anyhow::bail!("this influence-sim was built without the `gui` feature; rebuild with default features to calibrate a wheel")
+    anyhow::bail!(
+        "this influence-sim was built without the `gui` feature; rebuild with default features to calibrate a wheel"
+    )
 }
 
 #[cfg(feature = "gui")]

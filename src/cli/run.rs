@@ -114,7 +114,10 @@ fn practice(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(p) = &args.screenshot
         && summary.screenshot.is_none()
     {
-        anyhow::bail!("the window closed before the screenshot {} was taken", p.display());
+        anyhow::bail!(
+            "the window closed before the screenshot {} was taken",
+            p.display()
+        );
     }
     Ok(())
 }

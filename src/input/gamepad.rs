@@ -1,8 +1,8 @@
 //! The only gilrs-dependent input code: gilrs built with its default filters off (its radial
 //! deadzone would make a pedal at rest read "half pressed"), axes identified by evdev code.
 
-use super::axes::{AxisCode, RawEvent};
 use super::EventSource;
+use super::axes::{AxisCode, RawEvent};
 use gilrs::{EventType, Gilrs, GilrsBuilder};
 
 pub struct GilrsSource {
@@ -25,7 +25,9 @@ impl GilrsSource {
     /// Name of the active device, if one is connected.
     pub fn device_name(&self) -> Option<String> {
         let id = self.active?;
-        self.gilrs.connected_gamepad(id).map(|g| g.name().to_string())
+        self.gilrs
+            .connected_gamepad(id)
+            .map(|g| g.name().to_string())
     }
 
     /// Whether a device is already connected at start-up (gilrs reports those without events).

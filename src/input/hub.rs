@@ -82,6 +82,10 @@ impl InputHub {
     }
 
     pub fn device_label(&self) -> &'static str {
-        if self.uses_wheel() { "wheel" } else { "keyboard" }
+        if self.uses_wheel() {
+            "wheel"
+        } else {
+            "keyboard"
+        }
     }
 }

@@ -55,7 +55,11 @@ impl KeyboardInput {
 
     /// Advances the ramps by `dt` seconds and returns the current command.
     pub fn update(&mut self, dt: f64) -> DriverInput {
-        let dt = if dt.is_finite() { dt.clamp(0.0, 0.25) } else { 0.0 };
+        let dt = if dt.is_finite() {
+            dt.clamp(0.0, 0.25)
+        } else {
+            0.0
+        };
         let k = self.keys;
         let r = self.ramps;
         let steer_target = (k.left as i8 - k.right as i8) as f64;

@@ -1,8 +1,8 @@
 //! A virtual wheel that plays a scripted sequence of events, so that calibration, gating, the
 //! unplug pause and filtering are tested without hardware.
 
-use super::axes::{AxisCode, RawEvent};
 use super::EventSource;
+use super::axes::{AxisCode, RawEvent};
 
 /// A scripted event at time `t` (seconds from the start of the script).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,12 +1,12 @@
 //! A wheel-and-pedals device as the app sees it: raw events in, a filtered, calibrated
 //! [`DriverInput`] out, with the pedal gate and the unplug state machine.
 
+use super::DriverInput;
 use super::axes::{AxisCode, RawEvent};
 use super::calibration::Profile;
 use super::device::{DeviceEvent, DeviceMonitor};
 use super::filter::AxisFilter;
 use super::gate::PedalGate;
-use super::DriverInput;
 
 /// Why the wheel cannot drive right now.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -150,7 +150,10 @@ impl WheelInput {
         }
         let p = &self.profile;
         let steer = self.wheel.value().map_or(0.0, |v| p.steer(v));
-        let throttle = self.throttle.value().map_or(0.0, |v| p.pedal(&p.throttle, v));
+        let throttle = self
+            .throttle
+            .value()
+            .map_or(0.0, |v| p.pedal(&p.throttle, v));
         let brake = self.brake.value().map_or(0.0, |v| p.pedal(&p.brake, v));
         DriverInput {
             steer,

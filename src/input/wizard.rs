@@ -139,7 +139,10 @@ impl CalibrationWizard {
     }
 
     fn advance(&mut self) {
-        let i = STEPS.iter().position(|s| *s == self.step).unwrap_or(STEPS.len());
+        let i = STEPS
+            .iter()
+            .position(|s| *s == self.step)
+            .unwrap_or(STEPS.len());
         self.step = STEPS.get(i + 1).copied().unwrap_or(Step::Done);
         self.current = None;
         self.min = f32::INFINITY;

@@ -64,7 +64,11 @@ impl Gpu {
             _ if software => 1,
             _ => 4,
         };
-        if wanted == 4 && f.sample_count_supported(4) { 4 } else { 1 }
+        if wanted == 4 && f.sample_count_supported(4) {
+            4
+        } else {
+            1
+        }
     }
 
     pub fn describe(&self) -> String {
@@ -85,7 +89,9 @@ pub fn offscreen_or_skip(test: &str) -> Option<Gpu> {
     match Gpu::offscreen() {
         Ok(g) => Some(g),
         Err(e) if !display_required() => {
-            eprintln!("skipping {test}: {e:#} (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)");
+            eprintln!(
+                "skipping {test}: {e:#} (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)"
+            );
             None
         }
         Err(e) => panic!("{test}: a GPU adapter is required but none was found: {e:#}"),

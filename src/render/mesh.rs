@@ -12,9 +12,7 @@ use glam::DVec2;
 use lyon::math::{Box2D, point};
 use lyon::path::builder::BorderRadii;
 use lyon::path::{FillRule, Path, Winding};
-use lyon::tessellation::{
-    BuffersBuilder, FillOptions, FillTessellator, FillVertex, VertexBuffers,
-};
+use lyon::tessellation::{BuffersBuilder, FillOptions, FillTessellator, FillVertex, VertexBuffers};
 
 /// Curve flattening tolerance (m): invisible at 10 px/m.
 const TOLERANCE: f32 = 0.02;
@@ -40,12 +38,11 @@ pub struct Mesh {
 impl Mesh {
     fn push_polygon(&mut self, pts: &[[f32; 2]], color: Rgba) {
         let base = self.vertices.len() as u32;
-        self.vertices
-            .extend(pts.iter().map(|&pos| Vertex {
-                pos,
-                extrude: [0.0; 2],
-                color,
-            }));
+        self.vertices.extend(pts.iter().map(|&pos| Vertex {
+            pos,
+            extrude: [0.0; 2],
+            color,
+        }));
         for i in 1..pts.len().saturating_sub(1) as u32 {
             self.indices.extend([base, base + i, base + i + 1]);
         }
@@ -53,12 +50,11 @@ impl Mesh {
 
     fn append(&mut self, b: VertexBuffers<[f32; 2], u32>, color: Rgba) {
         let base = self.vertices.len() as u32;
-        self.vertices
-            .extend(b.vertices.iter().map(|&pos| Vertex {
-                pos,
-                extrude: [0.0; 2],
-                color,
-            }));
+        self.vertices.extend(b.vertices.iter().map(|&pos| Vertex {
+            pos,
+            extrude: [0.0; 2],
+            color,
+        }));
         self.indices.extend(b.indices.iter().map(|i| base + i));
     }
 
@@ -109,8 +105,14 @@ impl Mesh {
         let count = n as u32;
         for i in 0..segs {
             let (a, b) = (2 * i, 2 * ((i + 1) % count));
-            self.indices
-                .extend([base + a, base + a + 1, base + b, base + b, base + a + 1, base + b + 1]);
+            self.indices.extend([
+                base + a,
+                base + a + 1,
+                base + b,
+                base + b,
+                base + a + 1,
+                base + b + 1,
+            ]);
         }
     }
 
@@ -209,7 +211,10 @@ impl SceneMesher {
     fn circle_line(&mut self, c: DVec2, r: f64, width: f64, dash: Option<(f64, f64)>, col: Rgba) {
         let tau = std::f64::consts::TAU;
         // Chord error r (1 - cos(da / 2)) <= tolerance.
-        let da = 2.0 * (1.0 - TOLERANCE as f64 / r.max(TOLERANCE as f64)).clamp(-1.0, 1.0).acos();
+        let da = 2.0
+            * (1.0 - TOLERANCE as f64 / r.max(TOLERANCE as f64))
+                .clamp(-1.0, 1.0)
+                .acos();
         let arc = |m: &mut Self, a0: f64, sweep: f64, closed: bool| {
             let steps = ((sweep / da.max(1e-3)).ceil() as usize).max(2);
             let last = if closed { steps - 1 } else { steps };
@@ -285,7 +290,13 @@ impl SceneMesher {
 
     /// The roundabout's island: a kerb ring around planted grass with a few shrubs.
     fn island(&mut self, c: DVec2, r: f64) {
-        self.shape(&Shape::Circle { center: c, radius: r }, palette::KERB);
+        self.shape(
+            &Shape::Circle {
+                center: c,
+                radius: r,
+            },
+            palette::KERB,
+        );
         self.shape(
             &Shape::Circle {
                 center: c,
@@ -296,9 +307,21 @@ impl SceneMesher {
         let shrub = [0.22, 0.40, 0.16, 1.0];
         for k in 0..8 {
             let p = c + DVec2::from_angle(k as f64 * std::f64::consts::TAU / 8.0) * (r * 0.6);
-            self.shape(&Shape::Circle { center: p, radius: 2.2 }, shrub);
+            self.shape(
+                &Shape::Circle {
+                    center: p,
+                    radius: 2.2,
+                },
+                shrub,
+            );
         }
-        self.shape(&Shape::Circle { center: c, radius: 4.0 }, shrub);
+        self.shape(
+            &Shape::Circle {
+                center: c,
+                radius: 4.0,
+            },
+            shrub,
+        );
     }
 
     /// Rounded shape with lyon, in local coordinates (the car sprite).
@@ -386,8 +409,14 @@ pub fn car_mesh() -> (Vec<CarVertex>, Vec<u32>) {
         rounded([-0.47, -0.5], [0.55, 0.58], 0.14, palette::CAR_SHADOW),
         CarPart::Fixed,
     );
-    add(rounded([-0.5, -0.5], [0.5, 0.5], 0.14, [0.0; 4]), CarPart::BodyDark);
-    add(rounded([-0.48, -0.45], [0.48, 0.45], 0.12, [0.0; 4]), CarPart::Body);
+    add(
+        rounded([-0.5, -0.5], [0.5, 0.5], 0.14, [0.0; 4]),
+        CarPart::BodyDark,
+    );
+    add(
+        rounded([-0.48, -0.45], [0.48, 0.45], 0.12, [0.0; 4]),
+        CarPart::Body,
+    );
     add(
         poly(
             &[[0.05, -0.38], [0.27, -0.32], [0.27, 0.32], [0.05, 0.38]],
@@ -396,7 +425,10 @@ pub fn car_mesh() -> (Vec<CarVertex>, Vec<u32>) {
         CarPart::Fixed,
     );
     add(
-        poly(&[[-0.25, -0.36], [0.05, -0.36], [0.05, 0.36], [-0.25, 0.36]], [0.0; 4]),
+        poly(
+            &[[-0.25, -0.36], [0.05, -0.36], [0.05, 0.36], [-0.25, 0.36]],
+            [0.0; 4],
+        ),
         CarPart::BodyDark,
     );
     add(
@@ -410,7 +442,10 @@ pub fn car_mesh() -> (Vec<CarVertex>, Vec<u32>) {
         let (a, b) = (side * 0.18, side * 0.38);
         let (lo, hi) = (a.min(b), a.max(b));
         add(
-            poly(&[[0.44, lo], [0.5, lo], [0.5, hi], [0.44, hi]], palette::HEADLIGHT),
+            poly(
+                &[[0.44, lo], [0.5, lo], [0.5, hi], [0.44, hi]],
+                palette::HEADLIGHT,
+            ),
             CarPart::Fixed,
         );
     }

@@ -14,8 +14,10 @@ pub fn install(ctx: &egui::Context) {
         "hack".into(),
         Arc::new(FontData::from_static(epaint_default_fonts::HACK_REGULAR)),
     );
-    defs.families
-        .insert(FontFamily::Proportional, vec!["ubuntu".into(), "hack".into()]);
+    defs.families.insert(
+        FontFamily::Proportional,
+        vec!["ubuntu".into(), "hack".into()],
+    );
     defs.families
         .insert(FontFamily::Monospace, vec!["hack".into(), "ubuntu".into()]);
     ctx.set_fonts(defs);

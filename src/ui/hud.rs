@@ -84,7 +84,8 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
     } else if let Some(c) = hud.countdown {
         Some((format!("{}", c.ceil().max(1.0) as u32), 72.0))
     } else {
-        hud.result.map(|r| (format!("Trial over - score {r:.0}"), 34.0))
+        hud.result
+            .map(|r| (format!("Trial over - score {r:.0}"), 34.0))
     };
     if let Some((text, size)) = centre {
         egui::Area::new(egui::Id::unique("hud-centre"))
