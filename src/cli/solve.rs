@@ -119,7 +119,7 @@ pub struct SolveArgs {
     /// Do not merge equal actions proposed by action widening.
     #[arg(long)]
     pub no_check_repeat_act: bool,
-    /// Leaf estimate [tiger: rollout; lightdark: value].
+    /// Leaf estimate [tiger: zero (random rollouts mislead it); lightdark: value].
     #[arg(long, value_enum)]
     pub leaf: Option<Leaf>,
     /// Particles in the belief of every episode.
@@ -275,7 +275,7 @@ fn solve_tiger(
     if let Some(g) = args.discount {
         tiger.discount = g;
     }
-    let leaf = args.leaf.unwrap_or(Leaf::Rollout);
+    let leaf = args.leaf.unwrap_or(Leaf::Zero);
     let prior = |rng: &mut SimRng| tiger.initial_state(rng);
     let results = match leaf {
         Leaf::Rollout => episodes(args, &tiger, params, setup, bar, prior, || RandomRollout)?,

@@ -78,8 +78,19 @@ impl<P: FiniteActions> ActionGenerator<P> for RandomAction {
 }
 
 /// A closure as an action generator, for widening only:
-/// `FnActions(|pomdp, node, rng| sample_control(rng))`.
+/// `FnActions::new(|pomdp: &MyProblem, node, rng| sample_control(rng))`.
 pub struct FnActions<F>(pub F);
+
+impl<F> FnActions<F> {
+    /// Use this rather than the tuple constructor: it tells the compiler the closure's full
+    /// signature (a context of any lifetime), which it cannot infer from `FnActions(..)` alone.
+    pub fn new<P: Pomdp>(f: F) -> Self
+    where
+        F: FnMut(&P, &Context<'_, P>, &mut SimRng) -> P::Action,
+    {
+        Self(f)
+    }
+}
 
 impl<P, F> ActionGenerator<P> for FnActions<F>
 where

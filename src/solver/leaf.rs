@@ -60,6 +60,16 @@ impl<P: FiniteActions> LeafEstimate<P> for RandomRollout {
 /// Rollout with a given policy `FnMut(&P, &State, &mut SimRng) -> Action`.
 pub struct RolloutPolicy<F>(pub F);
 
+impl<F> RolloutPolicy<F> {
+    /// Fixes the closure's signature for type inference.
+    pub fn new<P: Pomdp>(f: F) -> Self
+    where
+        F: FnMut(&P, &P::State, &mut SimRng) -> P::Action,
+    {
+        Self(f)
+    }
+}
+
 impl<P, F> LeafEstimate<P> for RolloutPolicy<F>
 where
     P: Pomdp,
@@ -73,6 +83,16 @@ where
 /// A value function `FnMut(&P, &State, steps_left) -> f64` (e.g. the fully observable MDP's value,
 /// POMCPOW.jl's `FOValue`).
 pub struct ValueFunction<F>(pub F);
+
+impl<F> ValueFunction<F> {
+    /// Fixes the closure's signature for type inference.
+    pub fn new<P: Pomdp>(f: F) -> Self
+    where
+        F: FnMut(&P, &P::State, usize) -> f64,
+    {
+        Self(f)
+    }
+}
 
 impl<P, F> LeafEstimate<P> for ValueFunction<F>
 where
