@@ -9,10 +9,26 @@ use influence_sim::solver::lightdark::{LIGHTDARK_MAX_STEPS, SimpleLightDark};
 use influence_sim::solver::{Params, Pomcpow, RandomAction, ValueFunction};
 use rayon::prelude::*;
 
-/// Fewest moves of +-1 and +-10 from s to the origin.
+/// Fewest moves of +-1 and +-10 (clamped to [-60, 60]) from s to the origin, by breadth-first
+/// search from the origin backwards (the moves are symmetric except at the clamp, so search
+/// forwards from every start instead).
 fn moves_to_origin(s: i32) -> i32 {
-    let (tens, ones) = (s.abs() / 10, s.abs() % 10);
-    (tens + ones).min(tens + 1 + 10 - ones)
+    let mut dist = std::collections::BTreeMap::from([(s, 0)]);
+    let mut frontier = vec![s];
+    while !dist.contains_key(&0) {
+        let mut next = Vec::new();
+        for x in frontier {
+            for a in [-10, -1, 1, 10] {
+                let y = (x + a).clamp(-60, 60);
+                if !dist.contains_key(&y) {
+                    dist.insert(y, dist[&x] + 1);
+                    next.push(y);
+                }
+            }
+        }
+        frontier = next;
+    }
+    dist[&0]
 }
 
 #[test]
@@ -82,4 +98,7 @@ fn lightdark_mean_return_at_least_50_over_1000_episodes() {
     );
 }
 
-const QUERIES: usize = 2000;
+/// The paper used 1 s per step (POMCPOW.jl: tens of thousands of queries or more); 10 000
+/// queries keep 1000 episodes to about half a minute on 2 cores. `influence-sim solve lightdark
+/// --budget-ms 100` gives the full-budget figure.
+const QUERIES: usize = 10_000;

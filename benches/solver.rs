@@ -1,0 +1,71 @@
+//! One POMCPOW search on Tiger (depth 10, as in the throughput target) and one on
+//! SimpleLightDark with the paper's settings. Throughput is in tree queries.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use influence_sim::influence::belief::{BeliefConfig, ParticleBelief};
+use influence_sim::influence::pomdp::SimRng;
+use influence_sim::solver::lightdark::SimpleLightDark;
+use influence_sim::solver::tiger::Tiger;
+use influence_sim::solver::{
+    Params, Pomcpow, RandomAction, RandomRollout, ValueFunction, ZeroValue,
+};
+use rand::SeedableRng;
+use std::hint::black_box;
+
+const QUERIES: usize = 10_000;
+
+fn tiger(c: &mut Criterion) {
+    let tiger = Tiger::default();
+    let mut rng = SimRng::seed_from_u64(1);
+    let mut prior = |rng: &mut SimRng| tiger.initial_state(rng);
+    let belief =
+        ParticleBelief::from_prior(10_000, &mut prior, BeliefConfig::default(), &mut rng).unwrap();
+    let params = |_| Params {
+        tree_queries: QUERIES,
+        max_depth: Some(10),
+        ucb: 100.0,
+        action_widening: false,
+        ..Params::default()
+    };
+    let mut group = c.benchmark_group("tiger");
+    group.throughput(Throughput::Elements(QUERIES as u64));
+    let mut zero = Pomcpow::new(&tiger, params(()), ZeroValue, RandomAction).unwrap();
+    group.bench_function("search_10k_queries_depth10_zero_leaf", |b| {
+        b.iter(|| black_box(zero.search(&belief, &mut rng).unwrap().action))
+    });
+    let mut rollout = Pomcpow::new(&tiger, params(()), RandomRollout, RandomAction).unwrap();
+    group.bench_function("search_10k_queries_depth10_random_rollout", |b| {
+        b.iter(|| black_box(rollout.search(&belief, &mut rng).unwrap().action))
+    });
+    group.finish();
+}
+
+fn lightdark(c: &mut Criterion) {
+    let ld = SimpleLightDark::default();
+    let values = ld.mdp_values();
+    let mut rng = SimRng::seed_from_u64(2);
+    let mut prior = |rng: &mut SimRng| ld.initial_state(rng);
+    let belief =
+        ParticleBelief::from_prior(10_000, &mut prior, BeliefConfig::default(), &mut rng).unwrap();
+    let params = Params {
+        tree_queries: QUERIES,
+        max_depth: Some(20),
+        ucb: 90.0,
+        action_widening: false,
+        k_obs: 5.0,
+        alpha_obs: 1.0 / 15.0,
+        check_repeat_obs: false,
+        ..Params::default()
+    };
+    let leaf = ValueFunction::new(|_: &&SimpleLightDark, s: &i32, _| values.value(*s));
+    let mut planner = Pomcpow::new(&ld, params, leaf, RandomAction).unwrap();
+    let mut group = c.benchmark_group("lightdark");
+    group.throughput(Throughput::Elements(QUERIES as u64));
+    group.bench_function("search_10k_queries_paper_settings", |b| {
+        b.iter(|| black_box(planner.search(&belief, &mut rng).unwrap().action))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, tiger, lightdark);
+criterion_main!(benches);
