@@ -363,3 +363,19 @@ fn bad_cli_input_is_an_error_not_a_panic() {
     let args = Cli::parse_from(["solve", "tiger", "--alpha-obs", "2", "--episodes", "1"]).args;
     assert!(format!("{:#}", solve(&args, false).unwrap_err()).contains("alpha_obs"));
 }
+
+#[test]
+fn an_episode_without_particles_is_an_error() {
+    use influence_sim::influence::belief::BeliefError;
+    use influence_sim::solver::episode::{EpisodeError, EpisodeSetup, episode_rngs, run_episode};
+    let tiger = Tiger::default();
+    let mut planner = Pomcpow::new(&tiger, Params::default(), ZeroValue, RandomAction).unwrap();
+    let setup = EpisodeSetup {
+        max_steps: 5,
+        particles: 0,
+        belief: BeliefConfig::default(),
+    };
+    let mut prior = |rng: &mut SimRng| tiger.initial_state(rng);
+    let err = run_episode(&mut planner, &mut prior, &setup, &mut episode_rngs(0, 0)).unwrap_err();
+    assert_eq!(err, EpisodeError::Belief(BeliefError::Empty));
+}

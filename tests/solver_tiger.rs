@@ -3,7 +3,7 @@
 //!
 //! The full check (1000 episodes of 100 steps at 10 000 queries per step, 1e9 queries)
 //! takes minutes; it is run with `influence-sim solve tiger --queries 10000 --episodes 1000`
-//! (figures in docs/solver.md). Here 48 episodes keep the test under a minute on 2 cores, and the
+//! (figures in docs/solver.md). Here 48 episodes keep the test to about a minute on 2 cores, and the
 //! tolerance comes from their standard error, so a solver that is off by a few units still fails.
 
 use influence_sim::cli::solve::mean_stderr;

@@ -9,7 +9,7 @@ use super::actions::ActionGenerator;
 use super::clock::Clock;
 use super::leaf::LeafEstimate;
 use super::pomcpow::{Pomcpow, SearchError};
-use crate::influence::belief::{BeliefConfig, ParticleBelief};
+use crate::influence::belief::{BeliefConfig, BeliefError, ParticleBelief};
 use crate::influence::pomdp::{Pomdp, SimRng};
 
 /// The episode's length and belief.
@@ -37,6 +37,14 @@ pub struct EpisodeResult {
     pub min_ess: f64,
 }
 
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EpisodeError {
+    #[error(transparent)]
+    Belief(#[from] BeliefError),
+    #[error(transparent)]
+    Search(#[from] SearchError),
+}
+
 /// The three independent random streams of episode `episode` under run seed `seed`
 /// (environment, belief, solver), so that an episode's result does not depend on which thread
 /// ran it or on the other episodes.
@@ -56,7 +64,7 @@ pub fn run_episode<P, E, G, C>(
     prior: &mut dyn FnMut(&mut SimRng) -> P::State,
     setup: &EpisodeSetup,
     rngs: &mut [SimRng; 3],
-) -> Result<EpisodeResult, SearchError>
+) -> Result<EpisodeResult, EpisodeError>
 where
     P: Pomdp,
     E: LeafEstimate<P>,
@@ -65,8 +73,7 @@ where
 {
     let [env_rng, belief_rng, solver_rng] = rngs;
     let mut s = prior(env_rng);
-    let mut belief = ParticleBelief::from_prior(setup.particles, prior, setup.belief, belief_rng)
-        .map_err(|_| SearchError::AllTerminal)?;
+    let mut belief = ParticleBelief::from_prior(setup.particles, prior, setup.belief, belief_rng)?;
     let gamma = planner.pomdp.discount();
     let mut out = EpisodeResult {
         min_ess: setup.particles as f64,
