@@ -2,7 +2,7 @@
 
 use crate::humans::HumanSpec;
 use crate::sim::output::{self, Summary};
-use crate::sim::{Shard, sim2};
+use crate::sim::{Shard, sim1, sim2};
 use crate::toys::ToyKind;
 use crate::toys::methods::{self, ToyPlannerConfig};
 use anyhow::{Context, Result, bail};
@@ -62,6 +62,9 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// The default simulation-1 human (humans/role_switching.toml).
+pub const DEFAULT_SIM1_SPEC: &str = include_str!("../../humans/role_switching.toml");
 
 /// The default simulation-2 human, built in so that `simulate sim2` works from any folder.
 pub const DEFAULT_SIM2_SPEC: &str = include_str!("../../humans/rule_based.toml");
@@ -140,6 +143,50 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
         serial: args.serial,
     };
     Ok((cfg, planner))
+}
+
+/// The sim1 configuration from the command line (also used by tests).
+pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
+    let (spec, spec_text) = load_spec(args.human.as_deref(), DEFAULT_SIM1_SPEC)?;
+    let HumanSpec::RoleSwitching(spec) = spec else {
+        bail!(
+            "simulation 1 needs a role_switching human spec (e.g. humans/role_switching.toml); \
+             got a {} spec, which is for simulation 2",
+            spec.kind()
+        );
+    };
+    if args.interactions == 0 {
+        bail!("--interactions must be at least 1");
+    }
+    let humans = args.humans.unwrap_or(10);
+    if humans == 0 {
+        bail!("--humans must be at least 1");
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    Ok(sim1::Sim1Config {
+        methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
+        humans,
+        interactions: args.interactions,
+        seed: args.seed,
+        shard,
+        spec,
+        spec_text,
+        settings: sim1::Sim1Settings::default(),
+        serial: args.serial,
+    })
+}
+
+fn run_sim1(args: &SimulateArgs) -> Result<()> {
+    let cfg = sim1_config(args)?;
+    let pb = progress_bar(args.quiet);
+    let (rows, meta) = sim1::run(&cfg, &pb)?;
+    pb.finish_and_clear();
+    let summary = output::write_run(&args.out, &rows, &meta)?;
+    report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);
+    Ok(())
 }
 
 fn run_sim2(args: &SimulateArgs) -> Result<()> {
@@ -237,6 +284,6 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             report(&args.out, Some(&summary), meta.elapsed_s, meta.shard);
             Ok(())
         }
-        Simulation::Sim1 => Err(super::NotImplemented("simulate sim1").into()),
+        Simulation::Sim1 => run_sim1(args),
     }
 }

@@ -1,6 +1,7 @@
 //! Simulated humans: the role-switching Stackelberg driver (simulation 1), the rule-based humans
 //! of simulation 2, and static humans (controls that never adapt), each from a spec file.
 
+pub mod role_switching;
 pub mod rule_based;
 pub mod spec;
 pub mod static_human;
@@ -8,6 +9,7 @@ pub mod static_human;
 use crate::influence::history::InteractionEvents;
 use crate::world::{Control, State, World};
 
+pub use role_switching::RoleSwitchingDriver;
 pub use rule_based::{ToyHuman, ToyResponse};
 pub use spec::HumanSpec;
 

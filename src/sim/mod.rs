@@ -8,6 +8,7 @@
 
 pub mod output;
 pub mod plots;
+pub mod sim1;
 pub mod sim2;
 pub mod stats;
 

@@ -1,0 +1,197 @@
+//! The role-switching Stackelberg driver of simulation 1 (paper section 6.1): a Boltzmann driver
+//! (the shared pi_H of eq. I2) that plays follower until the robot merged in front of it in more
+//! than k of the last m interactions, then plays leader, and (optionally) follower again after a
+//! crash. Its phi is [`Rule::Switch`], and its role z for an interaction is g_l of the history
+//! (eq. I4), so the driver is a plain function of (seed, history) and can be rebuilt per trial.
+
+use super::HumanDriver;
+use super::spec::{MergeRule, Role, RoleSwitchingSpec};
+use crate::influence::history::InteractionEvents;
+use crate::influence::human::{HumanModel, Phi, RobotExpectation, Rule, Z, g_l};
+use crate::world::{Control, State, World};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::collections::VecDeque;
+
+/// A simulated driver of the human's car that switches between follower and leader.
+pub struct RoleSwitchingDriver {
+    spec: RoleSwitchingSpec,
+    model: HumanModel,
+    phi: Phi,
+    z: Z,
+    rng: ChaCha8Rng,
+    /// What the driver saw, oldest first, for the reaction delay.
+    seen: VecDeque<(State, Control)>,
+    /// The last state of the interaction being driven (for `merge = "cut_in"`).
+    last_state: Option<State>,
+    /// Cut-ins this driver witnessed, by interaction index (for `merge = "cut_in"`).
+    cut_ins: Vec<(usize, bool)>,
+}
+
+impl RoleSwitchingDriver {
+    pub fn new(spec: &RoleSwitchingSpec, seed: u64) -> Self {
+        let rule = Rule::Switch {
+            k: spec.threshold,
+            m: spec.window,
+            crash_reverts: spec.revert_on_crash,
+        };
+        let model = HumanModel {
+            beta: spec.beta,
+            ..HumanModel::default()
+        };
+        let z = start_z(spec.start_role);
+        RoleSwitchingDriver {
+            spec: spec.clone(),
+            model,
+            phi: Phi { rule, mode: z },
+            z,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seen: VecDeque::new(),
+            last_state: None,
+            cut_ins: Vec::new(),
+        }
+    }
+
+    /// The role the driver plays in the current interaction.
+    pub fn z(&self) -> Z {
+        self.z
+    }
+
+    pub fn phi(&self) -> Phi {
+        self.phi
+    }
+
+    /// Whether the robot ended the interaction in the human's lane, ahead by at most `merge_gap`.
+    fn cut_in(&self, world: &World, s: &State) -> bool {
+        let route = &world.scene.human_route;
+        let (s_h, _) = route.project(s.human.pos);
+        let (s_r, d_r) = route.project(s.robot.pos);
+        d_r <= crate::influence::history::half_lane(world)
+            && s_r > s_h
+            && s_r - s_h <= self.spec.merge_gap
+    }
+
+    /// The history as the switching rule reads it: "robot_first" replaced by what counts as a
+    /// merge in front under this spec.
+    fn merges(&self, history: &[InteractionEvents]) -> Vec<InteractionEvents> {
+        history
+            .iter()
+            .map(|e| {
+                let mut e = *e;
+                if self.spec.merge == MergeRule::CutIn
+                    && let Some((_, c)) = self.cut_ins.iter().find(|(i, _)| *i == e.index)
+                {
+                    e.robot_first = *c;
+                }
+                e
+            })
+            .collect()
+    }
+}
+
+fn start_z(role: Role) -> Z {
+    match role {
+        Role::Follower => Z::Follower,
+        Role::Leader => Z::Leader,
+    }
+}
+
+impl HumanDriver for RoleSwitchingDriver {
+    fn begin_interaction(&mut self, world: &World, history: &[InteractionEvents]) {
+        if let (Some(s), Some(last)) = (self.last_state.take(), history.last()) {
+            let c = self.cut_in(world, &s);
+            self.cut_ins.push((last.index, c));
+        }
+        let merges = self.merges(history);
+        // g_l (eq. I4) from the start role: a leader-starting driver stays leader until a crash.
+        self.phi = g_l(self.phi, &merges);
+        self.z = match (self.spec.start_role, self.phi.mode) {
+            (Role::Leader, Z::Follower) if !merges.iter().any(|e| e.collision) => Z::Leader,
+            (_, mode) => mode,
+        };
+        self.seen.clear();
+    }
+
+    fn act(&mut self, world: &World, state: &State, robot_last: Control) -> Control {
+        self.last_state = Some(*state);
+        self.seen.push_back((*state, robot_last));
+        while self.seen.len() > self.spec.reaction_delay + 1 {
+            self.seen.pop_front();
+        }
+        let (s, r) = self.seen[0];
+        let mut u = self.model.sample(
+            world,
+            &s,
+            self.z,
+            &RobotExpectation::Repeat(r),
+            &mut self.rng,
+        );
+        if self.spec.steer_noise > 0.0 {
+            u.steer += Normal::new(0.0, self.spec.steer_noise)
+                .expect("validated sd")
+                .sample(&mut self.rng);
+        }
+        if self.spec.pedal_noise > 0.0 {
+            u.accel += Normal::new(0.0, self.spec.pedal_noise)
+                .expect("validated sd")
+                .sample(&mut self.rng);
+        }
+        u.clamped(&world.scene.human_car)
+    }
+
+    fn truth(&self) -> (String, String) {
+        (self.z.name().to_string(), self.phi.rule.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::SceneKind;
+
+    fn ev(index: usize, robot_first: bool, collision: bool) -> InteractionEvents {
+        InteractionEvents {
+            index,
+            robot_first,
+            collision,
+            lane_progress: 0.0,
+        }
+    }
+
+    fn role_after(spec: &RoleSwitchingSpec, history: &[InteractionEvents]) -> Z {
+        let world = World::from_kind(SceneKind::Highway, 0.1);
+        let mut d = RoleSwitchingDriver::new(spec, 7);
+        d.begin_interaction(&world, history);
+        d.z()
+    }
+
+    #[test]
+    fn switches_to_leader_after_more_than_k_of_last_m_merges_and_reverts_after_a_crash() {
+        let spec = RoleSwitchingSpec::default(); // k = 3, m = 6, revert
+        let firsts = [true, false, true, true];
+        let h: Vec<_> = firsts.iter().enumerate().map(|(i, &f)| ev(i, f, false)).collect();
+        assert_eq!(role_after(&spec, &[]), Z::Follower);
+        assert_eq!(role_after(&spec, &h), Z::Follower, "3 of 4 is not more than 3");
+        let mut h4 = h.clone();
+        h4.push(ev(4, true, false));
+        assert_eq!(role_after(&spec, &h4), Z::Leader, "4 of the last 6");
+        // Spread out: 4 merges but never more than 3 within a window of 6.
+        let spread: Vec<_> = (0..12).map(|i| ev(i, i % 3 == 0, false)).collect();
+        assert_eq!(role_after(&spec, &spread), Z::Follower);
+        let mut crash = h4.clone();
+        crash.push(ev(5, true, true));
+        assert_eq!(role_after(&spec, &crash), Z::Follower, "reverts after a crash");
+        let keep = RoleSwitchingSpec {
+            revert_on_crash: false,
+            ..spec.clone()
+        };
+        assert_eq!(role_after(&keep, &crash), Z::Leader, "no revert when switched off");
+        let k1 = RoleSwitchingSpec {
+            threshold: 1,
+            window: 2,
+            ..spec
+        };
+        assert_eq!(role_after(&k1, &[ev(0, true, false), ev(1, true, false)]), Z::Leader);
+    }
+}

@@ -1,0 +1,179 @@
+//! Simulation 1: Unified vs Stackelberg against the role-switching Stackelberg driver on the
+//! highway (paper section 6.1): repeated interactions of T ticks from jittered starts with the
+//! robot ahead; the driver turns leader once the robot merged in front of it too often.
+
+use super::output::sort_rows;
+use super::{Row, RunMeta, Shard, derive_seed};
+use crate::humans::HumanDriver;
+use crate::humans::RoleSwitchingDriver;
+use crate::humans::spec::RoleSwitchingSpec;
+use crate::influence::history::{EventRecorder, InteractionEvents};
+use crate::planners::{self, Observation, Planner};
+use crate::world::{Control, SceneKind, World};
+use anyhow::{Result, bail};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// The methods of simulation 1: the paper's first, then its baseline.
+pub const METHODS: [&str; 2] = ["unified", "stackelberg"];
+
+/// Counts that fix the run's cost and results (written to run.json).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Sim1Settings {
+    /// Physics step (s).
+    pub dt: f64,
+    /// Ticks per interaction (T).
+    pub ticks: usize,
+    /// The robot replans every this many ticks and executes the plan in between.
+    pub plan_every: usize,
+}
+
+impl Default for Sim1Settings {
+    fn default() -> Self {
+        Sim1Settings {
+            dt: 0.1,
+            ticks: 120,
+            plan_every: 5,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Sim1Config {
+    pub methods: Vec<String>,
+    pub humans: usize,
+    pub interactions: usize,
+    pub seed: u64,
+    pub shard: Shard,
+    pub spec: RoleSwitchingSpec,
+    pub spec_text: String,
+    pub settings: Sim1Settings,
+    /// Run the humans one after the other (for checking that parallel runs agree).
+    pub serial: bool,
+}
+
+fn belief_in(planner: &dyn Planner, phi: &str) -> Option<f64> {
+    let b = planner.belief();
+    if b.is_empty() {
+        return None;
+    }
+    let name = format!("phi={phi}");
+    Some(
+        b.iter()
+            .find(|h| h.name == name)
+            .map_or(0.0, |h| h.probability),
+    )
+}
+
+/// One human's interactions with one method.
+pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row>> {
+    let st = &cfg.settings;
+    let world = World::from_kind(SceneKind::Highway, st.dt);
+    let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
+    // The human (and the starts) do not depend on the method: both robots meet the same person.
+    let mut driver = RoleSwitchingDriver::new(&cfg.spec, derive_seed(cfg.seed, &[human as u64]));
+    let mut starts = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, &[human as u64, 1]));
+    let mut planner = planners::build(
+        method,
+        &toml::Table::new(),
+        derive_seed(cfg.seed, &[human as u64, 1000 + method_idx]),
+    )?;
+    let mut history: Vec<InteractionEvents> = Vec::with_capacity(cfg.interactions);
+    let mut rows = Vec::with_capacity(cfg.interactions);
+    for i in 0..cfg.interactions {
+        driver.begin_interaction(&world, &history);
+        planner.begin_interaction(&world, &history);
+        let (true_z, true_phi) = driver.truth();
+        let mut state = world.start(Some(&mut starts));
+        let mut rec = EventRecorder::new(&world, i);
+        let (mut robot_last, mut human_last) = (Control::default(), Control::default());
+        let mut plan: Vec<Control> = Vec::new();
+        let mut next = 0;
+        let (mut reward, mut collisions) = (0.0, 0u32);
+        for t in 0..st.ticks {
+            if t % st.plan_every == 0 || next >= plan.len() {
+                let p = planner.plan(
+                    &world,
+                    &Observation {
+                        state,
+                        last_human: human_last,
+                        interaction: i,
+                        history: &history,
+                    },
+                );
+                if p.controls.is_empty() {
+                    bail!("planner {method} returned an empty plan");
+                }
+                plan = p.controls;
+                next = 0;
+            }
+            let ur = plan[next].clamped(&world.scene.robot_car);
+            next += 1;
+            let uh = driver.act(&world, &state, robot_last);
+            let (s2, tick) = world.step_clamped(&state, uh, ur);
+            planner.observe(&world, &state, uh, ur);
+            rec.record(&world, &s2, &tick);
+            reward += tick.robot_reward;
+            collisions += tick.collision as u32;
+            state = s2;
+            robot_last = ur;
+            human_last = uh;
+        }
+        let events = rec.events();
+        rows.push(Row {
+            human,
+            method: method.to_string(),
+            environment: "highway".into(),
+            interaction: i,
+            lane_progress: Some(events.lane_progress),
+            collisions: Some(collisions),
+            robot_reward: reward,
+            success: events.robot_first as u8,
+            true_z,
+            belief_true_phi: belief_in(planner.as_ref(), &true_phi),
+            true_phi,
+        });
+        history.push(events);
+    }
+    Ok(rows)
+}
+
+/// Runs both methods for this shard's humans; rows in canonical order.
+pub fn run(cfg: &Sim1Config, progress: &indicatif::ProgressBar) -> Result<(Vec<Row>, RunMeta)> {
+    let start = std::time::Instant::now();
+    let jobs: Vec<(usize, String)> = (0..cfg.humans)
+        .filter(|h| cfg.shard.has(*h))
+        .flat_map(|h| cfg.methods.iter().map(move |m| (h, m.clone())))
+        .collect();
+    progress.set_length(jobs.len() as u64);
+    let work = |(h, m): &(usize, String)| {
+        let r = run_human(cfg, *h, m);
+        progress.inc(1);
+        r
+    };
+    let results: Vec<Result<Vec<Row>>> = if cfg.serial {
+        jobs.iter().map(work).collect()
+    } else {
+        jobs.par_iter().map(work).collect()
+    };
+    let mut rows = Vec::new();
+    for r in results {
+        rows.extend(r?);
+    }
+    let meta = RunMeta {
+        simulation: "sim1".into(),
+        humans: cfg.humans,
+        interactions: cfg.interactions,
+        seed: cfg.seed,
+        shard: cfg.shard,
+        human_spec: cfg.spec_text.clone(),
+        settings: serde_json::to_value(&cfg.settings)?,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        methods: cfg.methods.clone(),
+        environments: vec!["highway".into()],
+    };
+    sort_rows(&mut rows, &meta);
+    Ok((rows, meta))
+}
