@@ -170,9 +170,17 @@ mod tests {
     fn switches_to_leader_after_more_than_k_of_last_m_merges_and_reverts_after_a_crash() {
         let spec = RoleSwitchingSpec::default(); // k = 3, m = 6, revert
         let firsts = [true, false, true, true];
-        let h: Vec<_> = firsts.iter().enumerate().map(|(i, &f)| ev(i, f, false)).collect();
+        let h: Vec<_> = firsts
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| ev(i, f, false))
+            .collect();
         assert_eq!(role_after(&spec, &[]), Z::Follower);
-        assert_eq!(role_after(&spec, &h), Z::Follower, "3 of 4 is not more than 3");
+        assert_eq!(
+            role_after(&spec, &h),
+            Z::Follower,
+            "3 of 4 is not more than 3"
+        );
         let mut h4 = h.clone();
         h4.push(ev(4, true, false));
         assert_eq!(role_after(&spec, &h4), Z::Leader, "4 of the last 6");
@@ -181,17 +189,28 @@ mod tests {
         assert_eq!(role_after(&spec, &spread), Z::Follower);
         let mut crash = h4.clone();
         crash.push(ev(5, true, true));
-        assert_eq!(role_after(&spec, &crash), Z::Follower, "reverts after a crash");
+        assert_eq!(
+            role_after(&spec, &crash),
+            Z::Follower,
+            "reverts after a crash"
+        );
         let keep = RoleSwitchingSpec {
             revert_on_crash: false,
             ..spec.clone()
         };
-        assert_eq!(role_after(&keep, &crash), Z::Leader, "no revert when switched off");
+        assert_eq!(
+            role_after(&keep, &crash),
+            Z::Leader,
+            "no revert when switched off"
+        );
         let k1 = RoleSwitchingSpec {
             threshold: 1,
             window: 2,
             ..spec
         };
-        assert_eq!(role_after(&k1, &[ev(0, true, false), ev(1, true, false)]), Z::Leader);
+        assert_eq!(
+            role_after(&k1, &[ev(0, true, false), ev(1, true, false)]),
+            Z::Leader
+        );
     }
 }

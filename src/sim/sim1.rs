@@ -177,3 +177,50 @@ pub fn run(cfg: &Sim1Config, progress: &indicatif::ProgressBar) -> Result<(Vec<R
     sort_rows(&mut rows, &meta);
     Ok((rows, meta))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::output;
+
+    fn cfg(serial: bool, seed: u64) -> Sim1Config {
+        Sim1Config {
+            methods: METHODS.iter().map(|m| m.to_string()).collect(),
+            humans: 2,
+            interactions: 3,
+            seed,
+            shard: Shard::WHOLE,
+            spec: RoleSwitchingSpec::default(),
+            spec_text: String::new(),
+            settings: Sim1Settings::default(),
+            serial,
+        }
+    }
+
+    #[test]
+    fn sim1_is_deterministic_for_a_seed_parallel_or_serial_and_writes_the_files() {
+        let pb = indicatif::ProgressBar::hidden();
+        let (a, meta) = run(&cfg(false, 5), &pb).unwrap();
+        let (b, _) = run(&cfg(true, 5), &pb).unwrap();
+        assert_eq!(a.len(), 2 * 2 * 3);
+        assert_eq!(a, b, "parallel and serial runs differ");
+        let (c, _) = run(&cfg(true, 6), &pb).unwrap();
+        assert_ne!(a, c, "another seed gives the same run");
+        assert!(a.iter().all(|r| r.lane_progress.unwrap() > 0.0));
+        assert!(
+            a.iter()
+                .filter(|r| r.method == "unified")
+                .all(|r| r.belief_true_phi.is_some())
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let summary = output::write_run(dir.path(), &a, &meta).unwrap().unwrap();
+        assert!(summary.environments.contains_key("highway"));
+        for f in [output::CSV_NAME, output::SUMMARY_NAME, output::META_NAME] {
+            assert!(dir.path().join(f).exists(), "{f} not written");
+        }
+        assert_eq!(
+            output::read_csv(&dir.path().join(output::CSV_NAME)).unwrap(),
+            a
+        );
+    }
+}
