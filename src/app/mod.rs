@@ -10,9 +10,11 @@ pub mod clock;
 pub mod drive;
 pub mod interpolate;
 pub mod robot;
+pub mod study;
 pub mod window;
 
 pub use activity::{Activity, Calibrate, Practice};
+pub use study::StudyApp;
 pub use drive::Drive;
 pub use robot::RobotSource;
 pub use window::{Options, Summary};

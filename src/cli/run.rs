@@ -69,10 +69,6 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 pub const PRACTICE_DT: f64 = 0.05;
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
-    if !args.practice {
-        // Protocol sessions come with the study manager.
-        return Err(super::NotImplemented("run (study sessions; use --practice)").into());
-    }
     if let Some(s) = args.exit_after
         && !(s.is_finite() && s > 0.0)
     {
@@ -81,7 +77,84 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.screenshot.is_some() && args.exit_after.is_none() {
         anyhow::bail!("--screenshot needs --exit-after SECONDS (when to take it)");
     }
-    practice(args)
+    if args.practice {
+        practice(args)
+    } else {
+        study(args)
+    }
+}
+
+/// Where the launcher looks for protocols, and the one it selects.
+pub const PROTOCOL_DIR: &str = "study_protocols";
+pub const DEFAULT_PROTOCOL: &str = "demo.toml";
+
+#[cfg(not(feature = "gui"))]
+fn study(_args: &RunArgs) -> anyhow::Result<()> {
+    practice(_args)
+}
+
+/// A study session in the window: straight into the protocol with `--protocol` and
+/// `--participant`, else the launcher (protocols in study_protocols/, demo.toml selected).
+#[cfg(feature = "gui")]
+fn study(args: &RunArgs) -> anyhow::Result<()> {
+    use crate::app::{self, StudyApp};
+    use crate::study::session::NewSession;
+    let (activity, title) = match (&args.protocol, &args.participant) {
+        (Some(p), Some(id)) => {
+            let cfg = NewSession {
+                out_root: args.out.clone(),
+                protocol_path: p.clone(),
+                participant: id.clone(),
+                ..Default::default()
+            };
+            let a = StudyApp::start(&cfg)?;
+            tracing::info!(dir = %a.session_dir().unwrap_or_default().display(), "session started");
+            (a, format!("influence-sim - {id}"))
+        }
+        (None, Some(_)) | (Some(_), None) => anyhow::bail!(
+            "--protocol and --participant go together: give both to start a session directly, \
+             or neither to choose in the launcher"
+        ),
+        (None, None) => {
+            let dir = std::path::Path::new(PROTOCOL_DIR);
+            if !dir.is_dir() {
+                tracing::warn!(
+                    "no {PROTOCOL_DIR}/ folder here: run influence-sim from the project folder, \
+                     or pass --protocol FILE --participant ID"
+                );
+            }
+            (
+                StudyApp::launcher(dir, DEFAULT_PROTOCOL, &args.out),
+                "influence-sim - launcher".to_string(),
+            )
+        }
+    };
+    let input = input_hub(args.input, args.profile.as_deref())?;
+    let opts = app::Options {
+        title,
+        size: args.size,
+        screenshot: args.screenshot.clone(),
+        exit_after: args.exit_after,
+        vsync: !args.no_vsync,
+    };
+    let summary = app::window::run(Box::new(activity), input, opts)?;
+    finish(args, &summary)
+}
+
+#[cfg(feature = "gui")]
+fn finish(args: &RunArgs, summary: &crate::app::Summary) -> anyhow::Result<()> {
+    if args.fps {
+        println!("{}", serde_json::to_string(summary)?);
+    }
+    if let Some(p) = &args.screenshot
+        && summary.screenshot.is_none()
+    {
+        anyhow::bail!(
+            "the window closed before the screenshot {} was taken",
+            p.display()
+        );
+    }
+    Ok(())
 }
 
 #[cfg(not(feature = "gui"))]
@@ -108,18 +181,7 @@ fn practice(args: &RunArgs) -> anyhow::Result<()> {
         vsync: !args.no_vsync,
     };
     let summary = app::window::run(Box::new(Practice::new(drive)), input, opts)?;
-    if args.fps {
-        println!("{}", serde_json::to_string(&summary)?);
-    }
-    if let Some(p) = &args.screenshot
-        && summary.screenshot.is_none()
-    {
-        anyhow::bail!(
-            "the window closed before the screenshot {} was taken",
-            p.display()
-        );
-    }
-    Ok(())
+    finish(args, &summary)
 }
 
 /// The input hub for `--input`, with the wheel profile and gilrs when a wheel may be used.
@@ -166,5 +228,12 @@ pub fn input_hub(
 
 /// The bare `influence-sim`: the launcher with the default protocol.
 pub fn launcher() -> anyhow::Result<()> {
-    Err(super::NotImplemented("(launcher)").into())
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Bare {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+    let args = Bare::parse_from(["influence-sim"]).run;
+    run(&args)
 }

@@ -6,5 +6,6 @@
 pub mod calibration;
 pub mod fonts;
 pub mod hud;
+pub mod study;
 
 pub use hud::{HudInfo, draw_hud};
