@@ -40,7 +40,11 @@ fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
     let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
     colours.sort_unstable();
     colours.dedup();
-    assert!(colours.len() > 20, "blank screenshot ({} colours)", colours.len());
+    assert!(
+        colours.len() > 20,
+        "blank screenshot ({} colours)",
+        colours.len()
+    );
 }
 
 #[test]

@@ -14,7 +14,7 @@ pub mod study;
 pub mod window;
 
 pub use activity::{Activity, Calibrate, Practice};
-pub use study::StudyApp;
 pub use drive::Drive;
 pub use robot::RobotSource;
+pub use study::StudyApp;
 pub use window::{Options, Summary};

@@ -110,9 +110,10 @@ impl StudyApp {
                 }
                 Action::SetParticipant(id) => form.set_participant(&id),
                 Action::Close => self.quit = true,
-                Action::Start => match form.start().and_then(|cfg| {
-                    Session::create(&cfg, factory()).map_err(|e| format!("{e:#}"))
-                }) {
+                Action::Start => match form
+                    .start()
+                    .and_then(|cfg| Session::create(&cfg, factory()).map_err(|e| format!("{e:#}")))
+                {
                     Ok(s) => self.stage = Stage::Session(Box::new(s)),
                     Err(e) => *start_error = Some(e),
                 },
@@ -308,15 +309,12 @@ impl Activity for StudyApp {
                     .into_iter()
                     .map(|_| Action::Close)
                     .collect(),
-                    Screen::Stopped { message } => screens::draw_text(
-                        ctx,
-                        "The session stopped",
-                        message,
-                        "Close",
-                    )
-                    .into_iter()
-                    .map(|_| Action::Close)
-                    .collect(),
+                    Screen::Stopped { message } => {
+                        screens::draw_text(ctx, "The session stopped", message, "Close")
+                            .into_iter()
+                            .map(|_| Action::Close)
+                            .collect()
+                    }
                 };
                 acts.extend(more);
                 if self.legend {
@@ -392,7 +390,10 @@ mod tests {
         to_survey(&mut app);
         let n = match app.session().unwrap().screen() {
             Screen::Survey(f) => {
-                assert!(f.answers.iter().all(Option::is_none), "nothing pre-selected");
+                assert!(
+                    f.answers.iter().all(Option::is_none),
+                    "nothing pre-selected"
+                );
                 assert!(!screens::survey_continue_enabled(f));
                 f.spec.items.len()
             }

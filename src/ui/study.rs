@@ -3,9 +3,9 @@
 //! [`Action`]s the participant or operator took; the app applies them to the session, so every
 //! rule (e.g. "no unanswered survey item") stays in `study` and holds in every front end.
 
+use crate::study::protocol::FieldKind;
 use crate::study::session::{LauncherForm, OPERATOR_KEYS, Operator};
 use crate::study::survey::{DemographicsForm, SurveyForm};
-use crate::study::protocol::FieldKind;
 use egui::{Color32, RichText};
 
 /// What a click or key chord on a study screen asks for.
@@ -16,9 +16,15 @@ pub enum Action {
     Start,
     Resume,
     Continue,
-    SurveySelect { item: usize, value: u8 },
+    SurveySelect {
+        item: usize,
+        value: u8,
+    },
     SurveySubmit,
-    DemographicsSet { field: usize, value: String },
+    DemographicsSet {
+        field: usize,
+        value: String,
+    },
     DemographicsSubmit,
     Operator(Operator),
     /// Close the window (launcher, end and quit screens only).
@@ -51,7 +57,10 @@ pub fn draw_launcher(
             form.protocols
                 .get(i)
                 .and_then(|p| p.file_name())
-                .map_or_else(|| "(none found)".to_string(), |n| n.to_string_lossy().into())
+                .map_or_else(
+                    || "(none found)".to_string(),
+                    |n| n.to_string_lossy().into(),
+                )
         };
         egui::ComboBox::from_id_salt("protocol")
             .selected_text(name(form.selected))
@@ -97,7 +106,9 @@ pub fn draw_launcher(
             });
         } else {
             let ready = form.error.is_none() && !form.participant.is_empty() && form.input_ok;
-            if ui.add_enabled(ready, egui::Button::new("Start")).clicked() || (ready && r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter))) {
+            if ui.add_enabled(ready, egui::Button::new("Start")).clicked()
+                || (ready && r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)))
+            {
                 out.push(Action::Start);
             }
         }
@@ -150,7 +161,10 @@ pub fn draw_demographics(
             ui.colored_label(ERROR, e.to_string());
         }
         let ready = form.unanswered().is_empty();
-        if ui.add_enabled(ready, egui::Button::new("Continue")).clicked() {
+        if ui
+            .add_enabled(ready, egui::Button::new("Continue"))
+            .clicked()
+        {
             out.push(Action::DemographicsSubmit);
         }
     });
@@ -185,7 +199,10 @@ pub fn draw_survey(ctx: &egui::Context, form: &SurveyForm) -> Vec<Action> {
             ui.horizontal(|ui| {
                 ui.label(&item.left);
                 for v in 1..=form.spec.scale {
-                    if ui.radio(form.answers[i] == Some(v), v.to_string()).clicked() {
+                    if ui
+                        .radio(form.answers[i] == Some(v), v.to_string())
+                        .clicked()
+                    {
                         out.push(Action::SurveySelect { item: i, value: v });
                     }
                 }
@@ -215,7 +232,9 @@ pub fn draw_break(ctx: &egui::Context, remaining_s: f64) -> Vec<Action> {
     let mut out = Vec::new();
     card(ctx, "Break", |ui| {
         if remaining_s > 0.0 {
-            ui.label(RichText::new(format!("Take a break: {:.0} s", remaining_s.ceil())).size(22.0));
+            ui.label(
+                RichText::new(format!("Take a break: {:.0} s", remaining_s.ceil())).size(22.0),
+            );
         } else if ui.button("Continue").clicked() {
             out.push(Action::Continue);
         }
