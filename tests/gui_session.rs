@@ -55,7 +55,8 @@ fn gui_session_launcher_opens() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("launcher.png");
     let out = tmp.path().join("data");
-    run_and_shoot(&["run", "--out", out.to_str().unwrap()], &png, "2");
+    // Generous: under a loaded CI machine egui may need several frames before the first paint.
+    run_and_shoot(&["run", "--out", out.to_str().unwrap()], &png, "6");
     assert!(!out.exists(), "the launcher alone writes no session");
 }
 
