@@ -97,11 +97,9 @@ pub fn roundabout() -> Scene {
         let dir = DVec2::from_angle(a);
         let center = dir * (RING_OUTER - 2.0 + HALF) / 2.0;
         let len = HALF - RING_OUTER + 2.0;
-        drivable.push(Shape::Rect {
-            center,
-            size: v(len, 2.0 * LANE),
-            heading: a,
-        });
+        // The entries are axis-aligned: store them so, which spares the on-road test a rotation.
+        let half = (dir * len / 2.0).abs() + (dir.perp() * LANE).abs();
+        drivable.push(Shape::aabb(center - half, center + half));
         markings.push(Marking::Line {
             from: dir * (RING_OUTER + 0.5),
             to: dir * HALF,
