@@ -68,26 +68,36 @@ fn is_complete(out: &Path) -> bool {
 fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
     let reference = tempfile::tempdir().unwrap();
     let t0 = Instant::now();
-    let out = headless(reference.path()).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let mut child = headless(reference.path()).spawn().unwrap();
+    // When the session folder appears: process start and set-up, before any trial is written.
+    let mut startup = None;
+    let status = loop {
+        if startup.is_none() && reference.path().join("small/P07").exists() {
+            startup = Some(t0.elapsed());
+        }
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        std::thread::sleep(Duration::from_micros(100));
+    };
+    assert!(status.success(), "the uninterrupted run failed");
     let full = t0.elapsed();
+    let startup = startup.unwrap_or_default();
 
     let killed = tempfile::tempdir().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let (mut kills, mut runs) = (0, 0);
-    // Kill moments spread over the first part of a full run's duration (which includes process
-    // start), so that most runs are cut while they write.
-    let span = (full.as_micros() as u64 / 15).max(2_000);
+    // Kill moments spread over a fifteenth of a full run's working time (after process
+    // start-up), so that most runs are cut while they write.
+    // After set-up, so that the kills land while the session writes, on a fast or a slow machine.
+    let first = startup.as_micros() as u64;
+    let span = (full.saturating_sub(startup).as_micros() as u64 / 15).max(1_000);
     loop {
         runs += 1;
         assert!(runs < 2_000, "the session never finished ({kills} kills)");
         let mut child = headless(killed.path()).spawn().unwrap();
         let delay = if kills < 25 {
-            rng.random_range(500..span)
+            first + rng.random_range(200..span)
         } else {
             60_000_000
         };
