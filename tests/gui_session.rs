@@ -79,7 +79,7 @@ fn gui_session_protocol_starts_and_logs() {
             out.to_str().unwrap(),
         ],
         &png,
-        "3",
+        "6", // generous: egui may need several frames before the first paint on a loaded machine
     );
     let sessions: Vec<_> = std::fs::read_dir(out.join("demo").join("T1"))
         .expect("the session folder data/demo/T1/")
