@@ -23,8 +23,13 @@ fn have_display(test: &str) -> bool {
     ok
 }
 
+/// One window at a time: two windows on one Xvfb screen overlap, and the covered one's
+/// screenshot can come back blank.
+static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Runs the binary in the project folder (where study_protocols/ is) and checks the PNG.
 fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
     let out = Command::new(BIN)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(args)
