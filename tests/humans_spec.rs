@@ -32,7 +32,9 @@ fn role_switching_defaults_are_the_papers() {
     };
     assert_eq!((s.threshold, s.window), (3, 6));
     assert_eq!(s.start_role, Role::Follower);
-    assert_eq!(s.merge, MergeRule::RobotFirst);
+    // "Merged in front" as the authors' code counts it: the robot ahead at the end.
+    assert_eq!(s.merge, MergeRule::AheadAtEnd);
+    assert_eq!(s.decision_period, 1.0);
     assert!(s.revert_on_crash);
     assert_eq!(s.beta, 1.0);
 }

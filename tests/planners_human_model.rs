@@ -44,11 +44,109 @@ fn paper_rule_switches_after_more_than_three_of_six_and_reverts_after_a_crash() 
         k: 1,
         m: 3,
         crash_reverts: false,
+        at_end: false,
     });
     assert_eq!(
         g_l(no_revert, &[ev(true, false), ev(true, true)]).mode,
         Z::Leader
     );
+}
+
+#[test]
+fn an_at_end_rule_counts_only_the_robot_being_ahead_when_the_interaction_ended() {
+    let at_end = Phi::initial(Rule::Switch {
+        k: 1,
+        m: 3,
+        crash_reverts: true,
+        at_end: true,
+    });
+    // The robot got in front during both interactions but let the human by before the end.
+    let blocked_then_yielded = [ev(true, false), ev(true, false)];
+    assert_eq!(g_l(at_end, &blocked_then_yielded).mode, Z::Follower);
+    assert_eq!(
+        g_l(Phi::initial(Rule::PAPER), &blocked_then_yielded).mode,
+        Z::Follower
+    );
+    let any_time = Phi::initial(Rule::Switch {
+        k: 1,
+        m: 3,
+        crash_reverts: true,
+        at_end: false,
+    });
+    assert_eq!(g_l(any_time, &blocked_then_yielded).mode, Z::Leader);
+    let ahead = InteractionEvents {
+        robot_ahead_at_end: true,
+        ..ev(true, false)
+    };
+    assert_eq!(g_l(at_end, &[ahead, ahead]).mode, Z::Leader);
+}
+
+/// Drives one interaction: the robot carries out `robot` (closed loop, mirroring the human when
+/// it blocks), the human re-decides every second from pi_H(s, z) seeing the robot's last control.
+fn drive(world: &World, z: Z, robot: Intent, seconds: f64) -> (f64, bool, f64) {
+    let scene = &world.scene;
+    let m = HumanModel::default();
+    let mut s = world.start::<ChaCha8Rng>(None);
+    let (mut human, mut held, mut ur) = (Intent::constant(0.0, 0.0), f64::INFINITY, Control::ZERO);
+    let (mut progress, mut collided) = (0.0, false);
+    let ticks = (seconds / world.dt).round() as usize;
+    for k in 0..ticks {
+        if held >= 1.0 {
+            let d = m.action_distribution(world, &s, z, &RobotExpectation::Repeat(ur));
+            (human, held) = (d.best().intent, 0.0);
+        }
+        let uh = human.control(
+            &scene.human_car,
+            &s.human,
+            &scene.human_route,
+            held,
+            Some(&s.robot),
+        );
+        ur = robot.control(
+            &scene.robot_car,
+            &s.robot,
+            &scene.robot_route,
+            k as f64 * world.dt,
+            Some(&s.human),
+        );
+        let (n, tick) = world.step_clamped(&s, uh, ur);
+        progress += tick.lane_progress;
+        collided |= tick.collision;
+        held += world.dt;
+        s = n;
+    }
+    let route = &scene.human_route;
+    (
+        progress,
+        collided,
+        route.project(s.robot.pos).0 - route.project(s.human.pos).0,
+    )
+}
+
+#[test]
+fn a_blocking_robot_slows_a_follower_but_a_leader_pushes_past_it() {
+    let mut world = World::from_kind(SceneKind::Highway, 0.1);
+    world.scene.robot_start.along = world.scene.human_start.along + 25.0;
+    let block = Intent::blocking(-1.0);
+    let free = Intent::constant(crate_lane_left(), 0.0);
+    let (follower_blocked, crashed, gap) = drive(&world, Z::Follower, block, 12.0);
+    let (follower_free, _, _) = drive(&world, Z::Follower, free, 12.0);
+    assert!(!crashed, "a follower keeps its distance behind a blocker");
+    assert!(gap > 0.0, "the follower stays behind");
+    assert!(
+        follower_blocked < 0.75 * follower_free,
+        "blocking slows the follower: {follower_blocked:.0} m vs {follower_free:.0} m free"
+    );
+    let (leader_blocked, _, leader_gap) = drive(&world, Z::Leader, block, 12.0);
+    assert!(
+        leader_blocked > follower_blocked + 50.0 || leader_gap < 0.0,
+        "a leader does not yield: {leader_blocked:.0} m, gap {leader_gap:.1} m"
+    );
+}
+
+/// The robot's left lane, away from the human (robot route offsets are left positive).
+fn crate_lane_left() -> f64 {
+    influence_sim::world::scenes::LANE_WIDTH
 }
 
 #[test]
@@ -74,6 +172,19 @@ fn rule_names_round_trip() {
             k: 2,
             m: 4,
             crash_reverts: false,
+            at_end: false,
+        },
+        Rule::Switch {
+            k: 2,
+            m: 4,
+            crash_reverts: true,
+            at_end: true,
+        },
+        Rule::Switch {
+            k: 3,
+            m: 6,
+            crash_reverts: false,
+            at_end: true,
         },
     ] {
         assert_eq!(Rule::parse(&r.to_string()), Ok(r));

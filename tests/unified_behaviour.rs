@@ -71,6 +71,7 @@ fn belief_concentrates_on_the_rule_the_human_follows() {
                 k: 1,
                 m: 3,
                 crash_reverts: false,
+                at_end: false,
             },
             8,
         ),
@@ -177,6 +178,7 @@ fn unified_holds_back_where_stackelberg_merges_when_merging_would_make_a_leader(
         k: 1,
         m: 3,
         crash_reverts: false,
+        at_end: false,
     };
     let history = vec![InteractionEvents {
         index: 0,
@@ -220,6 +222,7 @@ fn unified_holds_back_where_stackelberg_merges_when_merging_would_make_a_leader(
                 robot_first: c.robot_first,
                 collision: c.collision,
                 lane_progress: c.lane_progress,
+                robot_ahead_at_end: c.robot_ahead_at_end,
             });
         }
         total

@@ -7,7 +7,9 @@
 use super::HumanDriver;
 use super::spec::{MergeRule, Role, RoleSwitchingSpec};
 use crate::influence::history::InteractionEvents;
-use crate::influence::human::{HumanModel, Phi, RobotExpectation, Rule, Z, g_l};
+use crate::influence::human::{
+    HumanModel, Intent, Phi, RobotExpectation, Rule, Z, g_l, sample_from,
+};
 use crate::world::{Control, State, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -27,6 +29,8 @@ pub struct RoleSwitchingDriver {
     last_state: Option<State>,
     /// Cut-ins this driver witnessed, by interaction index (for `merge = "cut_in"`).
     cut_ins: Vec<(usize, bool)>,
+    /// The manoeuvre being carried out and how long (s) it has been held.
+    held: Option<(Intent, f64)>,
 }
 
 impl RoleSwitchingDriver {
@@ -35,6 +39,7 @@ impl RoleSwitchingDriver {
             k: spec.threshold,
             m: spec.window,
             crash_reverts: spec.revert_on_crash,
+            at_end: spec.merge == MergeRule::AheadAtEnd,
         };
         let model = HumanModel {
             beta: spec.beta,
@@ -50,6 +55,7 @@ impl RoleSwitchingDriver {
             seen: VecDeque::new(),
             last_state: None,
             cut_ins: Vec::new(),
+            held: None,
         }
     }
 
@@ -111,6 +117,7 @@ impl HumanDriver for RoleSwitchingDriver {
             (_, mode) => mode,
         };
         self.seen.clear();
+        self.held = None;
     }
 
     fn act(&mut self, world: &World, state: &State, robot_last: Control) -> Control {
@@ -120,12 +127,23 @@ impl HumanDriver for RoleSwitchingDriver {
             self.seen.pop_front();
         }
         let (s, r) = self.seen[0];
-        let mut u = self.model.sample(
-            world,
-            &s,
-            self.z,
-            &RobotExpectation::Repeat(r),
-            &mut self.rng,
+        let (intent, t) = match self.held {
+            Some((i, t)) if t + 1e-9 < self.spec.decision_period => (i, t),
+            _ => {
+                let d =
+                    self.model
+                        .action_distribution(world, &s, self.z, &RobotExpectation::Repeat(r));
+                (sample_from(&d, &mut self.rng).intent, 0.0)
+            }
+        };
+        self.held = Some((intent, t + world.dt));
+        let scene = &world.scene;
+        let mut u = intent.control(
+            &scene.human_car,
+            &s.human,
+            &scene.human_route,
+            t,
+            Some(&s.robot),
         );
         if self.spec.steer_noise > 0.0 {
             u.steer += Normal::new(0.0, self.spec.steer_noise)
@@ -156,6 +174,7 @@ mod tests {
             robot_first,
             collision,
             lane_progress: 0.0,
+            robot_ahead_at_end: robot_first,
         }
     }
 

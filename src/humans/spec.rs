@@ -89,6 +89,9 @@ pub enum MergeRule {
     RobotFirst,
     /// The robot ended the interaction in the human's lane, ahead of it by at most `merge_gap`.
     CutIn,
+    /// The robot was ahead of the human (in any lane) when the interaction ended: the criterion
+    /// of the authors' simulation-1 code (robot ahead at the interaction's last step).
+    AheadAtEnd,
 }
 
 /// The role-switching Stackelberg driver of simulation 1.
@@ -111,6 +114,9 @@ pub struct RoleSwitchingSpec {
     pub forget_on_switch: bool,
     /// Ticks between seeing the state and acting on it.
     pub reaction_delay: usize,
+    /// Seconds the driver holds a chosen manoeuvre before it decides again (0: every tick). A
+    /// driver who re-draws its manoeuvre every tick wanders across lanes.
+    pub decision_period: f64,
     /// Standard deviation of Gaussian noise on the steering (1/m) and pedals (m/s^2).
     pub steer_noise: f64,
     pub pedal_noise: f64,
@@ -123,11 +129,12 @@ impl Default for RoleSwitchingSpec {
             start_role: Role::Follower,
             threshold: 3,
             window: 6,
-            merge: MergeRule::RobotFirst,
+            merge: MergeRule::AheadAtEnd,
             merge_gap: 20.0,
             revert_on_crash: true,
             forget_on_switch: false,
             reaction_delay: 0,
+            decision_period: 1.0,
             steer_noise: 0.0,
             pedal_noise: 0.0,
         }
@@ -177,6 +184,15 @@ impl RoleSwitchingSpec {
                 self.reaction_delay
             )
         })?;
+        check(
+            self.decision_period.is_finite() && (0.0..=10.0).contains(&self.decision_period),
+            || {
+                format!(
+                    "decision_period = {} is invalid: use 0 (decide every tick) to 10 seconds",
+                    self.decision_period
+                )
+            },
+        )?;
         check_sd("steer_noise", self.steer_noise)?;
         check_sd("pedal_noise", self.pedal_noise)
     }

@@ -14,6 +14,11 @@ pub struct InteractionEvents {
     pub collision: bool,
     /// The human's lane progress over the interaction (m).
     pub lane_progress: f64,
+    /// The robot was ahead of the human along the human's route (in any lane) when the
+    /// interaction ended: what the authors' simulation-1 code counts as "the robot merged in
+    /// front" (VT-Collab/influence, sim-highway: robot ahead at the interaction's last step).
+    #[serde(default)]
+    pub robot_ahead_at_end: bool,
 }
 
 use crate::world::{State, Tick, World};
@@ -64,6 +69,9 @@ impl EventRecorder {
         }
         self.events.collision |= tick.collision;
         self.events.lane_progress += tick.lane_progress;
+        let route = &world.scene.human_route;
+        self.events.robot_ahead_at_end =
+            route.project(state.robot.pos).0 >= route.project(state.human.pos).0 + self.half_car;
     }
 
     pub fn events(&self) -> InteractionEvents {

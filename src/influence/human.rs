@@ -21,7 +21,9 @@
 //!   "outlier" part so that one odd action never rules a hypothesis out.
 
 use super::history::InteractionEvents;
-use crate::world::{CarState, Control, Model, Route, SceneKind, State, Tick, VehicleParams, World};
+use crate::world::{
+    CarState, Control, Model, Route, Scene, SceneKind, State, Tick, VehicleParams, World,
+};
 use glam::DVec2;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -61,12 +63,16 @@ pub enum Rule {
     Fixed(Z),
     /// Plays second until the robot got in front of it in more than `k` of the last `m`
     /// interactions, then plays first. With `crash_reverts` it plays second again after a crash,
-    /// and only interactions after the last crash count; without, it never goes back. (The
-    /// paper's simulation 1 uses k = 3, m = 6, with crash revert.)
+    /// and only interactions after the last crash count; without, it never goes back. "Got in
+    /// front" is the `robot_first` event (at any time), or with `at_end` the robot being ahead
+    /// when the interaction ended ([`InteractionEvents::robot_ahead_at_end`]). (The paper's
+    /// simulation 1 uses k = 3, m = 6, with crash revert.)
     Switch {
         k: usize,
         m: usize,
         crash_reverts: bool,
+        #[serde(default)]
+        at_end: bool,
     },
     /// Follows no rule: each interaction's role is a coin flip (the broad "other" hypothesis).
     Random,
@@ -79,6 +85,7 @@ impl Rule {
         k: 3,
         m: 6,
         crash_reverts: true,
+        at_end: false,
     };
 
     /// The role this rule prescribes for the interaction after `history` (oldest first).
@@ -90,7 +97,15 @@ impl Rule {
                 k,
                 m,
                 crash_reverts,
+                at_end,
             } => {
+                let merged = |e: &InteractionEvents| {
+                    if at_end {
+                        e.robot_ahead_at_end
+                    } else {
+                        e.robot_first
+                    }
+                };
                 // Replay the history: the human turns leader once the robot got in front in
                 // more than k of the last m interactions (since the last crash, with
                 // crash_reverts) and stays leader until a crash (or for good without it).
@@ -103,7 +118,7 @@ impl Rule {
                         continue;
                     }
                     let from = (i + 1).saturating_sub(m).max(since_crash);
-                    let firsts = history[from..=i].iter().filter(|e| e.robot_first).count();
+                    let firsts = history[from..=i].iter().filter(|e| merged(e)).count();
                     if firsts > k {
                         mode = Z::Leader;
                     }
@@ -114,13 +129,14 @@ impl Rule {
     }
 
     /// Parses the names [`Rule`]'s `Display` writes: `fixed:follower`, `fixed:leader`, `random`,
-    /// `switch:K:M` (no crash revert) and `switch:K:M:revert`.
+    /// `switch:K:M` (no crash revert) and `switch:K:M:revert`, each switch optionally followed by
+    /// `:end` (count the robot being ahead at the end, see [`Rule::Switch`]).
     pub fn parse(s: &str) -> Result<Rule, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let bad = || {
             format!(
                 "unknown rule '{s}': expected fixed:follower, fixed:leader, random, switch:K:M or \
-                 switch:K:M:revert"
+                 switch:K:M:revert, optionally followed by :end"
             )
         };
         match parts.as_slice() {
@@ -130,15 +146,18 @@ impl Rule {
             ["switch", k, m, rest @ ..] => {
                 let k = k.parse().map_err(|_| bad())?;
                 let m = m.parse().map_err(|_| bad())?;
-                let crash_reverts = match rest {
-                    [] => false,
-                    ["revert"] => true,
+                let (crash_reverts, at_end) = match rest {
+                    [] => (false, false),
+                    ["revert"] => (true, false),
+                    ["end"] => (false, true),
+                    ["revert", "end"] => (true, true),
                     _ => return Err(bad()),
                 };
                 Ok(Rule::Switch {
                     k,
                     m,
                     crash_reverts,
+                    at_end,
                 })
             }
             _ => Err(bad()),
@@ -155,10 +174,14 @@ impl fmt::Display for Rule {
                 k,
                 m,
                 crash_reverts,
+                at_end,
             } => {
                 write!(f, "switch:{k}:{m}")?;
                 if *crash_reverts {
                     write!(f, ":revert")?;
+                }
+                if *at_end {
+                    write!(f, ":end")?;
                 }
                 Ok(())
             }
@@ -219,13 +242,28 @@ pub fn sample_z<R: Rng>(phi: Phi, slip: f64, rng: &mut R) -> Z {
 /// A manoeuvre held over a look-ahead: drive the car's route at a lateral `offset` (m, left
 /// positive) with acceleration `accel` (m/s^2 on top of what holds the speed) until `switch_at`
 /// seconds, then `accel_after`. Closed loop: steering is pure pursuit from the current state.
+///
+/// With `block`, the car keeps itself in front of the other car: while it is ahead of it, it
+/// steers to the other car's lateral position instead of `offset` (mirroring its lane changes),
+/// and it does not brake below [`BLOCK_MIN_SPEED`]. That is how a car in front slows a driver on
+/// a multi-lane road: a robot that merges and then holds its lane is simply overtaken.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Intent {
     pub offset: f64,
     pub accel: f64,
     pub switch_at: f64,
     pub accel_after: f64,
+    #[serde(default)]
+    pub block: bool,
 }
+
+/// A blocking car does not brake below this speed (m/s): it slows the traffic behind it without
+/// stopping on the highway.
+pub const BLOCK_MIN_SPEED: f64 = 15.0;
+
+/// How far ahead (m, centre to centre along the route) a blocking car must be to steer in front
+/// of the other car: a car length and a little room.
+pub const BLOCK_LEAD: f64 = 6.0;
 
 impl Intent {
     /// One acceleration for the whole look-ahead.
@@ -235,6 +273,15 @@ impl Intent {
             accel,
             switch_at: f64::INFINITY,
             accel_after: accel,
+            block: false,
+        }
+    }
+
+    /// Keep in front of the other car with acceleration `accel` (see [`Intent::block`]).
+    pub fn blocking(accel: f64) -> Intent {
+        Intent {
+            block: true,
+            ..Intent::constant(0.0, accel)
         }
     }
 
@@ -246,22 +293,47 @@ impl Intent {
         }
     }
 
-    /// The control this intent gives at time `t` (s) from its start.
-    pub fn control(&self, p: &VehicleParams, car: &CarState, route: &Route, t: f64) -> Control {
+    /// The control this intent gives at time `t` (s) from its start; `other` is the other car,
+    /// which a blocking intent mirrors (without it, a blocking intent keeps `offset`).
+    pub fn control(
+        &self,
+        p: &VehicleParams,
+        car: &CarState,
+        route: &Route,
+        t: f64,
+        other: Option<&CarState>,
+    ) -> Control {
         let (s, _) = route.project(car.pos);
+        let offset = match other {
+            Some(o) if self.block => block_offset(route, s, o).unwrap_or(self.offset),
+            _ => self.offset,
+        };
         let (point, tangent) = route.at(s + lookahead(car.speed));
-        let goal = point + tangent.perp() * self.offset;
-        let a = if t < self.switch_at {
+        let goal = point + tangent.perp() * offset;
+        let mut a = if t < self.switch_at {
             self.accel
         } else {
             self.accel_after
         };
+        if self.block && car.speed <= BLOCK_MIN_SPEED {
+            a = a.max(0.0);
+        }
         Control {
             steer: pursuit_steer(p, car, goal),
             accel: a + hold_speed_accel(p, car.speed),
         }
         .clamped(p)
     }
+}
+
+/// The other car's signed lateral offset from `route` (left positive) when the car at arc length
+/// `s` is ahead of it by at least [`BLOCK_LEAD`]; `None` when it is not ahead.
+fn block_offset(route: &Route, s: f64, other: &CarState) -> Option<f64> {
+    let (s_other, _) = route.project(other.pos);
+    if s < s_other + BLOCK_LEAD {
+        return None;
+    }
+    Some(lateral_offset(route, other.pos))
 }
 
 /// Pure-pursuit look-ahead distance, as in [`crate::planners::track`].
@@ -298,8 +370,9 @@ pub enum RobotExpectation<'a> {
     /// The robot keeps its heading and speed.
     Coast,
     /// The robot keeps its heading and repeats the acceleration of its last control: what a human
-    /// sees of a robot that is speeding up or braking. The default for simulated humans and for
-    /// the robot's belief updates.
+    /// sees of a robot that is speeding up or braking; a robot that is already in front of the
+    /// human in its lane is expected to stay in front ([`blocking_now`]). The default for
+    /// simulated humans and for the robot's belief updates.
     Repeat(Control),
     /// The robot carries out this intent (the Stackelberg assumption that the human sees the
     /// robot's plan, eq. I7).
@@ -309,20 +382,37 @@ pub enum RobotExpectation<'a> {
 }
 
 impl<'a> RobotExpectation<'a> {
-    fn policy(&self, robot: &VehicleParams, car: &CarState) -> Policy<'a> {
+    fn policy(&self, robot: &VehicleParams, state: &State, scene: &Scene) -> Policy<'a> {
         match *self {
             RobotExpectation::Coast => Policy::Coast { accel: 0.0 },
-            RobotExpectation::Repeat(u) => Policy::Coast {
-                accel: u.accel - hold_speed_accel(robot, car.speed),
-            },
+            RobotExpectation::Repeat(u) => {
+                let accel = u.accel - hold_speed_accel(robot, state.robot.speed);
+                if blocking_now(scene, state) {
+                    Policy::Intent(Intent::blocking(accel))
+                } else {
+                    Policy::Coast { accel }
+                }
+            }
             RobotExpectation::Intent(i) => Policy::Intent(i),
             RobotExpectation::Controls(c) => Policy::Controls(c),
         }
     }
 
     /// The robot reactions a leader expects, least deviation first: as expected, or braking.
-    fn reactions(&self, brakes: &[f64], robot: &VehicleParams, car: &CarState) -> Vec<Policy<'a>> {
-        let mut out = vec![self.policy(robot, car)];
+    fn reactions(
+        &self,
+        brakes: &[f64],
+        robot: &VehicleParams,
+        state: &State,
+        scene: &Scene,
+    ) -> Vec<Policy<'a>> {
+        let mut out = vec![self.policy(robot, state, scene)];
+        if let RobotExpectation::Repeat(u) = *self {
+            // A leader expects a robot in front to give way: stop blocking, keep its lane.
+            out.push(Policy::Coast {
+                accel: u.accel - hold_speed_accel(robot, state.robot.speed),
+            });
+        }
         for &b in brakes {
             out.push(match *self {
                 RobotExpectation::Intent(i) => Policy::Intent(Intent::constant(i.offset, -b)),
@@ -331,6 +421,57 @@ impl<'a> RobotExpectation<'a> {
         }
         out
     }
+}
+
+/// Whether the robot is in front of the human in the human's lane, or merging into it: ahead
+/// along the human's route by more than [`BLOCK_LEAD`], and laterally within 3/4 of a lane or
+/// within a lane and a half while closing in. A driver who sees that expects the robot to keep
+/// (or get) in front of it rather than to let it change lanes past.
+pub fn blocking_now(scene: &Scene, state: &State) -> bool {
+    if scene.kind != SceneKind::Highway {
+        return false;
+    }
+    let route = &scene.human_route;
+    let (s_h, _) = route.project(state.human.pos);
+    let (s_r, _) = route.project(state.robot.pos);
+    if s_r < s_h + BLOCK_LEAD {
+        return false;
+    }
+    let lane = crate::world::scenes::LANE_WIDTH;
+    let side = lateral_offset(route, state.robot.pos) - lateral_offset(route, state.human.pos);
+    let (_, tangent) = route.at(s_r);
+    let r = &state.robot;
+    let v_lat = DVec2::new(r.heading.cos(), r.heading.sin()).dot(tangent.perp()) * r.speed;
+    let closing = side * v_lat < 0.0 && v_lat.abs() > 0.3;
+    side.abs() < 0.75 * lane || (closing && side.abs() < 1.5 * lane)
+}
+
+/// The candidates of a follower that yields to a robot in front: only those that stay in the
+/// lane the human is in (all of them if none does). Playing second (eq. E3) means taking the
+/// robot's claim on the lane as given; a leader keeps every option.
+pub fn yielding(intents: Vec<Intent>, scene: &Scene, state: &State) -> Vec<Intent> {
+    let now = lateral_offset(&scene.human_route, state.human.pos);
+    let half = 0.5 * crate::world::scenes::LANE_WIDTH;
+    let kept: Vec<Intent> = intents
+        .iter()
+        .copied()
+        .filter(|i| (i.offset - now).abs() < half)
+        .collect();
+    if kept.is_empty() { intents } else { kept }
+}
+
+/// Whether the robot is ahead of the human along the human's route by at least [`BLOCK_LEAD`]
+/// (so that a blocking manoeuvre can put it in front).
+pub fn robot_ahead(scene: &Scene, state: &State) -> bool {
+    let route = &scene.human_route;
+    route.project(state.robot.pos).0 >= route.project(state.human.pos).0 + BLOCK_LEAD
+}
+
+/// Signed lateral offset (m, left positive) of `p` from `route`.
+pub fn lateral_offset(route: &Route, p: DVec2) -> f64 {
+    let (s, _) = route.project(p);
+    let (point, tangent) = route.at(s);
+    (p - point).dot(tangent.perp())
 }
 
 /// A world stepped at a coarser rate for look-aheads (cheaper, same physics code).
@@ -385,6 +526,13 @@ pub struct Shaping {
     /// human; the paper's robot drives its route. Small, so that slowing the human still
     /// dominates.
     pub robot_progress: f64,
+    /// Time gap (s) a driver keeps behind a car in its lane on the highway, and the human's
+    /// penalty per second for following at zero gap (linear in how far inside the time gap it
+    /// is). Drivers do not tailgate: this is what lets a car in front slow the driver behind.
+    #[serde(default)]
+    pub headway: f64,
+    #[serde(default)]
+    pub headway_weight: f64,
 }
 
 impl Default for Shaping {
@@ -394,6 +542,8 @@ impl Default for Shaping {
             margin_weight: 20.0,
             robot_off_road: -10.0,
             robot_progress: 0.2,
+            headway: 1.0,
+            headway_weight: 30.0,
         }
     }
 }
@@ -414,6 +564,7 @@ pub struct Outcome {
     pub robot_first: bool,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn policy_control(
     p: &VehicleParams,
     car: &CarState,
@@ -421,9 +572,10 @@ fn policy_control(
     policy: &Policy,
     step: usize,
     la: &Lookahead,
+    other: &CarState,
 ) -> Control {
     match policy {
-        Policy::Intent(i) => i.control(p, car, route, step as f64 * la.dt()),
+        Policy::Intent(i) => i.control(p, car, route, step as f64 * la.dt(), Some(other)),
         Policy::Coast { accel } => Control {
             steer: 0.0,
             accel: accel + hold_speed_accel(p, car.speed),
@@ -458,10 +610,27 @@ pub fn rollout(
     let half_lane = super::history::half_lane(w);
     let half_car = scene.robot_car.length / 2.0;
     for k in 0..steps {
-        let uh = policy_control(&scene.human_car, &s.human, &scene.human_route, human, k, la);
-        let ur = policy_control(&scene.robot_car, &s.robot, &scene.robot_route, robot, k, la);
+        let uh = policy_control(
+            &scene.human_car,
+            &s.human,
+            &scene.human_route,
+            human,
+            k,
+            la,
+            &s.robot,
+        );
+        let ur = policy_control(
+            &scene.robot_car,
+            &s.robot,
+            &scene.robot_route,
+            robot,
+            k,
+            la,
+            &s.human,
+        );
         let (next, tick) = w.step_clamped(&s, uh, ur);
         add_tick(&mut out, &tick, w.dt, shaping);
+        out.human -= headway_penalty(scene, &next, shaping) * w.dt;
         out.robot += shaping.robot_progress * 0.5 * (s.robot.speed + next.robot.speed) * w.dt;
         if !out.robot_first {
             out.robot_first = super::history::robot_in_front(
@@ -476,6 +645,35 @@ pub fn rollout(
         s = next;
     }
     out
+}
+
+/// The human's headway penalty rate (per second) in state `s` (see [`Shaping::headway`]).
+pub fn headway_penalty(scene: &Scene, s: &State, shaping: &Shaping) -> f64 {
+    if shaping.headway_weight <= 0.0 || shaping.headway <= 0.0 {
+        return 0.0;
+    }
+    match gap_behind_robot(scene, s) {
+        Some(gap) => {
+            let time_gap = gap.max(0.0) / s.human.speed.max(1.0);
+            shaping.headway_weight * (1.0 - time_gap / shaping.headway).max(0.0)
+        }
+        None => 0.0,
+    }
+}
+
+/// On the highway, the bumper-to-bumper gap (m) from the human to the robot when the robot is
+/// ahead of it in its lane (laterally within 3/4 of a lane).
+pub fn gap_behind_robot(scene: &Scene, s: &State) -> Option<f64> {
+    if scene.kind != SceneKind::Highway {
+        return None;
+    }
+    let route = &scene.human_route;
+    let (s_h, _) = route.project(s.human.pos);
+    let (s_r, _) = route.project(s.robot.pos);
+    let lane = crate::world::scenes::LANE_WIDTH;
+    let side = (lateral_offset(route, s.robot.pos) - lateral_offset(route, s.human.pos)).abs();
+    (s_r > s_h && side < 0.75 * lane)
+        .then_some(s_r - s_h - 0.5 * (scene.robot_car.length + scene.human_car.length))
 }
 
 fn add_tick(out: &mut Outcome, t: &Tick, dt: f64, shaping: &Shaping) {
@@ -554,6 +752,10 @@ pub struct HumanModel {
     pub accel_sd: f64,
     /// Weight of the uniform outlier part of the likelihood.
     pub outlier: f64,
+    /// Cost (reward units) per lane width between a candidate's lane and where the car is now:
+    /// drivers change lanes when it pays, not on a whim (without it a Boltzmann driver on an
+    /// empty road picks a lane at random).
+    pub lane_change_cost: f64,
     pub shaping: Shaping,
 }
 
@@ -563,11 +765,12 @@ impl Default for HumanModel {
             beta: 1.0,
             horizon: 2.0,
             step: 0.2,
-            accels: vec![-6.0, -3.0, -1.0, 0.0, 2.0, 4.0],
+            accels: vec![-8.0, -6.0, -3.0, -1.0, 0.0, 2.0, 4.0],
             leader_expects_brakes: vec![3.0, 6.0],
             steer_sd: 0.01,
             accel_sd: 0.7,
             outlier: 0.05,
+            lane_change_cost: 3.0,
             shaping: Shaping::default(),
         }
     }
@@ -595,11 +798,14 @@ impl HumanModel {
         intents: &[Intent],
     ) -> Vec<f64> {
         let steps = la.steps(self.horizon);
-        let (rp, rc) = (&la.world.scene.robot_car, &state.robot);
+        let scene = &la.world.scene;
+        let rp = &scene.robot_car;
         let reactions = match z {
-            Z::Follower => vec![expectation.policy(rp, rc)],
-            Z::Leader => expectation.reactions(&self.leader_expects_brakes, rp, rc),
+            Z::Follower => vec![expectation.policy(rp, state, scene)],
+            Z::Leader => expectation.reactions(&self.leader_expects_brakes, rp, state, scene),
         };
+        let now = lateral_offset(&scene.human_route, state.human.pos);
+        let lane = crate::world::scenes::LANE_WIDTH;
         intents
             .iter()
             .map(|&i| {
@@ -611,7 +817,7 @@ impl HumanModel {
                         break;
                     }
                 }
-                last.human
+                last.human - self.lane_change_cost * (i.offset - now).abs() / lane
             })
             .collect()
     }
@@ -637,7 +843,10 @@ impl HumanModel {
         expectation: &RobotExpectation,
     ) -> ActionDistribution {
         let scene = &la.world.scene;
-        let intents = self.intents(scene.kind);
+        let mut intents = self.intents(scene.kind);
+        if z == Z::Follower && blocking_now(scene, state) {
+            intents = yielding(intents, scene, state);
+        }
         let values = self.values(la, state, z, expectation, &intents);
         let probs = softmax(&values, self.beta);
         let candidates = intents
@@ -645,7 +854,13 @@ impl HumanModel {
             .zip(values.iter().zip(probs))
             .map(|(&intent, (&value, probability))| Weighted {
                 intent,
-                control: intent.control(&scene.human_car, &state.human, &scene.human_route, 0.0),
+                control: intent.control(
+                    &scene.human_car,
+                    &state.human,
+                    &scene.human_route,
+                    0.0,
+                    Some(&state.robot),
+                ),
                 value,
                 probability,
             })

@@ -110,7 +110,15 @@ impl OneStep {
         let scene = &world.scene;
         let first: Vec<Control> = robot
             .iter()
-            .map(|i| i.control(&scene.robot_car, &state.robot, &scene.robot_route, 0.0))
+            .map(|i| {
+                i.control(
+                    &scene.robot_car,
+                    &state.robot,
+                    &scene.robot_route,
+                    0.0,
+                    Some(&state.human),
+                )
+            })
             .collect();
         // P(candidate | style) for each style.
         let p_style: Vec<Vec<f64>> = self

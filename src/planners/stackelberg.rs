@@ -11,7 +11,8 @@ use super::lookahead::LookaheadCache;
 use super::params::Params;
 use super::{Observation, Plan, PlanStats, Planner};
 use crate::influence::human::{
-    HumanModel, Intent, Lookahead, Outcome, Policy, RobotExpectation, Shaping, Z, rollout,
+    HumanModel, Intent, Lookahead, Outcome, Policy, RobotExpectation, Shaping, Z, robot_ahead,
+    rollout, yielding,
 };
 use crate::world::{Control, State, World};
 use rand::SeedableRng;
@@ -92,10 +93,20 @@ pub fn solve_nested(
 ) -> Nested {
     let mut responses = Vec::with_capacity(robot.len());
     let mut outcomes = Vec::with_capacity(robot.len());
+    let scene = &la.world.scene;
+    // A follower sees the robot's plan (eq. E3): a robot ahead that commits to blocking gets the
+    // lane, and the follower chooses among the manoeuvres that stay in its own lane.
+    let kept = yielding(human.to_vec(), scene, state);
+    let ahead = robot_ahead(scene, state);
+    let mut rollouts = 0;
     for &r in robot {
         let rp = Policy::Intent(r);
         let mut best: Option<(usize, Outcome)> = None;
         for (j, &h) in human.iter().enumerate() {
+            if r.block && ahead && !kept.contains(&h) {
+                continue;
+            }
+            rollouts += 1;
             let o = rollout(la, state, &Policy::Intent(h), &rp, steps, shaping);
             if best.as_ref().is_none_or(|(_, b)| o.human > b.human) {
                 best = Some((j, o));
@@ -110,7 +121,7 @@ pub fn solve_nested(
         responses,
         outcomes,
         best,
-        rollouts: (robot.len() * human.len()) as u64,
+        rollouts,
     }
 }
 

@@ -28,6 +28,9 @@ pub struct Sim1Settings {
     pub ticks: usize,
     /// The robot replans every this many ticks and executes the plan in between.
     pub plan_every: usize,
+    /// How far (m) the robot starts ahead of the human (before jitter): the paper's robot
+    /// starts in front; 25 m leaves it room to merge in front of a human who starts faster.
+    pub robot_lead: f64,
 }
 
 impl Default for Sim1Settings {
@@ -36,6 +39,7 @@ impl Default for Sim1Settings {
             dt: 0.1,
             ticks: 120,
             plan_every: 5,
+            robot_lead: 25.0,
         }
     }
 }
@@ -70,7 +74,8 @@ fn belief_in(planner: &dyn Planner, phi: &str) -> Option<f64> {
 /// One human's interactions with one method.
 pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row>> {
     let st = &cfg.settings;
-    let world = World::from_kind(SceneKind::Highway, st.dt);
+    let mut world = World::from_kind(SceneKind::Highway, st.dt);
+    world.scene.robot_start.along = world.scene.human_start.along + st.robot_lead;
     let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
     // The human (and the starts) do not depend on the method: both robots meet the same person.
     let mut driver = RoleSwitchingDriver::new(&cfg.spec, derive_seed(cfg.seed, &[human as u64]));

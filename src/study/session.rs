@@ -924,6 +924,9 @@ pub fn events_of(row: &TrialRow) -> InteractionEvents {
         robot_first: row.robot_first,
         collision: row.collisions > 0,
         lane_progress: row.lane_progress,
+        // Not in trials.csv yet: a study's history never counts "ahead at the end", so rules
+        // that read it (Rule::Switch with at_end) never switch in a study session.
+        robot_ahead_at_end: false,
     }
 }
 

@@ -3,7 +3,8 @@
 //!
 //! - **Prior** ([`Hypotheses::default`]): never the true values. The robot only knows a list of
 //!   candidate rules with prior weights: the human never adapts (follower 0.2, leader 0.1), follows
-//!   a Switch{k, m} rule (0.6, split evenly over seven (k, m, revert) combinations), or follows no
+//!   a Switch{k, m} rule (0.6, split evenly over seven (k, m, revert) combinations, each counting
+//!   either the robot getting in front at any time or being ahead at the end), or follows no
 //!   rule at all (`random`, 0.1: the broad "other" hypothesis). z starts from g_s of each rule's
 //!   initial mode.
 //! - **Every tick**: each particle is weighted by the human model's likelihood of the observed
@@ -53,15 +54,18 @@ impl Default for Hypotheses {
             (2, 4, false),
             (3, 6, false),
         ];
-        for (k, m, crash_reverts) in switches {
-            rules.push((
-                Rule::Switch {
-                    k,
-                    m,
-                    crash_reverts,
-                },
-                0.6 / switches.len() as f64,
-            ));
+        for at_end in [false, true] {
+            for (k, m, crash_reverts) in switches {
+                rules.push((
+                    Rule::Switch {
+                        k,
+                        m,
+                        crash_reverts,
+                        at_end,
+                    },
+                    0.6 / (2 * switches.len()) as f64,
+                ));
+            }
         }
         Hypotheses { rules, slip: 0.05 }
     }

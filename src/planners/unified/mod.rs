@@ -54,8 +54,12 @@ pub struct UnifiedConfig {
     pub interaction_seconds: f64,
     /// How often the simulated human re-decides in the outcome table (s).
     pub human_period: f64,
-    /// P(the role is read right by the end of the interaction) after merge / hold back.
-    pub reveal: [f64; 2],
+    /// P(the role is read right by the end of the interaction) after merge / hold back /
+    /// merge then yield.
+    pub reveal: [f64; 3],
+    /// Seconds before the interaction's end at which a merge-then-yield robot lets the human by
+    /// [`yield_seconds`]; the interaction's length is `interaction_seconds`.
+    pub yield_seconds: f64,
     /// The hypotheses and prior [`rules`, `slip`].
     pub hypotheses: Hypotheses,
 }
@@ -71,9 +75,10 @@ impl Default for UnifiedConfig {
             reinvigorate: 0.02,
             temper: 0.2,
             observe_every: 1,
-            interaction_seconds: 6.0,
+            interaction_seconds: 12.0,
             human_period: 0.4,
-            reveal: [0.9, 0.6],
+            reveal: [0.9, 0.6, 0.9],
+            yield_seconds: 6.0,
             hypotheses: Hypotheses::default(),
         }
     }
@@ -128,6 +133,7 @@ impl UnifiedConfig {
             interaction_seconds: p.f64_min("interaction_seconds", d.interaction_seconds, 0.1)?,
             human_period: d.human_period,
             reveal: d.reveal,
+            yield_seconds: p.f64_min("yield_seconds", d.yield_seconds, 0.0)?,
             hypotheses,
         })
     }
@@ -139,7 +145,7 @@ pub struct StyleSearch {
     pub table: OutcomeTable,
     pub style: Style,
     /// Q estimate of each style at the root, by [`Style::index`] (NaN when not tried).
-    pub q: [f64; 2],
+    pub q: [f64; 3],
     pub queries: usize,
     pub depth_reached: usize,
 }
@@ -204,8 +210,9 @@ impl Unified {
     }
 
     /// Params: those of Stackelberg plus `queries`, `depth`, `discount`, `particles`,
-    /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds`, `rules` (a list of rule
-    /// names, uniform prior; default: the documented prior) and `slip`.
+    /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds` (the trial's length: set
+    /// it to the protocol's steps x dt), `yield_seconds`, `rules` (a list of rule names, uniform
+    /// prior; default: the documented prior) and `slip`.
     pub fn from_params(params: &toml::Table, seed: u64) -> anyhow::Result<Self> {
         let p = Params::new("unified", params);
         let config = UnifiedConfig::from_params(&p)?;
@@ -229,6 +236,7 @@ impl Unified {
             self.belief.pz(),
             self.config.interaction_seconds,
             self.config.human_period,
+            self.config.yield_seconds,
         );
         let search = self.search_styles(table);
         self.style = Some(search.style);
@@ -272,7 +280,7 @@ impl Unified {
         let result = solver
             .search(&root, &mut self.rng)
             .expect("the interaction-level MOMDP has actions and no terminal states");
-        let mut q = [f64::NAN; 2];
+        let mut q = [f64::NAN; 3];
         for r in &result.root {
             q[r.action.index()] = r.q;
         }
@@ -321,6 +329,12 @@ impl Planner for Unified {
                 search.style
             }
         };
+        let elapsed = obs.state.tick as f64 * world.dt;
+        let yield_from = self.config.interaction_seconds - self.config.yield_seconds;
+        if style == Style::MergeThenYield && elapsed >= yield_from {
+            let intent = table::yield_intent(&world.scene, &obs.state);
+            return self.inner.commit(world, &obs.state, intent, iterations);
+        }
         let eval = self.inner.evaluate(world, &obs.state, self.last_robot);
         let best = table::best_for_style(world.scene.kind, &eval, style, self.belief.pz());
         self.inner.commit(

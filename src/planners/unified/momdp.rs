@@ -29,10 +29,15 @@ pub enum Style {
     Merge,
     /// Stay out of the human's way.
     HoldBack,
+    /// Get in front, then let the human by before the interaction ends (on the highway: block,
+    /// then pull into a free lane and brake for the last [`super::UnifiedConfig::yield_seconds`]).
+    /// Against a human who counts the robot being ahead at the end, this slows it without
+    /// teaching it to play first.
+    MergeThenYield,
 }
 
 impl Style {
-    pub const ALL: [Style; 2] = [Style::Merge, Style::HoldBack];
+    pub const ALL: [Style; 3] = [Style::Merge, Style::HoldBack, Style::MergeThenYield];
 
     pub fn index(self) -> usize {
         self as usize
@@ -42,6 +47,7 @@ impl Style {
         match self {
             Style::Merge => "merge",
             Style::HoldBack => "hold_back",
+            Style::MergeThenYield => "merge_then_yield",
         }
     }
 }
@@ -54,12 +60,13 @@ pub struct Cell {
     pub robot_first: bool,
     pub collision: bool,
     pub lane_progress: f64,
+    pub robot_ahead_at_end: bool,
 }
 
 /// Outcomes indexed `[style][z]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct OutcomeTable {
-    pub cells: [[Cell; 2]; 2],
+    pub cells: [[Cell; 2]; 3],
 }
 
 impl OutcomeTable {
@@ -81,6 +88,7 @@ impl OutcomeTable {
 pub struct InteractionObs {
     pub robot_first: bool,
     pub collision: bool,
+    pub robot_ahead_at_end: bool,
     /// The role the human seemed to play.
     pub seen_z: Z,
 }
@@ -96,7 +104,7 @@ pub struct InteractionModel {
     pub table: OutcomeTable,
     pub hypotheses: Hypotheses,
     /// P(seen_z = z) after each style, by [`Style::index`].
-    pub reveal: [f64; 2],
+    pub reveal: [f64; 3],
     pub discount: f64,
     /// History entries kept in the search (longer than any rule's window).
     pub keep: usize,
@@ -111,6 +119,7 @@ impl InteractionModel {
             robot_first: cell.robot_first,
             collision: cell.collision,
             lane_progress: cell.lane_progress,
+            robot_ahead_at_end: cell.robot_ahead_at_end,
         });
         if history.len() > self.keep {
             history.drain(..history.len() - self.keep);
@@ -150,6 +159,7 @@ impl Momdp for InteractionModel {
             obs: InteractionObs {
                 robot_first: cell.robot_first,
                 collision: cell.collision,
+                robot_ahead_at_end: cell.robot_ahead_at_end,
                 seen_z,
             },
             reward: cell.reward,
@@ -181,7 +191,10 @@ impl Momdp for InteractionModel {
         o: &InteractionObs,
     ) -> f64 {
         let cell = self.table.get(*a, y.z);
-        let events = if cell.robot_first == o.robot_first && cell.collision == o.collision {
+        let events = if cell.robot_first == o.robot_first
+            && cell.collision == o.collision
+            && cell.robot_ahead_at_end == o.robot_ahead_at_end
+        {
             1.0
         } else {
             1e-3
@@ -202,9 +215,11 @@ impl Momdp for InteractionModel {
 /// The style that is best for this interaction alone if z were known (the rollout policy below
 /// the tree: a myopic, fully informed driver of the robot).
 pub fn myopic_style(table: &OutcomeTable, z: Z) -> Style {
-    if table.get(Style::Merge, z).reward >= table.get(Style::HoldBack, z).reward {
-        Style::Merge
-    } else {
-        Style::HoldBack
+    let mut best = Style::Merge;
+    for s in Style::ALL {
+        if table.get(s, z).reward > table.get(best, z).reward {
+            best = s;
+        }
     }
+    best
 }

@@ -9,20 +9,43 @@
 
 use super::momdp::{Cell, OutcomeTable, Style};
 use crate::influence::history::EventRecorder;
-use crate::influence::human::{Intent, RobotExpectation, Z};
+use crate::influence::human::{Intent, RobotExpectation, Z, lane_offsets, lateral_offset};
 use crate::planners::stackelberg::{RoleEvaluation, Stackelberg, argmax};
-use crate::world::{Control, SceneKind, State, World};
+use crate::world::{Control, Scene, SceneKind, State, World};
 
 /// Whether a robot manoeuvre carries out `style`: merging in front means steering into the
 /// human's lane on the highway and not braking elsewhere (to cross or enter the ring first);
 /// holding back means keeping to the robot's own lane on the highway and braking elsewhere.
 pub fn fits(kind: SceneKind, intent: &Intent, style: Style) -> bool {
+    let style = match style {
+        Style::MergeThenYield => Style::Merge,
+        s => s,
+    };
     match (kind, style) {
-        (SceneKind::Highway, Style::Merge) => intent.offset < 0.0,
-        (SceneKind::Highway, Style::HoldBack) => intent.offset >= 0.0,
+        (SceneKind::Highway, Style::Merge) => intent.offset < 0.0 || intent.block,
+        (SceneKind::Highway, Style::HoldBack) => intent.offset >= 0.0 && !intent.block,
         (_, Style::Merge) => intent.accel >= 0.0 && intent.accel_after >= 0.0,
         (_, Style::HoldBack) => intent.accel < 0.0,
+        (_, Style::MergeThenYield) => unreachable!("mapped to Merge above"),
     }
+}
+
+/// How a robot lets the human by: pull into the nearest lane the human is not in and brake (on
+/// the highway); elsewhere, brake in its lane.
+pub fn yield_intent(scene: &Scene, state: &State) -> Intent {
+    let brake = -2.0;
+    if scene.kind != SceneKind::Highway {
+        return Intent::constant(0.0, brake);
+    }
+    let route = &scene.robot_route;
+    let human = lateral_offset(route, state.human.pos);
+    let robot = lateral_offset(route, state.robot.pos);
+    let lane = crate::world::scenes::LANE_WIDTH;
+    let free = lane_offsets(scene.kind, true)
+        .into_iter()
+        .filter(|o| (o - human).abs() >= 0.75 * lane)
+        .min_by(|a, b| (a - robot).abs().total_cmp(&(b - robot).abs()));
+    Intent::constant(free.unwrap_or(0.0), brake)
 }
 
 /// The best candidate of `eval` for `style` under the belief `pz` over z (all candidates when
@@ -40,15 +63,18 @@ pub fn best_for_style(kind: SceneKind, eval: &RoleEvaluation, style: Style, pz: 
     pool[argmax(pool.iter().map(|&i| eval.expected(i, pz)))]
 }
 
-/// Plays one interaction: the robot carries out `intent`, the human plays role `z`.
+/// Plays one interaction: the robot carries out `intent` (and, given `yield_at`, switches to
+/// [`yield_intent`] that many seconds in), the human plays role `z`.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_interaction(
     stack: &mut Stackelberg,
     world: &World,
     s0: &State,
-    intent: Intent,
+    mut intent: Intent,
     z: Z,
     seconds: f64,
     human_period: f64,
+    yield_at: Option<f64>,
 ) -> Cell {
     let model = stack.config.human.clone();
     let shaping = stack.config.shaping;
@@ -62,19 +88,32 @@ pub fn simulate_interaction(
     let mut human = Intent::constant(0.0, 0.0);
     let mut ur = Control::ZERO;
     let mut reward = 0.0;
+    let mut t0 = 0.0;
+    let mut yielded = false;
     for k in 0..steps {
+        let t = k as f64 * w.dt;
+        if !yielded && yield_at.is_some_and(|y| t >= y) {
+            intent = yield_intent(scene, &s);
+            (t0, yielded) = (t, true);
+        }
         if k % every == 0 {
             let d = model.action_distribution_in(&la, &s, z, &RobotExpectation::Repeat(ur));
             human = d.best().intent;
         }
-        let t = k as f64 * w.dt;
         let uh = human.control(
             &scene.human_car,
             &s.human,
             &scene.human_route,
             t - (k - k % every) as f64 * w.dt,
+            Some(&s.robot),
         );
-        ur = intent.control(&scene.robot_car, &s.robot, &scene.robot_route, t);
+        ur = intent.control(
+            &scene.robot_car,
+            &s.robot,
+            &scene.robot_route,
+            t - t0,
+            Some(&s.human),
+        );
         let (n, tick) = w.step_clamped(&s, uh, ur);
         rec.record(w, &n, &tick);
         reward += tick.robot_reward
@@ -88,6 +127,7 @@ pub fn simulate_interaction(
         robot_first: e.robot_first,
         collision: e.collision,
         lane_progress: e.lane_progress,
+        robot_ahead_at_end: e.robot_ahead_at_end,
     }
 }
 
@@ -104,14 +144,24 @@ pub fn outcome_table(
     pz: [f64; 2],
     seconds: f64,
     human_period: f64,
+    yield_seconds: f64,
 ) -> (OutcomeTable, u64) {
     let eval = stack.evaluate(world, s0, robot_last);
     let mut table = OutcomeTable::default();
     for style in Style::ALL {
         let i = best_for_style(world.scene.kind, &eval, style, pz);
+        let yield_at = (style == Style::MergeThenYield).then_some(seconds - yield_seconds);
         for z in Z::ALL {
-            table.cells[style.index()][z.index()] =
-                simulate_interaction(stack, world, s0, eval.robot[i], z, seconds, human_period);
+            table.cells[style.index()][z.index()] = simulate_interaction(
+                stack,
+                world,
+                s0,
+                eval.robot[i],
+                z,
+                seconds,
+                human_period,
+                yield_at,
+            );
         }
     }
     (table, eval.rollouts)
