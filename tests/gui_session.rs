@@ -1,13 +1,20 @@
-//! The study manager in the real window: `run` without `--practice` opens the launcher, and
-//! `run --protocol F --participant ID` starts a session whose folder has a manifest. Both take a
-//! screenshot that is not blank and exit 0. Skips without a display unless
-//! INFLUENCE_SIM_REQUIRE_DISPLAY=1 (CI, under xvfb-run), where it must pass.
+//! The study manager in the real window: `run` without `--practice` opens the launcher,
+//! `run --protocol F --participant ID` starts a session whose folder has a manifest and
+//! `run --participant ID` resumes it; a keyboard-only participant (synthetic key events from
+//! xdotool) goes from the launcher through demographics, instructions, practice, trials and a
+//! survey to the end, and the session folder holds what DESIGN.md lists and replays.
+//!
+//! Skips without a display (or without xdotool) unless INFLUENCE_SIM_REQUIRE_DISPLAY=1 (CI,
+//! under xvfb-run), where it must pass.
 
 #![cfg(feature = "gui")]
 
 use influence_sim::render::gpu::display_required;
-use std::path::Path;
-use std::process::Command;
+use influence_sim::replay::replay_session;
+use influence_sim::study::log::{self, Status};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
 
@@ -23,11 +30,13 @@ fn have_display(test: &str) -> bool {
     ok
 }
 
-/// One window at a time: two windows on one Xvfb screen overlap, and the covered one's
-/// screenshot can come back blank.
+/// One window at a time: two windows on one Xvfb screen overlap, and synthetic keys go to
+/// whichever has the focus.
 static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Runs the binary in the project folder (where study_protocols/ is) and checks the PNG.
+/// Runs the binary in the project folder (where study_protocols/ is) and checks the PNG. The
+/// window takes its screenshot at the first complete frame after `exit_after`, so a short time
+/// is enough however loaded the machine is.
 fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
     let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
     let out = Command::new(BIN)
@@ -52,6 +61,14 @@ fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
     );
 }
 
+fn sessions_of(out: &Path, study: &str, participant: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(out.join(study).join(participant))
+        .map(|rd| rd.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
 #[test]
 fn gui_session_launcher_opens() {
     if !have_display("gui_session_launcher_opens") {
@@ -60,19 +77,19 @@ fn gui_session_launcher_opens() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("launcher.png");
     let out = tmp.path().join("data");
-    // Generous: under a loaded CI machine egui may need several frames before the first paint.
-    run_and_shoot(&["run", "--out", out.to_str().unwrap()], &png, "6");
+    run_and_shoot(&["run", "--out", out.to_str().unwrap()], &png, "0.5");
     assert!(!out.exists(), "the launcher alone writes no session");
 }
 
 #[test]
-fn gui_session_protocol_starts_and_logs() {
-    if !have_display("gui_session_protocol_starts_and_logs") {
+fn gui_session_protocol_starts_logs_and_resumes_by_participant() {
+    if !have_display("gui_session_protocol_starts_logs_and_resumes_by_participant") {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("session.png");
     let out = tmp.path().join("data");
+    let out_s = out.to_str().unwrap();
     run_and_shoot(
         &[
             "run",
@@ -81,30 +98,322 @@ fn gui_session_protocol_starts_and_logs() {
             "--participant",
             "T1",
             "--out",
-            out.to_str().unwrap(),
+            out_s,
         ],
         &png,
-        "6", // generous: egui may need several frames before the first paint on a loaded machine
+        "0.5",
     );
-    let sessions: Vec<_> = std::fs::read_dir(out.join("demo").join("T1"))
-        .expect("the session folder data/demo/T1/")
-        .flatten()
-        .collect();
+    let sessions = sessions_of(&out, "demo", "T1");
     assert_eq!(sessions.len(), 1);
-    let dir = sessions[0].path();
+    let dir = &sessions[0];
     assert!(dir.join("manifest.json").is_file(), "{}", dir.display());
     let log = std::fs::read_to_string(dir.join("events.log")).unwrap_or_default();
     assert!(log.contains("session_start"), "events.log: {log}");
+    // The session is unfinished: `run --participant T1` alone continues it in the same folder.
+    run_and_shoot(&["run", "--participant", "T1", "--out", out_s], &png, "0.5");
+    assert_eq!(
+        sessions_of(&out, "demo", "T1"),
+        sessions,
+        "no second session"
+    );
+    let log = std::fs::read_to_string(dir.join("events.log")).unwrap();
+    assert!(log.contains("\tresume\t"), "events.log: {log}");
 }
 
 #[test]
-fn gui_session_half_given_session_is_a_clear_error() {
+fn gui_session_protocol_without_participant_is_a_clear_error() {
     let out = Command::new(BIN)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["run", "--participant", "T1", "--exit-after", "1"])
+        .args([
+            "run",
+            "--protocol",
+            "study_protocols/demo.toml",
+            "--exit-after",
+            "1",
+        ])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("--protocol and --participant"), "{stderr}");
+    assert!(
+        stderr.contains("--protocol needs --participant"),
+        "{stderr}"
+    );
+}
+
+/// A protocol with every kind of screen and short trials, so that a keyboard walk-through
+/// takes seconds: demographics (a number and a choice), instructions, a practice drive, two
+/// Stackelberg trials (planned on the planner thread), a 7-point survey, the end.
+const KEYBOARD_PROTOCOL: &str = r#"
+[study]
+name = "keys"
+seed = 5
+
+[defaults]
+dt = 0.05
+steps = 30
+planning_period = 2
+
+[counterbalance]
+conditions = "fixed"
+blocks = "fixed"
+
+[session]
+countdown_s = 1.0
+countdown_every_trial = true
+end_text = "Done, thank you."
+
+[demographics]
+title = "About you"
+[[demographics.fields]]
+id = "age"
+text = "Age (years)"
+kind = "number"
+min = 16
+max = 100
+[[demographics.fields]]
+id = "hand"
+text = "Handedness"
+kind = "choice"
+options = ["left", "right"]
+
+[[instructions]]
+title = "Keys"
+text = "Drive with the arrow keys."
+
+[[practice]]
+name = "warmup"
+scene = "highway"
+trials = 1
+steps = 20
+robot = "none"
+text = "A short practice drive."
+
+[[surveys]]
+name = "after"
+title = "About the other car"
+scale = 7
+[[surveys.items]]
+id = "predictable"
+text = "The autonomous car's response was predictable."
+left = "Strongly disagree"
+right = "Strongly agree"
+[[surveys.items]]
+id = "change"
+text = "I changed my inputs based on what the autonomous car was doing."
+left = "Strongly disagree"
+right = "Strongly agree"
+
+[[conditions]]
+name = "stackelberg"
+planner = "stackelberg"
+survey = "after"
+[[conditions.blocks]]
+name = "stackelberg_highway"
+scene = "highway"
+trials = 2
+"#;
+
+fn have_xdotool(test: &str) -> bool {
+    let ok = Command::new("xdotool")
+        .arg("version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            !display_required(),
+            "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but xdotool is missing: \
+             apt-get install xdotool"
+        );
+        eprintln!("skipping {test}: no xdotool");
+    }
+    ok
+}
+
+/// The window program under test, killed if the test fails.
+struct Window {
+    child: Child,
+    stderr: PathBuf,
+}
+
+impl Drop for Window {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Window {
+    fn stderr(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+}
+
+fn xdotool(args: &[&str]) -> String {
+    let out = Command::new("xdotool").args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "xdotool {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+/// The session folder's step_done lines, in order.
+fn steps_done(dir: &Path) -> Vec<String> {
+    log::read_events(dir)
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|e| e.kind == "step_done")
+        .map(|e| e.detail)
+        .collect()
+}
+
+/// Polls until `cond` holds (the window runs in real time; this only bounds a hang).
+fn wait_for(w: &mut Window, what: &str, mut cond: impl FnMut() -> bool) {
+    let t0 = Instant::now();
+    while !cond() {
+        if let Ok(Some(status)) = w.child.try_wait() {
+            panic!(
+                "the window exited ({status}) waiting for {what}\n{}",
+                w.stderr()
+            );
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "timed out waiting for {what}\n{}",
+            w.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Presses keys, after the new screen's Enter grace (app::study::ENTER_GRACE_S) has passed.
+fn keys(keys: &[&str]) {
+    std::thread::sleep(Duration::from_millis(700));
+    for k in keys {
+        xdotool(&["key", "--clearmodifiers", k]);
+        std::thread::sleep(Duration::from_millis(150));
+    }
+}
+
+/// Waits until step `key` is done.
+fn done(w: &mut Window, dir: &Path, key: &str) {
+    wait_for(w, key, || steps_done(dir).iter().any(|k| k == key));
+}
+
+#[test]
+fn gui_session_keyboard_only_walkthrough() {
+    let test = "gui_session_keyboard_only_walkthrough";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
+    std::fs::write(
+        tmp.path().join("study_protocols/keys.toml"),
+        KEYBOARD_PROTOCOL,
+    )
+    .unwrap();
+    let out = tmp.path().join("data");
+    let stderr = tmp.path().join("stderr.txt");
+    let child = Command::new(BIN)
+        .current_dir(tmp.path())
+        .args(["run", "--input", "keyboard", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&stderr).unwrap())
+        .spawn()
+        .expect("run the binary");
+    let mut w = Window { child, stderr };
+    let wid = xdotool(&[
+        "search",
+        "--sync",
+        "--onlyvisible",
+        "--name",
+        "influence-sim - launcher",
+    ]);
+    let wid = wid.lines().next().unwrap().to_string();
+    // Under a bare X server nothing gives the window the focus: do what a click would.
+    xdotool(&["windowfocus", "--sync", &wid]);
+
+    // Launcher: the ID field has the focus; Enter starts.
+    std::thread::sleep(Duration::from_millis(700));
+    xdotool(&["type", "--delay", "80", "K1"]);
+    keys(&["Return"]);
+    wait_for(&mut w, "the session folder", || {
+        sessions_of(&out, "keys", "K1").len() == 1
+    });
+    let dir = sessions_of(&out, "keys", "K1").remove(0);
+
+    // Demographics: type the age, Tab to the first option, Space picks it, Enter continues.
+    keys(&["3", "0", "Tab", "space", "Return"]);
+    done(&mut w, &dir, "demographics");
+    keys(&["Return"]);
+    done(&mut w, &dir, "instructions:0");
+    // The practice text, then the practice drive and both trials with the throttle held.
+    keys(&["Return"]);
+    wait_for(&mut w, "the practice text", || steps_done(&dir).len() >= 3);
+    xdotool(&["keydown", "Up"]);
+    wait_for(&mut w, "both trials", || {
+        steps_done(&dir).iter().any(|k| k == "trial:2")
+    });
+    xdotool(&["keyup", "Up"]);
+
+    // Survey: 4 answers the first item and moves on; Right from nothing is the middle (4),
+    // twice more is 6; Enter continues.
+    keys(&["4", "Right", "Right", "Right", "Return"]);
+    done(&mut w, &dir, "survey:after:stackelberg");
+    // End: Enter closes the window.
+    keys(&["Return"]);
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = w.child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the end screen's Enter did not close the window\n{}",
+            w.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "exit {status}\n{}", w.stderr());
+
+    // The session folder holds what DESIGN.md lists.
+    for f in ["manifest.json", "trials.csv", "surveys.csv", "events.log"] {
+        assert!(dir.join(f).is_file(), "{f} missing in {}", dir.display());
+    }
+    let trials = log::read_trials(&dir).unwrap();
+    assert_eq!(trials.len(), 2, "{trials:?}");
+    assert!(trials.iter().all(|t| t.status == Status::Completed));
+    assert!(trials.iter().all(|t| t.planner == "stackelberg"));
+    for t in &trials {
+        assert!(dir.join(&t.tick_file).is_file(), "{}", t.tick_file);
+        assert!(t.lane_progress > 0.0, "the held throttle drove the car");
+    }
+    let answers: Vec<(String, String, String)> = log::read_surveys(&dir)
+        .unwrap()
+        .into_iter()
+        .map(|r| (r.block, r.item, r.response))
+        .collect();
+    let want = |b: &str, i: &str, r: &str| (b.to_string(), i.to_string(), r.to_string());
+    assert_eq!(
+        answers,
+        [
+            want("demographics", "age", "30"),
+            want("demographics", "hand", "left"),
+            want("after", "predictable", "4"),
+            want("after", "change", "6"),
+        ]
+    );
+    let events = std::fs::read_to_string(dir.join("events.log")).unwrap();
+    assert!(events.contains("session_complete"), "{events}");
+    assert!(
+        !events.contains("auto_pause"),
+        "focus held throughout: {events}"
+    );
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
 }

@@ -9,6 +9,7 @@ pub mod activity;
 pub mod clock;
 pub mod drive;
 pub mod interpolate;
+pub mod pause;
 pub mod robot;
 pub mod study;
 pub mod window;

@@ -3,21 +3,35 @@
 //! The session is the same state machine the headless runner drives: this activity only shows
 //! [`Session::screen`] and feeds it inputs, and trial physics runs through the session's own
 //! `Input::Tick` (fixed steps of the block's dt), so the window logs exactly what a headless run
-//! would. UI clicks are collected in `ui` and applied in the next `update`, with the window clock.
+//! would. UI clicks and keys are collected in `ui` and applied in the next `update`, with the
+//! window clock; the ones collected for a screen that has gone since are dropped.
+//!
+//! The robot's planner runs on its own thread ([`ThreadFactory`]), so a slow planning call never
+//! holds up a frame; each tick logs the control the robot actually applied, which is all replay
+//! needs. Trials pause by themselves when the participant cannot drive ([`super::pause`]).
 
 use super::activity::{Activity, Frame, SceneFrame, UiKey};
 use super::clock::FixedStep;
+use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
-use crate::study::robot::{RobotFactory, SyncFactory};
+use crate::study::log::SessionLog;
+use crate::study::protocol;
+use crate::study::robot::{PlannerNote, RobotFactory, ThreadFactory};
 use crate::study::session::{Input, LauncherForm, NewSession, Operator, Response, Screen, Session};
-use crate::ui::study::{self as screens, Action};
+use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::Receiver;
 
-/// The robot's planner for window sessions. The synchronous factory plans on the UI thread, so an
-/// expensive planner can make frames late (see docs/gui.md); the physics catches up in steps.
-fn factory() -> Box<dyn RobotFactory> {
-    Box::new(SyncFactory)
+/// Seconds a new screen ignores Enter: the press that closed one screen must not also close the
+/// next, and a participant who double-presses does not skip the instructions.
+pub const ENTER_GRACE_S: f64 = 0.4;
+
+/// The robot's planners for window sessions: each on its own thread, with its overruns and
+/// fallbacks reported for events.log.
+fn factory() -> (Box<dyn RobotFactory>, Receiver<PlannerNote>) {
+    let (f, rx) = ThreadFactory::new();
+    (Box::new(f), rx)
 }
 
 enum Stage {
@@ -29,9 +43,28 @@ enum Stage {
     Session(Box<Session>),
 }
 
+/// Which screen is up: (step index, kind of screen). The launcher is (usize::MAX, 0).
+type ScreenId = (usize, u8);
+
+fn screen_kind(s: &Screen<'_>) -> u8 {
+    match s {
+        Screen::Demographics(_) => 1,
+        Screen::Text { .. } => 2,
+        Screen::Countdown { .. } => 3,
+        Screen::Trial(_) => 4,
+        Screen::Survey(_) => 5,
+        Screen::Break { .. } => 6,
+        Screen::End { .. } => 7,
+        Screen::Quit { .. } => 8,
+        Screen::Stopped { .. } => 9,
+    }
+}
+
 pub struct StudyApp {
     stage: Stage,
     actions: Vec<Action>,
+    /// The screen the queued actions were taken on.
+    actions_for: ScreenId,
     clock: FixedStep,
     feel: SteeringFeel,
     demo_texts: Vec<String>,
@@ -41,13 +74,24 @@ pub struct StudyApp {
     quit: bool,
     /// Clock of the last update, for actions applied outside `update`.
     now: f64,
+    notes: Option<Receiver<PlannerNote>>,
+    pause: AutoPause,
+    /// What stops driving this frame (focus, device), from the last update.
+    cause: Option<Cause>,
+    /// The screen on display and since when (for [`ENTER_GRACE_S`]).
+    screen: ScreenId,
+    screen_since: f64,
+    /// The screen egui last drew (its focus is cleared when this changes).
+    drawn: Option<ScreenId>,
+    survey_cursor: usize,
 }
 
 impl StudyApp {
-    fn with_stage(stage: Stage) -> Self {
-        StudyApp {
+    fn with_stage(stage: Stage, notes: Option<Receiver<PlannerNote>>) -> Self {
+        let mut app = StudyApp {
             stage,
             actions: Vec::new(),
+            actions_for: (usize::MAX, 0),
             clock: FixedStep::new(0.05),
             feel: SteeringFeel::default(),
             demo_texts: Vec::new(),
@@ -56,28 +100,78 @@ impl StudyApp {
             legend: false,
             quit: false,
             now: 0.0,
-        }
+            notes,
+            pause: AutoPause::default(),
+            cause: None,
+            screen: (usize::MAX, 0),
+            screen_since: 0.0,
+            drawn: None,
+            survey_cursor: 0,
+        };
+        app.screen = app.screen_id();
+        app
     }
 
     /// The launcher listing `protocol_dir`, with `default` (e.g. "demo.toml") selected.
     pub fn launcher(protocol_dir: &Path, default: &str, out_root: &Path) -> Self {
-        Self::with_stage(Stage::Launcher {
-            form: LauncherForm::new(protocol_dir, default, out_root),
-            id_text: String::new(),
-            start_error: None,
-        })
+        Self::with_stage(
+            Stage::Launcher {
+                form: LauncherForm::new(protocol_dir, default, out_root),
+                id_text: String::new(),
+                start_error: None,
+            },
+            None,
+        )
     }
 
-    /// Starts a session straight away (`run --protocol F --participant ID`).
+    /// Starts a session straight away (`run --protocol F --participant ID`); if the participant
+    /// has an unfinished session of this study, it is resumed instead, as `headless` does.
     pub fn start(cfg: &NewSession) -> anyhow::Result<Self> {
-        let session = Session::create(cfg, factory())?;
-        Ok(Self::with_stage(Stage::Session(Box::new(session))))
+        let study = protocol::load(&cfg.protocol_path)?;
+        let plain = cfg.seed_override.is_none() && cfg.planner_override.is_none();
+        if plain
+            && let Some(dir) =
+                crate::study::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant)
+        {
+            tracing::info!(dir = %dir.display(), "resuming the participant's unfinished session");
+            return Self::resume(&dir);
+        }
+        let (f, rx) = factory();
+        let session = Session::create(cfg, f)?;
+        Ok(Self::with_stage(
+            Stage::Session(Box::new(session)),
+            Some(rx),
+        ))
     }
 
     /// Continues an unfinished session from its folder.
     pub fn resume(dir: &Path) -> anyhow::Result<Self> {
-        let session = Session::resume(dir, factory())?;
-        Ok(Self::with_stage(Stage::Session(Box::new(session))))
+        let (f, rx) = factory();
+        let session = Session::resume(dir, f)?;
+        Ok(Self::with_stage(
+            Stage::Session(Box::new(session)),
+            Some(rx),
+        ))
+    }
+
+    /// `run --participant ID` alone: resumes the participant's most recent unfinished session in
+    /// `out_root` (any study), or opens the launcher with the ID filled in.
+    pub fn for_participant(
+        protocol_dir: &Path,
+        default: &str,
+        out_root: &Path,
+        participant: &str,
+    ) -> anyhow::Result<Self> {
+        if let Some(dir) = unfinished_of(out_root, participant) {
+            tracing::info!(dir = %dir.display(), "resuming the participant's unfinished session");
+            return Self::resume(&dir);
+        }
+        let mut app = Self::launcher(protocol_dir, default, out_root);
+        if let Stage::Launcher { form, id_text, .. } = &mut app.stage {
+            form.set_participant(participant);
+            *id_text = participant.to_string();
+        }
+        Ok(app)
     }
 
     pub fn session(&self) -> Option<&Session> {
@@ -92,6 +186,26 @@ impl StudyApp {
         self.session().map(|s| s.dir().to_path_buf())
     }
 
+    fn screen_id(&self) -> ScreenId {
+        match &self.stage {
+            Stage::Launcher { .. } => (usize::MAX, 0),
+            Stage::Session(s) => (s.progress().0, screen_kind(&s.screen())),
+        }
+    }
+
+    /// Appends a line to the session's events.log (pauses, planner overruns, devices). A write
+    /// that fails is reported, not fatal: the session's own writes stop it if the disk is gone.
+    fn event(&self, kind: &str, detail: &str) {
+        if let Some(s) = self.session()
+            && let Err(e) = (SessionLog {
+                dir: s.dir().to_path_buf(),
+            })
+            .event(self.now, kind, detail)
+        {
+            tracing::error!("cannot write to events.log: {e}");
+        }
+    }
+
     /// Applies one click or chord at clock `now`. A survey's Continue is only forwarded when the
     /// button is enabled (every item answered), as the screen draws it.
     pub fn apply(&mut self, now: f64, action: Action) {
@@ -99,9 +213,7 @@ impl StudyApp {
         let now = self.now;
         match &mut self.stage {
             Stage::Launcher {
-                form,
-                id_text,
-                start_error,
+                form, start_error, ..
             } => match action {
                 Action::SelectProtocol(i) => {
                     form.selected = i;
@@ -110,24 +222,32 @@ impl StudyApp {
                 }
                 Action::SetParticipant(id) => form.set_participant(&id),
                 Action::Close => self.quit = true,
-                Action::Start => match form
-                    .start()
-                    .and_then(|cfg| Session::create(&cfg, factory()).map_err(|e| format!("{e:#}")))
-                {
-                    Ok(s) => self.stage = Stage::Session(Box::new(s)),
-                    Err(e) => *start_error = Some(e),
-                },
+                Action::Start => {
+                    let (f, rx) = factory();
+                    match form
+                        .start()
+                        .and_then(|cfg| Session::create(&cfg, f).map_err(|e| format!("{e:#}")))
+                    {
+                        Ok(s) => {
+                            self.stage = Stage::Session(Box::new(s));
+                            self.notes = Some(rx);
+                        }
+                        Err(e) => *start_error = Some(e),
+                    }
+                }
                 Action::Resume => {
                     if let Some(dir) = form.resumable.clone() {
-                        match Session::resume(&dir, factory()) {
-                            Ok(s) => self.stage = Stage::Session(Box::new(s)),
+                        let (f, rx) = factory();
+                        match Session::resume(&dir, f) {
+                            Ok(s) => {
+                                self.stage = Stage::Session(Box::new(s));
+                                self.notes = Some(rx);
+                            }
                             Err(e) => *start_error = Some(format!("{e:#}")),
                         }
                     }
                 }
-                _ => {
-                    let _ = id_text;
-                }
+                _ => {}
             },
             Stage::Session(s) => {
                 let input = match action {
@@ -145,11 +265,18 @@ impl StudyApp {
                     Action::DemographicsSubmit => Input::DemographicsSubmit,
                     Action::Operator(Operator::Pause) => {
                         let paused = s.trial().is_some_and(|t| t.paused);
-                        Input::Operator(if paused {
-                            Operator::Unpause
+                        if !paused {
+                            Input::Operator(Operator::Pause)
+                        } else if AutoPause::operator_may_resume(self.cause.as_ref()) {
+                            self.pause.active = None;
+                            Input::Operator(Operator::Unpause)
                         } else {
-                            Operator::Pause
-                        })
+                            tracing::info!(
+                                "the trial stays paused until this is solved: {:?}",
+                                self.cause
+                            );
+                            return;
+                        }
                     }
                     Action::Operator(op) => Input::Operator(op),
                     Action::Close => {
@@ -169,6 +296,56 @@ impl StudyApp {
         }
     }
 
+    /// Writes what the planner threads reported since the last call to events.log, under the
+    /// step it happened in.
+    fn drain_notes(&self, step: &str) {
+        let Some(rx) = &self.notes else { return };
+        while let Ok(n) = rx.try_recv() {
+            self.event(n.kind, &format!("{step} {}", n.detail));
+        }
+    }
+
+    /// Pauses or resumes the trial for what stops driving (see [`super::pause`]).
+    fn auto_pause(&mut self) {
+        let Stage::Session(s) = &mut self.stage else {
+            self.pause.active = None;
+            return;
+        };
+        let (trial, paused) = match s.trial() {
+            Some(t) => (true, t.paused),
+            None => (false, false),
+        };
+        let key = s.step_key();
+        match self.pause.decide(trial, paused, self.cause.clone()) {
+            Decision::Nothing => {}
+            Decision::Pause(c) => {
+                s.handle(self.now, Input::Operator(Operator::Pause));
+                self.event("auto_pause", &format!("{key}: {}", c.log_text()));
+            }
+            Decision::Changed(c) => {
+                self.event("auto_pause", &format!("{key}: now {}", c.log_text()));
+            }
+            Decision::Resume => {
+                s.handle(self.now, Input::Operator(Operator::Unpause));
+                self.clock.reset();
+                self.event("auto_resume", &key);
+            }
+        }
+    }
+
+    /// Logs wheel connections and disconnections (DESIGN.md: events.log has device changes).
+    fn device_events(&self, f: &mut Frame<'_>) {
+        for e in f.input.wheel.drain_events() {
+            let what = if e.connected {
+                "connected"
+            } else {
+                "disconnected"
+            };
+            tracing::info!(t = e.t, device = %e.name, "input device {what}");
+            self.event("device", &format!("{} {what}", e.name));
+        }
+    }
+
     fn tick_trial(&mut self, f: &mut Frame<'_>) {
         let Stage::Session(s) = &mut self.stage else {
             return;
@@ -183,6 +360,9 @@ impl StudyApp {
                 let steps = self.clock.advance(f.dt);
                 let input = f.input.input();
                 for _ in 0..steps {
+                    let Stage::Session(s) = &mut self.stage else {
+                        break;
+                    };
                     let Screen::Trial(v) = s.screen() else { break };
                     let human = to_control(
                         input,
@@ -190,11 +370,16 @@ impl StudyApp {
                         v.state.human.speed,
                         &self.feel,
                     );
+                    let key = s.step_key();
                     s.handle(f.now, Input::Tick { human });
+                    self.drain_notes(&key);
                 }
             }
             _ => {}
         }
+        let Stage::Session(s) = &self.stage else {
+            return;
+        };
         self.hud = match s.screen() {
             Screen::Trial(v) | Screen::Countdown { trial: v, .. } => HudInfo {
                 score: if v.block.score_display { v.score } else { 0.0 },
@@ -205,10 +390,11 @@ impl StudyApp {
                     format!("Trial {} of {}", v.trial_overall + 1, v.total_trials)
                 },
                 countdown: match s.screen() {
-                    Screen::Countdown { remaining_s, .. } => Some(remaining_s),
+                    Screen::Countdown { remaining_s, .. } if !v.paused => Some(remaining_s),
                     _ => None,
                 },
-                message: v.paused.then(|| "Paused".to_string()),
+                // A paused trial gets its own screen (drawn in `ui`).
+                message: None,
                 result: None,
                 footer: if f.input.uses_wheel() {
                     "wheel and pedals".into()
@@ -219,6 +405,26 @@ impl StudyApp {
             _ => HudInfo::default(),
         };
     }
+
+    /// Notes when the screen changes (a new screen's Enter grace and survey highlight).
+    fn track_screen(&mut self) {
+        let id = self.screen_id();
+        if id != self.screen {
+            self.screen = id;
+            self.screen_since = self.now;
+            self.survey_cursor = 0;
+        }
+    }
+}
+
+/// The participant's most recent unfinished session in `out_root`, over every study.
+fn unfinished_of(out_root: &Path, participant: &str) -> Option<PathBuf> {
+    let studies = std::fs::read_dir(out_root).ok()?;
+    studies
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter_map(|study| crate::study::resume::find_unfinished(out_root, &study, participant))
+        .max_by(|a, b| a.file_name().cmp(&b.file_name()))
 }
 
 impl Activity for StudyApp {
@@ -236,33 +442,37 @@ impl Activity for StudyApp {
                 f.input.input().steer
             ),
         };
+        self.cause = Cause::of(f.focused, f.input.block().map(|b| b.message()));
         if let Stage::Launcher { form, .. } = &mut self.stage {
             form.input_ok = f.input.block().is_none();
             if f.pressed.contains(&UiKey::Escape) {
                 self.quit = true;
             }
         }
+        self.device_events(f);
         for a in std::mem::take(&mut self.actions) {
+            // Actions taken on a screen that has gone since (e.g. a second Enter) are dropped.
+            if self.screen_id() != self.actions_for {
+                break;
+            }
             self.apply(f.now, a);
         }
-        if let Stage::Session(s) = &mut self.stage {
-            if matches!(s.screen(), Screen::Break { .. }) {
-                s.handle(f.now, Input::Time);
-            }
-            if matches!(s.screen(), Screen::Text { .. } | Screen::End { .. })
-                && f.pressed.contains(&UiKey::Enter)
-            {
-                self.actions.push(if s.is_finished() {
-                    Action::Close
-                } else {
-                    Action::Continue
-                });
-            }
+        if let Stage::Session(s) = &mut self.stage
+            && matches!(s.screen(), Screen::Break { .. })
+        {
+            s.handle(f.now, Input::Time);
         }
+        self.auto_pause();
         self.tick_trial(f);
+        self.track_screen();
     }
 
     fn ui(&mut self, ctx: &egui::Context) {
+        if self.drawn != Some(self.screen) {
+            screens::clear_focus(ctx);
+            self.drawn = Some(self.screen);
+        }
+        let keys = Keys::read(ctx, self.now - self.screen_since >= ENTER_GRACE_S);
         let (ops, legend) = screens::operator_chords(ctx);
         self.legend ^= legend;
         let mut acts: Vec<Action> = ops.into_iter().map(Action::Operator).collect();
@@ -277,26 +487,37 @@ impl Activity for StudyApp {
                 id_text,
                 &self.input_line,
                 start_error.as_deref(),
+                keys,
             )),
             Stage::Session(s) => {
+                let close = |a: Vec<Action>| -> Vec<Action> {
+                    a.into_iter().map(|_| Action::Close).collect()
+                };
                 let more = match s.screen() {
                     Screen::Demographics(f) => {
-                        screens::draw_demographics(ctx, f, &mut self.demo_texts)
+                        screens::draw_demographics(ctx, f, &mut self.demo_texts, keys)
                     }
                     Screen::Text { title, text } => {
-                        screens::draw_text(ctx, title, text, "Continue")
+                        screens::draw_text(ctx, title, text, "Continue", keys)
                     }
-                    Screen::Countdown { .. } | Screen::Trial(_) => {
+                    Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
                         draw_hud(ctx, &self.hud);
+                        if v.paused {
+                            let view = self
+                                .pause
+                                .view(self.cause.as_ref(), s.study().session.countdown_s);
+                            screens::draw_paused(ctx, &view);
+                        }
                         Vec::new()
                     }
-                    Screen::Survey(f) => screens::draw_survey(ctx, f),
-                    Screen::Break { remaining_s } => screens::draw_break(ctx, remaining_s),
-                    Screen::End { text } => screens::draw_text(ctx, "Thank you", text, "Close")
-                        .into_iter()
-                        .map(|_| Action::Close)
-                        .collect(),
-                    Screen::Quit { dir } => screens::draw_text(
+                    Screen::Survey(f) => {
+                        screens::draw_survey(ctx, f, &mut self.survey_cursor, keys)
+                    }
+                    Screen::Break { remaining_s } => screens::draw_break(ctx, remaining_s, keys),
+                    Screen::End { text } => {
+                        close(screens::draw_text(ctx, "Thank you", text, "Close", keys))
+                    }
+                    Screen::Quit { dir } => close(screens::draw_text(
                         ctx,
                         "Session saved",
                         &format!(
@@ -305,16 +526,15 @@ impl Activity for StudyApp {
                             dir.display()
                         ),
                         "Close",
-                    )
-                    .into_iter()
-                    .map(|_| Action::Close)
-                    .collect(),
-                    Screen::Stopped { message } => {
-                        screens::draw_text(ctx, "The session stopped", message, "Close")
-                            .into_iter()
-                            .map(|_| Action::Close)
-                            .collect()
-                    }
+                        keys,
+                    )),
+                    Screen::Stopped { message } => close(screens::draw_text(
+                        ctx,
+                        "The session stopped",
+                        message,
+                        "Close",
+                        keys,
+                    )),
                 };
                 acts.extend(more);
                 if self.legend {
@@ -330,6 +550,9 @@ impl Activity for StudyApp {
                     );
                 }
             }
+        }
+        if !acts.is_empty() {
+            self.actions_for = self.screen;
         }
         self.actions.extend(acts);
     }
@@ -443,5 +666,198 @@ mod tests {
         app.apply(0.3, Action::Start);
         let dir = app.session_dir().expect("a valid ID starts the session");
         assert!(dir.join("manifest.json").is_file());
+    }
+
+    use crate::input::Profile;
+    use crate::input::axes::AxisCode;
+    use crate::input::hub::{InputHub, InputMode};
+    use crate::input::virtual_device::VirtualDevice;
+
+    /// Skips screens until the first trial (the practice drive) is up.
+    fn to_trial(app: &mut StudyApp) {
+        for k in 0..100 {
+            if app.session().unwrap().trial().is_some() {
+                return;
+            }
+            app.apply(k as f64 * 0.01, Action::Operator(Operator::Skip));
+        }
+        panic!("no trial reached");
+    }
+
+    fn frame(app: &mut StudyApp, hub: &mut InputHub, now: f64, focused: bool) {
+        hub.update(now, 0.05);
+        app.update(&mut Frame {
+            now,
+            dt: 0.05,
+            input: hub,
+            focused,
+            pressed: &[],
+        });
+    }
+
+    fn events(app: &StudyApp) -> String {
+        std::fs::read_to_string(app.session_dir().unwrap().join("events.log")).unwrap()
+    }
+
+    fn tick(app: &StudyApp) -> u32 {
+        app.session().unwrap().trial().unwrap().state.tick
+    }
+
+    fn new_session(tmp: &Path, id: &str) -> StudyApp {
+        StudyApp::start(&NewSession {
+            out_root: tmp.to_path_buf(),
+            protocol_path: demo(),
+            participant: id.into(),
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn losing_focus_pauses_the_trial_until_refocus() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "F1");
+        to_trial(&mut app);
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        hub.keyboard.keys.up = true;
+        // Past the countdown (3 s), driving.
+        let mut t = 1.0;
+        while t < 5.0 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        let running = tick(&app);
+        assert!(
+            running > 10,
+            "the trial runs while focused ({running} ticks)"
+        );
+        frame(&mut app, &mut hub, t, false);
+        assert!(app.session().unwrap().trial().unwrap().paused);
+        let at_pause = tick(&app);
+        for _ in 0..40 {
+            t += 0.05;
+            frame(&mut app, &mut hub, t, false);
+        }
+        assert_eq!(tick(&app), at_pause, "the world does not step while paused");
+        let log = events(&app);
+        assert!(
+            log.contains("\tpause\t") && log.contains("auto_pause\tpractice"),
+            "{log}"
+        );
+        assert!(log.contains("lost focus"), "{log}");
+        // Refocus: unpaused, a countdown, then the trial goes on.
+        t += 0.05;
+        frame(&mut app, &mut hub, t, true);
+        assert!(!app.session().unwrap().trial().unwrap().paused);
+        assert!(matches!(
+            app.session().unwrap().screen(),
+            Screen::Countdown { .. }
+        ));
+        assert!(events(&app).contains("auto_resume"));
+        for _ in 0..100 {
+            t += 0.05;
+            frame(&mut app, &mut hub, t, true);
+        }
+        assert!(
+            tick(&app) > at_pause,
+            "the trial continues after the countdown"
+        );
+    }
+
+    #[test]
+    fn an_unplugged_wheel_pauses_until_it_is_back_and_every_pedal_reported() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "W1");
+        to_trial(&mut app);
+        let pedals = |b: crate::input::virtual_device::ScriptBuilder, t: f64| {
+            b.wheel(t, 32767)
+                .pedal(t, AxisCode::Throttle, 255)
+                .pedal(t, AxisCode::Brake, 255)
+                .pedal(t, AxisCode::Clutch, 255)
+        };
+        let script = pedals(VirtualDevice::builder().connect(0.0), 0.1)
+            .disconnect(6.0)
+            .connect(8.0);
+        let script = pedals(script, 9.0).build();
+        let mut hub = InputHub::new(InputMode::Auto, Profile::default());
+        hub.add_source(Box::new(script));
+        let mut t = 0.5;
+        while t < 5.9 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        assert!(!app.session().unwrap().trial().unwrap().paused);
+        let before = tick(&app);
+        assert!(before > 0, "the trial runs with the wheel");
+        while t < 8.5 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        // Unplugged at 6 s, back at 8 s but pedals silent until 9 s: still paused.
+        assert!(app.session().unwrap().trial().unwrap().paused);
+        let paused_at = tick(&app);
+        assert!(
+            paused_at - before <= 3,
+            "stopped within a frame of the unplug"
+        );
+        let log = events(&app);
+        assert!(log.contains("disconnected"), "{log}");
+        assert!(
+            log.contains("auto_pause") && log.contains("Plug it back"),
+            "{log}"
+        );
+        while t < 9.5 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        assert!(!app.session().unwrap().trial().unwrap().paused);
+        assert!(events(&app).contains("auto_resume"));
+    }
+
+    #[test]
+    fn the_operator_chord_does_not_lift_a_pause_while_the_cause_remains() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "O1");
+        to_trial(&mut app);
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        frame(&mut app, &mut hub, 1.0, false);
+        assert!(app.session().unwrap().trial().unwrap().paused);
+        app.apply(1.1, Action::Operator(Operator::Pause));
+        assert!(
+            app.session().unwrap().trial().unwrap().paused,
+            "no unpause while unfocused"
+        );
+        // The operator's own pause stays when focus comes back.
+        frame(&mut app, &mut hub, 1.2, true);
+        app.apply(1.3, Action::Operator(Operator::Pause));
+        frame(&mut app, &mut hub, 1.4, true);
+        assert!(app.session().unwrap().trial().unwrap().paused);
+        frame(&mut app, &mut hub, 1.5, false);
+        frame(&mut app, &mut hub, 1.6, true);
+        assert!(
+            app.session().unwrap().trial().unwrap().paused,
+            "refocus does not lift the operator's pause"
+        );
+        app.apply(1.7, Action::Operator(Operator::Pause));
+        assert!(!app.session().unwrap().trial().unwrap().paused);
+    }
+
+    #[test]
+    fn start_resumes_an_unfinished_session_of_the_participant() {
+        let tmp = tempfile::tempdir().unwrap();
+        let first = new_session(tmp.path(), "R1");
+        let dir = first.session_dir().unwrap();
+        drop(first);
+        let again = new_session(tmp.path(), "R1");
+        assert_eq!(again.session_dir().unwrap(), dir);
+        assert!(again.session().unwrap().was_resumed());
+        let by_id =
+            StudyApp::for_participant(&demo().parent().unwrap(), "demo.toml", tmp.path(), "R1")
+                .unwrap();
+        assert_eq!(by_id.session_dir().unwrap(), dir);
+        let nobody =
+            StudyApp::for_participant(&demo().parent().unwrap(), "demo.toml", tmp.path(), "N1")
+                .unwrap();
+        assert!(nobody.session().is_none(), "no session: the launcher");
     }
 }

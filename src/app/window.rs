@@ -1,6 +1,11 @@
 //! The winit event loop: a window with a wgpu surface, the activity updated every frame (physics
 //! inside it at fixed dt), the scene and the egui layer drawn at the display rate.
 //! Resizing and minimising reconfigure or skip frames; losing focus pauses the activity.
+//!
+//! `--screenshot` waits for a complete frame: egui lays out a window it has not seen before in
+//! an invisible sizing pass and fades windows in, so the first frames after start (or after a
+//! screen change) can lack the UI. The picture is taken on a frame whose egui output asks for no
+//! immediate repaint, right after another such frame has been presented ([`ShotGate`]).
 
 use super::activity::{Activity, Frame, UiKey};
 use crate::input::hub::InputHub;
@@ -37,6 +42,31 @@ impl Default for Options {
             exit_after: None,
             vsync: true,
         }
+    }
+}
+
+/// Seconds past `exit_after` a screenshot waits for egui to settle before it is taken anyway
+/// (an endless animation must not keep the window open forever).
+pub const SHOT_PATIENCE_S: f64 = 5.0;
+
+/// Decides on which frame the screenshot is taken: the first one, at or after the time asked
+/// for, that is complete (egui settled) and follows a presented complete frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShotGate {
+    /// The last presented frame was complete.
+    last_complete: bool,
+}
+
+impl ShotGate {
+    /// Whether to capture the frame being drawn. `settled`: egui asks for no immediate repaint
+    /// (no sizing pass, no animation); `overdue`: waited [`SHOT_PATIENCE_S`] already.
+    pub fn capture(&self, settled: bool, overdue: bool) -> bool {
+        overdue || (self.last_complete && settled)
+    }
+
+    /// Records a presented frame.
+    pub fn presented(&mut self, settled: bool) {
+        self.last_complete = settled;
     }
 }
 
@@ -110,7 +140,16 @@ struct App {
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
     screenshot_written: Option<PathBuf>,
+    shot_gate: ShotGate,
     error: Option<anyhow::Error>,
+}
+
+/// What drawing one frame did.
+struct Drawn {
+    /// egui's output asked for no immediate repaint: nothing was still being laid out.
+    settled: bool,
+    /// The screenshot was written.
+    shot: bool,
 }
 
 impl App {
@@ -135,6 +174,7 @@ impl App {
             first_frame: None,
             last_frame: None,
             screenshot_written: None,
+            shot_gate: ShotGate::default(),
             error: None,
         }
     }
@@ -297,33 +337,45 @@ impl App {
             return;
         }
         let due = self.opts.exit_after.is_some_and(|e| t >= e);
-        let shot_due = due && self.opts.screenshot.is_some();
+        let overdue = self
+            .opts
+            .exit_after
+            .is_some_and(|e| t >= e + SHOT_PATIENCE_S);
+        let shot_pending = self.opts.screenshot.is_some() && self.screenshot_written.is_none();
+        let shot_due = due && shot_pending;
         if self.minimised || (self.occluded && !shot_due) {
-            if due {
+            if due && !shot_pending {
                 event_loop.exit();
             }
             return;
         }
-        let shot = if due {
+        let shot = if shot_due {
             self.opts.screenshot.clone()
         } else {
             None
         };
-        match self.draw(shot.as_deref()) {
-            Ok(true) => {
+        match self.draw(shot.as_deref(), overdue) {
+            Ok(Some(d)) => {
                 self.frames += 1;
                 self.first_frame.get_or_insert(now);
                 self.last_frame = Some(Instant::now());
-                if shot.is_some() {
+                self.shot_gate.presented(d.settled);
+                if d.shot {
+                    if !d.settled {
+                        tracing::warn!(
+                            "the screenshot was taken {SHOT_PATIENCE_S} s late, with the UI \
+                             still changing"
+                        );
+                    }
                     self.screenshot_written = shot;
                 }
-                if due {
+                if due && self.screenshot_written.is_some() == self.opts.screenshot.is_some() {
                     event_loop.exit();
                 }
             }
             // No frame this time (surface busy, outdated or occluded): try again next frame.
-            Ok(false) => {
-                if due && self.opts.screenshot.is_none() {
+            Ok(None) => {
+                if due && !shot_pending {
                     event_loop.exit();
                 }
             }
@@ -331,10 +383,15 @@ impl App {
         }
     }
 
-    /// Draws one frame; Ok(false) when the surface gave no texture this time.
-    fn draw(&mut self, screenshot: Option<&std::path::Path>) -> anyhow::Result<bool> {
+    /// Draws one frame; Ok(None) when the surface gave no texture this time. The screenshot, if
+    /// asked for, is taken when [`ShotGate`] says the frame is complete (or `overdue`).
+    fn draw(
+        &mut self,
+        screenshot: Option<&std::path::Path>,
+        overdue: bool,
+    ) -> anyhow::Result<Option<Drawn>> {
         let Some(g) = &mut self.gfx else {
-            return Ok(false);
+            return Ok(None);
         };
         let tex = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) => t,
@@ -348,15 +405,20 @@ impl App {
                 g.config.width = s.width.max(1);
                 g.config.height = s.height.max(1);
                 g.surface.configure(&g.gpu.device, &g.config);
-                return Ok(false);
+                return Ok(None);
             }
-            _ => return Ok(false),
+            _ => return Ok(None),
         };
         let size = (g.config.width, g.config.height);
         let view = tex.texture.create_view(&Default::default());
         let raw = g.egui_state.take_egui_input(&g.window);
         let activity = &mut self.activity;
         let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
+        let settled = out
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .is_none_or(|v| !v.repaint_delay.is_zero());
+        let screenshot = screenshot.filter(|_| self.shot_gate.capture(settled, overdue));
         g.egui_state
             .handle_platform_output(&g.window, out.platform_output);
         let prims = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
@@ -426,7 +488,10 @@ impl App {
                 .with_context(|| format!("writing the screenshot {}", path.display()))?;
         }
         queue.present(tex);
-        Ok(true)
+        Ok(Some(Drawn {
+            settled,
+            shot: screenshot.is_some(),
+        }))
     }
 }
 

@@ -16,7 +16,8 @@ pub struct RunArgs {
     /// Study protocol (TOML); the launcher's default is study_protocols/demo.toml.
     #[arg(long)]
     pub protocol: Option<PathBuf>,
-    /// Participant ID (letters, digits, '-' and '_').
+    /// Participant ID (letters, digits, '-' and '_'). Alone (without --protocol) it resumes the
+    /// participant's unfinished session, or opens the launcher with the ID filled in.
     #[arg(long)]
     pub participant: Option<String>,
     /// Free practice driving, without a protocol.
@@ -94,7 +95,9 @@ fn study(_args: &RunArgs) -> anyhow::Result<()> {
 }
 
 /// A study session in the window: straight into the protocol with `--protocol` and
-/// `--participant`, else the launcher (protocols in study_protocols/, demo.toml selected).
+/// `--participant` (resuming the participant's unfinished session of it, if any); with
+/// `--participant` alone the participant's unfinished session (any study), else the launcher
+/// (protocols in study_protocols/, demo.toml selected).
 #[cfg(feature = "gui")]
 fn study(args: &RunArgs) -> anyhow::Result<()> {
     use crate::app::{self, StudyApp};
@@ -111,9 +114,19 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
             tracing::info!(dir = %a.session_dir().unwrap_or_default().display(), "session started");
             (a, format!("influence-sim - {id}"))
         }
-        (None, Some(_)) | (Some(_), None) => anyhow::bail!(
-            "--protocol and --participant go together: give both to start a session directly, \
-             or neither to choose in the launcher"
+        (None, Some(id)) => {
+            let a = StudyApp::for_participant(
+                std::path::Path::new(PROTOCOL_DIR),
+                DEFAULT_PROTOCOL,
+                &args.out,
+                id,
+            )?;
+            (a, format!("influence-sim - {id}"))
+        }
+        (Some(_), None) => anyhow::bail!(
+            "--protocol needs --participant: give both to start a session directly, \
+             --participant alone to resume that participant's unfinished session, or neither to \
+             choose in the launcher"
         ),
         (None, None) => {
             let dir = std::path::Path::new(PROTOCOL_DIR);

@@ -2,14 +2,19 @@
 //!
 //! The session asks a [`RobotController`] for one control per tick. Headless sessions use
 //! [`SyncPlanner`], which calls the planner synchronously every planning period (count budgets,
-//! deterministic); the windowed program plugs in a controller backed by the planner thread.
+//! deterministic); the windowed program uses [`ThreadedPlanner`], which runs the planner on the
+//! real-time [`PlannerThread`] so that a slow planning call never holds up a frame. Either way
+//! the session logs the control that was actually applied on each tick, so replay reproduces a
+//! threaded session from its log just like a synchronous one.
 
-use super::protocol::Block;
+use super::protocol::{self, Block};
 use crate::influence::history::InteractionEvents;
 use crate::planners::hold_lane::HoldLane;
+use crate::planners::thread::{PlannerThread, Source, ThreadConfig};
 use crate::planners::{self, Observation, Plan, Planner};
 use crate::world::{Control, State, World};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::mpsc::{Receiver, Sender, channel};
 
 /// One tick's robot control and what happened producing it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -36,6 +41,10 @@ pub trait RobotController {
         interaction: usize,
         history: &[InteractionEvents],
     ) -> RobotTick;
+
+    /// Called once the trial's start state is known, before its countdown: a controller that
+    /// plans asynchronously asks for its first plan here, so that the first tick has one.
+    fn prepare(&mut self, _world: &World, _start: &State, _interaction: usize) {}
 
     /// What was actually applied on the tick from `prev` (for beliefs).
     fn observe(&mut self, world: &World, prev: &State, human: Control, robot: Control);
@@ -165,6 +174,176 @@ impl RobotFactory for SyncFactory {
                     )
                 })?;
                 Ok(Box::new(SyncPlanner::new(planner, block.planning_period)))
+            }
+        }
+    }
+}
+
+/// Something a threaded planner did that events.log records (DESIGN.md "Time": every overrun is
+/// counted and logged). `tick` is the trial tick it happened on.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlannerNote {
+    pub tick: u32,
+    /// `planner_overrun`, `planner_failed`, `planner_fallback` or `planner_recovered`.
+    pub kind: &'static str,
+    pub detail: String,
+}
+
+/// A planner on its own thread ([`PlannerThread`]): requests every planning period, never
+/// waits for an answer, keeps the previous plan on an overrun and falls back to the safe default
+/// (hold the lane, brake gently) when that runs out or the planner panics.
+///
+/// What it reports per tick follows [`RobotTick`]: `planned` when a plan arrived on this tick,
+/// `overrun` for each request that missed its deadline and for each failure (so trials.csv's
+/// `planner_overruns` counts both, as in synchronous sessions).
+pub struct ThreadedPlanner {
+    thread: PlannerThread,
+    carries_belief: bool,
+    notes: Option<Sender<PlannerNote>>,
+    /// Tick the robot started driving the safe default, while it does.
+    fallback_since: Option<u32>,
+}
+
+impl ThreadedPlanner {
+    pub fn new(
+        planner: Box<dyn Planner>,
+        world: World,
+        period_ticks: u32,
+        notes: Option<Sender<PlannerNote>>,
+    ) -> Self {
+        let carries_belief = planner.carries_belief();
+        let p = period_ticks.max(1);
+        let config = ThreadConfig {
+            period_ticks: p,
+            deadline_ticks: p,
+        };
+        ThreadedPlanner {
+            thread: PlannerThread::spawn(planner, world, config),
+            carries_belief,
+            notes,
+            fallback_since: None,
+        }
+    }
+
+    fn note(&self, tick: u32, kind: &'static str, detail: String) {
+        if let Some(tx) = &self.notes {
+            // The receiver (the window) may be gone; the counts still reach trials.csv.
+            let _ = tx.send(PlannerNote { tick, kind, detail });
+        }
+    }
+}
+
+impl RobotController for ThreadedPlanner {
+    fn begin_trial(&mut self, _world: &World, history: &[InteractionEvents]) {
+        self.fallback_since = None;
+        self.thread.begin_interaction(history);
+    }
+
+    fn prepare(&mut self, _world: &World, start: &State, interaction: usize) {
+        // Sends the request for the start state; the control it returns is not used, and the
+        // plan that answers it is kept for the first tick.
+        let _ = self.thread.control(start, Control::ZERO, interaction);
+    }
+
+    fn control(
+        &mut self,
+        _world: &World,
+        state: &State,
+        last_human: Control,
+        interaction: usize,
+        _history: &[InteractionEvents],
+    ) -> RobotTick {
+        let before = self.thread.stats;
+        let control = self.thread.control(state, last_human, interaction);
+        let after = self.thread.stats;
+        let overruns = after.overruns - before.overruns;
+        let failures = after.panics - before.panics;
+        let tick = state.tick;
+        if overruns > 0 {
+            self.note(
+                tick,
+                "planner_overrun",
+                format!("tick {tick}: no plan within the deadline; keeping the previous plan"),
+            );
+        }
+        if failures > 0 {
+            self.note(
+                tick,
+                "planner_failed",
+                format!("tick {tick}: the planner failed; driving the safe default"),
+            );
+        }
+        match (self.thread.last_source, self.fallback_since) {
+            (Source::SafeDefault, None) => {
+                self.fallback_since = Some(tick);
+                self.note(
+                    tick,
+                    "planner_fallback",
+                    format!("tick {tick}: no plan to execute; driving the safe default"),
+                );
+            }
+            (Source::Plan, Some(since)) => {
+                self.fallback_since = None;
+                self.note(
+                    tick,
+                    "planner_recovered",
+                    format!(
+                        "tick {tick}: executing plans again after {} ticks of the safe default",
+                        tick - since
+                    ),
+                );
+            }
+            _ => {}
+        }
+        RobotTick {
+            control,
+            planned: after.plans > before.plans,
+            overrun: overruns + failures > 0,
+            panicked: failures > 0,
+        }
+    }
+
+    fn observe(&mut self, _world: &World, prev: &State, human: Control, robot: Control) {
+        self.thread.observe(prev, human, robot);
+    }
+
+    fn carries_belief(&self) -> bool {
+        self.carries_belief
+    }
+}
+
+/// Builds blocks' planners from the registry, each on its own [`ThreadedPlanner`] thread (the
+/// windowed program's factory). Notes for events.log go to the receiver [`ThreadFactory::new`]
+/// returns.
+pub struct ThreadFactory {
+    notes: Sender<PlannerNote>,
+}
+
+impl ThreadFactory {
+    pub fn new() -> (Self, Receiver<PlannerNote>) {
+        let (notes, rx) = channel();
+        (ThreadFactory { notes }, rx)
+    }
+}
+
+impl RobotFactory for ThreadFactory {
+    fn build(&mut self, block: &Block, seed: u64) -> anyhow::Result<Box<dyn RobotController>> {
+        match &block.planner {
+            None => Ok(Box::new(NoRobot)),
+            Some(spec) => {
+                let planner = planners::build(&spec.name, &spec.params, seed).map_err(|e| {
+                    anyhow::anyhow!(
+                        "block '{}': planner '{}' is not available: {e:#}",
+                        block.name,
+                        spec.name
+                    )
+                })?;
+                Ok(Box::new(ThreadedPlanner::new(
+                    planner,
+                    protocol::world_for(block),
+                    block.planning_period,
+                    Some(self.notes.clone()),
+                )))
             }
         }
     }

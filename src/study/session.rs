@@ -739,6 +739,7 @@ impl Session {
             self.replay_earlier_trials(robot.as_mut(), &world, &block.name, &history)?;
         }
         robot.begin_trial(&world, &history);
+        robot.prepare(&world, &state, trial_in_block - 1);
         let countdown = (first_of_block || self.study.session.countdown_every_trial)
             && self.study.session.countdown_s > 0.0;
         Ok(TrialRun {

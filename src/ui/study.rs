@@ -2,6 +2,10 @@
 //! the operator legend. Each draw function only reads the session's data and returns the
 //! [`Action`]s the participant or operator took; the app applies them to the session, so every
 //! rule (e.g. "no unanswered survey item") stays in `study` and holds in every front end.
+//!
+//! Every screen works from the keyboard alone (docs/gui.md): Tab and Space move between and press
+//! widgets (egui's own focus), Enter is each screen's main button, digits answer Likert items.
+//! Keys come in as [`Keys`], read once per frame, so a screen never acts twice on one press.
 
 use crate::study::protocol::FieldKind;
 use crate::study::session::{LauncherForm, OPERATOR_KEYS, Operator};
@@ -32,6 +36,115 @@ pub enum Action {
 }
 
 const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
+const HINT: Color32 = Color32::from_gray(170);
+
+/// The keys a study screen reacts to this frame, besides Tab and Space (egui's focus handles
+/// those). Presses with Ctrl or Alt are left to the operator chords.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Keys {
+    /// Enter was pressed (not a key repeat, so holding Enter cannot run through screens).
+    pub enter: bool,
+    pub up: bool,
+    pub down: bool,
+    pub left: bool,
+    pub right: bool,
+    /// Tab without Shift / with Shift.
+    pub tab: bool,
+    pub back_tab: bool,
+    pub page_up: bool,
+    pub page_down: bool,
+    /// A digit key 1..=9.
+    pub digit: Option<u8>,
+}
+
+impl Keys {
+    /// This frame's keys. `accept_enter` false drops Enter (a screen that has just appeared does
+    /// not take the press that closed the previous one).
+    pub fn read(ctx: &egui::Context, accept_enter: bool) -> Keys {
+        ctx.input(|i| {
+            let mut k = Keys::default();
+            for e in &i.events {
+                let egui::Event::Key {
+                    key,
+                    pressed: true,
+                    repeat,
+                    modifiers,
+                    ..
+                } = e
+                else {
+                    continue;
+                };
+                if modifiers.ctrl || modifiers.alt || modifiers.command {
+                    continue;
+                }
+                use egui::Key as K;
+                match key {
+                    K::Enter if !repeat && accept_enter => k.enter = true,
+                    K::ArrowUp => k.up = true,
+                    K::ArrowDown => k.down = true,
+                    K::ArrowLeft => k.left = true,
+                    K::ArrowRight => k.right = true,
+                    K::Tab if modifiers.shift => k.back_tab = true,
+                    K::Tab => k.tab = true,
+                    K::PageUp => k.page_up = true,
+                    K::PageDown => k.page_down = true,
+                    _ => {
+                        if let Some(d) = digit(*key) {
+                            k.digit = Some(d);
+                        }
+                    }
+                }
+            }
+            k
+        })
+    }
+}
+
+fn digit(key: egui::Key) -> Option<u8> {
+    use egui::Key as K;
+    let d = [
+        K::Num1,
+        K::Num2,
+        K::Num3,
+        K::Num4,
+        K::Num5,
+        K::Num6,
+        K::Num7,
+        K::Num8,
+        K::Num9,
+    ];
+    d.iter().position(|&k| k == key).map(|i| i as u8 + 1)
+}
+
+/// Drops egui's keyboard focus (on a new screen, so that a button focused on the previous one
+/// cannot take the next Enter).
+pub fn clear_focus(ctx: &egui::Context) {
+    ctx.memory_mut(|m| {
+        if let Some(id) = m.focused() {
+            m.surrender_focus(id);
+        }
+    });
+}
+
+/// Whether a widget already took the screen's main action this frame (a focused button pressed
+/// with Enter), so that the same Enter does not take it again.
+fn navigated(out: &[Action]) -> bool {
+    out.iter().any(|a| {
+        matches!(
+            a,
+            Action::Start
+                | Action::Resume
+                | Action::Continue
+                | Action::SurveySubmit
+                | Action::DemographicsSubmit
+                | Action::Close
+        )
+    })
+}
+
+fn hint(ui: &mut egui::Ui, text: &str) {
+    ui.label(RichText::new(text).small().color(HINT));
+}
 
 fn card(ctx: &egui::Context, title: &str, body: impl FnOnce(&mut egui::Ui)) {
     egui::Window::new(title)
@@ -49,8 +162,14 @@ pub fn draw_launcher(
     id_text: &mut String,
     input_line: &str,
     start_error: Option<&str>,
+    keys: Keys,
 ) -> Vec<Action> {
     let mut out = Vec::new();
+    let n = form.protocols.len();
+    if n > 1 && (keys.page_up || keys.page_down) {
+        let step = if keys.page_up { n - 1 } else { 1 };
+        out.push(Action::SelectProtocol((form.selected + step) % n));
+    }
     card(ctx, "influence-sim: start a session", |ui| {
         ui.label("Protocol");
         let name = |i: usize| {
@@ -75,6 +194,10 @@ pub fn draw_launcher(
         ui.add_space(8.0);
         ui.label("Participant ID");
         let r = ui.add(egui::TextEdit::singleline(id_text).hint_text("e.g. P01"));
+        // The ID is what the operator types first: it has the focus whenever nothing else does.
+        if ui.memory(|m| m.focused().is_none()) {
+            r.request_focus();
+        }
         if r.changed() {
             out.push(Action::SetParticipant(id_text.clone()));
         }
@@ -104,10 +227,17 @@ pub fn draw_launcher(
                     out.push(Action::Start);
                 }
             });
+            if !navigated(&out) && keys.enter {
+                out.push(Action::Resume);
+            }
+            hint(
+                ui,
+                "Enter resumes it; Tab to \"Start a new session\" and Space starts anew.",
+            );
         } else {
             let ready = form.error.is_none() && !form.participant.is_empty() && form.input_ok;
             if ui.add_enabled(ready, egui::Button::new("Start")).clicked()
-                || (ready && r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)))
+                || (ready && !navigated(&out) && keys.enter)
             {
                 out.push(Action::Start);
             }
@@ -116,7 +246,10 @@ pub fn draw_launcher(
             ui.colored_label(ERROR, e);
         }
         ui.add_space(4.0);
-        ui.label(RichText::new("Esc closes the launcher.").small());
+        hint(
+            ui,
+            "Type the ID, Enter starts. PageUp/PageDown choose the protocol. Esc closes.",
+        );
     });
     out
 }
@@ -126,10 +259,12 @@ pub fn draw_demographics(
     ctx: &egui::Context,
     form: &DemographicsForm,
     texts: &mut Vec<String>,
+    keys: Keys,
 ) -> Vec<Action> {
     let mut out = Vec::new();
     texts.resize(form.spec.fields.len(), String::new());
     card(ctx, &form.spec.title, |ui| {
+        let mut first_input = None;
         for (i, f) in form.spec.fields.iter().enumerate() {
             ui.label(RichText::new(&f.text).size(18.0));
             match &f.kind {
@@ -147,12 +282,14 @@ pub fn draw_demographics(
                     });
                 }
                 FieldKind::Number { .. } | FieldKind::Text => {
-                    if ui.text_edit_singleline(&mut texts[i]).changed() {
+                    let r = ui.text_edit_singleline(&mut texts[i]);
+                    if r.changed() {
                         out.push(Action::DemographicsSet {
                             field: i,
                             value: texts[i].clone(),
                         });
                     }
+                    first_input.get_or_insert(r);
                 }
             }
             ui.add_space(6.0);
@@ -160,26 +297,44 @@ pub fn draw_demographics(
         if let Some(e) = &form.error {
             ui.colored_label(ERROR, e.to_string());
         }
+        // The first text field takes the keyboard on arrival; Tab moves on from there.
+        if let Some(r) = first_input
+            && ui.memory(|m| m.focused().is_none())
+        {
+            r.request_focus();
+        }
         let ready = form.unanswered().is_empty();
         if ui
             .add_enabled(ready, egui::Button::new("Continue"))
             .clicked()
+            || (!navigated(&out) && keys.enter)
         {
             out.push(Action::DemographicsSubmit);
         }
+        hint(
+            ui,
+            "Tab moves between the fields, Space picks an option, Enter continues.",
+        );
     });
     out
 }
 
 /// Instructions and other text screens.
-pub fn draw_text(ctx: &egui::Context, title: &str, text: &str, button: &str) -> Vec<Action> {
+pub fn draw_text(
+    ctx: &egui::Context,
+    title: &str,
+    text: &str,
+    button: &str,
+    keys: Keys,
+) -> Vec<Action> {
     let mut out = Vec::new();
     card(ctx, title, |ui| {
         ui.label(RichText::new(text).size(18.0));
         ui.add_space(8.0);
-        if ui.button(button).clicked() {
+        if ui.button(button).clicked() || keys.enter {
             out.push(Action::Continue);
         }
+        hint(ui, &format!("Press Enter for \"{button}\"."));
     });
     out
 }
@@ -191,55 +346,144 @@ pub fn survey_continue_enabled(form: &SurveyForm) -> bool {
 
 /// A Likert survey: radio buttons 1..=scale between the end labels, none pre-selected; Continue
 /// stays disabled until every item is answered.
-pub fn draw_survey(ctx: &egui::Context, form: &SurveyForm) -> Vec<Action> {
+///
+/// Keyboard: the highlighted item (`cursor`) takes the digit keys 1..=scale (and then moves to
+/// the next item) and Left/Right; Up/Down and Tab/Shift+Tab move the highlight; Enter continues,
+/// or moves the highlight to the first unanswered item.
+pub fn draw_survey(
+    ctx: &egui::Context,
+    form: &SurveyForm,
+    cursor: &mut usize,
+    keys: Keys,
+) -> Vec<Action> {
     let mut out = Vec::new();
+    let n = form.spec.items.len();
+    let scale = form.spec.scale;
+    if n > 0 {
+        *cursor = (*cursor).min(n - 1);
+        if keys.up || keys.back_tab {
+            *cursor = cursor.saturating_sub(1);
+        }
+        if keys.down || keys.tab {
+            *cursor = (*cursor + 1).min(n - 1);
+        }
+        let set = |v: u8| Action::SurveySelect {
+            item: *cursor,
+            value: v,
+        };
+        if let Some(d) = keys.digit.filter(|d| (1..=scale).contains(d)) {
+            out.push(set(d));
+        } else if keys.left || keys.right {
+            let now = form.answers[*cursor];
+            let v = match (now, keys.left) {
+                (None, _) => scale.div_ceil(2),
+                (Some(v), true) => v.saturating_sub(1).max(1),
+                (Some(v), false) => (v + 1).min(scale),
+            };
+            out.push(set(v));
+        }
+    }
+    // Tab is the survey's own: egui's focus would otherwise land on a radio button.
+    clear_focus(ctx);
     card(ctx, &form.spec.title, |ui| {
         for (i, item) in form.spec.items.iter().enumerate() {
-            ui.label(RichText::new(&item.text).size(18.0));
-            ui.horizontal(|ui| {
-                ui.label(&item.left);
-                for v in 1..=form.spec.scale {
-                    if ui
-                        .radio(form.answers[i] == Some(v), v.to_string())
-                        .clicked()
-                    {
-                        out.push(Action::SurveySelect { item: i, value: v });
+            let current = i == *cursor;
+            let frame = egui::Frame::new()
+                .inner_margin(egui::Margin::same(6))
+                .corner_radius(6.0)
+                .stroke(if current {
+                    egui::Stroke::new(2.0, Color32::from_rgb(90, 160, 255))
+                } else {
+                    egui::Stroke::NONE
+                });
+            frame.show(ui, |ui| {
+                ui.label(RichText::new(&item.text).size(18.0));
+                ui.horizontal(|ui| {
+                    ui.label(&item.left);
+                    for v in 1..=scale {
+                        if ui
+                            .radio(form.answers[i] == Some(v), v.to_string())
+                            .clicked()
+                        {
+                            out.push(Action::SurveySelect { item: i, value: v });
+                        }
                     }
-                }
-                ui.label(&item.right);
+                    ui.label(&item.right);
+                });
             });
-            ui.add_space(10.0);
+            ui.add_space(4.0);
         }
         if let Some(e) = &form.error {
             ui.colored_label(ERROR, e.to_string());
         }
         let ready = survey_continue_enabled(form);
-        if ui
+        let clicked = ui
             .add_enabled(ready, egui::Button::new("Continue"))
-            .clicked()
-        {
+            .clicked();
+        if clicked || (ready && keys.enter && !navigated(&out)) {
             out.push(Action::SurveySubmit);
         }
         if !ready {
             ui.label(RichText::new("Please answer every question.").small());
+            if keys.enter
+                && let Some(first) = form.answers.iter().position(Option::is_none)
+            {
+                *cursor = first;
+            }
         }
+        hint(
+            ui,
+            &format!(
+                "Keys: 1-{scale} answer the highlighted question, Left/Right change it, \
+                 Up/Down or Tab move between questions, Enter continues."
+            ),
+        );
     });
+    // A digit answers and moves on, so a keyboard user types one digit per question.
+    if keys.digit.is_some_and(|d| (1..=scale).contains(&d)) && *cursor + 1 < n {
+        *cursor += 1;
+    }
     out
 }
 
 /// A break between conditions: the Continue button appears when it is over.
-pub fn draw_break(ctx: &egui::Context, remaining_s: f64) -> Vec<Action> {
+pub fn draw_break(ctx: &egui::Context, remaining_s: f64, keys: Keys) -> Vec<Action> {
     let mut out = Vec::new();
     card(ctx, "Break", |ui| {
         if remaining_s > 0.0 {
             ui.label(
                 RichText::new(format!("Take a break: {:.0} s", remaining_s.ceil())).size(22.0),
             );
-        } else if ui.button("Continue").clicked() {
-            out.push(Action::Continue);
+        } else {
+            if ui.button("Continue").clicked() || keys.enter {
+                out.push(Action::Continue);
+            }
+            hint(ui, "Press Enter to continue.");
         }
     });
     out
+}
+
+/// Why a trial is paused, as the participant is told.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PauseView {
+    pub reason: String,
+    /// What brings the trial back.
+    pub how: String,
+}
+
+/// The paused screen: the scene dimmed behind a card that says why and what continues it.
+pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
+    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("paused-dim"));
+    ctx.layer_painter(dim)
+        .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
+    card(ctx, "Paused", |ui| {
+        ui.label(RichText::new("Paused").size(40.0).strong());
+        ui.add_space(6.0);
+        ui.label(RichText::new(&view.reason).size(20.0));
+        ui.add_space(6.0);
+        ui.label(RichText::new(&view.how).size(16.0).color(HINT));
+    });
 }
 
 /// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
