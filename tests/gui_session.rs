@@ -347,8 +347,12 @@ fn gui_session_keyboard_only_walkthrough() {
     });
     let dir = sessions_of(&out, "keys", "K1").remove(0);
 
-    // Demographics: type the age, Tab to the first option, Space picks it, Enter continues.
-    keys(&["3", "0", "Tab", "space", "Return"]);
+    // Demographics: an age out of range is refused (Enter does nothing); fixed, Tab to the
+    // first option, Space picks it, Enter continues.
+    keys(&["3", "0", "0", "Return"]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(steps_done(&dir).is_empty(), "300 was accepted as an age");
+    keys(&["BackSpace", "Tab", "space", "Return"]);
     done(&mut w, &dir, "demographics");
     keys(&["Return"]);
     done(&mut w, &dir, "instructions:0");
@@ -356,6 +360,19 @@ fn gui_session_keyboard_only_walkthrough() {
     keys(&["Return"]);
     wait_for(&mut w, "the practice text", || steps_done(&dir).len() >= 3);
     xdotool(&["keydown", "Up"]);
+    done(&mut w, &dir, "practice:warmup:1");
+    // The operator pauses and continues trial 1 with quick chords (pressed and released
+    // within a frame).
+    let events = || std::fs::read_to_string(dir.join("events.log")).unwrap_or_default();
+    xdotool(&["key", "ctrl+shift+p"]);
+    wait_for(&mut w, "the operator's pause", || {
+        events().contains("\tpause\ttrial:1")
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    xdotool(&["key", "ctrl+shift+p"]);
+    wait_for(&mut w, "the operator's unpause", || {
+        events().contains("\tunpause\ttrial:1")
+    });
     wait_for(&mut w, "both trials", || {
         steps_done(&dir).iter().any(|k| k == "trial:2")
     });

@@ -84,6 +84,8 @@ pub struct StudyApp {
     /// The screen egui last drew (its focus is cleared when this changes).
     drawn: Option<ScreenId>,
     survey_cursor: usize,
+    /// The demographics field whose last entry the form refused, with the message.
+    demo_error: Option<(usize, String)>,
 }
 
 impl StudyApp {
@@ -107,6 +109,7 @@ impl StudyApp {
             screen_since: 0.0,
             drawn: None,
             survey_cursor: 0,
+            demo_error: None,
         };
         app.screen = app.screen_id();
         app
@@ -260,7 +263,22 @@ impl StudyApp {
                         _ => return,
                     },
                     Action::DemographicsSet { field, value } => {
-                        Input::DemographicsSet { field, value }
+                        // A refused entry must not leave the last accepted one standing (typing
+                        // "300" after "30" would submit 30): clear the field and say why.
+                        let r = s.handle(now, Input::DemographicsSet { field, value });
+                        if let Response::Rejected(m) = r {
+                            s.handle(
+                                now,
+                                Input::DemographicsSet {
+                                    field,
+                                    value: String::new(),
+                                },
+                            );
+                            self.demo_error = Some((field, m));
+                        } else if self.demo_error.as_ref().is_some_and(|e| e.0 == field) {
+                            self.demo_error = None;
+                        }
+                        return;
                     }
                     Action::DemographicsSubmit => Input::DemographicsSubmit,
                     Action::Operator(Operator::Pause) => {
@@ -384,10 +402,11 @@ impl StudyApp {
             Screen::Trial(v) | Screen::Countdown { trial: v, .. } => HudInfo {
                 score: if v.block.score_display { v.score } else { 0.0 },
                 speed_kmh: v.state.human.speed * 3.6,
+                // Both indices are 1-based.
                 trial_label: if v.practice {
-                    format!("Practice {}", v.trial_in_block + 1)
+                    format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
                 } else {
-                    format!("Trial {} of {}", v.trial_overall + 1, v.total_trials)
+                    format!("Trial {} of {}", v.trial_overall, v.total_trials)
                 },
                 countdown: match s.screen() {
                     Screen::Countdown { remaining_s, .. } if !v.paused => Some(remaining_s),
@@ -413,6 +432,7 @@ impl StudyApp {
             self.screen = id;
             self.screen_since = self.now;
             self.survey_cursor = 0;
+            self.demo_error = None;
         }
     }
 }
@@ -494,9 +514,13 @@ impl Activity for StudyApp {
                     a.into_iter().map(|_| Action::Close).collect()
                 };
                 let more = match s.screen() {
-                    Screen::Demographics(f) => {
-                        screens::draw_demographics(ctx, f, &mut self.demo_texts, keys)
-                    }
+                    Screen::Demographics(f) => screens::draw_demographics(
+                        ctx,
+                        f,
+                        &mut self.demo_texts,
+                        self.demo_error.as_ref(),
+                        keys,
+                    ),
                     Screen::Text { title, text } => {
                         screens::draw_text(ctx, title, text, "Continue", keys)
                     }
@@ -852,12 +876,63 @@ mod tests {
         assert_eq!(again.session_dir().unwrap(), dir);
         assert!(again.session().unwrap().was_resumed());
         let by_id =
-            StudyApp::for_participant(&demo().parent().unwrap(), "demo.toml", tmp.path(), "R1")
+            StudyApp::for_participant(demo().parent().unwrap(), "demo.toml", tmp.path(), "R1")
                 .unwrap();
         assert_eq!(by_id.session_dir().unwrap(), dir);
         let nobody =
-            StudyApp::for_participant(&demo().parent().unwrap(), "demo.toml", tmp.path(), "N1")
+            StudyApp::for_participant(demo().parent().unwrap(), "demo.toml", tmp.path(), "N1")
                 .unwrap();
         assert!(nobody.session().is_none(), "no session: the launcher");
+    }
+
+    #[test]
+    fn a_refused_demographics_entry_does_not_keep_the_last_accepted_one() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "D1");
+        let demo = |app: &StudyApp| match app.session().unwrap().screen() {
+            Screen::Demographics(f) => f.values.clone(),
+            _ => panic!("not on demographics"),
+        };
+        for (i, typed) in ["3", "30", "300"].iter().enumerate() {
+            app.apply(
+                i as f64,
+                Action::DemographicsSet {
+                    field: 0,
+                    value: typed.to_string(),
+                },
+            );
+        }
+        assert_eq!(demo(&app), [None], "300 is out of range: nothing kept");
+        assert!(app.demo_error.as_ref().is_some_and(|e| e.0 == 0));
+        app.apply(4.0, Action::DemographicsSubmit);
+        assert_eq!(demo(&app), [None], "still on demographics");
+        app.apply(
+            5.0,
+            Action::DemographicsSet {
+                field: 0,
+                value: "30".into(),
+            },
+        );
+        assert!(app.demo_error.is_none());
+        app.apply(6.0, Action::DemographicsSubmit);
+        assert!(!matches!(
+            app.session().unwrap().screen(),
+            Screen::Demographics(_)
+        ));
+    }
+
+    #[test]
+    fn the_hud_counts_trials_from_one() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "H1");
+        to_trial(&mut app);
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        frame(&mut app, &mut hub, 1.0, true);
+        assert_eq!(app.hud.trial_label, "Practice 1 of 6");
+        while app.session().unwrap().trial().unwrap().practice {
+            app.apply(2.0, Action::Operator(Operator::Skip));
+        }
+        frame(&mut app, &mut hub, 3.0, true);
+        assert_eq!(app.hud.trial_label, "Trial 1 of 12");
     }
 }

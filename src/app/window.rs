@@ -361,6 +361,11 @@ impl App {
                 self.last_frame = Some(Instant::now());
                 self.shot_gate.presented(d.settled);
                 if d.shot {
+                    tracing::info!(
+                        frame = self.frames,
+                        t,
+                        "screenshot taken (frame count includes this one)"
+                    );
                     if !d.settled {
                         tracing::warn!(
                             "the screenshot was taken {SHOT_PATIENCE_S} s late, with the UI \

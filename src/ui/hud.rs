@@ -32,6 +32,8 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
         .anchor(Align2::LEFT_TOP, [16.0, 16.0])
         .interactable(false)
         .show(ctx, |ui| {
+            // Numbers grow (score 9 -> 174): extend the panel rather than wrap the digits.
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
             panel().show(ui, |ui| {
                 ui.label(RichText::new("SCORE").size(14.0).color(Color32::LIGHT_GRAY));
                 ui.label(
@@ -46,6 +48,8 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
         .anchor(Align2::RIGHT_TOP, [-16.0, 16.0])
         .interactable(false)
         .show(ctx, |ui| {
+            // Numbers grow (score 9 -> 174): extend the panel rather than wrap the digits.
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
             panel().show(ui, |ui| {
                 ui.label(
                     RichText::new(&hud.trial_label)
@@ -58,6 +62,8 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
         .anchor(Align2::RIGHT_BOTTOM, [-16.0, -16.0])
         .interactable(false)
         .show(ctx, |ui| {
+            // Numbers grow (score 9 -> 174): extend the panel rather than wrap the digits.
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
             panel().show(ui, |ui| {
                 ui.label(
                     RichText::new(format!("{:.0} km/h", hud.speed_kmh))
@@ -72,6 +78,8 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
             .anchor(Align2::LEFT_BOTTOM, [16.0, -16.0])
             .interactable(false)
             .show(ctx, |ui| {
+                // Numbers grow (score 9 -> 174): extend the panel rather than wrap the digits.
+                ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
                 ui.label(
                     RichText::new(&hud.footer)
                         .size(13.0)

@@ -35,6 +35,17 @@ pub enum Action {
     Close,
 }
 
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn reflow_joins_soft_wraps_and_keeps_paragraphs() {
+        assert_eq!(
+            super::reflow("Drive the car. Your score\nrises.\n\nSecond  paragraph.\n"),
+            "Drive the car. Your score rises.\n\nSecond paragraph."
+        );
+    }
+}
+
 const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
 const HINT: Color32 = Color32::from_gray(170);
 
@@ -259,6 +270,7 @@ pub fn draw_demographics(
     ctx: &egui::Context,
     form: &DemographicsForm,
     texts: &mut Vec<String>,
+    field_error: Option<&(usize, String)>,
     keys: Keys,
 ) -> Vec<Action> {
     let mut out = Vec::new();
@@ -291,6 +303,10 @@ pub fn draw_demographics(
                     }
                     first_input.get_or_insert(r);
                 }
+            }
+            // A value the form refused is not kept: the field counts as unanswered until fixed.
+            if let Some((_, e)) = field_error.filter(|(f, _)| *f == i) {
+                ui.colored_label(ERROR, e);
             }
             ui.add_space(6.0);
         }
@@ -329,7 +345,7 @@ pub fn draw_text(
 ) -> Vec<Action> {
     let mut out = Vec::new();
     card(ctx, title, |ui| {
-        ui.label(RichText::new(text).size(18.0));
+        ui.label(RichText::new(reflow(text)).size(18.0));
         ui.add_space(8.0);
         if ui.button(button).clicked() || keys.enter {
             out.push(Action::Continue);
@@ -337,6 +353,16 @@ pub fn draw_text(
         hint(ui, &format!("Press Enter for \"{button}\"."));
     });
     out
+}
+
+/// Protocol texts are wrapped by hand in the TOML file: a single line break is a soft wrap
+/// (the window wraps to its own width), an empty line starts a new paragraph.
+pub fn reflow(text: &str) -> String {
+    text.trim()
+        .split("\n\n")
+        .map(|p| p.split_whitespace().collect::<Vec<_>>().join(" "))
+        .collect::<Vec<_>>()
+        .join("\n\n")
 }
 
 /// Whether the survey's Continue button is enabled: every item answered.
@@ -397,6 +423,7 @@ pub fn draw_survey(
                     egui::Stroke::NONE
                 });
             frame.show(ui, |ui| {
+                ui.set_min_width(ui.available_width());
                 ui.label(RichText::new(&item.text).size(18.0));
                 ui.horizontal(|ui| {
                     ui.label(&item.left);
@@ -455,6 +482,8 @@ pub fn draw_break(ctx: &egui::Context, remaining_s: f64, keys: Keys) -> Vec<Acti
                 RichText::new(format!("Take a break: {:.0} s", remaining_s.ceil())).size(22.0),
             );
         } else {
+            ui.label(RichText::new("The break is over.").size(22.0));
+            ui.add_space(6.0);
             if ui.button("Continue").clicked() || keys.enter {
                 out.push(Action::Continue);
             }
@@ -477,13 +506,19 @@ pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
     let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("paused-dim"));
     ctx.layer_painter(dim)
         .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
-    card(ctx, "Paused", |ui| {
-        ui.label(RichText::new("Paused").size(40.0).strong());
-        ui.add_space(6.0);
-        ui.label(RichText::new(&view.reason).size(20.0));
-        ui.add_space(6.0);
-        ui.label(RichText::new(&view.how).size(16.0).color(HINT));
-    });
+    egui::Window::new("Paused")
+        .title_bar(false)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .default_width(640.0)
+        .show(ctx, |ui| {
+            ui.label(RichText::new("Paused").size(40.0).strong());
+            ui.add_space(6.0);
+            ui.label(RichText::new(&view.reason).size(20.0));
+            ui.add_space(6.0);
+            ui.label(RichText::new(&view.how).size(16.0).color(HINT));
+        });
 }
 
 /// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
@@ -495,9 +530,17 @@ pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
         .show(ctx, |ui| {
             ui.label(status);
             egui::Grid::new("operator-keys").show(ui, |ui| {
+                // Pause and unpause share a chord: one row, "pause ...; again: continue ...".
+                let mut rows: Vec<(&str, String)> = Vec::new();
                 for (_, chord, what) in OPERATOR_KEYS {
-                    ui.label(RichText::new(*chord).monospace());
-                    ui.label(*what);
+                    match rows.last_mut() {
+                        Some((c, w)) if c == chord => *w = format!("{w}; again: {what}"),
+                        _ => rows.push((chord, what.to_string())),
+                    }
+                }
+                for (chord, what) in rows {
+                    ui.label(RichText::new(chord).monospace());
+                    ui.label(what);
                     ui.end_row();
                 }
                 ui.label(RichText::new("Ctrl+Shift+H").monospace());
@@ -508,21 +551,36 @@ pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
 }
 
 /// Operator key chords pressed this frame (Ctrl+Shift+letter). P toggles pause, so the caller
-/// turns it into Pause or Unpause; the bool is the legend toggle.
+/// turns it into Pause or Unpause; the bool is the legend toggle. The modifiers are the ones
+/// each key event carries: a quick chord can be pressed and released within one frame, when
+/// the frame's own modifier state already shows them released.
 pub fn operator_chords(ctx: &egui::Context) -> (Vec<Operator>, bool) {
     ctx.input(|i| {
-        let chord = |k| i.modifiers.ctrl && i.modifiers.shift && i.key_pressed(k);
         let mut ops = Vec::new();
-        for (k, op) in [
-            (egui::Key::P, Operator::Pause),
-            (egui::Key::R, Operator::AbortRedo),
-            (egui::Key::S, Operator::Skip),
-            (egui::Key::Q, Operator::Quit),
-        ] {
-            if chord(k) {
-                ops.push(op);
+        let mut legend = false;
+        for e in &i.events {
+            let egui::Event::Key {
+                key,
+                pressed: true,
+                repeat: false,
+                modifiers,
+                ..
+            } = e
+            else {
+                continue;
+            };
+            if !(modifiers.ctrl && modifiers.shift) {
+                continue;
+            }
+            match key {
+                egui::Key::P => ops.push(Operator::Pause),
+                egui::Key::R => ops.push(Operator::AbortRedo),
+                egui::Key::S => ops.push(Operator::Skip),
+                egui::Key::Q => ops.push(Operator::Quit),
+                egui::Key::H => legend ^= true,
+                _ => {}
             }
         }
-        (ops, chord(egui::Key::H))
+        (ops, legend)
     })
 }
