@@ -241,15 +241,20 @@ fn the_binary_verifies_a_golden_log() {
     assert!(summary["first_mismatch"].is_null());
 }
 
+/// `--watch` needs a window (tests/replay_watch.rs plays golden trials under Xvfb); without a
+/// display, or in a build without the `gui` feature, it says how to verify the log instead.
 #[test]
-fn watch_is_not_implemented_yet() {
+fn watch_without_a_window_points_at_verifying() {
     golden_ready();
     let out = Command::new(BIN)
         .arg("replay")
         .arg(golden_session("two_planners"))
         .args(["--watch", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not implemented yet"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("without --watch"), "{stderr}");
 }

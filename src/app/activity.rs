@@ -47,6 +47,10 @@ pub trait Activity {
     }
     /// Short description for summaries (e.g. the scene's name).
     fn label(&self) -> String;
+    /// Points at the right edge that a side panel covers: the scene is fitted left of them.
+    fn scene_inset(&self) -> f32 {
+        0.0
+    }
 }
 
 /// Free driving in one scene (`run --practice`).

@@ -11,10 +11,12 @@ pub mod drive;
 pub mod interpolate;
 pub mod robot;
 pub mod study;
+pub mod watch;
 pub mod window;
 
 pub use activity::{Activity, Calibrate, Practice};
 pub use drive::Drive;
 pub use robot::RobotSource;
 pub use study::StudyApp;
+pub use watch::Watch;
 pub use window::{Options, Summary};

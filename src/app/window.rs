@@ -22,9 +22,12 @@ use winit::window::{Window, WindowId};
 pub struct Options {
     pub title: String,
     pub size: (u32, u32),
-    /// Write the frame shown at `exit_after` to this PNG.
+    /// Write the frame shown at `exit_after` (or `exit_after_frames`) to this PNG.
     pub screenshot: Option<PathBuf>,
     pub exit_after: Option<f64>,
+    /// Exit at the K-th drawn frame instead: unlike a time, it does not depend on how loaded the
+    /// machine is (egui needs a few frames before its first full paint).
+    pub exit_after_frames: Option<u64>,
     pub vsync: bool,
 }
 
@@ -35,6 +38,7 @@ impl Default for Options {
             size: (1280, 720),
             screenshot: None,
             exit_after: None,
+            exit_after_frames: None,
             vsync: true,
         }
     }
@@ -296,7 +300,11 @@ impl App {
             event_loop.exit();
             return;
         }
-        let due = self.opts.exit_after.is_some_and(|e| t >= e);
+        let due = self.opts.exit_after.is_some_and(|e| t >= e)
+            || self
+                .opts
+                .exit_after_frames
+                .is_some_and(|k| self.frames + 1 >= k);
         let shot_due = due && self.opts.screenshot.is_some();
         if self.minimised || (self.occluded && !shot_due) {
             if due {
@@ -372,7 +380,8 @@ impl App {
                     ));
                 }
                 let r = &mut g.scene.as_mut().expect("just set").1;
-                let fv = FrameView::new(sf.scene, &sf.human, sf.robot.as_ref(), size);
+                let inset = (activity.scene_inset() * out.pixels_per_point).round() as u32;
+                let fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
                 r.prepare(queue, &fv);
                 r.record(device, &mut enc, &view, size);
             }

@@ -54,7 +54,7 @@ pub struct RunArgs {
     pub profile: Option<PathBuf>,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let err = || format!("expected WIDTHxHEIGHT such as 1280x720, got '{s}'");
     let (w, h) = s.split_once('x').ok_or_else(err)?;
     let w: u32 = w.trim().parse().map_err(|_| err())?;
@@ -136,6 +136,7 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
         screenshot: args.screenshot.clone(),
         exit_after: args.exit_after,
         vsync: !args.no_vsync,
+        ..Default::default()
     };
     let summary = app::window::run(Box::new(activity), input, opts)?;
     finish(args, &summary)
@@ -179,6 +180,7 @@ fn practice(args: &RunArgs) -> anyhow::Result<()> {
         screenshot: args.screenshot.clone(),
         exit_after: args.exit_after,
         vsync: !args.no_vsync,
+        ..Default::default()
     };
     let summary = app::window::run(Box::new(Practice::new(drive)), input, opts)?;
     finish(args, &summary)

@@ -72,4 +72,43 @@ impl Camera {
         let half = DVec2::new(self.viewport.0 as f64, self.viewport.1 as f64) / (2.0 * self.zoom);
         (self.centre - half, self.centre + half)
     }
+
+    /// As [`Camera::for_scene`], with the scene fitted into the viewport minus `right` pixels at
+    /// its right edge, where a side panel is drawn over it (`replay --watch`'s belief panel).
+    pub fn for_scene_inset(
+        scene: &Scene,
+        human: DVec2,
+        viewport: (u32, u32),
+        right: u32,
+    ) -> Camera {
+        let right = right.min(viewport.0.saturating_sub(1));
+        let mut c = Camera::for_scene(scene, human, (viewport.0 - right, viewport.1));
+        // The left part's centre is `right / 2` pixels left of the whole viewport's centre.
+        c.centre.x += right as f64 / (2.0 * c.zoom);
+        c.viewport = viewport;
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::SceneKind;
+
+    #[test]
+    fn an_inset_fits_the_scene_into_the_left_part() {
+        let scene = SceneKind::Intersection.build();
+        let (min, max) = scene.bounds;
+        let whole = Camera::for_scene(&scene, DVec2::ZERO, (1280, 720));
+        let inset = Camera::for_scene_inset(&scene, DVec2::ZERO, (1280, 720), 400);
+        assert_eq!(inset.viewport, (1280, 720));
+        let (l, _) = inset.to_pixel(DVec2::new(min.x, min.y));
+        let (r, _) = inset.to_pixel(DVec2::new(max.x, max.y));
+        assert!(l >= -1e-6 && r <= 880.0 + 1e-6, "scene spans {l}..{r} px");
+        let (cx, cy) = inset.to_pixel((min + max) * 0.5);
+        assert!((cx - 440.0).abs() < 1e-6 && (cy - 360.0).abs() < 1e-6);
+        assert!(inset.zoom <= whole.zoom);
+        let same = Camera::for_scene_inset(&scene, DVec2::ZERO, (1280, 720), 0);
+        assert_eq!(same, whole);
+    }
 }

@@ -42,7 +42,32 @@ impl FrameView {
         robot: Option<&CarState>,
         viewport: (u32, u32),
     ) -> FrameView {
-        let camera = Camera::for_scene(scene, human.pos, viewport);
+        FrameView::with_camera(
+            scene,
+            human,
+            robot,
+            Camera::for_scene(scene, human.pos, viewport),
+        )
+    }
+
+    /// As [`FrameView::new`], with the scene fitted left of `right_inset` pixels (a side panel).
+    pub fn inset(
+        scene: &Scene,
+        human: &CarState,
+        robot: Option<&CarState>,
+        viewport: (u32, u32),
+        right_inset: u32,
+    ) -> FrameView {
+        let camera = Camera::for_scene_inset(scene, human.pos, viewport, right_inset);
+        FrameView::with_camera(scene, human, robot, camera)
+    }
+
+    fn with_camera(
+        scene: &Scene,
+        human: &CarState,
+        robot: Option<&CarState>,
+        camera: Camera,
+    ) -> FrameView {
         let mut cars = Vec::with_capacity(2);
         if let Some(r) = robot {
             cars.push(CarDraw {

@@ -9,8 +9,14 @@
 //!
 //! Replay needs neither the planner nor the participant: the controls they gave are in the log.
 //! Each block's World is rebuilt from the validated protocol stored in manifest.json.
+//!
+//! `replay --watch` plays one trial back in the window: [`recording`] loads it (with the robot's
+//! belief rebuilt by [`belief`]) and [`playback`] is the cursor the window moves.
 
+pub mod belief;
 pub mod fields;
+pub mod playback;
+pub mod recording;
 pub mod report;
 pub mod trial;
 

@@ -7,5 +7,6 @@ pub mod calibration;
 pub mod fonts;
 pub mod hud;
 pub mod study;
+pub mod watch;
 
 pub use hud::{HudInfo, draw_hud};
