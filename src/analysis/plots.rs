@@ -9,8 +9,12 @@ use super::analyze::{Analysis, POOLED};
 use super::table::{SourceKind, measure_label};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
+use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -53,10 +57,162 @@ pub fn ensure_font() -> Result<()> {
 }
 
 /// Tick labels without trailing zeros: "10", "2.5", "0.25".
-fn tick(x: &f64) -> String {
+pub fn tick(x: &f64) -> String {
     let s = format!("{x:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// Whole-number tick positions in [lo, hi], about `max` at most, spaced 1, 2, 5, 10, 20, ...
+/// apart: interaction and trial numbers never get half-steps like 2.5.
+pub fn integer_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite()) || hi < lo {
+        return Vec::new();
+    }
+    let (first, last) = (lo.ceil(), hi.floor());
+    if last < first {
+        return Vec::new();
+    }
+    let max = max.max(2) as f64;
+    let mut step = 1.0;
+    'find: for magnitude in (0..12).map(|e| 10f64.powi(e)) {
+        for m in [1.0, 2.0, 5.0] {
+            step = m * magnitude;
+            if ((last - first) / step).floor() + 1.0 <= max {
+                break 'find;
+            }
+        }
+    }
+    let start = (first / step).ceil() * step;
+    let mut out = Vec::new();
+    let mut x = start;
+    while x <= last + 1e-9 {
+        out.push(x);
+        x += step;
+    }
+    out
+}
+
+/// An f64 axis whose tick marks (and grid lines) are exactly the given values, e.g.
+/// [`integer_ticks`]: plotters' own f64 axis puts them at 1.2, 1.4, ... on a short range.
+pub struct TickedAxis {
+    inner: RangedCoordf64,
+    ticks: Vec<f64>,
+}
+
+impl TickedAxis {
+    pub fn new(range: Range<f64>, ticks: Vec<f64>) -> Self {
+        TickedAxis {
+            inner: range.into(),
+            ticks,
+        }
+    }
+
+    /// `range` with whole-number ticks.
+    pub fn integers(range: Range<f64>, max_ticks: usize) -> Self {
+        let ticks = integer_ticks(range.start, range.end, max_ticks);
+        TickedAxis::new(range, ticks)
+    }
+}
+
+impl Ranged for TickedAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> Range<f64> {
+        self.inner.range()
+    }
+}
+
+/// One row of legend entries (a line or a box in the series' colour, then its label), centred in
+/// `area`: outside the plotting area, so it never covers data and needs no headroom on an axis.
+pub fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[(String, RGBColor)],
+    boxes: bool,
+) -> Result<()> {
+    let style = TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let (w, h) = area.dim_in_pixel();
+    let sizes: Vec<i32> = items
+        .iter()
+        .map(|(label, _)| {
+            area.estimate_text_size(label, &style)
+                .map_or(9 * label.len() as i32, |(tw, _)| tw as i32)
+        })
+        .collect();
+    let (mark, gap, spacing) = (24, 8, 28);
+    let total: i32 = sizes
+        .iter()
+        .map(|tw| mark + gap + tw + spacing)
+        .sum::<i32>()
+        - spacing;
+    let mut x = (w as i32 - total).max(0) / 2;
+    let y = h as i32 / 2;
+    for ((label, c), tw) in items.iter().zip(sizes) {
+        if boxes {
+            area.draw(&Rectangle::new(
+                [(x + 5, y - 7), (x + 19, y + 7)],
+                c.filled(),
+            ))
+            .map_err(plot_err)?;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(x, y), (x + mark, y)],
+                c.stroke_width(3),
+            ))
+            .map_err(plot_err)?;
+        }
+        area.draw(&Text::new(
+            label.clone(),
+            (x + mark + gap, y),
+            style.clone(),
+        ))
+        .map_err(plot_err)?;
+        x += mark + gap + tw + spacing;
+    }
+    Ok(())
+}
+
+/// Probability measures, drawn on a [0, 1] axis.
+pub fn is_probability(measure: &str) -> bool {
+    matches!(measure, "success" | "belief_true_phi")
+}
+
+/// The y-axis title of a measure, with its unit.
+pub fn axis_label(measure: &str, kind: SourceKind) -> String {
+    let per = match kind {
+        SourceKind::Study => "trial",
+        SourceKind::Simulation => "interaction",
+    };
+    let unit = match measure {
+        "lane_progress" => "m".to_string(),
+        "collisions" | "planner_overruns" => format!("count per {per}"),
+        "robot_reward" => "eq. U1, unitless".into(),
+        "human_score" => "points, eq. U2".into(),
+        "min_distance" => "m".into(),
+        "off_road_ticks" => format!("count of dt steps per {per}"),
+        "success" => "fraction of subjects, 0-1".into(),
+        "belief_true_phi" => "probability".into(),
+        _ => String::new(),
+    };
+    let label = measure_label(measure);
+    if unit.is_empty() {
+        label.to_string()
+    } else {
+        format!("{label} ({unit})")
+    }
 }
 
 /// One condition's curve: (x, mean, s.e.) points.
@@ -71,8 +227,9 @@ pub struct Panel {
     pub bands: Vec<Band>,
 }
 
-/// Padded (min, max) of the given values, never empty.
-fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Padded (min, max) of the given values, never empty; it starts at 0, not below, when every
+/// value is >= 0 (counts, distances: a negative axis would suggest negative data).
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -81,12 +238,20 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
+    if lo == 0.0 && hi == 0.0 {
+        return (0.0, 1.0); // e.g. no collisions at all
+    }
     let pad = if hi > lo {
         0.08 * (hi - lo)
     } else {
         lo.abs().max(1.0) * 0.1
     };
-    (lo - pad, hi + pad)
+    let bottom = if lo >= 0.0 {
+        (lo - pad).max(0.0)
+    } else {
+        lo - pad
+    };
+    (bottom, hi + pad)
 }
 
 fn finite_or_zero(x: f64) -> f64 {
@@ -94,13 +259,16 @@ fn finite_or_zero(x: f64) -> f64 {
 }
 
 /// A measure vs interaction: mean line and shaded ±1 s.e. band per condition, one panel per
-/// environment, sharing the y axis so panels compare.
+/// environment, sharing the y axis so panels compare; `y_fixed` (e.g. [0, 1] for probabilities)
+/// replaces the data's range. The x axis has whole-number ticks only; the legend is one row
+/// under the title.
 pub fn lines_with_bands(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
     panels: &[Panel],
+    y_fixed: Option<(f64, f64)>,
 ) -> Result<()> {
     ensure_font()?;
     let width = 40 + 560 * panels.len().max(1) as u32;
@@ -110,14 +278,30 @@ pub fn lines_with_bands(
         .margin(10, 0, 0, 0)
         .titled(title, (FONT, 30))
         .map_err(plot_err)?;
+    let (legend, root) = root.split_vertically(36);
+    let mut entries: Vec<(String, RGBColor)> = Vec::new();
+    for b in panels.iter().flat_map(|p| &p.bands) {
+        if !entries.iter().any(|(l, _)| l == &b.label) {
+            entries.push((b.label.clone(), colour(b.colour)));
+        }
+    }
+    legend_strip(&legend, &entries, false)?;
     let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
-    let (y0, y1) = padded_range(all.clone().flat_map(|&(_, m, s)| {
-        let s = finite_or_zero(s);
-        [m - s, m + s]
-    }));
-    // Headroom at the top for the legend, so it does not hide the curves.
-    let y1 = y1 + 0.3 * (y1 - y0);
-    let (x0, x1) = padded_range(all.map(|p| p.0));
+    let (y0, y1) = y_fixed.unwrap_or_else(|| {
+        padded_range(all.clone().flat_map(|&(_, m, s)| {
+            let s = finite_or_zero(s);
+            [m - s, m + s]
+        }))
+    });
+    let (lo, hi) = all
+        .clone()
+        .map(|p| p.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = (0.03 * (hi - lo)).max(0.25);
+    let (x0, x1) = (lo - pad, hi + pad);
     let areas = root.split_evenly((1, panels.len().max(1)));
     for (panel, area) in panels.iter().zip(&areas) {
         let mut chart = ChartBuilder::on(area)
@@ -125,7 +309,7 @@ pub fn lines_with_bands(
             .margin(12)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
+            .build_cartesian_2d(TickedAxis::integers(x0..x1, 12), y0..y1)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
@@ -140,16 +324,17 @@ pub fn lines_with_bands(
             .map_err(plot_err)?;
         for band in &panel.bands {
             let c = colour(band.colour);
+            let clamp = |y: f64| y.clamp(y0, y1);
             let mut outline: Vec<(f64, f64)> = band
                 .points
                 .iter()
-                .map(|&(x, m, s)| (x, m + finite_or_zero(s)))
+                .map(|&(x, m, s)| (x, clamp(m + finite_or_zero(s))))
                 .collect();
             outline.extend(
                 band.points
                     .iter()
                     .rev()
-                    .map(|&(x, m, s)| (x, m - finite_or_zero(s))),
+                    .map(|&(x, m, s)| (x, clamp(m - finite_or_zero(s)))),
             );
             chart
                 .draw_series(std::iter::once(Polygon::new(outline, c.mix(0.2).filled())))
@@ -159,20 +344,8 @@ pub fn lines_with_bands(
                     band.points.iter().map(|&(x, m, _)| (x, m)),
                     c.stroke_width(2),
                 ))
-                .map_err(plot_err)?
-                .label(&band.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
+                .map_err(plot_err)?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 17))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(plot_err)?;
     }
     root.present().map_err(plot_err)?;
     Ok(())
@@ -186,7 +359,7 @@ pub struct BarSeries {
 }
 
 /// Grouped bars with ±1 s.e. error bars. Bars rise from the bottom of `y_range` (e.g. 1 for a
-/// 1-7 Likert scale, 0 for counts); the legend sits in unlabelled headroom above its top.
+/// 1-7 Likert scale, 0 for counts); the legend is one row under the title.
 pub fn grouped_bars(
     path: &Path,
     title: &str,
@@ -215,15 +388,16 @@ fn draw_bars(
     (y0, y1): (f64, f64),
 ) -> Result<()> {
     let n = groups.len().max(1);
-    // Headroom above y1 for the legend; its ticks are not labelled.
-    let top = y1 + 0.22 * (y1 - y0);
-    let y_tick = move |y: &f64| {
-        if *y > y1 + 1e-9 {
-            String::new()
-        } else {
-            tick(y)
-        }
-    };
+    let root = root
+        .margin(10, 0, 0, 0)
+        .titled(title, (FONT, 28))
+        .map_err(plot_err)?;
+    let (legend, root) = root.split_vertically(36);
+    let entries: Vec<(String, RGBColor)> = series
+        .iter()
+        .map(|s| (s.label.clone(), colour(s.colour)))
+        .collect();
+    legend_strip(&legend, &entries, true)?;
     let label_of = |x: &f64| {
         let i = x.round();
         if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < groups.len() {
@@ -232,19 +406,18 @@ fn draw_bars(
             String::new()
         }
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 28))
+    let mut chart = ChartBuilder::on(&root)
         .margin(16)
         .x_label_area_size(55)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..top)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..y1)
         .map_err(plot_err)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(n)
         .x_label_formatter(&label_of)
-        .y_label_formatter(&y_tick)
+        .y_label_formatter(&tick)
         .x_desc(x_label)
         .y_desc(y_label)
         .label_style((FONT, 18))
@@ -264,11 +437,7 @@ fn draw_bars(
                 )
             })
         });
-        chart
-            .draw_series(bars)
-            .map_err(plot_err)?
-            .label(&s.label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+        chart.draw_series(bars).map_err(plot_err)?;
         let whiskers = s.values.iter().enumerate().filter_map(|(g, v)| {
             v.filter(|(_, se)| se.is_finite()).map(|(m, se)| {
                 let mid = g as f64 - 0.4 + (si as f64 + 0.5) * slot;
@@ -288,23 +457,15 @@ fn draw_bars(
         });
         chart.draw_series(whiskers.flatten()).map_err(plot_err)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(plot_err)?;
     Ok(())
 }
 
 /// Draws every figure for `a` into `out`; returns the file names written.
 pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
     let mut written = Vec::new();
-    let x_label = match a.kind {
-        SourceKind::Study => "Trial",
-        SourceKind::Simulation => "Interaction",
+    let (x_label, per) = match a.kind {
+        SourceKind::Study => ("Trial (number within its block, 1 = first)", "trial"),
+        SourceKind::Simulation => ("Interaction (number, 0 = first)", "interaction"),
     };
     let colour_of = |c: &str| a.conditions.iter().position(|x| x == c).unwrap_or(0);
     for measure in &a.measures {
@@ -335,13 +496,13 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             })
             .collect();
         let name = format!("{measure}.png");
-        let label = measure_label(measure);
         lines_with_bands(
             &out.join(&name),
-            &format!("{label} per {} (mean ± s.e.)", x_label.to_lowercase()),
+            &format!("{} per {per} (mean ± s.e.)", measure_label(measure)),
             x_label,
-            label,
+            &axis_label(measure, a.kind),
             &panels,
+            is_probability(measure).then_some((0.0, 1.0)),
         )?;
         written.push(name);
     }
@@ -369,8 +530,8 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
         grouped_bars(
             &out.join("likert.png"),
             "Likert ratings (mean ± s.e.)",
-            "Item",
-            "Rating (1 = disagree, 7 = agree)",
+            "Survey item",
+            "Rating (Likert points, 1 = disagree, 7 = agree)",
             &items,
             &series,
             (1.0, 7.0),
@@ -414,7 +575,7 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             &out.join("success_counts.png"),
             "Successful influences per subject (mean ± s.e.)",
             "Environment",
-            "Successes (count per subject)",
+            "Successful interactions (count per subject)",
             &envs.iter().map(|e| e.to_string()).collect::<Vec<_>>(),
             &series,
             (0.0, top * 1.05),
@@ -432,5 +593,56 @@ fn panel_title(environment: &str) -> String {
         c.next()
             .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
             .unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integer_ticks_are_whole_and_few() {
+        assert_eq!(integer_ticks(1.0, 3.0, 12), vec![1.0, 2.0, 3.0]);
+        assert_eq!(integer_ticks(0.0, 9.0, 12).len(), 10);
+        assert_eq!(
+            integer_ticks(0.0, 99.0, 12),
+            (0..10).map(|i| i as f64 * 10.0).collect::<Vec<_>>()
+        );
+        assert_eq!(integer_ticks(1.0, 100.0, 12)[0], 10.0);
+        assert_eq!(integer_ticks(0.7, 1.3, 12), vec![1.0]);
+        assert!(integer_ticks(0.2, 0.8, 12).is_empty());
+        assert!(integer_ticks(f64::NAN, 1.0, 12).is_empty());
+        for t in integer_ticks(0.0, 37.0, 8) {
+            assert_eq!(t.fract(), 0.0);
+        }
+        assert!(integer_ticks(0.0, 37.0, 8).len() <= 8);
+    }
+
+    #[test]
+    fn ranges_of_non_negative_data_start_at_zero() {
+        assert_eq!(padded_range([0.0, 0.0].into_iter()), (0.0, 1.0));
+        let (lo, hi) = padded_range([0.5, 10.0].into_iter());
+        assert_eq!(lo, 0.0);
+        assert!(hi > 10.0);
+        let (lo, _) = padded_range([-2.0, 10.0].into_iter());
+        assert!(lo < -2.0);
+        let (lo, hi) = padded_range([f64::NAN].into_iter());
+        assert_eq!((lo, hi), (0.0, 1.0));
+    }
+
+    #[test]
+    fn axis_labels_carry_units() {
+        assert_eq!(
+            axis_label("lane_progress", SourceKind::Study),
+            "Lane progress (m)"
+        );
+        assert_eq!(
+            axis_label("collisions", SourceKind::Simulation),
+            "Collisions (count per interaction)"
+        );
+        for (m, _) in super::super::table::MEASURES {
+            assert!(axis_label(m, SourceKind::Study).ends_with(')'), "{m}");
+        }
+        assert!(is_probability("success") && !is_probability("collisions"));
     }
 }

@@ -3,6 +3,7 @@
 
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
+use crate::analysis::plots::{TickedAxis, legend_strip, padded_range, tick};
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -65,55 +66,68 @@ fn label(method: &str) -> String {
         .unwrap_or_default()
 }
 
+/// A panel's caption and y axis: its title with unit, and a fixed range (probabilities).
+struct Axis<'a> {
+    title: &'a str,
+    y_label: &'a str,
+    y_fixed: Option<(f64, f64)>,
+}
+
 fn line_panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     rows: &[Row],
     meta: &RunMeta,
     env: &str,
-    title: &str,
-    y_label: &str,
+    axis: Axis<'_>,
     value: &dyn Fn(&Row) -> Option<f64>,
 ) -> Result<()> {
+    let Axis {
+        title,
+        y_label,
+        y_fixed,
+    } = axis;
     let series: Vec<_> = meta
         .methods
         .iter()
         .map(|m| (m, per_interaction(rows, env, m, value)))
         .collect();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (_, s) in &series {
-        for &(_, m, e) in s {
-            lo = lo.min(m - e);
-            hi = hi.max(m + e);
-        }
-    }
-    if !lo.is_finite() {
-        (lo, hi) = (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.08).max(1e-3);
+    let (y0, y1) = y_fixed.unwrap_or_else(|| {
+        padded_range(
+            series
+                .iter()
+                .flat_map(|(_, s)| s.iter().flat_map(|&(_, m, e)| [m - e, m + e])),
+        )
+    });
     let n = meta.interactions.max(2);
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 26))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(1f64..n as f64, (lo - pad)..(hi + pad))
+        .build_cartesian_2d(TickedAxis::integers(1f64..n as f64, 12), y0..y1)
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("Interaction")
+        .x_desc("Interaction (number, 1 = first)")
         .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&tick)
         .y_desc(y_label)
         .label_style((FONT, 17))
         .axis_desc_style((FONT, 19))
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(err)?;
-    for (i, (method, s)) in series.iter().enumerate() {
+    for (i, (_, s)) in series.iter().enumerate() {
         let c = colour(i);
+        let clamp = |y: f64| y.clamp(y0, y1);
         let band: Vec<(f64, f64)> = s
             .iter()
-            .map(|&(x, m, e)| (x as f64 + 1.0, m + e))
-            .chain(s.iter().rev().map(|&(x, m, e)| (x as f64 + 1.0, m - e)))
+            .map(|&(x, m, e)| (x as f64 + 1.0, clamp(m + e)))
+            .chain(
+                s.iter()
+                    .rev()
+                    .map(|&(x, m, e)| (x as f64 + 1.0, clamp(m - e))),
+            )
             .collect();
         chart
             .draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled())))
@@ -123,35 +137,45 @@ fn line_panel(
                 s.iter().map(|&(x, m, _)| (x as f64 + 1.0, m)),
                 c.stroke_width(2),
             ))
-            .map_err(err)?
-            .label(label(method))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            .map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 18))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(err)?;
     Ok(())
+}
+
+/// The methods' legend, one row above the panels (outside them, so it hides no data).
+fn legend(
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    meta: &RunMeta,
+    boxes: bool,
+) -> Result<()> {
+    let items: Vec<(String, RGBColor)> = meta
+        .methods
+        .iter()
+        .enumerate()
+        .map(|(i, m)| (label(m), colour(i)))
+        .collect();
+    legend_strip(area, &items, boxes)
 }
 
 /// Simulation 1: lane progress and collisions per interaction, and the robot reward over all.
 fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM1_PNG);
-    let root = BitMapBackend::new(&path, (1500, 520)).into_drawing_area();
+    let root = BitMapBackend::new(&path, (1500, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let panels = root.split_evenly((1, 3));
+    let (top, rest) = root.split_vertically(40);
+    legend(&top, meta, false)?;
+    let panels = rest.split_evenly((1, 3));
     let env = "highway";
     line_panel(
         &panels[0],
         rows,
         meta,
         env,
-        "Lane progress",
-        "Lane progress (m)",
+        Axis {
+            title: "Lane progress",
+            y_label: "Lane progress (m)",
+            y_fixed: None,
+        },
         &|r| r.lane_progress,
     )?;
     line_panel(
@@ -159,8 +183,11 @@ fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
         rows,
         meta,
         env,
-        "Collisions",
-        "Collisions per interaction",
+        Axis {
+            title: "Collisions",
+            y_label: "Collisions (count per interaction)",
+            y_fixed: None,
+        },
         &|r| r.collisions.map(f64::from),
     )?;
     line_panel(
@@ -168,8 +195,11 @@ fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
         rows,
         meta,
         env,
-        "Robot reward",
-        "Robot reward (eq. U1)",
+        Axis {
+            title: "Robot reward",
+            y_label: "Robot reward (eq. U1, unitless)",
+            y_fixed: None,
+        },
         &|r| Some(r.robot_reward),
     )?;
     root.present().map_err(err)
@@ -191,9 +221,11 @@ fn success_counts(rows: &[Row], env: &str, method: &str) -> Vec<f64> {
 fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM2_PNG);
     let k = meta.environments.len().max(1);
-    let root = BitMapBackend::new(&path, (460 * k as u32, 520)).into_drawing_area();
+    let root = BitMapBackend::new(&path, (460 * k as u32, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let panels = root.split_evenly((1, k));
+    let (top, rest) = root.split_vertically(40);
+    legend(&top, meta, true)?;
+    let panels = rest.split_evenly((1, k));
     let n = meta.interactions as f64;
     for (panel, env) in panels.iter().zip(&meta.environments) {
         let bars: Vec<(f64, f64)> = meta
@@ -231,12 +263,14 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
                     String::new()
                 }
             })
+            .x_desc("Method")
             .y_desc(format!(
-                "Successful interactions (of {})",
+                "Successful interactions (count per human, of {})",
                 meta.interactions
             ))
             .label_style((FONT, 18))
             .axis_desc_style((FONT, 19))
+            .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(err)?;
         for (i, &(m, e)) in bars.iter().enumerate() {
@@ -275,13 +309,24 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     root.present().map_err(err)?;
     // Success per interaction, to show how influence holds up over the repeated interactions.
     let path = out.join(SIM2_LINES_PNG);
-    let root = BitMapBackend::new(&path, (460 * k as u32, 480)).into_drawing_area();
+    let root = BitMapBackend::new(&path, (460 * k as u32, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let panels = root.split_evenly((1, k));
+    let (top, rest) = root.split_vertically(40);
+    legend(&top, meta, false)?;
+    let panels = rest.split_evenly((1, k));
     for (panel, env) in panels.iter().zip(&meta.environments) {
-        line_panel(panel, rows, meta, env, &label(env), "Success rate", &|r| {
-            Some(f64::from(r.success))
-        })?;
+        line_panel(
+            panel,
+            rows,
+            meta,
+            env,
+            Axis {
+                title: &label(env),
+                y_label: "Success rate (fraction of humans, 0-1)",
+                y_fixed: Some((0.0, 1.0)),
+            },
+            &|r| Some(f64::from(r.success)),
+        )?;
     }
     root.present().map_err(err)
 }
