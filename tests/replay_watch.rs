@@ -133,18 +133,6 @@ fn write_protocol(dir: &Path) -> PathBuf {
     p
 }
 
-/// The one session folder under `out`.
-fn session_dir(out: &Path, study: &str, participant: &str) -> PathBuf {
-    let base = out.join(study).join(participant);
-    let dirs: Vec<_> = std::fs::read_dir(&base)
-        .unwrap_or_else(|e| panic!("{}: {e}", base.display()))
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    assert_eq!(dirs.len(), 1, "{dirs:?}");
-    dirs[0].clone()
-}
-
 fn phi_sum(b: &[Hypothesis]) -> f64 {
     split_phi(b).0.iter().map(|x| x.1).sum()
 }
@@ -279,6 +267,7 @@ fn watch_an_unknown_trial_lists_the_trials() {
     assert!(stderr.contains("several attempts"), "{stderr}");
 }
 
+#[cfg(feature = "gui")]
 #[test]
 fn watch_without_a_display_says_what_to_do() {
     let out = Command::new(BIN)
@@ -317,6 +306,18 @@ mod window {
             eprintln!("skipping {test}: no display");
         }
         ok
+    }
+
+    /// The one session folder under `out`.
+    fn session_dir(out: &Path, study: &str, participant: &str) -> PathBuf {
+        let base = out.join(study).join(participant);
+        let dirs: Vec<_> = std::fs::read_dir(&base)
+            .unwrap_or_else(|e| panic!("{}: {e}", base.display()))
+            .flatten()
+            .map(|e| e.path())
+            .collect();
+        assert_eq!(dirs.len(), 1, "{dirs:?}");
+        dirs[0].clone()
     }
 
     /// One window at a time: overlapping windows on one Xvfb screen can blank a screenshot.

@@ -64,8 +64,16 @@ fn verdict(report: &Report) -> anyhow::Result<()> {
     }
 }
 
+/// Loads the trial all the same, so that a wrong trial number gets the same answer as with the
+/// window.
 #[cfg(not(feature = "gui"))]
-fn watch(args: &ReplayArgs, _trial: usize) -> anyhow::Result<()> {
+fn watch(args: &ReplayArgs, trial: usize) -> anyhow::Result<()> {
+    use crate::replay::recording::{Recording, TrialChoice};
+    let choice = TrialChoice {
+        trial,
+        attempt: args.attempt,
+    };
+    Recording::load(&args.session_dir, &choice)?;
     anyhow::bail!(
         "this influence-sim was built without the `gui` feature, so it cannot play a trial \
          back in a window; run `influence-sim replay {}` without --watch to verify the log, or \
