@@ -159,6 +159,7 @@ fn belief_rebuilt_from_the_log_equals_the_live_planners() {
     drop(session);
     let live = live.lock().unwrap().clone();
     assert_eq!(live.len(), 5, "one planner per trial");
+    let mut largest_move: f64 = 0.0;
     for (k, instance) in live.iter().enumerate() {
         let trial = k + 1;
         // The live trial's own segment: after the replayed earlier trials of its block.
@@ -192,10 +193,23 @@ fn belief_rebuilt_from_the_log_equals_the_live_planners() {
             track.frames[0], track.frames[40],
             "trial {trial}: the belief moves over the ticks"
         );
+        let leader =
+            |b: &[Hypothesis]| b.iter().find(|h| h.name == "z=leader").unwrap().probability;
+        let moved = track
+            .frames
+            .iter()
+            .map(|b| (leader(b) - leader(&track.frames[0])).abs())
+            .fold(0.0, f64::max);
+        largest_move = largest_move.max(moved);
         // Loading again gives the same numbers (nothing depends on the clock or on state).
         let again = Recording::load(&dir, &choice).unwrap();
         assert_eq!(again.belief, rec.belief);
     }
+    // On the highway a lane keeper's actions say little about z; at the intersection they do.
+    assert!(
+        largest_move > 0.3,
+        "P(z = leader) should move within some trial, moved at most {largest_move}"
+    );
     // The second trial of a block starts from where the first ended, carried by g_l and g_s:
     // not from the prior the first one started with.
     let first = Recording::load(
@@ -430,8 +444,8 @@ mod window {
         );
         let session = session_dir(&data, "watch_unified", "P2");
         let png = tmp.path().join("unified.png");
-        let (img, stdout) = shoot(&session, "2", "30", &png);
-        assert!(stdout.contains("trial 2 tick 30"), "{stdout}");
+        let (img, stdout) = shoot(&session, "4", "30", &png);
+        assert!(stdout.contains("trial 4 tick 30"), "{stdout}");
         assert!(
             leading_bar_pixels(&img) > 200,
             "the belief panel's leading bar is missing"
