@@ -53,6 +53,23 @@ fn without_session(path: &Path) -> String {
         .join("\n")
 }
 
+/// How far the session under `out` has got: tick files written and bytes of trials.csv, in
+/// folders that are sessions (the manifest lands last when a session is created).
+fn progress(out: &Path) -> (usize, u64) {
+    let Ok(rd) = std::fs::read_dir(out.join("small/P07")) else {
+        return (0, 0);
+    };
+    let mut p = (0, 0);
+    for dir in rd.flatten().map(|e| e.path()) {
+        if !dir.join(log::MANIFEST).exists() {
+            continue;
+        }
+        p.0 += std::fs::read_dir(dir.join("ticks")).map_or(0, |d| d.count());
+        p.1 += std::fs::metadata(dir.join(log::TRIALS)).map_or(0, |m| m.len());
+    }
+    p
+}
+
 fn is_complete(out: &Path) -> bool {
     let Ok(rd) = std::fs::read_dir(out.join("small/P07")) else {
         return false;
@@ -82,34 +99,33 @@ fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
     };
     assert!(status.success(), "the uninterrupted run failed");
     let full = t0.elapsed();
-    let startup = startup.unwrap_or_default();
+    assert!(startup.is_some(), "the session folder never appeared");
 
     let killed = tempfile::tempdir().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let (mut kills, mut runs) = (0, 0);
-    // Kill moments spread over a fifteenth of a full run's working time (after process
-    // start-up), so that most runs are cut while they write.
-    // After set-up, so that the kills land while the session writes, on a fast or a slow machine.
-    let first = startup.as_micros() as u64;
-    let span = (full.saturating_sub(startup).as_micros() as u64 / 15).max(1_000);
+    // Each run is killed a random 0-800 us after the session folder next shows progress (a new
+    // tick file, or trials.csv growing), so that the kills land while it writes, whatever the
+    // speed of the machine: timing kills from a reference run's duration missed on a machine
+    // where a warm run is faster than the first one.
     loop {
         runs += 1;
         assert!(runs < 2_000, "the session never finished ({kills} kills)");
+        let before = progress(killed.path());
         let mut child = headless(killed.path()).spawn().unwrap();
-        let delay = if kills < 25 {
-            first + rng.random_range(200..span)
-        } else {
-            60_000_000
-        };
-        let deadline = Instant::now() + Duration::from_micros(delay);
+        let after_progress = Duration::from_micros(rng.random_range(0..800));
+        let mut seen: Option<Instant> = None;
         let status = loop {
             if let Some(st) = child.try_wait().unwrap() {
                 break Some(st);
             }
-            if Instant::now() >= deadline {
+            if seen.is_none() && progress(killed.path()) != before {
+                seen = Some(Instant::now());
+            }
+            if kills < 25 && seen.is_some_and(|t| t.elapsed() >= after_progress) {
                 break None;
             }
-            std::thread::sleep(Duration::from_micros(200));
+            std::thread::sleep(Duration::from_micros(50));
         };
         match status {
             None => {
