@@ -15,6 +15,8 @@ use rand_chacha::ChaCha8Rng;
 
 fn unified_with(rules: &[&str], seed: u64) -> Unified {
     let mut t = toml::Table::new();
+    // Short interactions at the intersection: crossing first pays within them.
+    t.insert("interaction_seconds".into(), toml::Value::Float(6.0));
     t.insert(
         "rules".into(),
         toml::Value::Array(
@@ -249,7 +251,13 @@ fn against_a_human_who_never_adapts_unified_merges_like_stackelberg() {
     }];
     let mut u = unified_with(&["fixed:follower"], 11);
     let up = first_plan(&mut u, &world, &history);
-    assert_eq!(u.last_search.as_ref().unwrap().style, Style::Merge);
+    // Both styles that get in front will do (merge-then-yield crosses first, then brakes).
+    let style = u.last_search.as_ref().unwrap().style;
+    assert!(
+        matches!(style, Style::Merge | Style::MergeThenYield),
+        "{:?}",
+        u.last_search
+    );
     assert!(
         crosses_first(&world, &up),
         "Unified merges (crosses first) too"

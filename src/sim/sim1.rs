@@ -80,9 +80,17 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
     // The human (and the starts) do not depend on the method: both robots meet the same person.
     let mut driver = RoleSwitchingDriver::new(&cfg.spec, derive_seed(cfg.seed, &[human as u64]));
     let mut starts = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, &[human as u64, 1]));
+    // Unified plans whole interactions: tell it how long one is.
+    let mut params = toml::Table::new();
+    if method == "unified" {
+        params.insert(
+            "interaction_seconds".into(),
+            toml::Value::Float(st.ticks as f64 * st.dt),
+        );
+    }
     let mut planner = planners::build(
         method,
-        &toml::Table::new(),
+        &params,
         derive_seed(cfg.seed, &[human as u64, 1000 + method_idx]),
     )?;
     let mut history: Vec<InteractionEvents> = Vec::with_capacity(cfg.interactions);

@@ -50,7 +50,8 @@ pub struct UnifiedConfig {
     /// Exponent on each tick's likelihood [`temper`], and use every n-th tick [`observe_every`].
     pub temper: f64,
     pub observe_every: usize,
-    /// Length of an interaction (s) for the outcome table [`interaction_seconds`].
+    /// Length of an interaction (s) for the outcome table [`interaction_seconds`]; the default is
+    /// the driving study's 10 s trials (simulation 1 passes its 12 s).
     pub interaction_seconds: f64,
     /// How often the simulated human re-decides in the outcome table (s).
     pub human_period: f64,
@@ -75,7 +76,7 @@ impl Default for UnifiedConfig {
             reinvigorate: 0.02,
             temper: 0.2,
             observe_every: 1,
-            interaction_seconds: 12.0,
+            interaction_seconds: 10.0,
             human_period: 0.4,
             reveal: [0.9, 0.6, 0.9],
             yield_seconds: 6.0,
