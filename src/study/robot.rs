@@ -158,23 +158,30 @@ impl RobotController for SyncPlanner {
     }
 }
 
+/// The block's planner from the registry (`None` for a block without a robot).
+fn block_planner(block: &Block, seed: u64) -> anyhow::Result<Option<Box<dyn planners::Planner>>> {
+    let Some(spec) = &block.planner else {
+        return Ok(None);
+    };
+    planners::build(&spec.name, &spec.params, seed)
+        .map(Some)
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "block '{}': planner '{}' is not available: {e:#}",
+                block.name,
+                spec.name
+            )
+        })
+}
+
 /// Builds blocks' planners from the registry, each driven by a [`SyncPlanner`].
 pub struct SyncFactory;
 
 impl RobotFactory for SyncFactory {
     fn build(&mut self, block: &Block, seed: u64) -> anyhow::Result<Box<dyn RobotController>> {
-        match &block.planner {
+        match block_planner(block, seed)? {
             None => Ok(Box::new(NoRobot)),
-            Some(spec) => {
-                let planner = planners::build(&spec.name, &spec.params, seed).map_err(|e| {
-                    anyhow::anyhow!(
-                        "block '{}': planner '{}' is not available: {e:#}",
-                        block.name,
-                        spec.name
-                    )
-                })?;
-                Ok(Box::new(SyncPlanner::new(planner, block.planning_period)))
-            }
+            Some(planner) => Ok(Box::new(SyncPlanner::new(planner, block.planning_period))),
         }
     }
 }
@@ -328,23 +335,14 @@ impl ThreadFactory {
 
 impl RobotFactory for ThreadFactory {
     fn build(&mut self, block: &Block, seed: u64) -> anyhow::Result<Box<dyn RobotController>> {
-        match &block.planner {
+        match block_planner(block, seed)? {
             None => Ok(Box::new(NoRobot)),
-            Some(spec) => {
-                let planner = planners::build(&spec.name, &spec.params, seed).map_err(|e| {
-                    anyhow::anyhow!(
-                        "block '{}': planner '{}' is not available: {e:#}",
-                        block.name,
-                        spec.name
-                    )
-                })?;
-                Ok(Box::new(ThreadedPlanner::new(
-                    planner,
-                    protocol::world_for(block),
-                    block.planning_period,
-                    Some(self.notes.clone()),
-                )))
-            }
+            Some(planner) => Ok(Box::new(ThreadedPlanner::new(
+                planner,
+                protocol::world_for(block),
+                block.planning_period,
+                Some(self.notes.clone()),
+            ))),
         }
     }
 }
