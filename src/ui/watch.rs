@@ -100,10 +100,12 @@ pub fn draw_watch(ctx: &egui::Context, v: &WatchView) -> Vec<Command> {
                         .size(16.0)
                         .color(Color32::LIGHT_GRAY),
                 );
+                // Smaller beside the belief panel, so that the line ends left of it at 1280 px.
+                let size = if right > 0.0 { 15.0 } else { 18.0 };
                 ui.label(
                     RichText::new(&v.hud)
                         .monospace()
-                        .size(18.0)
+                        .size(size)
                         .color(Color32::WHITE),
                 );
                 if v.contact {
