@@ -431,19 +431,39 @@ pub fn blocking_now(scene: &Scene, state: &State) -> bool {
     if scene.kind != SceneKind::Highway {
         return false;
     }
-    let route = &scene.human_route;
-    let (s_h, _) = route.project(state.human.pos);
-    let (s_r, _) = route.project(state.robot.pos);
-    if s_r < s_h + BLOCK_LEAD {
+    let rel = Relative::of(scene, state);
+    if rel.ahead < BLOCK_LEAD {
         return false;
     }
     let lane = crate::world::scenes::LANE_WIDTH;
-    let side = lateral_offset(route, state.robot.pos) - lateral_offset(route, state.human.pos);
-    let (_, tangent) = route.at(s_r);
     let r = &state.robot;
-    let v_lat = DVec2::new(r.heading.cos(), r.heading.sin()).dot(tangent.perp()) * r.speed;
-    let closing = side * v_lat < 0.0 && v_lat.abs() > 0.3;
-    side.abs() < 0.75 * lane || (closing && side.abs() < 1.5 * lane)
+    let v_lat = DVec2::new(r.heading.cos(), r.heading.sin()).dot(rel.tangent.perp()) * r.speed;
+    let closing = rel.side * v_lat < 0.0 && v_lat.abs() > 0.3;
+    rel.side.abs() < 0.75 * lane || (closing && rel.side.abs() < 1.5 * lane)
+}
+
+/// Where the robot is relative to the human, in the frame of the human's route: each car is
+/// projected onto the route once.
+struct Relative {
+    /// Arc length by which the robot is ahead (m; negative when behind).
+    ahead: f64,
+    /// Robot's lateral offset minus the human's (m, left positive).
+    side: f64,
+    /// The route's tangent at the robot.
+    tangent: DVec2,
+}
+
+impl Relative {
+    fn of(scene: &Scene, state: &State) -> Relative {
+        let route = &scene.human_route;
+        let (s_h, lat_h, _) = route_frame(route, state.human.pos);
+        let (s_r, lat_r, tangent) = route_frame(route, state.robot.pos);
+        Relative {
+            ahead: s_r - s_h,
+            side: lat_r - lat_h,
+            tangent,
+        }
+    }
 }
 
 /// The candidates of a follower that yields to a robot in front: only those that stay in the
@@ -463,15 +483,20 @@ pub fn yielding(intents: Vec<Intent>, scene: &Scene, state: &State) -> Vec<Inten
 /// Whether the robot is ahead of the human along the human's route by at least [`BLOCK_LEAD`]
 /// (so that a blocking manoeuvre can put it in front).
 pub fn robot_ahead(scene: &Scene, state: &State) -> bool {
-    let route = &scene.human_route;
-    route.project(state.robot.pos).0 >= route.project(state.human.pos).0 + BLOCK_LEAD
+    Relative::of(scene, state).ahead >= BLOCK_LEAD
 }
 
 /// Signed lateral offset (m, left positive) of `p` from `route`.
 pub fn lateral_offset(route: &Route, p: DVec2) -> f64 {
+    route_frame(route, p).1
+}
+
+/// Arc length of `p` along `route`, its signed lateral offset (m, left positive) and the route's
+/// tangent there.
+fn route_frame(route: &Route, p: DVec2) -> (f64, f64, DVec2) {
     let (s, _) = route.project(p);
     let (point, tangent) = route.at(s);
-    (p - point).dot(tangent.perp())
+    (s, (p - point).dot(tangent.perp()), tangent)
 }
 
 /// A world stepped at a coarser rate for look-aheads (cheaper, same physics code).
@@ -667,13 +692,10 @@ pub fn gap_behind_robot(scene: &Scene, s: &State) -> Option<f64> {
     if scene.kind != SceneKind::Highway {
         return None;
     }
-    let route = &scene.human_route;
-    let (s_h, _) = route.project(s.human.pos);
-    let (s_r, _) = route.project(s.robot.pos);
+    let rel = Relative::of(scene, s);
     let lane = crate::world::scenes::LANE_WIDTH;
-    let side = (lateral_offset(route, s.robot.pos) - lateral_offset(route, s.human.pos)).abs();
-    (s_r > s_h && side < 0.75 * lane)
-        .then_some(s_r - s_h - 0.5 * (scene.robot_car.length + scene.human_car.length))
+    (rel.ahead > 0.0 && rel.side.abs() < 0.75 * lane)
+        .then_some(rel.ahead - 0.5 * (scene.robot_car.length + scene.human_car.length))
 }
 
 fn add_tick(out: &mut Outcome, t: &Tick, dt: f64, shaping: &Shaping) {

@@ -17,16 +17,13 @@ use crate::world::{Control, Scene, SceneKind, State, World};
 /// human's lane on the highway and not braking elsewhere (to cross or enter the ring first);
 /// holding back means keeping to the robot's own lane on the highway and braking elsewhere.
 pub fn fits(kind: SceneKind, intent: &Intent, style: Style) -> bool {
-    let style = match style {
-        Style::MergeThenYield => Style::Merge,
-        s => s,
-    };
-    match (kind, style) {
-        (SceneKind::Highway, Style::Merge) => intent.offset < 0.0 || intent.block,
-        (SceneKind::Highway, Style::HoldBack) => intent.offset >= 0.0 && !intent.block,
-        (_, Style::Merge) => intent.accel >= 0.0 && intent.accel_after >= 0.0,
-        (_, Style::HoldBack) => intent.accel < 0.0,
-        (_, Style::MergeThenYield) => unreachable!("mapped to Merge above"),
+    // Merge-then-yield starts as a merge: it picks among the same manoeuvres.
+    let merge = matches!(style, Style::Merge | Style::MergeThenYield);
+    match (kind == SceneKind::Highway, merge) {
+        (true, true) => intent.offset < 0.0 || intent.block,
+        (true, false) => intent.offset >= 0.0 && !intent.block,
+        (false, true) => intent.accel >= 0.0 && intent.accel_after >= 0.0,
+        (false, false) => intent.accel < 0.0,
     }
 }
 
