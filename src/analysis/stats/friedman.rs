@@ -2,7 +2,7 @@
 //! SciPy's `friedmanchisquare`). Used for the Likert items.
 
 use super::rank::{average_ranks, tie_sizes};
-use super::{StatsError, check_finite};
+use super::{StatsError, check_matrix};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
@@ -19,21 +19,7 @@ pub struct Friedman {
 /// `data[i][j]` is subject i under condition j.
 pub fn friedman(data: &[Vec<f64>]) -> Result<Friedman, StatsError> {
     const TEST: &str = "Friedman test";
-    let n = data.len();
-    let k = data.first().map_or(0, Vec::len);
-    if data.iter().any(|r| r.len() != k) {
-        return Err(StatsError::Ragged { test: TEST });
-    }
-    for row in data {
-        check_finite(TEST, row)?;
-    }
-    if n < 2 || k < 2 {
-        return Err(StatsError::TooFew {
-            test: TEST,
-            need: 2,
-            got: n.min(k),
-        });
-    }
+    let (n, k) = check_matrix(TEST, data)?;
     let mut rank_sums = vec![0.0; k];
     let mut ties = 0.0;
     for row in data {

@@ -49,6 +49,30 @@ pub(crate) fn check_finite(test: &'static str, xs: &[f64]) -> Result<(), StatsEr
     }
 }
 
+/// Checks a subject x condition matrix (`data[i][j]`: subject i under condition j): rectangular,
+/// finite, at least 2 x 2. Returns (subjects, conditions).
+pub(crate) fn check_matrix(
+    test: &'static str,
+    data: &[Vec<f64>],
+) -> Result<(usize, usize), StatsError> {
+    let n = data.len();
+    let k = data.first().map_or(0, Vec::len);
+    if data.iter().any(|row| row.len() != k) {
+        return Err(StatsError::Ragged { test });
+    }
+    for row in data {
+        check_finite(test, row)?;
+    }
+    if n < 2 || k < 2 {
+        return Err(StatsError::TooFew {
+            test,
+            need: 2,
+            got: n.min(k),
+        });
+    }
+    Ok((n, k))
+}
+
 pub(crate) fn check_paired(test: &'static str, x: &[f64], y: &[f64]) -> Result<(), StatsError> {
     if x.len() != y.len() {
         return Err(StatsError::Unpaired {

@@ -3,7 +3,7 @@
 //!
 //! The data are a subjects x conditions matrix with no missing cells.
 
-use super::{StatsError, check_finite, describe::mean};
+use super::{StatsError, check_matrix, describe::mean};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
 
@@ -46,21 +46,7 @@ pub struct RmAnova {
 /// `data[i][j]` is subject i under condition j.
 pub fn rm_anova(data: &[Vec<f64>]) -> Result<RmAnova, StatsError> {
     const TEST: &str = "repeated-measures ANOVA";
-    let n = data.len();
-    let k = data.first().map_or(0, Vec::len);
-    if data.iter().any(|row| row.len() != k) {
-        return Err(StatsError::Ragged { test: TEST });
-    }
-    for row in data {
-        check_finite(TEST, row)?;
-    }
-    if n < 2 || k < 2 {
-        return Err(StatsError::TooFew {
-            test: TEST,
-            need: 2,
-            got: n.min(k),
-        });
-    }
+    let (n, k) = check_matrix(TEST, data)?;
     let all: Vec<f64> = data.iter().flatten().copied().collect();
     let grand = mean(&all);
     let col_means: Vec<f64> = (0..k)
