@@ -30,7 +30,7 @@ use crate::solver::actions::Context;
 use crate::solver::{ActionGenerator, Params as SolverParams, Pomcpow, RolloutPolicy};
 use crate::world::{Control, State, World};
 use belief::{HumanBelief, Hypotheses};
-use momdp::{InteractionModel, Observed, OutcomeTable, Style, myopic_style};
+use momdp::{InteractionModel, Observed, OutcomeTable, Style, informed_style};
 use rand::SeedableRng;
 
 /// Unified's settings (protocol parameters in brackets, defaults in [`UnifiedConfig::default`]).
@@ -69,7 +69,7 @@ impl Default for UnifiedConfig {
     fn default() -> Self {
         UnifiedConfig {
             nested: NestedConfig::default(),
-            queries: 2000,
+            queries: 10_000,
             depth: 8,
             discount: 0.95,
             particles: 500,
@@ -140,10 +140,19 @@ impl UnifiedConfig {
     }
 }
 
+/// Seed of the planner that fills the later interactions' table: fixed, so that the table is
+/// the same in every interaction.
+const LATER_TABLE_SEED: u64 = 0x1a7e5;
+
+/// Start states sampled for the later interactions' tables.
+const LATER_STARTS: usize = 4;
+
 /// What the last interaction-level search found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StyleSearch {
     pub table: OutcomeTable,
+    /// The tables of the later interactions ([`InteractionModel::future`]).
+    pub future: Vec<OutcomeTable>,
     pub style: Style,
     /// Q estimate of each style at the root, by [`Style::index`] (NaN when not tried).
     pub q: [f64; 3],
@@ -229,27 +238,59 @@ impl Unified {
     /// Runs the interaction-level search from `state` (the start of the interaction) and the
     /// current belief; sets and returns the style.
     pub fn choose_style(&mut self, world: &World, state: &State) -> StyleSearch {
+        let c = &self.config;
+        let timing = (c.interaction_seconds, c.human_period, c.yield_seconds);
         let (table, _) = table::outcome_table(
             &mut self.inner,
             world,
             state,
             self.last_robot,
             self.belief.pz(),
-            self.config.interaction_seconds,
-            self.config.human_period,
-            self.config.yield_seconds,
+            timing.0,
+            timing.1,
+            timing.2,
         );
-        let search = self.search_styles(table);
+        let future = self.later_tables(world, state);
+        let search = self.search_styles(table, future);
         self.style = Some(search.style);
         self.last_search = Some(search.clone());
         search
     }
 
-    /// POMCPOW over the interaction-level MOMDP with a given outcome table.
-    pub fn search_styles(&mut self, table: OutcomeTable) -> StyleSearch {
+    /// The later interactions' tables ([`InteractionModel::future`]): from [`LATER_STARTS`]
+    /// start states drawn with a fixed seed (or from the nominal start alone when this
+    /// interaction starts there: a study block without jitter), each with the style's manoeuvre
+    /// chosen under the current belief over z, as for this interaction. A freshly seeded planner
+    /// fills them, so they change between interactions only with that belief.
+    fn later_tables(&mut self, world: &World, state: &State) -> Vec<OutcomeTable> {
+        let nominal = world.start::<SimRng>(None);
+        let jittered = (state.human, state.robot) != (nominal.human, nominal.robot);
+        let mut rng = SimRng::seed_from_u64(LATER_TABLE_SEED);
+        let starts: Vec<State> = if jittered {
+            (0..LATER_STARTS)
+                .map(|_| world.start(Some(&mut rng)))
+                .collect()
+        } else {
+            vec![nominal]
+        };
+        let c = &self.config;
+        let mut fresh = Stackelberg::new(c.nested.clone(), LATER_TABLE_SEED);
+        let pz = self.belief.pz();
+        let (t, h, y) = (c.interaction_seconds, c.human_period, c.yield_seconds);
+        starts
+            .iter()
+            .map(|s| table::outcome_table(&mut fresh, world, s, Control::ZERO, pz, t, h, y).0)
+            .collect()
+    }
+
+    /// POMCPOW over the interaction-level MOMDP: `table` for this interaction, `future` for the
+    /// later ones ([`InteractionModel::future`]).
+    pub fn search_styles(&mut self, table: OutcomeTable, future: Vec<OutcomeTable>) -> StyleSearch {
+        let span = future.iter().fold(table.span(), |m, t| m.max(t.span()));
         let keep = 12;
         let model = InteractionModel {
             table,
+            future: future.clone(),
             hypotheses: self.config.hypotheses.clone(),
             reveal: self.config.reveal,
             discount: self.config.discount,
@@ -258,7 +299,7 @@ impl Unified {
         let params = SolverParams {
             tree_queries: self.config.queries,
             max_depth: Some(self.config.depth),
-            ucb: table.span(),
+            ucb: span,
             action_widening: false,
             k_obs: 4.0,
             alpha_obs: 0.5,
@@ -267,7 +308,7 @@ impl Unified {
         let leaf = RolloutPolicy(
             |p: &AsPomdp<InteractionModel>,
              s: &MomdpState<Observed, belief::Latent>,
-             _: &mut SimRng| { myopic_style(&p.0.table, s.y.z) },
+             _: &mut SimRng| { informed_style(&p.0, &s.x, &s.y) },
         );
         let mut solver = Pomcpow::new(AsPomdp(model), params, leaf, StyleActions)
             .expect("valid POMCPOW parameters");
@@ -275,6 +316,8 @@ impl Unified {
         let root = MomdpBelief {
             x: Observed {
                 history: self.history[start..].to_vec(),
+                played: 0,
+                start: 0,
             },
             latent: self.belief.particles.clone(),
         };
@@ -287,6 +330,7 @@ impl Unified {
         }
         StyleSearch {
             table,
+            future,
             style: result.action,
             q,
             queries: result.stats.queries,

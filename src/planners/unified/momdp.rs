@@ -18,7 +18,7 @@
 
 use super::belief::{Hypotheses, Latent};
 use crate::influence::history::InteractionEvents;
-use crate::influence::human::{Z, g_l, sample_z};
+use crate::influence::human::{Z, g_l, g_s, sample_z};
 use crate::influence::pomdp::{Momdp, MomdpStep, SimRng};
 use rand::Rng;
 
@@ -93,15 +93,29 @@ pub struct InteractionObs {
     pub seen_z: Z,
 }
 
-/// The observed part: the events so far (only the last `keep` matter to every rule).
+/// The observed part: the events so far (only the last `keep` matter to every rule), how many
+/// interactions the search has played since the root (the first one starts from the state the
+/// robot sees) and, for the later ones, which of the sampled start states this interaction
+/// starts from ([`InteractionModel::future`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observed {
     pub history: Vec<InteractionEvents>,
+    pub played: usize,
+    pub start: usize,
 }
 
 #[derive(Clone, Debug)]
 pub struct InteractionModel {
+    /// Outcomes of this interaction, from the state the robot sees now.
     pub table: OutcomeTable,
+    /// Outcomes of the later interactions, one table per start state sampled from the scene's
+    /// start distribution; each later interaction draws one. The robot does not know the later
+    /// starts. Reusing this interaction's table for them would let one start from which it
+    /// cannot get in front (say the human starts fast) make every later interaction look as if
+    /// the human's role did not matter, so the search would see no cost in teaching the human
+    /// to play first. The sampled starts also carry the chance that a later start forces the
+    /// robot ahead whatever it does, which a careful robot leaves room for.
+    pub future: Vec<OutcomeTable>,
     pub hypotheses: Hypotheses,
     /// P(seen_z = z) after each style, by [`Style::index`].
     pub reveal: [f64; 3],
@@ -111,7 +125,7 @@ pub struct InteractionModel {
 }
 
 impl InteractionModel {
-    fn advance(&self, x: &Observed, cell: &Cell) -> Observed {
+    fn advance(&self, x: &Observed, cell: &Cell, start: usize) -> Observed {
         let mut history = x.history.clone();
         let index = history.last().map_or(0, |e| e.index + 1);
         history.push(InteractionEvents {
@@ -124,7 +138,33 @@ impl InteractionModel {
         if history.len() > self.keep {
             history.drain(..history.len() - self.keep);
         }
-        Observed { history }
+        Observed {
+            history,
+            played: x.played + 1,
+            start,
+        }
+    }
+
+    /// The outcome table of the interaction the search is at.
+    pub fn table_at(&self, x: &Observed) -> &OutcomeTable {
+        match self.future.get(x.start) {
+            Some(t) if x.played > 0 => t,
+            _ => &self.table,
+        }
+    }
+
+    /// The best reward of role z in a later interaction, averaged over the sampled starts.
+    fn best_later(&self, z: Z) -> f64 {
+        let best = |t: &OutcomeTable| {
+            Style::ALL
+                .iter()
+                .map(|s| t.get(*s, z).reward)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        if self.future.is_empty() {
+            return best(&self.table);
+        }
+        self.future.iter().map(best).sum::<f64>() / self.future.len() as f64
     }
 }
 
@@ -141,8 +181,9 @@ impl Momdp for InteractionModel {
         a: &Style,
         rng: &mut SimRng,
     ) -> MomdpStep<Observed, Latent, InteractionObs> {
-        let cell = self.table.get(*a, y.z);
-        let x_next = self.advance(x, cell);
+        let cell = self.table_at(x).get(*a, y.z);
+        let start = rng.random_range(0..self.future.len().max(1));
+        let x_next = self.advance(x, cell, start);
         let y_next = self.latent_transition(x, y, a, &x_next, rng);
         let q = self.reveal[a.index()];
         let seen_z = if rng.random::<f64>() < q {
@@ -183,14 +224,14 @@ impl Momdp for InteractionModel {
 
     fn obs_weight(
         &self,
-        _x: &Observed,
+        x: &Observed,
         y: &Latent,
         a: &Style,
         _x_next: &Observed,
         _y_next: &Latent,
         o: &InteractionObs,
     ) -> f64 {
-        let cell = self.table.get(*a, y.z);
+        let cell = self.table_at(x).get(*a, y.z);
         let events = if cell.robot_first == o.robot_first
             && cell.collision == o.collision
             && cell.robot_ahead_at_end == o.robot_ahead_at_end
@@ -212,12 +253,25 @@ impl Momdp for InteractionModel {
     }
 }
 
-/// The style that is best for this interaction alone if z were known (the rollout policy below
-/// the tree: a myopic, fully informed driver of the robot).
-pub fn myopic_style(table: &OutcomeTable, z: Z) -> Style {
+/// The rollout policy below the tree: a fully informed robot (it knows the particle's phi and z)
+/// that looks one interaction ahead. It scores each style by this interaction's reward plus the
+/// value of the role the human will play afterwards (by g_l and g_s, eqs. I2-I4), taking that role's
+/// best reward in every later interaction. A myopic rollout would merge in every interaction and
+/// teach every simulated human to play first within a few steps, whatever the root action was, so
+/// the search could not tell a careful root action from a careless one.
+pub fn informed_style(model: &InteractionModel, x: &Observed, y: &Latent) -> Style {
+    let table = model.table_at(x);
+    let later = model.discount / (1.0 - model.discount);
+    let (follower, leader) = (model.best_later(Z::Follower), model.best_later(Z::Leader));
+    let score = |style: Style| {
+        let cell = table.get(style, y.z);
+        let phi = g_l(y.phi, &model.advance(x, cell, 0).history);
+        let pz = g_s(phi, model.hypotheses.slip);
+        cell.reward + later * (pz[0] * follower + pz[1] * leader)
+    };
     let mut best = Style::Merge;
     for s in Style::ALL {
-        if table.get(s, z).reward > table.get(best, z).reward {
+        if score(s) > score(best) {
             best = s;
         }
     }

@@ -27,10 +27,17 @@ pub fn fits(kind: SceneKind, intent: &Intent, style: Style) -> bool {
     }
 }
 
+/// Braking of a yielding robot (m/s^2). It must lose the lead in the last `yield_seconds` even
+/// against a human who starts fast. With -2 the robot often stayed ahead, so its yields counted
+/// as merges to a human who reads the end of the interaction. Measured on simulation 1 (seed 1,
+/// 10 humans x 25 interactions): humans who turned leader were 3 at -2, 2 at -3, 1 at -4 and
+/// 8 at -6 (why -6 does worse was not examined).
+pub const YIELD_BRAKE: f64 = -4.0;
+
 /// How a robot lets the human by: pull into the nearest lane the human is not in and brake (on
 /// the highway); elsewhere, brake in its lane.
 pub fn yield_intent(scene: &Scene, state: &State) -> Intent {
-    let brake = -2.0;
+    let brake = YIELD_BRAKE;
     if scene.kind != SceneKind::Highway {
         return Intent::constant(0.0, brake);
     }
@@ -143,12 +150,26 @@ pub fn outcome_table(
     human_period: f64,
     yield_seconds: f64,
 ) -> (OutcomeTable, u64) {
+    let timing = (seconds, human_period, yield_seconds);
+    table_with(stack, world, s0, robot_last, &|_| pz, timing)
+}
+
+/// Fills the table; `pz_for(z)` is the belief the robot picks its manoeuvre with when the human
+/// plays z.
+fn table_with(
+    stack: &mut Stackelberg,
+    world: &World,
+    s0: &State,
+    robot_last: Control,
+    pz_for: &dyn Fn(Z) -> [f64; 2],
+    (seconds, human_period, yield_seconds): (f64, f64, f64),
+) -> (OutcomeTable, u64) {
     let eval = stack.evaluate(world, s0, robot_last);
     let mut table = OutcomeTable::default();
     for style in Style::ALL {
-        let i = best_for_style(world.scene.kind, &eval, style, pz);
         let yield_at = (style == Style::MergeThenYield).then_some(seconds - yield_seconds);
         for z in Z::ALL {
+            let i = best_for_style(world.scene.kind, &eval, style, pz_for(z));
             table.cells[style.index()][z.index()] = simulate_interaction(
                 stack,
                 world,

@@ -1,0 +1,133 @@
+//! Unified's interaction-level search and what it assumes about later interactions: the rollout
+//! below the tree prices the role the human will play next, and a start from which the robot
+//! cannot influence the human (every style gives the same outcome) does not make the search
+//! forget what teaching the human to play first costs later.
+
+use influence_sim::influence::history::InteractionEvents;
+use influence_sim::influence::human::{Phi, Rule, Z};
+use influence_sim::planners::Planner;
+use influence_sim::planners::unified::belief::{Hypotheses, Latent};
+use influence_sim::planners::unified::momdp::{
+    Cell, InteractionModel, Observed, OutcomeTable, Style, informed_style,
+};
+use influence_sim::planners::unified::{Unified, UnifiedConfig};
+use influence_sim::world::{SceneKind, World};
+
+/// The rule of the default simulated driver: leader once the robot was ahead at the end of more
+/// than 3 of the last 6 interactions.
+const RULE: Rule = Rule::Switch {
+    k: 3,
+    m: 6,
+    crash_reverts: true,
+    at_end: true,
+};
+
+fn cell(reward: f64, ahead_at_end: bool) -> Cell {
+    Cell {
+        reward,
+        robot_first: true,
+        collision: false,
+        lane_progress: -reward,
+        robot_ahead_at_end: ahead_at_end,
+    }
+}
+
+/// A table where the human's role matters: merging slows a follower most but counts as a merge,
+/// merge-then-yield slows it almost as much without counting; a leader is not slowed.
+fn influential() -> OutcomeTable {
+    let mut t = OutcomeTable::default();
+    t.cells[Style::Merge.index()] = [cell(-160.0, true), cell(-360.0, true)];
+    t.cells[Style::HoldBack.index()] = [cell(-320.0, true), cell(-320.0, true)];
+    t.cells[Style::MergeThenYield.index()] = [cell(-190.0, false), cell(-365.0, false)];
+    t
+}
+
+/// A start from which nothing the robot does matters (the human starts fast): every cell the
+/// same but merging, which is a little better now and counts as a merge.
+fn uninfluential() -> OutcomeTable {
+    let mut t = OutcomeTable::default();
+    t.cells[Style::Merge.index()] = [cell(-295.0, true), cell(-295.0, true)];
+    t.cells[Style::HoldBack.index()] = [cell(-300.0, true), cell(-300.0, true)];
+    t.cells[Style::MergeThenYield.index()] = [cell(-300.0, false), cell(-300.0, false)];
+    t
+}
+
+/// A history whose last six interactions hold `merges` merges (ahead at the end), oldest first.
+fn history(merges: usize) -> Vec<InteractionEvents> {
+    (0..6)
+        .map(|i| InteractionEvents {
+            index: i,
+            robot_first: true,
+            robot_ahead_at_end: i >= 6 - merges,
+            ..Default::default()
+        })
+        .collect()
+}
+
+fn model(table: OutcomeTable, future: Vec<OutcomeTable>) -> InteractionModel {
+    InteractionModel {
+        table,
+        future,
+        hypotheses: Hypotheses::uniform(vec![RULE], 0.0),
+        reveal: [0.9, 0.6, 0.9],
+        discount: 0.95,
+        keep: 12,
+    }
+}
+
+fn follower_on(history: &[InteractionEvents]) -> Latent {
+    let phi = Phi {
+        rule: RULE,
+        mode: RULE.mode_after(history),
+    };
+    assert_eq!(phi.mode, Z::Follower, "the human is still a follower");
+    Latent {
+        phi,
+        z: Z::Follower,
+    }
+}
+
+#[test]
+fn the_rollout_policy_merges_only_while_the_human_stays_a_follower() {
+    let m = model(influential(), vec![influential()]);
+    for (merges, want) in [(1, Style::Merge), (3, Style::MergeThenYield)] {
+        let h = history(merges);
+        let x = Observed {
+            history: h.clone(),
+            played: 1,
+            start: 0,
+        };
+        assert_eq!(
+            informed_style(&m, &x, &follower_on(&h)),
+            want,
+            "{merges} merges in the last 6"
+        );
+    }
+}
+
+#[test]
+fn a_start_without_influence_does_not_make_unified_merge_into_a_switch() {
+    // Three merges in the last six: a fourth turns the human into a leader for good (the table's
+    // merge never crashes into a leader, so nothing reverts it).
+    let h = history(3);
+    let mut u = Unified::new(
+        UnifiedConfig {
+            hypotheses: Hypotheses::uniform(vec![RULE], 0.0),
+            ..UnifiedConfig::default()
+        },
+        4,
+    );
+    u.begin_interaction(&World::from_kind(SceneKind::Highway, 0.1), &h);
+    // Reusing this interaction's table for the later ones, merging looks free: the roles score
+    // the same everywhere, and merging is 5 better now.
+    let blind = u.search_styles(uninfluential(), vec![uninfluential()]);
+    assert_eq!(blind.style, Style::Merge, "{blind:?}");
+    // With the later interactions' own tables, the switch is priced.
+    let seen = u.search_styles(uninfluential(), vec![influential(), influential()]);
+    assert_ne!(seen.style, Style::Merge, "{seen:?}");
+    let q = seen.q;
+    assert!(
+        q[Style::MergeThenYield.index()] > q[Style::Merge.index()] + 100.0,
+        "a fourth merge costs a follower for good: {q:?}"
+    );
+}
