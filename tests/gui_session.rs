@@ -39,14 +39,29 @@ static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// is enough however loaded the machine is.
 fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
     let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
-    let out = Command::new(BIN)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .args(["--input", "keyboard", "--screenshot"])
-        .arg(png)
-        .args(["--exit-after", exit_after])
-        .output()
-        .expect("run the binary");
+    let run = || {
+        Command::new(BIN)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .args(["--input", "keyboard", "--screenshot"])
+            .arg(png)
+            .args(["--exit-after", exit_after])
+            .output()
+            .expect("run the binary")
+    };
+    // Under CI's Xvfb the X server once refused this window's connection while every other
+    // window test of the run passed. That is the X server, not the program, so the window gets
+    // two more tries; any other failure fails at once.
+    let mut out = run();
+    for _ in 0..2 {
+        let refused = String::from_utf8_lossy(&out.stderr).contains("Failed to open connection");
+        if out.status.success() || !refused {
+            break;
+        }
+        eprintln!("X server refused the connection; trying again");
+        std::thread::sleep(std::time::Duration::from_secs(1));
+        out = run();
+    }
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "exit {:?}\n{stderr}", out.status);
     let img = image::open(png).expect("screenshot PNG").to_rgba8();
