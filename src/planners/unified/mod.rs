@@ -140,8 +140,8 @@ impl UnifiedConfig {
     }
 }
 
-/// Seed of the planner that fills the later interactions' table: fixed, so that the table is
-/// the same in every interaction.
+/// Seed of the planner that fills the later interactions' tables: fixed, so that they change
+/// between interactions only with the belief over z.
 const LATER_TABLE_SEED: u64 = 0x1a7e5;
 
 /// Start states sampled for the later interactions' tables.
@@ -238,17 +238,15 @@ impl Unified {
     /// Runs the interaction-level search from `state` (the start of the interaction) and the
     /// current belief; sets and returns the style.
     pub fn choose_style(&mut self, world: &World, state: &State) -> StyleSearch {
-        let c = &self.config;
-        let timing = (c.interaction_seconds, c.human_period, c.yield_seconds);
         let (table, _) = table::outcome_table(
             &mut self.inner,
             world,
             state,
             self.last_robot,
             self.belief.pz(),
-            timing.0,
-            timing.1,
-            timing.2,
+            self.config.interaction_seconds,
+            self.config.human_period,
+            self.config.yield_seconds,
         );
         let future = self.later_tables(world, state);
         let search = self.search_styles(table, future);

@@ -150,26 +150,12 @@ pub fn outcome_table(
     human_period: f64,
     yield_seconds: f64,
 ) -> (OutcomeTable, u64) {
-    let timing = (seconds, human_period, yield_seconds);
-    table_with(stack, world, s0, robot_last, &|_| pz, timing)
-}
-
-/// Fills the table; `pz_for(z)` is the belief the robot picks its manoeuvre with when the human
-/// plays z.
-fn table_with(
-    stack: &mut Stackelberg,
-    world: &World,
-    s0: &State,
-    robot_last: Control,
-    pz_for: &dyn Fn(Z) -> [f64; 2],
-    (seconds, human_period, yield_seconds): (f64, f64, f64),
-) -> (OutcomeTable, u64) {
     let eval = stack.evaluate(world, s0, robot_last);
     let mut table = OutcomeTable::default();
     for style in Style::ALL {
+        let i = best_for_style(world.scene.kind, &eval, style, pz);
         let yield_at = (style == Style::MergeThenYield).then_some(seconds - yield_seconds);
         for z in Z::ALL {
-            let i = best_for_style(world.scene.kind, &eval, style, pz_for(z));
             table.cells[style.index()][z.index()] = simulate_interaction(
                 stack,
                 world,
