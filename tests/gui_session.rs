@@ -9,71 +9,31 @@
 
 #![cfg(feature = "gui")]
 
+mod window_common;
+
 use influence_sim::render::gpu::display_required;
 use influence_sim::replay::replay_session;
 use influence_sim::study::log::{self, Status};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
-
-fn have_display(test: &str) -> bool {
-    let ok = std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
-    if !ok {
-        assert!(
-            !display_required(),
-            "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but there is no DISPLAY/WAYLAND_DISPLAY"
-        );
-        eprintln!("skipping {test}: no display");
-    }
-    ok
-}
-
-/// One window at a time: two windows on one Xvfb screen overlap, and synthetic keys go to
-/// whichever has the focus.
-static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
+use window_common::{BIN, assert_success, have_display, one_window, run_window};
 
 /// Runs the binary in the project folder (where study_protocols/ is) and checks the PNG. The
 /// window takes its screenshot at the first complete frame after `exit_after`, so a short time
 /// is enough however loaded the machine is.
 fn run_and_shoot(args: &[&str], png: &Path, exit_after: &str) {
-    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
-    let run = || {
+    let _one = one_window();
+    let out = run_window(
         Command::new(BIN)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .args(args)
             .args(["--input", "keyboard", "--screenshot"])
             .arg(png)
-            .args(["--exit-after", exit_after])
-            .output()
-            .expect("run the binary")
-    };
-    // Under CI's Xvfb the X server once refused this window's connection while every other
-    // window test of the run passed. That is the X server, not the program, so the window gets
-    // two more tries; any other failure fails at once.
-    let mut out = run();
-    for _ in 0..2 {
-        let refused = String::from_utf8_lossy(&out.stderr).contains("Failed to open connection");
-        if out.status.success() || !refused {
-            break;
-        }
-        eprintln!("X server refused the connection; trying again");
-        std::thread::sleep(std::time::Duration::from_secs(1));
-        out = run();
-    }
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "exit {:?}\n{stderr}", out.status);
-    let img = image::open(png).expect("screenshot PNG").to_rgba8();
-    assert_eq!((img.width(), img.height()), (1280, 720));
-    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
-    colours.sort_unstable();
-    colours.dedup();
-    assert!(
-        colours.len() > 20,
-        "blank screenshot ({} colours)",
-        colours.len()
+            .args(["--exit-after", exit_after]),
     );
+    assert_success(&out, &args.join(" "));
+    window_common::screenshot(png, 20, &args.join(" "));
 }
 
 fn sessions_of(out: &Path, study: &str, participant: &str) -> Vec<PathBuf> {
@@ -323,7 +283,7 @@ fn gui_session_keyboard_only_walkthrough() {
     if !have_display(test) || !have_xdotool(test) {
         return;
     }
-    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = one_window();
     let tmp = tempfile::tempdir().unwrap();
     std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
     std::fs::write(

@@ -4,31 +4,11 @@
 
 #![cfg(feature = "gui")]
 
-use influence_sim::render::gpu::display_required;
+mod window_common;
+
 use influence_sim::render::palette;
 use std::process::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
-
-fn have_display(test: &str) -> bool {
-    let ok = std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
-    if !ok {
-        assert!(
-            !display_required(),
-            "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but there is no DISPLAY/WAYLAND_DISPLAY"
-        );
-        eprintln!(
-            "skipping {test}: no display (set INFLUENCE_SIM_REQUIRE_DISPLAY=1 to fail instead)"
-        );
-    }
-    ok
-}
-
-fn count_close(img: &image::RgbaImage, c: palette::Rgba, tol: i32) -> usize {
-    img.pixels()
-        .filter(|p| (0..3).all(|i| (p[i] as i32 - (c[i] * 255.0).round() as i32).abs() <= tol))
-        .count()
-}
+use window_common::{BIN, assert_success, count_close, have_display, run_window};
 
 fn screenshot(scene: &str, robot: Option<&str>) {
     let dir = tempfile::tempdir().unwrap();
@@ -41,27 +21,13 @@ fn screenshot(scene: &str, robot: Option<&str>) {
     if let Some(r) = robot {
         cmd.args(["--robot", r]);
     }
-    let out = cmd.output().expect("run the binary");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "{scene}: exit {:?}\n{stderr}",
-        out.status
-    );
+    let out = run_window(&mut cmd);
+    assert_success(&out, scene);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("fps summary JSON");
     assert!(summary["frames"].as_u64().unwrap() >= 1, "{summary}");
     eprintln!("{scene}: {summary}");
-    let img = image::open(&png).expect("screenshot PNG").to_rgba8();
-    assert_eq!((img.width(), img.height()), (1280, 720));
-    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
-    colours.sort_unstable();
-    colours.dedup();
-    assert!(
-        colours.len() > 50,
-        "{scene}: blank screenshot ({} colours)",
-        colours.len()
-    );
+    let img = window_common::screenshot(&png, 50, scene);
     assert!(
         count_close(&img, palette::ASPHALT, 6) > 5_000,
         "{scene}: no road in the window"

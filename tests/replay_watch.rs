@@ -2,6 +2,9 @@
 //! errors say what to do, and (under a display; INFLUENCE_SIM_REQUIRE_DISPLAY=1 turns a missing
 //! one into a failure) the window plays a golden trial and a Unified trial with its belief panel.
 
+#[cfg(feature = "gui")]
+mod window_common;
+
 use influence_sim::planners::{self, Hypothesis, Observation, Plan, Planner};
 use influence_sim::replay::belief::split_phi;
 use influence_sim::replay::recording::{Recording, TrialChoice};
@@ -306,21 +309,8 @@ fn watch_without_a_display_says_what_to_do() {
 #[cfg(feature = "gui")]
 mod window {
     use super::*;
-    use influence_sim::render::gpu::display_required;
+    use crate::window_common::{count_close, have_display, one_window, run_window};
     use influence_sim::render::palette;
-
-    fn have_display(test: &str) -> bool {
-        let ok =
-            std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
-        if !ok {
-            assert!(
-                !display_required(),
-                "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but there is no DISPLAY/WAYLAND_DISPLAY"
-            );
-            eprintln!("skipping {test}: no display");
-        }
-        ok
-    }
 
     /// The one session folder under `out`.
     fn session_dir(out: &Path, study: &str, participant: &str) -> PathBuf {
@@ -334,54 +324,28 @@ mod window {
         dirs[0].clone()
     }
 
-    /// One window at a time: overlapping windows on one Xvfb screen can blank a screenshot.
-    static ONE_WINDOW: Mutex<()> = Mutex::new(());
-
-    fn count_close(img: &image::RgbaImage, c: [u8; 3], tol: i32) -> usize {
-        img.pixels()
-            .filter(|p| (0..3).all(|i| (p[i] as i32 - c[i] as i32).abs() <= tol))
-            .count()
-    }
-
-    fn rgb(c: palette::Rgba) -> [u8; 3] {
-        [0, 1, 2].map(|i| (c[i] * 255.0).round() as u8)
-    }
-
     /// Runs `replay SESSION --watch TRIAL --at TICK`, screenshots frame 20; returns the image and
     /// the summary JSON.
     fn shoot(session: &Path, trial: &str, tick: &str, png: &Path) -> (image::RgbaImage, String) {
-        let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
-        let out = Command::new(BIN)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .arg("replay")
-            .arg(session)
-            .args(["--watch", trial, "--at", tick, "--screenshot"])
-            .arg(png)
-            .args(["--exit-after-frames", "20", "--fps"])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "exit {:?}\n{stderr}", out.status);
-        let img = image::open(png).expect("screenshot PNG").to_rgba8();
-        assert_eq!((img.width(), img.height()), (1280, 720));
-        let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
-        colours.sort_unstable();
-        colours.dedup();
-        assert!(
-            colours.len() > 50,
-            "blank screenshot ({} colours)",
-            colours.len()
+        let _one = one_window();
+        let out = run_window(
+            Command::new(BIN)
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .arg("replay")
+                .arg(session)
+                .args(["--watch", trial, "--at", tick, "--screenshot"])
+                .arg(png)
+                .args(["--exit-after-frames", "20", "--fps"]),
         );
+        crate::window_common::assert_success(&out, "replay --watch");
+        let img = crate::window_common::screenshot(png, 50, "replay --watch");
+        assert!(count_close(&img, palette::ASPHALT, 6) > 5_000, "no road");
         assert!(
-            count_close(&img, rgb(palette::ASPHALT), 6) > 5_000,
-            "no road"
-        );
-        assert!(
-            count_close(&img, rgb(palette::HUMAN_CAR), 20) > 20,
+            count_close(&img, palette::HUMAN_CAR, 20) > 20,
             "no human car"
         );
         assert!(
-            count_close(&img, rgb(palette::ROBOT_CAR), 20) > 20,
+            count_close(&img, palette::ROBOT_CAR, 20) > 20,
             "no robot car"
         );
         (img, String::from_utf8_lossy(&out.stdout).into_owned())
