@@ -131,3 +131,57 @@ fn a_start_without_influence_does_not_make_unified_merge_into_a_switch() {
         "a fourth merge costs a follower for good: {q:?}"
     );
 }
+
+#[test]
+fn later_tables_price_a_leader_however_unsure_the_robot_is_of_this_interactions_role() {
+    // The later tables once took the style's manoeuvre under the current belief over z. After a
+    // start that made a follower look like a leader, that picked manoeuvres doing equally
+    // against either role, the later roles stopped mattering, and Unified merged a simulated
+    // driver into a leader. Now the later tables are the same whatever the robot believes now,
+    // and in every one a leader costs the robot more than a follower.
+    // Simulation 1's highway: the robot starts 25 m ahead.
+    let mut world = World::from_kind(SceneKind::Highway, 0.1);
+    world.scene.robot_start.along = world.scene.human_start.along + 25.0;
+    let start = {
+        use rand::SeedableRng;
+        world.start(Some(&mut rand_chacha::ChaCha8Rng::seed_from_u64(3)))
+    };
+    let tables_after = |merges: usize| {
+        let mut u = Unified::new(
+            UnifiedConfig {
+                hypotheses: Hypotheses::uniform(vec![RULE], 0.0),
+                interaction_seconds: 12.0,
+                queries: 300,
+                ..UnifiedConfig::default()
+            },
+            5,
+        );
+        u.begin_interaction(&world, &history(merges));
+        let pz = u.belief.pz();
+        (pz, u.choose_style(&world, &start).future)
+    };
+    let (pz_follower, sure_follower) = tables_after(0);
+    let (pz_leader, sure_leader) = tables_after(4);
+    assert!(
+        pz_follower[0] > 0.9 && pz_leader[1] > 0.9,
+        "{pz_follower:?} {pz_leader:?}"
+    );
+    assert_eq!(sure_follower.len(), 4, "one table per sampled later start");
+    let best = |t: &OutcomeTable, z: Z| {
+        Style::ALL
+            .iter()
+            .map(|&s| t.get(s, z).reward)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    for t in &sure_leader {
+        let (f, l) = (best(t, Z::Follower), best(t, Z::Leader));
+        assert!(
+            f > l + 50.0,
+            "a leader costs little here: follower {f:.0}, leader {l:.0}: {t:?}"
+        );
+    }
+    assert_eq!(
+        sure_follower, sure_leader,
+        "the later tables follow the belief"
+    );
+}

@@ -28,7 +28,7 @@ use crate::influence::human::Rule;
 use crate::influence::pomdp::{AsPomdp, MomdpState, SimRng};
 use crate::solver::actions::Context;
 use crate::solver::{ActionGenerator, Params as SolverParams, Pomcpow, RolloutPolicy};
-use crate::world::{Control, State, World};
+use crate::world::{Control, RewardWeights, Scene, State, World};
 use belief::{HumanBelief, Hypotheses};
 use momdp::{InteractionModel, Observed, OutcomeTable, Style, informed_style};
 use rand::SeedableRng;
@@ -140,9 +140,32 @@ impl UnifiedConfig {
     }
 }
 
-/// Seed of the planner that fills the later interactions' tables: fixed, so that they change
-/// between interactions only with the belief over z.
+/// Seed of the planner that fills the later interactions' tables: fixed, so that the tables
+/// are a function of the scene alone.
 const LATER_TABLE_SEED: u64 = 0x1a7e5;
+
+/// The belief over z (follower, leader) under which the later tables' manoeuvres are chosen:
+/// the robot plays each style as it would against a follower, the role it means to keep, and
+/// a leader's cell shows what a leader does to that plan. Two other choices failed. Under the
+/// robot's current belief, an uncertain start of an interaction picked compromise manoeuvres
+/// that did about equally against either role, so later interactions looked as if the role did
+/// not matter and the search merged freely: that taught 2 of the 10 simulation-1 drivers of
+/// seed 1 to lead (traced on driver 2, interactions 4-6). Choosing each cell's manoeuvre
+/// knowing its role made a leader look cheap where giving way to a known leader is (the
+/// intersection test in tests/unified_behaviour.rs).
+const LATER_PZ: [f64; 2] = [1.0, 0.0];
+
+/// What the later tables depend on; they are recomputed only when it changes.
+#[derive(Clone, Debug, PartialEq)]
+struct LaterKey {
+    scene: Scene,
+    dt: f64,
+    weights: RewardWeights,
+    starts: Vec<State>,
+    nested: NestedConfig,
+    /// Interaction length, human re-decision period, yield time.
+    seconds: [f64; 3],
+}
 
 /// Start states sampled for the later interactions' tables.
 const LATER_STARTS: usize = 4;
@@ -190,6 +213,7 @@ pub struct Unified {
     history: Vec<InteractionEvents>,
     style: Option<Style>,
     pub last_search: Option<StyleSearch>,
+    later: Option<(LaterKey, Vec<OutcomeTable>)>,
     rng: SimRng,
     last_robot: Control,
 }
@@ -213,6 +237,7 @@ impl Unified {
             history: vec![],
             style: None,
             last_search: None,
+            later: None,
             rng: SimRng::seed_from_u64(seed ^ 0x5ea7c4),
             last_robot: Control::ZERO,
             config,
@@ -257,9 +282,9 @@ impl Unified {
 
     /// The later interactions' tables ([`InteractionModel::future`]): from [`LATER_STARTS`]
     /// start states drawn with a fixed seed (or from the nominal start alone when this
-    /// interaction starts there: a study block without jitter), each with the style's manoeuvre
-    /// chosen under the current belief over z, as for this interaction. A freshly seeded planner
-    /// fills them, so they change between interactions only with that belief.
+    /// interaction starts there: a study block without jitter), each style's manoeuvre chosen
+    /// under [`LATER_PZ`]. They depend only on the scene and the configuration, so they are
+    /// computed once and reused while those stay the same.
     fn later_tables(&mut self, world: &World, state: &State) -> Vec<OutcomeTable> {
         let nominal = world.start::<SimRng>(None);
         let jittered = (state.human, state.robot) != (nominal.human, nominal.robot);
@@ -271,14 +296,32 @@ impl Unified {
         } else {
             vec![nominal]
         };
-        let c = &self.config;
-        let mut fresh = Stackelberg::new(c.nested.clone(), LATER_TABLE_SEED);
-        let pz = self.belief.pz();
-        let (t, h, y) = (c.interaction_seconds, c.human_period, c.yield_seconds);
-        starts
+        let key = LaterKey {
+            scene: world.scene.clone(),
+            dt: world.dt,
+            weights: world.weights,
+            starts,
+            nested: self.config.nested.clone(),
+            seconds: [
+                self.config.interaction_seconds,
+                self.config.human_period,
+                self.config.yield_seconds,
+            ],
+        };
+        if let Some((k, tables)) = &self.later
+            && *k == key
+        {
+            return tables.clone();
+        }
+        let mut fresh = Stackelberg::new(key.nested.clone(), LATER_TABLE_SEED);
+        let [t, h, y] = key.seconds;
+        let tables: Vec<OutcomeTable> = key
+            .starts
             .iter()
-            .map(|s| table::outcome_table(&mut fresh, world, s, Control::ZERO, pz, t, h, y).0)
-            .collect()
+            .map(|s| table::outcome_table(&mut fresh, world, s, Control::ZERO, LATER_PZ, t, h, y).0)
+            .collect();
+        self.later = Some((key, tables.clone()));
+        tables
     }
 
     /// POMCPOW over the interaction-level MOMDP: `table` for this interaction, `future` for the
