@@ -1,7 +1,8 @@
 //! One planning call per planner per scene (target: every planner within a 100 ms planning period
 //! on one core, p99; Unified's first call of an interaction runs the interaction-level POMCPOW
 //! search with >= 2000 tree queries). Criterion reports the means; the p50/p99 table printed at
-//! the end comes from 60 timed calls per case.
+//! the end comes from 60 timed calls per case (20 for `unified_block_start`, the first call of a
+//! fresh planner, which also fills the later interactions' tables).
 
 use criterion::{Criterion, criterion_group};
 use influence_sim::planners::{self, Observation, Planner};
@@ -99,18 +100,33 @@ fn percentiles() {
                 t.push(t0.elapsed().as_secs_f64() * 1e3);
                 work = plan.stats.iterations;
             }
-            t.sort_by(f64::total_cmp);
-            let q = |f: f64| t[((t.len() as f64 * f).ceil() as usize).min(t.len()) - 1];
-            println!(
-                "{:<13} {:<20} {:7.2} {:7.2} {:7.2}   {work} evaluations",
-                kind.name(),
-                name,
-                q(0.5),
-                q(0.99),
-                t[t.len() - 1]
-            );
+            report(kind.name(), name, t, work);
         }
+        // The first call of a block: a fresh Unified also fills the later interactions' tables,
+        // which it then keeps for the block.
+        let mut t = vec![];
+        let mut work = 0;
+        for _ in 0..20 {
+            let mut p = planners::build("unified", &toml::Table::new(), 1).unwrap();
+            p.begin_interaction(&world, &[]);
+            let t0 = Instant::now();
+            work = p.plan(&world, &obs).stats.iterations;
+            t.push(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        report(kind.name(), "unified_block_start", t, work);
     }
+}
+
+/// Prints p50 / p99 / max of the call times `t` (ms).
+fn report(scene: &str, name: &str, mut t: Vec<f64>, work: u64) {
+    t.sort_by(f64::total_cmp);
+    let q = |f: f64| t[((t.len() as f64 * f).ceil() as usize).min(t.len()) - 1];
+    println!(
+        "{scene:<13} {name:<20} {:7.2} {:7.2} {:7.2}   {work} evaluations",
+        q(0.5),
+        q(0.99),
+        t[t.len() - 1]
+    );
 }
 
 criterion_group!(benches, plan_calls);

@@ -86,6 +86,24 @@ impl Default for UnifiedConfig {
 }
 
 impl UnifiedConfig {
+    /// The outcome table of an interaction from `state` with this configuration's timing
+    /// ([`table::outcome_table`]).
+    fn outcome_table(
+        &self,
+        planner: &mut Stackelberg,
+        world: &World,
+        state: &State,
+        last_robot: Control,
+        pz: [f64; 2],
+    ) -> OutcomeTable {
+        let (t, h, y) = (
+            self.interaction_seconds,
+            self.human_period,
+            self.yield_seconds,
+        );
+        table::outcome_table(planner, world, state, last_robot, pz, t, h, y).0
+    }
+
     pub fn from_params(p: &Params) -> anyhow::Result<Self> {
         let d = UnifiedConfig::default();
         let nested = NestedConfig::from_params(p)?;
@@ -263,16 +281,10 @@ impl Unified {
     /// Runs the interaction-level search from `state` (the start of the interaction) and the
     /// current belief; sets and returns the style.
     pub fn choose_style(&mut self, world: &World, state: &State) -> StyleSearch {
-        let (table, _) = table::outcome_table(
-            &mut self.inner,
-            world,
-            state,
-            self.last_robot,
-            self.belief.pz(),
-            self.config.interaction_seconds,
-            self.config.human_period,
-            self.config.yield_seconds,
-        );
+        let pz = self.belief.pz();
+        let table = self
+            .config
+            .outcome_table(&mut self.inner, world, state, self.last_robot, pz);
         let future = self.later_tables(world, state);
         let search = self.search_styles(table, future);
         self.style = Some(search.style);
@@ -314,11 +326,11 @@ impl Unified {
             return tables.clone();
         }
         let mut fresh = Stackelberg::new(key.nested.clone(), LATER_TABLE_SEED);
-        let [t, h, y] = key.seconds;
+        let c = &self.config;
         let tables: Vec<OutcomeTable> = key
             .starts
             .iter()
-            .map(|s| table::outcome_table(&mut fresh, world, s, Control::ZERO, LATER_PZ, t, h, y).0)
+            .map(|s| c.outcome_table(&mut fresh, world, s, Control::ZERO, LATER_PZ))
             .collect();
         self.later = Some((key, tables.clone()));
         tables
