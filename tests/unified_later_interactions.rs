@@ -185,3 +185,27 @@ fn later_tables_price_a_leader_however_unsure_the_robot_is_of_this_interactions_
         "the later tables follow the belief"
     );
 }
+
+#[test]
+fn later_tables_are_recomputed_when_the_scene_changes() {
+    // The later tables are cached; a planner moved to another scene must not keep the old
+    // scene's, so it ends up with what a fresh planner computes there.
+    let config = UnifiedConfig {
+        hypotheses: Hypotheses::uniform(vec![RULE], 0.0),
+        queries: 200,
+        ..UnifiedConfig::default()
+    };
+    let highway = World::from_kind(SceneKind::Highway, 0.1);
+    let intersection = World::from_kind(SceneKind::Intersection, 0.1);
+    let first = |u: &mut Unified, world: &World| {
+        u.begin_interaction(world, &[]);
+        let start = world.start::<rand_chacha::ChaCha8Rng>(None);
+        u.choose_style(world, &start).future
+    };
+    let mut moved = Unified::new(config.clone(), 6);
+    let on_highway = first(&mut moved, &highway);
+    let after_move = first(&mut moved, &intersection);
+    let fresh = first(&mut Unified::new(config, 6), &intersection);
+    assert_ne!(on_highway, after_move, "kept the highway's later tables");
+    assert_eq!(after_move, fresh);
+}
