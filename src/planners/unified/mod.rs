@@ -101,7 +101,7 @@ impl UnifiedConfig {
             self.human_period,
             self.yield_seconds,
         );
-        table::outcome_table(planner, world, state, last_robot, pz, t, h, y).0
+        table::outcome_table(planner, world, state, last_robot, pz, t, h, y)
     }
 
     pub fn from_params(p: &Params) -> anyhow::Result<Self> {
@@ -169,8 +169,8 @@ const LATER_TABLE_SEED: u64 = 0x1a7e5;
 /// that did about equally against either role, so later interactions looked as if the role did
 /// not matter and the search merged freely: that taught 2 of the 10 simulation-1 drivers of
 /// seed 1 to lead (traced on driver 2, interactions 4-6). Choosing each cell's manoeuvre
-/// knowing its role made a leader look cheap where giving way to a known leader is (the
-/// intersection test in tests/unified_behaviour.rs).
+/// knowing its role made a leader look cheap at the intersection, where giving way to a known
+/// leader costs little (the intersection test in tests/unified_behaviour.rs failed).
 const LATER_PZ: [f64; 2] = [1.0, 0.0];
 
 /// What the later tables depend on; they are recomputed only when it changes.

@@ -149,7 +149,7 @@ pub fn outcome_table(
     seconds: f64,
     human_period: f64,
     yield_seconds: f64,
-) -> (OutcomeTable, u64) {
+) -> OutcomeTable {
     let eval = stack.evaluate(world, s0, robot_last);
     let mut table = OutcomeTable::default();
     for style in Style::ALL {
@@ -168,5 +168,5 @@ pub fn outcome_table(
             );
         }
     }
-    (table, eval.rollouts)
+    table
 }
