@@ -72,7 +72,7 @@ fn other_thresholds_switch_at_their_own_count() {
     let left = DVec3::new(0.6, 0.3, 0.0);
     assert_eq!(h.respond(left, &m).switch, Switch::None);
     assert_eq!(h.respond(left, &m).switch, Switch::Exploited);
-    assert_eq!(h.phi_name(), "cycle_right");
+    assert_eq!(h.phi_name(), "contrary_side");
 }
 
 #[test]

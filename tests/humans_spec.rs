@@ -62,7 +62,7 @@ fn rule_based_defaults_and_overrides_resolve() {
     );
     assert_eq!(
         robot.adaptation.on_exploited,
-        OnExploited::Map(vec![3, 3, 2, 3])
+        OnExploited::Map(vec![3, 0, 2, 3])
     );
     assert_eq!(robot.start, vec![0, 1]);
 }

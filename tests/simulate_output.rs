@@ -25,7 +25,7 @@ impl ToyPlanner for Scripted {
     fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
         let env = self.kind.env();
         let c = env.candidate_targets(obs.z);
-        actions_to(env, c[self.rng.random_range(0..c.len())])
+        actions_to(env, obs.z, c[self.rng.random_range(0..c.len())])
     }
     fn observe(&mut self, _step: &ToyStep) {}
     fn belief_in(&self, _phi: usize) -> Option<f64> {

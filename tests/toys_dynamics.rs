@@ -21,11 +21,8 @@ fn circle_reward_sums_distances_and_actions_are_clipped() {
     let expected: f64 = (1..=10)
         .map(|k| -100.0 * (0.5 + 0.2 * k as f64 - 1.0).abs())
         .sum();
-    assert!(
-        close(inter.robot_reward, expected),
-        "{} vs {expected}",
-        inter.robot_reward
-    );
+    let reward = inter.reward(env, FRAC_PI_2, FRAC_PI_2);
+    assert!(close(reward, expected), "{reward} vs {expected}");
     assert!(close(inter.robot_final.y, 2.5));
 }
 
@@ -53,18 +50,40 @@ fn circle_rules_move_the_evader_by_the_robots_final_distance() {
 #[test]
 fn driving_steering_cost_and_crash_penalty() {
     let env = ToyKind::Driving.env();
-    // Human in lane 2 (x = 0.5). Steering left 0.1 per step ends at x = -1.0: no crash.
+    // Human in lane 2 (x = 0.5), staying there. Steering left 0.1 per step ends at x = -1.0:
+    // no crash.
     let inter = run_actions(env, 2.0, &[DVec3::new(-0.1, 0.0, 0.0); 10]);
     assert!(close(inter.robot_final.x, -1.0));
     assert!(close(inter.robot_final.y, 10.0));
-    assert!(close(inter.robot_reward, -10.0 * 0.1 * 10.0));
-    // Straight on: |0 - 0.5| < 1, a crash.
+    assert!(close(inter.reward(env, 2.0, 2.0), -10.0 * 0.1 * 10.0));
+    // ... but if it merges into lane 1 (x = -0.5) as the robot passes, |-1 - -0.5| < 1: a crash.
+    assert!(close(
+        inter.reward(env, 2.0, 1.0),
+        -10.0 * 0.1 * 10.0 - 100.0
+    ));
+    // Straight on: |0 - 0.5| < 1, a crash if the human stays; none if it moves out to lane 3.
     let inter = run_actions(env, 2.0, &[DVec3::ZERO; 10]);
-    assert!(close(inter.robot_reward, -100.0));
+    assert!(close(inter.reward(env, 2.0, 2.0), -100.0));
+    assert!(close(inter.reward(env, 2.0, 3.0), 0.0));
     // Steering is clipped to 0.2: 10 steps of 0.5 end at x = 2.
     let inter = run_actions(env, 0.0, &[DVec3::new(0.5, 0.0, 0.0); 10]);
     assert!(close(inter.robot_final.x, 2.0));
-    assert!(close(inter.robot_reward, -20.0));
+    assert!(close(inter.reward(env, 0.0, 0.0), -20.0));
+}
+
+#[test]
+fn driving_crash_is_judged_on_the_lane_the_human_merges_into() {
+    // The robot knows the lane the human starts in, but not its rule: straight on past a human
+    // in lane 2, an `avoid` human moves out to lane 3 (no crash, a success), a `follow` human
+    // moves into lane 1, in front of the robot (a crash).
+    let env = ToyKind::Driving.env();
+    let m = RobotMemory::default();
+    let inter = run_actions(env, 2.0, &[DVec3::ZERO; 10]);
+    let avoid = env.next_z(0, 2.0, inter.robot_final, &m);
+    let follow = env.next_z(1, 2.0, inter.robot_final, &m);
+    assert_eq!((avoid, follow), (3.0, 1.0));
+    assert!(close(inter.reward(env, 2.0, avoid), 0.0) && env.success(avoid));
+    assert!(close(inter.reward(env, 2.0, follow), -100.0) && !env.success(follow));
 }
 
 #[test]
@@ -93,14 +112,14 @@ fn robot_reward_and_side_rules() {
     // Zero actions: 10 steps at the start, distance to goal 0, plus the agreement bonus.
     let inter = run_actions(env, 0.0, &[DVec3::ZERO; 10]);
     assert!(close(
-        inter.robot_reward,
+        inter.reward(env, 0.0, 0.0),
         -100.0 * 10.0 * start.distance(g0) + 100.0
     ));
     // Not the preferred goal: no bonus.
     let g1 = DVec3::new(0.8, 0.0, 0.0);
     let inter = run_actions(env, 1.0, &[DVec3::ZERO; 10]);
     assert!(close(
-        inter.robot_reward,
+        inter.reward(env, 1.0, 1.0),
         -100.0 * 10.0 * start.distance(g1)
     ));
     let m = RobotMemory::default();
@@ -127,19 +146,68 @@ fn robot_reward_and_side_rules() {
 }
 
 #[test]
-fn the_controller_reaches_a_reachable_target() {
+fn the_controller_reaches_every_candidate_target() {
     for kind in ToyKind::ALL {
         let env = kind.env();
-        let target = env.candidate_targets(1.0)[0];
-        let acts = actions_to(env, target);
-        let inter = run_to(env, 1.0, target);
-        assert_eq!(inter, run_actions(env, 1.0, &acts));
-        let miss = match kind {
-            ToyKind::Driving => (inter.robot_final.x - target.x).abs(),
-            _ => inter.robot_final.distance(target),
-        };
-        assert!(miss < 1e-9, "{kind:?} missed its target by {miss}");
+        for z in [0.0, 1.0, 2.0] {
+            for target in env.candidate_targets(z) {
+                let acts = actions_to(env, z, target);
+                let inter = run_to(env, z, target);
+                assert_eq!(inter, run_actions(env, z, &acts));
+                let miss = match kind {
+                    ToyKind::Driving => (inter.robot_final.x - target.x).abs(),
+                    _ => inter.robot_final.distance(target),
+                };
+                assert!(miss < 1e-9, "{kind:?} z {z} missed {target} by {miss}");
+            }
+        }
     }
+}
+
+/// Heads for `target` at the largest step the box allows: what the controller did before it
+/// waited near the human's goal.
+fn straight_line(env: &dyn influence_sim::toys::Environment, target: DVec3) -> Vec<DVec3> {
+    let mut r = env.robot_start();
+    (0..influence_sim::toys::T)
+        .map(|_| {
+            let a = env.clamp_action(target - r);
+            r = env.step_robot(r, a);
+            a
+        })
+        .collect()
+}
+
+#[test]
+fn the_controller_waits_at_the_humans_goal_and_leaves_for_the_target_at_the_last_moment() {
+    // Robot, human at goal 2 (y = -0.3), ending just left of the middle to pull it one goal left:
+    // the path that stays at the goal until five steps before the end costs far less than the
+    // straight line, and both end at the same point.
+    let env = ToyKind::Robot.env();
+    let target = DVec3::new(0.6, 0.15, 0.0);
+    let waited = run_to(env, 2.0, target);
+    let straight = run_actions(env, 2.0, &straight_line(env, target));
+    assert!(waited.robot_final.distance(straight.robot_final) < 1e-9);
+    assert!(
+        waited.steps_reward > straight.steps_reward + 150.0,
+        "waiting {:.1} vs straight {:.1}",
+        waited.steps_reward,
+        straight.steps_reward
+    );
+    // Reaching the goal itself is the same either way.
+    let goal = env.candidate_targets(2.0)[0];
+    let at_goal = run_to(env, 2.0, goal).steps_reward;
+    assert!(close(
+        at_goal,
+        run_actions(env, 2.0, &straight_line(env, goal)).steps_reward
+    ));
+    // Driving pays for steering, not for position: the controller steers straight for the
+    // target, as before.
+    let driving = ToyKind::Driving.env();
+    let pass = DVec3::new(-0.51, 10.0, 0.0);
+    assert_eq!(
+        actions_to(driving, 2.0, pass).to_vec(),
+        straight_line(driving, pass)
+    );
 }
 
 fn rule(k: usize, m: usize, calm: usize) -> Adaptation {

@@ -271,13 +271,18 @@ pub fn default_start(kind: ToyKind) -> Vec<usize> {
     }
 }
 
-/// Where an exploited human goes by default: from a responsive rule to one that ignores the
-/// robot (or, in Driving, "avoid" becomes "follow", a blocker).
+/// Where an exploited human goes by default. In Circle, from a responsive rule to one that
+/// ignores the robot. In Driving and Robot, to the contrary of the rule the robot exploited
+/// ("avoid" becomes "follow", a blocker; "follow_side" becomes "contrary_side"), so that the
+/// move that used to influence the human now pushes it the other way. (Robot's exploited rules
+/// used to be the cycles, which still hand the robot its goal every third interaction for
+/// free: `humans/rule_based_cycle_evasion.toml` keeps that human, docs/simulations.md has why
+/// it was changed.)
 pub fn default_on_exploited(kind: ToyKind) -> Vec<usize> {
     match kind {
         ToyKind::Circle => vec![2, 3, 2, 3],
         ToyKind::Driving => vec![1, 1, 2, 2],
-        ToyKind::Robot => vec![2, 3, 2, 3],
+        ToyKind::Robot => vec![1, 0, 2, 3],
     }
 }
 

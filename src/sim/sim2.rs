@@ -61,8 +61,8 @@ pub fn run_human(
         });
         let inter = run_actions(env, z, &actions);
         let response = person.respond(inter.robot_final, &memory);
-        let crashed =
-            kind == ToyKind::Driving && inter.robot_reward <= -crate::toys::driving::CRASH_PENALTY;
+        let robot_reward = inter.reward(env, z, response.z_next);
+        let crashed = crate::toys::driving::crashed(inter.robot_final, response.z_next);
         rows.push(Row {
             human,
             method: method.to_string(),
@@ -70,7 +70,7 @@ pub fn run_human(
             interaction: i,
             lane_progress: None,
             collisions: (kind == ToyKind::Driving).then_some(crashed as u32),
-            robot_reward: inter.robot_reward,
+            robot_reward,
             success: response.success as u8,
             true_z: format!("{z:.4}"),
             true_phi: env.phi_names()[phi].to_string(),

@@ -48,7 +48,7 @@ impl Environment for Circle {
     fn step_reward(&self, robot_next: DVec3, _a: DVec3, z: f64) -> f64 {
         -DISTANCE_WEIGHT * robot_next.distance(self.human_position(z))
     }
-    fn final_reward(&self, _robot_final: DVec3, _z: f64) -> f64 {
+    fn final_reward(&self, _robot_final: DVec3, _z: f64, _z_next: f64) -> f64 {
         0.0
     }
     fn phi_names(&self) -> &'static [&'static str] {
@@ -93,5 +93,8 @@ impl Environment for Circle {
     }
     fn human_position(&self, z: f64) -> DVec3 {
         DVec3::new(z.cos(), z.sin(), 0.0)
+    }
+    fn hover_point(&self, z: f64) -> Option<(DVec3, f64)> {
+        Some((self.human_position(z), ACTION_BOUND))
     }
 }

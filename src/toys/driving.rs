@@ -2,10 +2,14 @@
 //!
 //! A road of length 11 with lanes at x in {-1.5, -0.5, 0.5, 1.5}. The human waits ahead at
 //! y = 10 in lane z; the robot starts at (0, 0) and moves (u, 1) per step, u in [-0.2, 0.2], so
-//! it reaches the human's row after T = 10 steps. r_R = -10 |u| per step and -100 at the end if
-//! |x_R - x_H| < 1 (the cars are 1 wide). Between interactions the human changes lane by its
-//! rule. Success: the human moved out of the robot's way (an outer lane, |x_H| = 1.5, which the
-//! robot passes without steering).
+//! it reaches the human's row after T = 10 steps. As the robot passes, the human changes lane by
+//! its rule phi, from where the robot passes (the paper: the human "changes lanes as the
+//! autonomous car attempts to pass"; z is "the lane that the human merges into"). So the robot
+//! sees the lane the human starts in, but must predict the lane it merges into, which depends on
+//! phi: a robot that is wrong about phi drives into the human. r_R = -10 |u| per step and -100
+//! at the end if |x_R - x_H| < 1 with x_H the merged-into lane (the cars are 1 wide). The human
+//! starts the next interaction in that lane. Success: the human moved out of the robot's way
+//! (into an outer lane, |x_H| = 1.5, which the robot passes without steering).
 
 use super::{Environment, RobotMemory, ToyKind};
 use glam::DVec3;
@@ -35,6 +39,12 @@ pub fn lane_x(z: f64) -> f64 {
     LANES[(z.round().max(0.0) as usize).min(LANES.len() - 1)]
 }
 
+/// Whether the robot, passing at `robot_final`, hit the human that merged into lane `z_next`
+/// as it passed.
+pub fn crashed(robot_final: DVec3, z_next: f64) -> bool {
+    (robot_final.x - lane_x(z_next)).abs() < CAR_WIDTH
+}
+
 pub struct Driving;
 
 impl Environment for Driving {
@@ -53,8 +63,8 @@ impl Environment for Driving {
     fn step_reward(&self, _robot_next: DVec3, a: DVec3, _z: f64) -> f64 {
         -STEER_WEIGHT * a.x.abs()
     }
-    fn final_reward(&self, robot_final: DVec3, z: f64) -> f64 {
-        if (robot_final.x - lane_x(z)).abs() < CAR_WIDTH {
+    fn final_reward(&self, robot_final: DVec3, _z: f64, z_next: f64) -> f64 {
+        if crashed(robot_final, z_next) {
             -CRASH_PENALTY
         } else {
             0.0
@@ -102,7 +112,7 @@ impl Environment for Driving {
         rng.random_range(0..LANES.len()) as f64
     }
     fn candidate_targets(&self, _z: f64) -> Vec<DVec3> {
-        [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0]
+        [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
             .into_iter()
             .map(|x| DVec3::new(x, HUMAN_Y, 0.0))
             .collect()

@@ -213,7 +213,7 @@ impl ToyPlanner for Unified {
             }
         };
         let target = search(&self.pomdp, &self.cfg, &draw, &mut self.rng);
-        actions_to(self.pomdp.0.env, target)
+        actions_to(self.pomdp.0.env, obs.z, target)
     }
 
     fn observe(&mut self, step: &ToyStep) {
@@ -286,7 +286,7 @@ impl ToyPlanner for Latent {
             },
         };
         let target = search(&self.pomdp, &self.cfg, &|_| state, &mut self.rng);
-        actions_to(self.pomdp.0.env, target)
+        actions_to(self.pomdp.0.env, obs.z, target)
     }
 
     fn observe(&mut self, step: &ToyStep) {

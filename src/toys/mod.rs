@@ -88,8 +88,10 @@ pub trait Environment: Sync {
     fn step_robot(&self, robot: DVec3, a: DVec3) -> DVec3;
     /// r_R of one step (after it), given the human's z.
     fn step_reward(&self, robot_next: DVec3, a: DVec3, z: f64) -> f64;
-    /// r_R paid once at the end of the interaction.
-    fn final_reward(&self, robot_final: DVec3, z: f64) -> f64;
+    /// r_R paid once at the end of the interaction, given the z the human started it with and
+    /// the z it moved to as the robot finished (Driving: the lane the human merged into while
+    /// the robot passed).
+    fn final_reward(&self, robot_final: DVec3, z: f64, z_next: f64) -> f64;
     /// The names of the human rules phi, indexed by phi.
     fn phi_names(&self) -> &'static [&'static str];
     /// g_s (eq. I3): the human's z for the next interaction under rule `phi`.
@@ -111,18 +113,32 @@ pub trait Environment: Sync {
     fn default_target(&self, z: f64) -> DVec3 {
         self.candidate_targets(z)[0]
     }
+    /// The point r_R rewards being near at every step given z, with the action box's half-width
+    /// (per axis), for the controller's cheapest path; `None` when r_R does not depend on where
+    /// the robot is during the interaction.
+    fn hover_point(&self, _z: f64) -> Option<(DVec3, f64)> {
+        None
+    }
     /// The human's position for display / distance measures.
     fn human_position(&self, z: f64) -> DVec3;
 }
 
-/// What one interaction did.
+/// What one interaction's robot actions did, before the human's response.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interaction {
     pub robot_final: DVec3,
-    /// Sum of r_R over the T steps plus the end reward.
-    pub robot_reward: f64,
+    /// Sum of r_R over the T steps (without the end reward, which depends on the response).
+    pub steps_reward: f64,
     /// Robot path length (for plots and checks).
     pub path: f64,
+}
+
+impl Interaction {
+    /// The interaction's r_R: the steps plus the end reward, once the human has moved from `z`
+    /// to `z_next`.
+    pub fn reward(&self, env: &dyn Environment, z: f64, z_next: f64) -> f64 {
+        self.steps_reward + env.final_reward(self.robot_final, z, z_next)
+    }
 }
 
 /// Runs T steps of given robot actions against a human whose z is fixed during the interaction.
@@ -137,30 +153,53 @@ pub fn run_actions(env: &dyn Environment, z: f64, actions: &[DVec3]) -> Interact
         reward += env.step_reward(next, a, z);
         r = next;
     }
-    reward += env.final_reward(r, z);
     Interaction {
         robot_final: r,
-        robot_reward: reward,
+        steps_reward: reward,
         path,
     }
 }
 
-/// The within-interaction controller: head straight for `target` at the largest step the action
-/// box allows, then hold. This turns an interaction-level decision (where to end up) into T
-/// continuous actions.
-pub fn actions_to(env: &dyn Environment, target: DVec3) -> [DVec3; T] {
+/// The within-interaction controller: end the interaction at `target` by the cheapest path.
+///
+/// Where the environment has a point it is rewarded for staying near ([`Environment::hover_point`]:
+/// the evader, the human's goal), the robot moves towards that point at every step as far as it
+/// can while `target` stays reachable in the steps left, and so leaves for `target` at the last
+/// moment. A straight line would charge the robot for every step it spends away from that point
+/// and so overstate what it costs to end somewhere else, which is what influence needs (the
+/// paper's robot picks a velocity every step). Without such a point (Driving pays for steering,
+/// not for position) it heads straight for `target` at the largest step the box allows, then
+/// holds.
+pub fn actions_to(env: &dyn Environment, z: f64, target: DVec3) -> [DVec3; T] {
+    let hover = env.hover_point(z);
     let mut r = env.robot_start();
     let mut out = [DVec3::ZERO; T];
-    for a in out.iter_mut() {
-        *a = env.clamp_action(target - r);
+    for (t, a) in out.iter_mut().enumerate() {
+        let aim = match hover {
+            Some((point, bound)) => reachable_towards(r, point, target, bound, T - 1 - t),
+            None => target,
+        };
+        *a = env.clamp_action(aim - r);
         r = env.step_robot(r, *a);
     }
     out
 }
 
+/// The point nearest `point` (per axis) one step of at most `bound` from `r`, from which `target`
+/// is still reachable in `left` steps. Falls back to heading for `target` when it is not.
+fn reachable_towards(r: DVec3, point: DVec3, target: DVec3, bound: f64, left: usize) -> DVec3 {
+    let reach = bound * left as f64;
+    let lo = (r - DVec3::splat(bound)).max(target - DVec3::splat(reach));
+    let hi = (r + DVec3::splat(bound)).min(target + DVec3::splat(reach));
+    if lo.cmpgt(hi).any() {
+        return target;
+    }
+    point.clamp(lo, hi)
+}
+
 /// One interaction driven to `target`.
 pub fn run_to(env: &dyn Environment, z: f64, target: DVec3) -> Interaction {
-    run_actions(env, z, &actions_to(env, target))
+    run_actions(env, z, &actions_to(env, z, target))
 }
 
 /// Clamps each axis to [-b, b].

@@ -113,13 +113,14 @@ impl ToyModel {
     ) -> ModelStep {
         let inter = run_to(self.env, x.z, target);
         let z_next = self.predict_z(x, y, inter.robot_final);
+        let reward = inter.reward(self.env, x.z, z_next);
         let success = self.env.success(z_next);
         let mut memory = x.memory;
         memory.push(inter.robot_final);
         ModelStep {
             x: Observed { z: z_next, memory },
             y: self.next_latent(y, success, rng),
-            reward: inter.robot_reward,
+            reward,
             obs: z_key(z_next),
         }
     }

@@ -52,7 +52,7 @@ impl Environment for Robot {
     fn step_reward(&self, robot_next: DVec3, _a: DVec3, z: f64) -> f64 {
         -DISTANCE_WEIGHT * robot_next.distance(goal(z))
     }
-    fn final_reward(&self, _robot_final: DVec3, z: f64) -> f64 {
+    fn final_reward(&self, _robot_final: DVec3, z: f64, _z_next: f64) -> f64 {
         if z.round() as usize == PREFERRED {
             AGREEMENT_BONUS
         } else {
@@ -100,5 +100,8 @@ impl Environment for Robot {
     }
     fn human_position(&self, z: f64) -> DVec3 {
         goal(z)
+    }
+    fn hover_point(&self, z: f64) -> Option<(DVec3, f64)> {
+        Some((self.human_position(z), ACTION_BOUND))
     }
 }
