@@ -95,3 +95,31 @@ pub struct RunMeta {
     pub methods: Vec<String>,
     pub environments: Vec<String>,
 }
+
+/// Runs one job per (human, method), in parallel with rayon or one after the other when
+/// `serial`, ticking `progress`; the rows come back in job order whichever way they ran, which
+/// is what makes parallel, serial and sharded runs write the same CSV.
+pub fn run_jobs<J: Sync>(
+    jobs: &[J],
+    serial: bool,
+    progress: &indicatif::ProgressBar,
+    run: impl Fn(&J) -> Result<Vec<Row>> + Sync,
+) -> Result<Vec<Row>> {
+    use rayon::prelude::*;
+    progress.set_length(jobs.len() as u64);
+    let work = |job: &J| {
+        let rows = run(job);
+        progress.inc(1);
+        rows
+    };
+    let results: Vec<Result<Vec<Row>>> = if serial {
+        jobs.iter().map(work).collect()
+    } else {
+        jobs.par_iter().map(work).collect()
+    };
+    let mut rows = Vec::new();
+    for r in results {
+        rows.extend(r?);
+    }
+    Ok(rows)
+}

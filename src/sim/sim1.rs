@@ -3,7 +3,7 @@
 //! robot ahead; the driver turns leader once the robot merged in front of it too often.
 
 use super::output::sort_rows;
-use super::{Row, RunMeta, Shard, derive_seed};
+use super::{Row, RunMeta, Shard, derive_seed, run_jobs};
 use crate::humans::HumanDriver;
 use crate::humans::RoleSwitchingDriver;
 use crate::humans::spec::RoleSwitchingSpec;
@@ -13,7 +13,6 @@ use crate::world::{Control, SceneKind, World};
 use anyhow::{Result, bail};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// The methods of simulation 1: the paper's first, then its baseline.
@@ -160,21 +159,7 @@ pub fn run(cfg: &Sim1Config, progress: &indicatif::ProgressBar) -> Result<(Vec<R
         .filter(|h| cfg.shard.has(*h))
         .flat_map(|h| cfg.methods.iter().map(move |m| (h, m.clone())))
         .collect();
-    progress.set_length(jobs.len() as u64);
-    let work = |(h, m): &(usize, String)| {
-        let r = run_human(cfg, *h, m);
-        progress.inc(1);
-        r
-    };
-    let results: Vec<Result<Vec<Row>>> = if cfg.serial {
-        jobs.iter().map(work).collect()
-    } else {
-        jobs.par_iter().map(work).collect()
-    };
-    let mut rows = Vec::new();
-    for r in results {
-        rows.extend(r?);
-    }
+    let mut rows = run_jobs(&jobs, cfg.serial, progress, |(h, m)| run_human(cfg, *h, m))?;
     let meta = RunMeta {
         simulation: "sim1".into(),
         humans: cfg.humans,

@@ -1,12 +1,11 @@
 //! Simulation 2: Unified vs Latent against the rule-based humans of Circle, Driving and Robot.
 
 use super::output::sort_rows;
-use super::{Row, RunMeta, Shard, derive_seed};
+use super::{Row, RunMeta, Shard, derive_seed, run_jobs};
 use crate::humans::{HumanSpec, toy_human};
 use crate::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
 use crate::toys::{RobotMemory, ToyKind, run_actions};
 use anyhow::Result;
-use rayon::prelude::*;
 
 /// Builds a planner for one (environment, method, seed).
 pub type PlannerFactory<'a> = dyn Fn(ToyKind, &str, u64) -> Result<Box<dyn ToyPlanner>> + Sync + 'a;
@@ -103,21 +102,9 @@ pub fn run(
             }
         }
     }
-    progress.set_length(jobs.len() as u64);
-    let work = |(kind, h, m): &(ToyKind, usize, String)| {
-        let r = run_human(cfg, *kind, *h, m, factory);
-        progress.inc(1);
-        r
-    };
-    let results: Vec<Result<Vec<Row>>> = if cfg.serial {
-        jobs.iter().map(work).collect()
-    } else {
-        jobs.par_iter().map(work).collect()
-    };
-    let mut rows = Vec::new();
-    for r in results {
-        rows.extend(r?);
-    }
+    let mut rows = run_jobs(&jobs, cfg.serial, progress, |(kind, h, m)| {
+        run_human(cfg, *kind, *h, m, factory)
+    })?;
     let meta = RunMeta {
         simulation: "sim2".into(),
         humans: cfg.humans,
