@@ -113,6 +113,12 @@ const CASES: &[(&str, usize, &str, &str)] = &[
         "unique",
     ),
     (
+        "broken_duplicate_survey_item.toml",
+        17,
+        "duplicate item id of survey 'after' 'predictable'",
+        "its own id",
+    ),
+    (
         "broken_unknown_scene.toml",
         15,
         "unknown scene 'motorway'",

@@ -535,14 +535,12 @@ impl Validator<'_> {
             .get_ref()
             .iter()
             .map(|c| {
-                let cname = self.identifier(&c.name, "condition name")?;
-                if !condition_names.insert(cname.clone()) {
-                    return Err(self.err(
-                        c.name.span(),
-                        format!("duplicate condition name '{cname}'"),
-                        "give every condition its own name",
-                    ));
-                }
+                let cname = self.unique_identifier(
+                    &c.name,
+                    "condition name",
+                    &mut condition_names,
+                    "give every condition its own name",
+                )?;
                 self.condition(c, cname, &defaults, &surveys, &mut names)
             })
             .collect::<V<Vec<_>>>()?;
@@ -633,14 +631,12 @@ impl Validator<'_> {
         let mut names = BTreeSet::new();
         raw.iter()
             .map(|s| {
-                let name = self.identifier(&s.name, "survey name")?;
-                if !names.insert(name.clone()) {
-                    return Err(self.err(
-                        s.name.span(),
-                        format!("duplicate survey name '{name}'"),
-                        "give every [[surveys]] table its own name",
-                    ));
-                }
+                let name = self.unique_identifier(
+                    &s.name,
+                    "survey name",
+                    &mut names,
+                    "give every [[surveys]] table its own name",
+                )?;
                 let scale = *s.scale.get_ref();
                 if !(2..=11).contains(&scale) {
                     return Err(self.err(
@@ -662,14 +658,12 @@ impl Validator<'_> {
                     .get_ref()
                     .iter()
                     .map(|i| {
-                        let id = self.identifier(&i.id, "survey item id")?;
-                        if !ids.insert(id.clone()) {
-                            return Err(self.err(
-                                i.id.span(),
-                                format!("survey '{name}': duplicate item id '{id}'"),
-                                "give every item of a survey its own id",
-                            ));
-                        }
+                        let id = self.unique_identifier(
+                            &i.id,
+                            &format!("item id of survey '{name}'"),
+                            &mut ids,
+                            "give every item of a survey its own id",
+                        )?;
                         Ok(SurveyItem {
                             id,
                             text: i.text.clone(),
@@ -695,14 +689,12 @@ impl Validator<'_> {
             .get_ref()
             .iter()
             .map(|f| {
-                let id = self.identifier(&f.id, "demographics field id")?;
-                if !ids.insert(id.clone()) {
-                    return Err(self.err(
-                        f.id.span(),
-                        format!("duplicate demographics field '{id}'"),
-                        "give every field its own id",
-                    ));
-                }
+                let id = self.unique_identifier(
+                    &f.id,
+                    "demographics field id",
+                    &mut ids,
+                    "give every field its own id",
+                )?;
                 let kind = match f.kind {
                     FieldKindName::Number => {
                         let (min, max) = (f.min.unwrap_or(0.0), f.max.unwrap_or(150.0));
@@ -744,16 +736,30 @@ impl Validator<'_> {
     }
 
     fn unique_block_name(&self, name: &Spanned<String>, names: &mut BTreeSet<String>) -> V<String> {
-        let n = self.identifier(name, "block name")?;
-        if !names.insert(n.clone()) {
-            return Err(self.err(
-                name.span(),
-                format!("duplicate block name '{n}'"),
-                "block names (practice and trial blocks) must be unique: they name the rows of \
-                 trials.csv; rename one",
-            ));
+        self.unique_identifier(
+            name,
+            "block name",
+            names,
+            "block names (practice and trial blocks) must be unique: they name the rows of \
+             trials.csv; rename one",
+        )
+    }
+
+    /// A valid identifier (see [`Self::identifier`]) not yet in `seen`, which it joins; a
+    /// repeated one is an error at its own line, since it would make two rows of the data files
+    /// indistinguishable.
+    fn unique_identifier(
+        &self,
+        s: &Spanned<String>,
+        what: &str,
+        seen: &mut BTreeSet<String>,
+        fix: &str,
+    ) -> V<String> {
+        let v = self.identifier(s, what)?;
+        if !seen.insert(v.clone()) {
+            return Err(self.err(s.span(), format!("duplicate {what} '{v}'"), fix));
         }
-        Ok(n)
+        Ok(v)
     }
 
     fn scene(&self, s: &Spanned<String>) -> V<SceneKind> {
