@@ -96,23 +96,11 @@ impl SurveyForm {
 
     /// The answers, or the reason the screen cannot be left (also kept in `error`).
     pub fn submit(&mut self) -> Result<Vec<Answer>, SurveyError> {
-        let missing = self.unanswered();
-        if !missing.is_empty() {
-            let e = SurveyError::Unanswered(missing);
-            self.error = Some(e.clone());
-            return Err(e);
-        }
-        Ok(self
-            .spec
-            .items
-            .iter()
-            .enumerate()
-            .map(|(i, item)| Answer {
-                item: item.id.clone(),
-                response: self.answers[i].unwrap_or_default().to_string(),
-                response_time_s: self.answered_at[i].unwrap_or(self.shown_at) - self.shown_at,
-            })
-            .collect())
+        let answers = self.spec.items.iter().enumerate().map(|(i, item)| {
+            let response = self.answers[i].unwrap_or_default().to_string();
+            answer(&item.id, response, self.answered_at[i], self.shown_at)
+        });
+        submit_answers(self.unanswered(), answers, &mut self.error)
     }
 }
 
@@ -168,24 +156,37 @@ impl DemographicsForm {
     }
 
     pub fn submit(&mut self) -> Result<Vec<Answer>, SurveyError> {
-        let missing = self.unanswered();
-        if !missing.is_empty() {
-            let e = SurveyError::Unanswered(missing);
-            self.error = Some(e.clone());
-            return Err(e);
-        }
-        Ok(self
-            .spec
-            .fields
-            .iter()
-            .enumerate()
-            .map(|(i, f)| Answer {
-                item: f.id.clone(),
-                response: self.values[i].clone().unwrap_or_default(),
-                response_time_s: self.answered_at[i].unwrap_or(self.shown_at) - self.shown_at,
-            })
-            .collect())
+        let answers = self.spec.fields.iter().enumerate().map(|(i, f)| {
+            let response = self.values[i].clone().unwrap_or_default();
+            answer(&f.id, response, self.answered_at[i], self.shown_at)
+        });
+        submit_answers(self.unanswered(), answers, &mut self.error)
     }
+}
+
+/// One answer; its response time runs from when the screen was shown to the item's last change
+/// (0 for an optional item left blank).
+fn answer(id: &str, response: String, answered_at: Option<f64>, shown_at: f64) -> Answer {
+    Answer {
+        item: id.to_string(),
+        response,
+        response_time_s: answered_at.unwrap_or(shown_at) - shown_at,
+    }
+}
+
+/// The answers, or, while required items are `missing`, the reason the screen cannot be left
+/// (also kept in `error`, for the screen to show).
+fn submit_answers(
+    missing: Vec<String>,
+    answers: impl Iterator<Item = Answer>,
+    error: &mut Option<SurveyError>,
+) -> Result<Vec<Answer>, SurveyError> {
+    if !missing.is_empty() {
+        let e = SurveyError::Unanswered(missing);
+        *error = Some(e.clone());
+        return Err(e);
+    }
+    Ok(answers.collect())
 }
 
 fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
