@@ -13,7 +13,7 @@ use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRo
 use super::plan::{self, Order, Step, TrialSlot};
 use super::protocol::{self, Block, Study};
 use super::robot::{RobotController, RobotFactory};
-use super::survey::{DemographicsForm, SurveyError, SurveyForm};
+use super::survey::{Answer, DemographicsForm, SurveyError, SurveyForm};
 use crate::influence::history::InteractionEvents;
 use crate::world::{CarState, Control, State, TrialMeasures, World};
 use glam::DVec2;
@@ -567,22 +567,8 @@ impl Session {
             }) => *condition_position,
             _ => 0,
         };
-        let rows: Vec<SurveyRow> = answers
-            .into_iter()
-            .map(|a| SurveyRow {
-                participant: self.ids.participant.clone(),
-                session: self.ids.session.clone(),
-                block: form.spec.name.clone(),
-                condition: form.condition.clone(),
-                condition_position: cpos,
-                item: a.item,
-                response: a.response,
-                response_time_s: a.response_time_s,
-            })
-            .collect();
-        self.log.append_surveys(&rows)?;
-        self.finish_step()?;
-        Ok(Response::Accepted)
+        let (block, condition) = (form.spec.name.clone(), form.condition.clone());
+        self.log_answers(answers, block, condition, cpos)
     }
 
     fn submit_demographics(&mut self) -> Result<Response, LogError> {
@@ -593,14 +579,26 @@ impl Session {
             Ok(a) => a,
             Err(e) => return Ok(Response::Rejected(e.to_string())),
         };
+        self.log_answers(answers, "demographics".into(), String::new(), 0)
+    }
+
+    /// Appends a submitted form's answers to surveys.csv (durably, before the screen moves on)
+    /// and leaves the step.
+    fn log_answers(
+        &mut self,
+        answers: Vec<Answer>,
+        block: String,
+        condition: String,
+        condition_position: usize,
+    ) -> Result<Response, LogError> {
         let rows: Vec<SurveyRow> = answers
             .into_iter()
             .map(|a| SurveyRow {
                 participant: self.ids.participant.clone(),
                 session: self.ids.session.clone(),
-                block: "demographics".into(),
-                condition: String::new(),
-                condition_position: 0,
+                block: block.clone(),
+                condition: condition.clone(),
+                condition_position,
                 item: a.item,
                 response: a.response,
                 response_time_s: a.response_time_s,
