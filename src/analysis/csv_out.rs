@@ -1,7 +1,7 @@
 //! stats.csv: every number of stats.json as one tidy row (one statistic per row), so that R,
 //! pandas or a spreadsheet can filter it without parsing JSON.
 
-use super::analyze::{Analysis, Comparison, NamedT};
+use super::analyze::{Analysis, Comparison, ConditionSummary, NamedT};
 use super::stats::{TTest, Wilcoxon};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -68,6 +68,17 @@ impl Rows<'_> {
                 ("n", t.n as f64),
             ],
         );
+    }
+
+    /// One condition's n, mean, sd and se.
+    fn summary(&mut self, section: &str, s: &ConditionSummary) {
+        let stats = [
+            ("n", s.n as f64),
+            ("mean", s.mean),
+            ("sd", s.sd),
+            ("se", s.se),
+        ];
+        self.push(section, &s.condition, "", None, &stats);
     }
 
     fn wilcoxon(&mut self, section: &str, condition: &str, comparison: &str, w: &Wilcoxon) {
@@ -189,18 +200,7 @@ pub fn rows(a: &Analysis) -> Vec<StatRow> {
                 ("per_subject_total", &m.per_subject_total),
             ] {
                 for s in list {
-                    r.push(
-                        section,
-                        &s.condition,
-                        "",
-                        None,
-                        &[
-                            ("n", s.n as f64),
-                            ("mean", s.mean),
-                            ("sd", s.sd),
-                            ("se", s.se),
-                        ],
-                    );
+                    r.summary(section, s);
                 }
             }
             r.comparison(&m.comparison);
@@ -246,18 +246,7 @@ pub fn rows(a: &Analysis) -> Vec<StatRow> {
             measure: &item.item,
         };
         for s in &item.summary {
-            r.push(
-                "likert",
-                &s.condition,
-                "",
-                None,
-                &[
-                    ("n", s.n as f64),
-                    ("mean", s.mean),
-                    ("sd", s.sd),
-                    ("se", s.se),
-                ],
-            );
+            r.summary("likert", s);
         }
         r.comparison(&item.comparison);
         out.extend(r.rows);
