@@ -17,7 +17,7 @@ use influence_sim::study::log::{self, Status};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use window_common::{BIN, assert_success, have_display, one_window, run_window};
+use window_common::{BIN, X_REFUSED, assert_success, have_display, one_window, run_window};
 
 /// Runs the binary in the project folder (where study_protocols/ is) and checks the PNG. The
 /// window takes its screenshot at the first complete frame after `exit_after`, so a short time
@@ -234,6 +234,43 @@ fn xdotool(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
+/// Spawns the program and waits for its window called `name`. A program that exits first is
+/// reported with its stderr (`xdotool search --sync` would wait for ever); when the X server
+/// refused the connection it is started again, twice at most, as `run_window` does.
+fn open_window(spawn: impl Fn() -> Window, name: &str) -> (Window, String) {
+    for attempt in 0..3 {
+        let mut w = spawn();
+        let t0 = Instant::now();
+        loop {
+            let found = Command::new("xdotool")
+                .args(["search", "--onlyvisible", "--name", name])
+                .output()
+                .expect("run xdotool");
+            let stdout = String::from_utf8_lossy(&found.stdout);
+            if let Some(id) = stdout.lines().next() {
+                return (w, id.to_string());
+            }
+            if let Ok(Some(status)) = w.child.try_wait() {
+                let err = w.stderr();
+                assert!(
+                    attempt < 2 && err.contains(X_REFUSED),
+                    "the program exited ({status}) before its window '{name}' opened\n{err}"
+                );
+                eprintln!("X server refused the connection; trying again");
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(120),
+                "timed out waiting for the window '{name}'\n{}",
+                w.stderr()
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(1));
+    }
+    unreachable!("the loop returns or panics")
+}
+
 /// The session folder's step_done lines, in order.
 fn steps_done(dir: &Path) -> Vec<String> {
     log::read_events(dir)
@@ -293,23 +330,18 @@ fn gui_session_keyboard_only_walkthrough() {
     .unwrap();
     let out = tmp.path().join("data");
     let stderr = tmp.path().join("stderr.txt");
-    let child = Command::new(BIN)
-        .current_dir(tmp.path())
-        .args(["run", "--input", "keyboard", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&stderr).unwrap())
-        .spawn()
-        .expect("run the binary");
-    let mut w = Window { child, stderr };
-    let wid = xdotool(&[
-        "search",
-        "--sync",
-        "--onlyvisible",
-        "--name",
-        "influence-sim - launcher",
-    ]);
-    let wid = wid.lines().next().unwrap().to_string();
+    let spawn = || Window {
+        child: Command::new(BIN)
+            .current_dir(tmp.path())
+            .args(["run", "--input", "keyboard", "--out"])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .expect("run the binary"),
+        stderr: stderr.clone(),
+    };
+    let (mut w, wid) = open_window(spawn, "influence-sim - launcher");
     // Under a bare X server nothing gives the window the focus: do what a click would.
     xdotool(&["windowfocus", "--sync", &wid]);
 

@@ -35,6 +35,9 @@ pub fn one_window() -> MutexGuard<'static, ()> {
     ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// What the program prints when the X server refuses its connection.
+pub const X_REFUSED: &str = "Failed to open connection";
+
 /// Runs a window command to its end. Under CI's Xvfb the X server once refused a window's
 /// connection while every other window of the run opened: that is the X server, not the
 /// program, so the command gets two more tries on exactly that error. Any other failure is
@@ -42,7 +45,7 @@ pub fn one_window() -> MutexGuard<'static, ()> {
 pub fn run_window(cmd: &mut Command) -> Output {
     let mut out = cmd.output().expect("run the binary");
     for _ in 0..2 {
-        let refused = String::from_utf8_lossy(&out.stderr).contains("Failed to open connection");
+        let refused = String::from_utf8_lossy(&out.stderr).contains(X_REFUSED);
         if out.status.success() || !refused {
             break;
         }
