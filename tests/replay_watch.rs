@@ -354,13 +354,12 @@ mod window {
     /// Pixels of the belief panel's bar for the most probable hypothesis.
     fn leading_bar_pixels(img: &image::RgbaImage) -> usize {
         let c = influence_sim::ui::watch::LEADING_BAR;
-        let x0 = img.width() - 340;
-        img.enumerate_pixels()
-            .filter(|(x, _, p)| {
-                *x >= x0
-                    && (0..3).all(|i| (p[i] as i32 - [c.r(), c.g(), c.b()][i] as i32).abs() <= 12)
-            })
-            .count()
+        crate::window_common::count_close_right_of(
+            img,
+            [c.r(), c.g(), c.b()],
+            12,
+            img.width() - 340,
+        )
     }
 
     #[test]

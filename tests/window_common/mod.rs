@@ -84,9 +84,13 @@ pub fn screenshot(png: &std::path::Path, min_colours: usize, what: &str) -> imag
 
 /// Pixels within `tol` (per channel, 0-255) of the palette colour `c`.
 pub fn count_close(img: &image::RgbaImage, c: palette::Rgba, tol: i32) -> usize {
-    let c = rgb(c);
-    img.pixels()
-        .filter(|p| (0..3).all(|i| (p[i] as i32 - c[i] as i32).abs() <= tol))
+    count_close_right_of(img, rgb(c), tol, 0)
+}
+
+/// Pixels at x >= `x0` within `tol` of colour `c` on every channel.
+pub fn count_close_right_of(img: &image::RgbaImage, c: [u8; 3], tol: i32, x0: u32) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, _, p)| *x >= x0 && (0..3).all(|i| (p[i] as i32 - c[i] as i32).abs() <= tol))
         .count()
 }
 
