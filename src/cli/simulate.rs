@@ -114,17 +114,7 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     if planner.queries == 0 || planner.particles == 0 || planner.depth == 0 {
         bail!("--queries, --particles and --depth must be at least 1");
     }
-    if args.interactions == 0 {
-        bail!("--interactions must be at least 1");
-    }
-    let humans = args.humans.unwrap_or(50);
-    if humans == 0 {
-        bail!("--humans must be at least 1");
-    }
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::WHOLE,
-    };
+    let (humans, shard) = humans_and_shard(args, 50)?;
     let environments = if args.envs.is_empty() {
         ToyKind::ALL.to_vec()
     } else {
@@ -145,6 +135,22 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     Ok((cfg, planner))
 }
 
+/// `--humans` (default `default_humans`) and `--shard`, checked, with `--interactions`.
+fn humans_and_shard(args: &SimulateArgs, default_humans: usize) -> Result<(usize, Shard)> {
+    if args.interactions == 0 {
+        bail!("--interactions must be at least 1");
+    }
+    let humans = args.humans.unwrap_or(default_humans);
+    if humans == 0 {
+        bail!("--humans must be at least 1");
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    Ok((humans, shard))
+}
+
 /// The sim1 configuration from the command line (also used by tests).
 pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
     let (spec, spec_text) = load_spec(args.human.as_deref(), DEFAULT_SIM1_SPEC)?;
@@ -155,17 +161,7 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
             spec.kind()
         );
     };
-    if args.interactions == 0 {
-        bail!("--interactions must be at least 1");
-    }
-    let humans = args.humans.unwrap_or(10);
-    if humans == 0 {
-        bail!("--humans must be at least 1");
-    }
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::WHOLE,
-    };
+    let (humans, shard) = humans_and_shard(args, 10)?;
     Ok(sim1::Sim1Config {
         methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
         humans,
