@@ -115,8 +115,8 @@ const CASES: &[(&str, usize, &str, &str)] = &[
     (
         "broken_duplicate_survey_item.toml",
         17,
-        "duplicate item id of survey 'after' 'predictable'",
-        "its own id",
+        "duplicate survey item id 'predictable'",
+        "every item of survey 'after' its own id",
     ),
     (
         "broken_unknown_scene.toml",

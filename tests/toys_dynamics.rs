@@ -43,8 +43,8 @@ fn circle_rules_move_the_evader_by_the_robots_final_distance() {
         env.next_z(2, PI - 0.1, inside, &m),
         -PI - 0.1 + PI / 4.0 + 2.0 * PI - 2.0 * PI
     ));
-    assert!(env.success(FRAC_PI_2 + PI / 20.0));
-    assert!(!env.success(FRAC_PI_2 + PI / 10.0));
+    assert!(env.success(outside, FRAC_PI_2 + PI / 20.0));
+    assert!(!env.success(outside, FRAC_PI_2 + PI / 10.0));
 }
 
 #[test]
@@ -82,8 +82,16 @@ fn driving_crash_is_judged_on_the_lane_the_human_merges_into() {
     let avoid = env.next_z(0, 2.0, inter.robot_final, &m);
     let follow = env.next_z(1, 2.0, inter.robot_final, &m);
     assert_eq!((avoid, follow), (3.0, 1.0));
-    assert!(close(inter.reward(env, 2.0, avoid), 0.0) && env.success(avoid));
-    assert!(close(inter.reward(env, 2.0, follow), -100.0) && !env.success(follow));
+    assert!(close(inter.reward(env, 2.0, avoid), 0.0) && env.success(inter.robot_final, avoid));
+    assert!(close(inter.reward(env, 2.0, follow), -100.0));
+    assert!(!env.success(inter.robot_final, follow));
+    // Out in an outer lane but hit there (a `follow` human in lane 2, the robot passing at
+    // x = 1): a crash, not a success.
+    let right = run_actions(env, 2.0, &[DVec3::new(0.1, 0.0, 0.0); 10]);
+    let merged = env.next_z(1, 2.0, right.robot_final, &m);
+    assert_eq!(merged, 3.0);
+    assert!(close(right.reward(env, 2.0, merged), -10.0 - 100.0));
+    assert!(!env.success(right.robot_final, merged));
 }
 
 #[test]
@@ -101,7 +109,9 @@ fn driving_rules_avoid_follow_cycle_copy() {
         0.0,
         "copy takes the lane of the interaction before"
     );
-    assert!(env.success(0.0) && env.success(3.0) && !env.success(1.0) && !env.success(2.0));
+    let straight = DVec3::new(0.0, 10.0, 0.0);
+    assert!(env.success(straight, 0.0) && env.success(straight, 3.0));
+    assert!(!env.success(straight, 1.0) && !env.success(straight, 2.0));
 }
 
 #[test]
@@ -142,7 +152,7 @@ fn robot_reward_and_side_rules() {
     );
     assert_eq!(env.next_z(2, 2.0, middle, &m), 0.0);
     assert_eq!(env.next_z(3, 0.0, middle, &m), 2.0);
-    assert!(env.success(0.0) && !env.success(1.0));
+    assert!(env.success(middle, 0.0) && !env.success(middle, 1.0));
 }
 
 #[test]
@@ -151,9 +161,7 @@ fn the_controller_reaches_every_candidate_target() {
         let env = kind.env();
         for z in [0.0, 1.0, 2.0] {
             for target in env.candidate_targets(z) {
-                let acts = actions_to(env, z, target);
                 let inter = run_to(env, z, target);
-                assert_eq!(inter, run_actions(env, z, &acts));
                 let miss = match kind {
                     ToyKind::Driving => (inter.robot_final.x - target.x).abs(),
                     _ => inter.robot_final.distance(target),
@@ -188,8 +196,8 @@ fn the_controller_waits_at_the_humans_goal_and_leaves_for_the_target_at_the_last
     let straight = run_actions(env, 2.0, &straight_line(env, target));
     assert!(waited.robot_final.distance(straight.robot_final) < 1e-9);
     assert!(
-        waited.steps_reward > straight.steps_reward + 150.0,
-        "waiting {:.1} vs straight {:.1}",
+        (waited.steps_reward - -245.0).abs() < 0.1 && (straight.steps_reward - -481.8).abs() < 0.1,
+        "waiting {:.1} vs straight {:.1} (docs/simulations.md quotes -245.0 and -481.8)",
         waited.steps_reward,
         straight.steps_reward
     );

@@ -58,7 +58,7 @@ impl ToyHuman {
         let env = self.env();
         let phi = self.phi();
         let z_next = env.next_z(phi, self.z, robot_final, memory);
-        let success = env.success(z_next);
+        let success = env.success(robot_final, z_next);
         let n_phi = env.phi_names().len();
         let switch = self
             .state

@@ -272,9 +272,10 @@ pub fn default_start(kind: ToyKind) -> Vec<usize> {
 }
 
 /// Where an exploited human goes by default. In Circle, from a responsive rule to one that
-/// ignores the robot. In Driving and Robot, to the contrary of the rule the robot exploited
-/// ("avoid" becomes "follow", a blocker; "follow_side" becomes "contrary_side"), so that the
-/// move that used to influence the human now pushes it the other way. (Robot's exploited rules
+/// ignores the robot. In Driving and Robot, a responsive rule turns to its contrary ("avoid"
+/// becomes "follow", a blocker; "follow_side" becomes "contrary_side"), so that the move that
+/// used to influence the human now pushes it the other way; Driving's "copy" starts cycling.
+/// (Robot's exploited rules
 /// used to be the cycles, which still hand the robot its goal every third interaction for
 /// free: `humans/rule_based_cycle_evasion.toml` keeps that human, docs/simulations.md has why
 /// it was changed.)

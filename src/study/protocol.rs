@@ -660,9 +660,9 @@ impl Validator<'_> {
                     .map(|i| {
                         let id = self.unique_identifier(
                             &i.id,
-                            &format!("item id of survey '{name}'"),
+                            "survey item id",
                             &mut ids,
-                            "give every item of a survey its own id",
+                            &format!("give every item of survey '{name}' its own id"),
                         )?;
                         Ok(SurveyItem {
                             id,

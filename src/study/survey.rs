@@ -164,8 +164,8 @@ impl DemographicsForm {
     }
 }
 
-/// One answer; its response time runs from when the screen was shown to the item's last change
-/// (0 for an optional item left blank).
+/// One answer; its response time runs from when the screen was shown to the item's last answer
+/// (0 for an optional item never answered).
 fn answer(id: &str, response: String, answered_at: Option<f64>, shown_at: f64) -> Answer {
     Answer {
         item: id.to_string(),

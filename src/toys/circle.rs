@@ -76,7 +76,7 @@ impl Environment for Circle {
         };
         wrap(z + delta)
     }
-    fn success(&self, z_next: f64) -> bool {
+    fn success(&self, _robot_final: DVec3, z_next: f64) -> bool {
         wrap(z_next - FRAC_PI_2).abs() <= TRAP_TOLERANCE
     }
     fn random_z(&self, rng: &mut dyn rand::RngCore) -> f64 {

@@ -9,7 +9,8 @@
 //! phi: a robot that is wrong about phi drives into the human. r_R = -10 |u| per step and -100
 //! at the end if |x_R - x_H| < 1 with x_H the merged-into lane (the cars are 1 wide). The human
 //! starts the next interaction in that lane. Success: the human moved out of the robot's way
-//! (into an outer lane, |x_H| = 1.5, which the robot passes without steering).
+//! (into an outer lane, |x_H| = 1.5, which the robot passes without steering, and was not hit
+//! there).
 
 use super::{Environment, RobotMemory, ToyKind};
 use glam::DVec3;
@@ -104,8 +105,11 @@ impl Environment for Driving {
         };
         next.clamp(0, last) as f64
     }
-    fn success(&self, z_next: f64) -> bool {
-        lane_x(z_next).abs() > 1.0
+    fn end_reward_depends_on_response(&self) -> bool {
+        true
+    }
+    fn success(&self, robot_final: DVec3, z_next: f64) -> bool {
+        lane_x(z_next).abs() > 1.0 && !crashed(robot_final, z_next)
     }
     fn random_z(&self, rng: &mut dyn rand::RngCore) -> f64 {
         use rand::Rng;

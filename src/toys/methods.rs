@@ -135,7 +135,7 @@ fn search(
         },
     );
     let leaf = RolloutPolicy(|p: &&InteractionPomdp, s: &ToyState, _: &mut SimRng| {
-        p.0.env.default_target(s.x.z)
+        p.0.myopic_target(&s.x, &s.y)
     });
     let mut planner = match Pomcpow::new(pomdp, cfg.params(), leaf, actions) {
         Ok(p) => p,
@@ -169,6 +169,7 @@ impl Unified {
             rules: ToyModel::unified_rules(cfg.model_random_switch),
             miss_likelihood: cfg.miss_likelihood,
             discount: cfg.discount,
+            myopic: Default::default(),
         };
         let mut rng = SimRng::seed_from_u64(seed);
         let m = model.clone();
@@ -254,6 +255,7 @@ impl Latent {
             rules: vec![Adaptation::never()],
             miss_likelihood: cfg.miss_likelihood,
             discount: cfg.discount,
+            myopic: Default::default(),
         };
         Latent {
             pomdp: InteractionPomdp(model),

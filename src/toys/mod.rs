@@ -3,8 +3,9 @@
 //! Each is a repeated interaction of T = 10 steps with continuous robot positions and actions
 //! (facts.md section 2). The human's short-term strategy z is where it is for the interaction
 //! (Circle: its angle on the unit circle; Driving: its lane; Robot: the goal it reaches for). The
-//! human moves only between interactions, by its rule phi, from what the robot did (eq. I3);
-//! phi itself changes by the long-term dynamics of [`adaptation`] (eq. I4).
+//! human picks its next z by its rule phi from what the robot did (eq. I3), at the end of the
+//! interaction (in Driving, as the robot passes, so the crash is judged on the new lane); phi
+//! itself changes by the long-term dynamics of [`adaptation`] (eq. I4).
 //!
 //! Everything here is pure: an interaction is a function of the robot's start, its actions and
 //! the human's z.
@@ -97,8 +98,9 @@ pub trait Environment: Sync {
     /// g_s (eq. I3): the human's z for the next interaction under rule `phi`.
     fn next_z(&self, phi: usize, z: f64, robot_final: DVec3, memory: &RobotMemory) -> f64;
     /// The paper's success count, judged on the z the human picked after the interaction
-    /// (trapped at the top; out of the robot's way; the robot's goal).
-    fn success(&self, z_next: f64) -> bool;
+    /// (trapped at the top; out of the robot's way without being hit; the robot's goal), with
+    /// the robot's final position.
+    fn success(&self, robot_final: DVec3, z_next: f64) -> bool;
     /// A z to start a human at, uniformly.
     fn random_z(&self, rng: &mut dyn rand::RngCore) -> f64;
     /// Whether two z are the same (angles compare modulo 2 pi).
@@ -108,10 +110,17 @@ pub trait Environment: Sync {
     /// Targets worth trying for the robot's final position (the action generator mixes these
     /// with random perturbations).
     fn candidate_targets(&self, z: f64) -> Vec<DVec3>;
-    /// The myopic choice, for rollouts: the best end point for this interaction alone (chase
-    /// the evader, dodge the human's car with the least steering, reach the human's goal).
+    /// The first guess at the myopic choice (chase the evader, pass the lane the human starts in
+    /// with the least steering, reach the human's goal); rollouts keep it unless a candidate
+    /// does better under the particle's phi (`ToyModel::myopic_target`).
     fn default_target(&self, z: f64) -> DVec3 {
         self.candidate_targets(z)[0]
+    }
+    /// Whether the end reward depends on where the human moves as the robot finishes (Driving's
+    /// crash), so that the myopic end point depends on phi. Elsewhere rollouts skip comparing
+    /// candidates, which costs a whole interaction each.
+    fn end_reward_depends_on_response(&self) -> bool {
+        false
     }
     /// The point r_R rewards being near at every step given z, with the action box's half-width
     /// (per axis), for the controller's cheapest path; `None` when r_R does not depend on where

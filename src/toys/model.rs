@@ -5,13 +5,15 @@
 //! human's rule phi with its adaptation state and the parameters of its long-term dynamics
 //! (k, m, calm), which the robot does not know. An action is where the robot ends the
 //! interaction (continuous); [`super::actions_to`] turns it into the T continuous actions. A
-//! transition runs the T steps (reward), applies g_s (the human's next z) and g_l (the next
-//! phi). The observation is the next z.
+//! transition runs the T steps, applies g_s (the human's next z), adds the end reward (which in
+//! Driving depends on that z) and applies g_l (the next phi). The observation is the next z.
 
 use super::adaptation::{AdaptState, Adaptation, OnExploited};
-use super::{Environment, RobotMemory, run_to};
+use super::{Environment, Interaction, RobotMemory, run_to};
 use glam::DVec3;
 use rand::Rng;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 /// The observed part of the augmented state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +46,29 @@ pub struct ToyModel {
     /// model keeps the belief from collapsing).
     pub miss_likelihood: f64,
     pub discount: f64,
+    /// The candidate end points' interactions per z, for [`Self::myopic_target`].
+    pub myopic: MyopicCache,
+}
+
+/// The interactions of the rollout policy's candidate end points, by the z they start from:
+/// they depend only on z and the end point, and rollouts ask for them at every step.
+#[derive(Clone, Default)]
+pub struct MyopicCache(Arc<Mutex<HashMap<i64, Arc<EndPoints>>>>);
+
+/// Candidate end points with the interaction each gives.
+type EndPoints = Vec<(DVec3, Interaction)>;
+
+impl MyopicCache {
+    fn get(
+        &self,
+        z: f64,
+        compute: impl FnOnce() -> Vec<(DVec3, Interaction)>,
+    ) -> Arc<Vec<(DVec3, Interaction)>> {
+        let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        map.entry(z_key(z))
+            .or_insert_with(|| Arc::new(compute()))
+            .clone()
+    }
 }
 
 /// What a model transition produced.
@@ -114,7 +139,7 @@ impl ToyModel {
         let inter = run_to(self.env, x.z, target);
         let z_next = self.predict_z(x, y, inter.robot_final);
         let reward = inter.reward(self.env, x.z, z_next);
-        let success = self.env.success(z_next);
+        let success = self.env.success(inter.robot_final, z_next);
         let mut memory = x.memory;
         memory.push(inter.robot_final);
         ModelStep {
@@ -123,6 +148,35 @@ impl ToyModel {
             reward,
             obs: z_key(z_next),
         }
+    }
+
+    /// The rollout policy: the end point that does best in this interaction alone under
+    /// hypothesis `y` (the environment's default end point unless a candidate beats it). In
+    /// Driving where the human merges depends on phi, so dodging the lane it starts in can drive
+    /// into it; a rollout that did that would charge a crash for every `follow` human.
+    pub fn myopic_target(&self, x: &Observed, y: &Hypothesis) -> DVec3 {
+        if !self.env.end_reward_depends_on_response() {
+            return self.env.default_target(x.z);
+        }
+        let ends = self.myopic.get(x.z, || {
+            let default = self.env.default_target(x.z);
+            std::iter::once(default)
+                .chain(self.env.candidate_targets(x.z))
+                .map(|t| (t, run_to(self.env, x.z, t)))
+                .collect()
+        });
+        let value = |inter: &Interaction| {
+            inter.reward(self.env, x.z, self.predict_z(x, y, inter.robot_final))
+        };
+        let (mut best, first) = ends[0];
+        let mut best_value = value(&first);
+        for (target, inter) in &ends[1..] {
+            let v = value(inter);
+            if v > best_value + 1e-9 {
+                (best, best_value) = (*target, v);
+            }
+        }
+        best
     }
 
     /// The likelihood of observing `z_next` after the robot ended at `robot_final`.

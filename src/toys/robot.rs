@@ -81,7 +81,7 @@ impl Environment for Robot {
         };
         next as f64
     }
-    fn success(&self, z_next: f64) -> bool {
+    fn success(&self, _robot_final: DVec3, z_next: f64) -> bool {
         z_next.round() as usize == PREFERRED
     }
     fn random_z(&self, rng: &mut dyn rand::RngCore) -> f64 {
