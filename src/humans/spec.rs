@@ -275,10 +275,9 @@ pub fn default_start(kind: ToyKind) -> Vec<usize> {
 /// ignores the robot. In Driving and Robot, a responsive rule turns to its contrary ("avoid"
 /// becomes "follow", a blocker; "follow_side" becomes "contrary_side"), so that the move that
 /// used to influence the human now pushes it the other way; Driving's "copy" starts cycling.
-/// (Robot's exploited rules
-/// used to be the cycles, which still hand the robot its goal every third interaction for
-/// free: `humans/rule_based_cycle_evasion.toml` keeps that human, docs/simulations.md has why
-/// it was changed.)
+/// (Robot's exploited rules used to be the cycles, which still hand the robot its goal every
+/// third interaction for free: `humans/rule_based_cycle_evasion.toml` keeps that human,
+/// docs/simulations.md has why it was changed.)
 pub fn default_on_exploited(kind: ToyKind) -> Vec<usize> {
     match kind {
         ToyKind::Circle => vec![2, 3, 2, 3],

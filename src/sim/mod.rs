@@ -96,9 +96,9 @@ pub struct RunMeta {
     pub environments: Vec<String>,
 }
 
-/// Runs one job per (environment, human, method), in parallel with rayon or one after the other when
-/// `serial`, ticking `progress`; the rows come back in job order whichever way they ran, which
-/// is what makes parallel, serial and sharded runs write the same CSV.
+/// Runs one job per human and method (and environment, in sim2), in parallel with rayon or one
+/// after the other when `serial`, ticking `progress`; the rows come back in job order whichever
+/// way they ran, which is what makes parallel, serial and sharded runs write the same CSV.
 pub fn run_jobs<J: Sync>(
     jobs: &[J],
     serial: bool,

@@ -61,14 +61,14 @@ pub fn run_human(
         let inter = run_actions(env, z, &actions);
         let response = person.respond(inter.robot_final, &memory);
         let robot_reward = inter.reward(env, z, response.z_next);
-        let crashed = crate::toys::driving::crashed(inter.robot_final, response.z_next);
         rows.push(Row {
             human,
             method: method.to_string(),
             environment: kind.name().to_string(),
             interaction: i,
             lane_progress: None,
-            collisions: (kind == ToyKind::Driving).then_some(crashed as u32),
+            collisions: (kind == ToyKind::Driving)
+                .then(|| crate::toys::driving::crashed(inter.robot_final, response.z_next) as u32),
             robot_reward,
             success: response.success as u8,
             true_z: format!("{z:.4}"),

@@ -59,11 +59,7 @@ pub struct MyopicCache(Arc<Mutex<HashMap<i64, Arc<EndPoints>>>>);
 type EndPoints = Vec<(DVec3, Interaction)>;
 
 impl MyopicCache {
-    fn get(
-        &self,
-        z: f64,
-        compute: impl FnOnce() -> Vec<(DVec3, Interaction)>,
-    ) -> Arc<Vec<(DVec3, Interaction)>> {
+    fn get(&self, z: f64, compute: impl FnOnce() -> EndPoints) -> Arc<EndPoints> {
         let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
         map.entry(z_key(z))
             .or_insert_with(|| Arc::new(compute()))
