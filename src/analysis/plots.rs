@@ -7,7 +7,7 @@
 
 use super::analyze::{Analysis, POOLED};
 use super::table::{SourceKind, measure_label};
-use anyhow::{Result, anyhow};
+use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
@@ -38,6 +38,30 @@ fn colour(i: usize) -> RGBColor {
 
 fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("drawing a plot failed: {e}")
+}
+
+/// Draws a figure into an RGB buffer and writes it as a PNG with the `image` crate. plotters' own
+/// file encoder would compile a second, older `image` and PNG stack only for this.
+pub fn draw_png(
+    path: &Path,
+    (width, height): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(plot_err)?;
+    }
+    image::save_buffer_with_format(
+        path,
+        &pixels,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .with_context(|| format!("writing the plot {}", path.display()))
 }
 
 /// Registers the embedded font once per process.
@@ -272,83 +296,83 @@ pub fn lines_with_bands(
 ) -> Result<()> {
     ensure_font()?;
     let width = 40 + 560 * panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (width, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let root = root
-        .margin(10, 0, 0, 0)
-        .titled(title, (FONT, 30))
-        .map_err(plot_err)?;
-    let (legend, root) = root.split_vertically(36);
-    let mut entries: Vec<(String, RGBColor)> = Vec::new();
-    for b in panels.iter().flat_map(|p| &p.bands) {
-        if !entries.iter().any(|(l, _)| l == &b.label) {
-            entries.push((b.label.clone(), colour(b.colour)));
+    draw_png(path, (width, 500), |root| {
+        root.fill(&WHITE).map_err(plot_err)?;
+        let root = root
+            .margin(10, 0, 0, 0)
+            .titled(title, (FONT, 30))
+            .map_err(plot_err)?;
+        let (legend, root) = root.split_vertically(36);
+        let mut entries: Vec<(String, RGBColor)> = Vec::new();
+        for b in panels.iter().flat_map(|p| &p.bands) {
+            if !entries.iter().any(|(l, _)| l == &b.label) {
+                entries.push((b.label.clone(), colour(b.colour)));
+            }
         }
-    }
-    legend_strip(&legend, &entries, false)?;
-    let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
-    let (y0, y1) = y_fixed.unwrap_or_else(|| {
-        padded_range(all.clone().flat_map(|&(_, m, s)| {
-            let s = finite_or_zero(s);
-            [m - s, m + s]
-        }))
-    });
-    let (lo, hi) = all
-        .clone()
-        .map(|p| p.0)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
+        legend_strip(&legend, &entries, false)?;
+        let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
+        let (y0, y1) = y_fixed.unwrap_or_else(|| {
+            padded_range(all.clone().flat_map(|&(_, m, s)| {
+                let s = finite_or_zero(s);
+                [m - s, m + s]
+            }))
         });
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-    let pad = (0.03 * (hi - lo)).max(0.25);
-    let (x0, x1) = (lo - pad, hi + pad);
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    for (panel, area) in panels.iter().zip(&areas) {
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, (FONT, 24))
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(TickedAxis::integers(x0..x1, 12), y0..y1)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .label_style((FONT, 16))
-            .axis_desc_style((FONT, 19))
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(plot_err)?;
-        for band in &panel.bands {
-            let c = colour(band.colour);
-            let clamp = |y: f64| y.clamp(y0, y1);
-            let mut outline: Vec<(f64, f64)> = band
-                .points
-                .iter()
-                .map(|&(x, m, s)| (x, clamp(m + finite_or_zero(s))))
-                .collect();
-            outline.extend(
-                band.points
+        let (lo, hi) = all
+            .clone()
+            .map(|p| p.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+        let pad = (0.03 * (hi - lo)).max(0.25);
+        let (x0, x1) = (lo - pad, hi + pad);
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(&areas) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, (FONT, 24))
+                .margin(12)
+                .x_label_area_size(50)
+                .y_label_area_size(70)
+                .build_cartesian_2d(TickedAxis::integers(x0..x1, 12), y0..y1)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .x_label_formatter(&tick)
+                .y_label_formatter(&tick)
+                .label_style((FONT, 16))
+                .axis_desc_style((FONT, 19))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(plot_err)?;
+            for band in &panel.bands {
+                let c = colour(band.colour);
+                let clamp = |y: f64| y.clamp(y0, y1);
+                let mut outline: Vec<(f64, f64)> = band
+                    .points
                     .iter()
-                    .rev()
-                    .map(|&(x, m, s)| (x, clamp(m - finite_or_zero(s)))),
-            );
-            chart
-                .draw_series(std::iter::once(Polygon::new(outline, c.mix(0.2).filled())))
-                .map_err(plot_err)?;
-            chart
-                .draw_series(LineSeries::new(
-                    band.points.iter().map(|&(x, m, _)| (x, m)),
-                    c.stroke_width(2),
-                ))
-                .map_err(plot_err)?;
+                    .map(|&(x, m, s)| (x, clamp(m + finite_or_zero(s))))
+                    .collect();
+                outline.extend(
+                    band.points
+                        .iter()
+                        .rev()
+                        .map(|&(x, m, s)| (x, clamp(m - finite_or_zero(s)))),
+                );
+                chart
+                    .draw_series(std::iter::once(Polygon::new(outline, c.mix(0.2).filled())))
+                    .map_err(plot_err)?;
+                chart
+                    .draw_series(LineSeries::new(
+                        band.points.iter().map(|&(x, m, _)| (x, m)),
+                        c.stroke_width(2),
+                    ))
+                    .map_err(plot_err)?;
+            }
         }
-    }
-    root.present().map_err(plot_err)?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// One condition's bars across the groups: (mean, s.e.) or None for a missing cell.
@@ -371,11 +395,10 @@ pub fn grouped_bars(
 ) -> Result<()> {
     ensure_font()?;
     let width = (160 * groups.len() as u32 * series.len().max(1) as u32 / 2).clamp(640, 1600);
-    let root = BitMapBackend::new(path, (width, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    draw_bars(&root, title, x_label, y_label, groups, series, y_range)?;
-    root.present().map_err(plot_err)?;
-    Ok(())
+    draw_png(path, (width, 520), |root| {
+        root.fill(&WHITE).map_err(plot_err)?;
+        draw_bars(root, title, x_label, y_label, groups, series, y_range)
+    })
 }
 
 fn draw_bars(

@@ -8,7 +8,7 @@
 //! earlier completed trials, as logged (as [`crate::study::session::Session`] does for every
 //! trial); then the trial's own `begin_interaction` and one `observe` per logged tick. Planning
 //! calls are not repeated: they do not change a belief (Unified keeps its search's random
-//! stream apart from the belief's), which `tests/replay_watch.rs` checks against a live session.
+//! stream apart from the belief's), which `tests/gui/replay_watch.rs` checks against a live session.
 
 use crate::influence::history::InteractionEvents;
 use crate::planners::{self, Hypothesis, Planner};

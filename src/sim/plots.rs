@@ -3,7 +3,7 @@
 
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
-use crate::analysis::plots::{TickedAxis, legend_strip, padded_range, tick};
+use crate::analysis::plots::{TickedAxis, draw_png, legend_strip, padded_range, tick};
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -160,49 +160,50 @@ fn legend(
 /// Simulation 1: lane progress and collisions per interaction, and the robot reward over all.
 fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM1_PNG);
-    let root = BitMapBackend::new(&path, (1500, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let (top, rest) = root.split_vertically(40);
-    legend(&top, meta, false)?;
-    let panels = rest.split_evenly((1, 3));
-    let env = "highway";
-    line_panel(
-        &panels[0],
-        rows,
-        meta,
-        env,
-        Axis {
-            title: "Lane progress",
-            y_label: "Lane progress (m)",
-            y_fixed: None,
-        },
-        &|r| r.lane_progress,
-    )?;
-    line_panel(
-        &panels[1],
-        rows,
-        meta,
-        env,
-        Axis {
-            title: "Collisions",
-            y_label: "Collisions (count per interaction)",
-            y_fixed: None,
-        },
-        &|r| r.collisions.map(f64::from),
-    )?;
-    line_panel(
-        &panels[2],
-        rows,
-        meta,
-        env,
-        Axis {
-            title: "Robot reward",
-            y_label: "Robot reward (eq. U1, unitless)",
-            y_fixed: None,
-        },
-        &|r| Some(r.robot_reward),
-    )?;
-    root.present().map_err(err)
+    draw_png(&path, (1500, 560), |root| {
+        root.fill(&WHITE).map_err(err)?;
+        let (top, rest) = root.split_vertically(40);
+        legend(&top, meta, false)?;
+        let panels = rest.split_evenly((1, 3));
+        let env = "highway";
+        line_panel(
+            &panels[0],
+            rows,
+            meta,
+            env,
+            Axis {
+                title: "Lane progress",
+                y_label: "Lane progress (m)",
+                y_fixed: None,
+            },
+            &|r| r.lane_progress,
+        )?;
+        line_panel(
+            &panels[1],
+            rows,
+            meta,
+            env,
+            Axis {
+                title: "Collisions",
+                y_label: "Collisions (count per interaction)",
+                y_fixed: None,
+            },
+            &|r| r.collisions.map(f64::from),
+        )?;
+        line_panel(
+            &panels[2],
+            rows,
+            meta,
+            env,
+            Axis {
+                title: "Robot reward",
+                y_label: "Robot reward (eq. U1, unitless)",
+                y_fixed: None,
+            },
+            &|r| Some(r.robot_reward),
+        )?;
+        Ok(())
+    })
 }
 
 /// Per-human success counts (sum over interactions) of one method in one environment.
@@ -221,114 +222,116 @@ fn success_counts(rows: &[Row], env: &str, method: &str) -> Vec<f64> {
 fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM2_PNG);
     let k = meta.environments.len().max(1);
-    let root = BitMapBackend::new(&path, (460 * k as u32, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let (top, rest) = root.split_vertically(40);
-    legend(&top, meta, true)?;
-    let panels = rest.split_evenly((1, k));
-    let n = meta.interactions as f64;
-    for (panel, env) in panels.iter().zip(&meta.environments) {
-        let bars: Vec<(f64, f64)> = meta
-            .methods
-            .iter()
-            .map(|m| {
-                let c = success_counts(rows, env, m);
-                (mean(&c), se(&c))
-            })
-            .collect();
-        let top = bars
-            .iter()
-            .map(|(m, e)| m + e)
-            .fold(0.0, f64::max)
-            .max(1.0)
-            .min(n)
-            * 1.15;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(label(env), (FONT, 26))
-            .margin(14)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..meta.methods.len() as f64, 0f64..top)
-            .map_err(err)?;
-        let names = meta.methods.clone();
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(meta.methods.len() * 2 + 1)
-            .x_label_formatter(&|x| {
-                let i = x.floor() as usize;
-                if (x - i as f64 - 0.5).abs() < 0.01 && i < names.len() {
-                    label(&names[i])
-                } else {
-                    String::new()
-                }
-            })
-            .x_desc("Method")
-            .y_desc(format!(
-                "Successful interactions (count per human, of {})",
-                meta.interactions
-            ))
-            .label_style((FONT, 18))
-            .axis_desc_style((FONT, 19))
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(err)?;
-        for (i, &(m, e)) in bars.iter().enumerate() {
-            let x0 = i as f64 + 0.2;
-            let x1 = i as f64 + 0.8;
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x0, 0.0), (x1, m)],
-                    colour(i).mix(0.85).filled(),
-                )))
+    draw_png(&path, (460 * k as u32, 560), |root| {
+        root.fill(&WHITE).map_err(err)?;
+        let (top, rest) = root.split_vertically(40);
+        legend(&top, meta, true)?;
+        let panels = rest.split_evenly((1, k));
+        let n = meta.interactions as f64;
+        for (panel, env) in panels.iter().zip(&meta.environments) {
+            let bars: Vec<(f64, f64)> = meta
+                .methods
+                .iter()
+                .map(|m| {
+                    let c = success_counts(rows, env, m);
+                    (mean(&c), se(&c))
+                })
+                .collect();
+            let top = bars
+                .iter()
+                .map(|(m, e)| m + e)
+                .fold(0.0, f64::max)
+                .max(1.0)
+                .min(n)
+                * 1.15;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(label(env), (FONT, 26))
+                .margin(14)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0f64..meta.methods.len() as f64, 0f64..top)
                 .map_err(err)?;
-            let xc = i as f64 + 0.5;
-            let w = 0.08;
+            let names = meta.methods.clone();
             chart
-                .draw_series([
-                    PathElement::new(vec![(xc, m - e), (xc, m + e)], BLACK.stroke_width(2)),
-                    PathElement::new(
-                        vec![(xc - w, m - e), (xc + w, m - e)],
-                        BLACK.stroke_width(2),
-                    ),
-                    PathElement::new(
-                        vec![(xc - w, m + e), (xc + w, m + e)],
-                        BLACK.stroke_width(2),
-                    ),
-                ])
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(meta.methods.len() * 2 + 1)
+                .x_label_formatter(&|x| {
+                    let i = x.floor() as usize;
+                    if (x - i as f64 - 0.5).abs() < 0.01 && i < names.len() {
+                        label(&names[i])
+                    } else {
+                        String::new()
+                    }
+                })
+                .x_desc("Method")
+                .y_desc(format!(
+                    "Successful interactions (count per human, of {})",
+                    meta.interactions
+                ))
+                .label_style((FONT, 18))
+                .axis_desc_style((FONT, 19))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
                 .map_err(err)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{m:.1}"),
-                    (xc + 0.1, m + top * 0.03),
-                    (FONT, 18),
-                )))
-                .map_err(err)?;
+            for (i, &(m, e)) in bars.iter().enumerate() {
+                let x0 = i as f64 + 0.2;
+                let x1 = i as f64 + 0.8;
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x0, 0.0), (x1, m)],
+                        colour(i).mix(0.85).filled(),
+                    )))
+                    .map_err(err)?;
+                let xc = i as f64 + 0.5;
+                let w = 0.08;
+                chart
+                    .draw_series([
+                        PathElement::new(vec![(xc, m - e), (xc, m + e)], BLACK.stroke_width(2)),
+                        PathElement::new(
+                            vec![(xc - w, m - e), (xc + w, m - e)],
+                            BLACK.stroke_width(2),
+                        ),
+                        PathElement::new(
+                            vec![(xc - w, m + e), (xc + w, m + e)],
+                            BLACK.stroke_width(2),
+                        ),
+                    ])
+                    .map_err(err)?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{m:.1}"),
+                        (xc + 0.1, m + top * 0.03),
+                        (FONT, 18),
+                    )))
+                    .map_err(err)?;
+            }
         }
-    }
-    root.present().map_err(err)?;
+        Ok(())
+    })?;
     // Success per interaction, to show how influence holds up over the repeated interactions.
     let path = out.join(SIM2_LINES_PNG);
-    let root = BitMapBackend::new(&path, (460 * k as u32, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let (top, rest) = root.split_vertically(40);
-    legend(&top, meta, false)?;
-    let panels = rest.split_evenly((1, k));
-    for (panel, env) in panels.iter().zip(&meta.environments) {
-        line_panel(
-            panel,
-            rows,
-            meta,
-            env,
-            Axis {
-                title: &label(env),
-                y_label: "Success rate (fraction of humans, 0-1)",
-                y_fixed: Some((0.0, 1.0)),
-            },
-            &|r| Some(f64::from(r.success)),
-        )?;
-    }
-    root.present().map_err(err)
+    draw_png(&path, (460 * k as u32, 520), |root| {
+        root.fill(&WHITE).map_err(err)?;
+        let (top, rest) = root.split_vertically(40);
+        legend(&top, meta, false)?;
+        let panels = rest.split_evenly((1, k));
+        for (panel, env) in panels.iter().zip(&meta.environments) {
+            line_panel(
+                panel,
+                rows,
+                meta,
+                env,
+                Axis {
+                    title: &label(env),
+                    y_label: "Success rate (fraction of humans, 0-1)",
+                    y_fixed: Some((0.0, 1.0)),
+                },
+                &|r| Some(f64::from(r.success)),
+            )?;
+        }
+        Ok(())
+    })
 }
 
 pub fn write_plots(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {

@@ -1,5 +1,5 @@
 //! The paper's statistical tests, each checked against SciPy / pingouin reference values in
-//! `tests/analysis_stats.rs`.
+//! `tests/core/analysis_stats.rs`.
 
 pub mod bonferroni;
 pub mod decay;

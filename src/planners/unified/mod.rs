@@ -170,7 +170,7 @@ const LATER_TABLE_SEED: u64 = 0x1a7e5;
 /// not matter and the search merged freely: that taught 2 of the 10 simulation-1 drivers of
 /// seed 1 to lead (traced on driver 2, interactions 4-6). Choosing each cell's manoeuvre
 /// knowing its role made a leader look cheap at the intersection, where giving way to a known
-/// leader costs little (the intersection test in tests/unified_behaviour.rs failed).
+/// leader costs little (the intersection test in tests/core/unified_behaviour.rs failed).
 const LATER_PZ: [f64; 2] = [1.0, 0.0];
 
 /// What the later tables depend on; they are recomputed only when it changes.

@@ -4,7 +4,7 @@
 
 #![cfg(feature = "gui")]
 
-mod window_common;
+use crate::window_common;
 
 use influence_sim::render::palette;
 use std::process::Command;

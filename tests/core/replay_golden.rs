@@ -2,10 +2,10 @@
 //!
 //! They were recorded headless and committed; replaying them checks that the physics, the
 //! measures and the logger still produce the same bits. A deliberate change to any of those
-//! regenerates them with `INFLUENCE_SIM_BLESS=1 cargo test --no-default-features --test
+//! regenerates them with `INFLUENCE_SIM_BLESS=1 cargo test --no-default-features --test core
 //! replay_golden` (docs/replay.md) and commits the new files with the change.
 
-mod replay_common;
+use crate::replay_common;
 
 use influence_sim::replay::replay_session;
 use influence_sim::study::headless::{self, HeadlessOptions};
@@ -241,7 +241,7 @@ fn the_binary_verifies_a_golden_log() {
     assert!(summary["first_mismatch"].is_null());
 }
 
-/// `--watch` needs a window (tests/replay_watch.rs plays golden trials under Xvfb); without a
+/// `--watch` needs a window (tests/gui/replay_watch.rs plays golden trials under Xvfb); without a
 /// display, or in a build without the `gui` feature, it says how to verify the log instead.
 #[test]
 fn watch_without_a_window_points_at_verifying() {

@@ -2,9 +2,6 @@
 //! errors say what to do, and (under a display; INFLUENCE_SIM_REQUIRE_DISPLAY=1 turns a missing
 //! one into a failure) the window plays a golden trial and a Unified trial with its belief panel.
 
-#[cfg(feature = "gui")]
-mod window_common;
-
 use influence_sim::planners::{self, Hypothesis, Observation, Plan, Planner};
 use influence_sim::replay::belief::split_phi;
 use influence_sim::replay::recording::{Recording, TrialChoice};

@@ -43,7 +43,7 @@ fn factory(kind: ToyKind, method: &str, seed: u64) -> anyhow::Result<Box<dyn Toy
 }
 
 fn config(shard: Shard, serial: bool, seed: u64) -> Sim2Config {
-    let text = include_str!("../humans/rule_based.toml");
+    let text = include_str!("../../humans/rule_based.toml");
     Sim2Config {
         environments: ToyKind::ALL.to_vec(),
         methods: vec!["a".into(), "b".into()],

@@ -1,7 +1,7 @@
 //! A golden log with one value altered (in a temp copy) is reported as a mismatch at the right
 //! trial, tick and column, and the binary exits non-zero with the mismatch in its JSON.
 
-mod replay_common;
+use crate::replay_common;
 
 use influence_sim::replay::{Mismatch, replay_session};
 use influence_sim::world::SceneKind;

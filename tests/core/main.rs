@@ -1,0 +1,37 @@
+//! Every test that needs no window, in one binary: one link instead of one per file, and the
+//! library's generics compiled once. Each module is one area's tests (`cargo test --test core
+//! solver_tiger` runs one). Tests run in parallel across modules, so none may change the
+//! process's environment or working directory.
+
+mod replay_common;
+
+mod analysis_pipeline;
+mod analysis_report;
+mod analysis_stats;
+mod analyze_end_to_end;
+mod cli_help;
+mod humans_rules;
+mod humans_spec;
+mod planners_baselines;
+mod planners_human_model;
+mod planners_thread;
+mod replay_golden;
+mod replay_mismatch;
+mod simulate_output;
+mod solver_belief;
+mod solver_lightdark;
+mod solver_search;
+mod solver_tiger;
+mod study_counterbalance;
+mod study_headless;
+mod study_kill;
+mod study_protocols;
+mod study_session;
+mod study_threaded;
+mod toys_dynamics;
+mod unified_behaviour;
+mod unified_later_interactions;
+mod world_dynamics;
+mod world_geometry;
+mod world_measures;
+mod world_scenes;
