@@ -4,9 +4,10 @@
 //! A human remembers whether the robot succeeded (influenced it) in each of its last `window`
 //! interactions. When the robot succeeded in more than `threshold` of them, the human has been
 //! exploited: it switches to an evasive rule (`on_exploited`) and forgets. It stays evasive for
-//! `calm` interactions, then returns to the rule it had before. Optionally phi also changes at random with probability `random_switch`. The same
-//! code drives the simulated humans and the hypotheses of the Unified robot's belief, so the
-//! robot's model and the humans differ only in the numbers.
+//! `calm` interactions, then returns to the rule it had before. Optionally phi also changes at
+//! random with probability `random_switch`. The same code drives the simulated humans and the
+//! hypotheses of the Unified robot's belief, so the robot's model and the humans differ only in
+//! the numbers.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
