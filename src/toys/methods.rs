@@ -112,7 +112,7 @@ impl ToyPlannerConfig {
             alpha_action: self.alpha_action,
             k_obs: self.k_obs,
             alpha_obs: self.alpha_obs,
-            check_repeat_act: false,
+            check_repeat_act: true,
             ..Params::default()
         }
     }

@@ -87,7 +87,7 @@ impl ToyModel {
         }];
         for window in [4usize, 6, 8] {
             for threshold in 1..window {
-                for calm in [2usize, 3, 4] {
+                for calm in 1usize..=6 {
                     rules.push(Adaptation {
                         window,
                         threshold,
@@ -193,11 +193,17 @@ impl ToyModel {
         }
     }
 
-    /// Where to try ending the interaction: the environment's candidates, jittered.
+    /// Where to try ending the interaction: one of the environment's candidates, half the time
+    /// exactly and half the time jittered. The exact ones are the cheapest ways to each outcome
+    /// (straight on, just past the human); jitter alone made every plan pay for a little
+    /// needless steering.
     pub fn sample_target<R: Rng + ?Sized>(&self, x: &Observed, rng: &mut R) -> DVec3 {
         let mut c = self.env.candidate_targets(x.z);
         c.push(self.env.default_target(x.z));
         let base = c[rng.random_range(0..c.len())];
+        if rng.random_bool(0.5) {
+            return base;
+        }
         let scale = match self.env.kind() {
             super::ToyKind::Circle => 0.05,
             super::ToyKind::Driving => 0.25,

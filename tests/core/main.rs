@@ -17,6 +17,7 @@ mod planners_human_model;
 mod planners_thread;
 mod replay_golden;
 mod replay_mismatch;
+mod sim2_planners;
 mod simulate_output;
 mod solver_belief;
 mod solver_lightdark;

@@ -1,6 +1,6 @@
 //! The simulation runner: deterministic from the seed, parallel equals serial, shards merged
 //! equal a whole run, and the summary and plots are written. A simple scripted robot stands in
-//! for the planners here (tests/simulate_sim2.rs runs the real ones).
+//! for the planners here (sim2_planners.rs runs the real ones).
 
 use glam::DVec3;
 use influence_sim::humans::HumanSpec;

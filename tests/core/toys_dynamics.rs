@@ -312,3 +312,36 @@ fn latent_point_estimate_is_the_rule_that_explains_most_transitions() {
     }
     assert_eq!(point_estimate(env, &longer), 2);
 }
+
+#[test]
+fn proposals_are_candidates_half_exactly_and_half_jittered() {
+    use influence_sim::toys::model::{Observed, ToyModel};
+    let env = ToyKind::Driving.env();
+    let model = ToyModel {
+        env,
+        rules: vec![Adaptation::never()],
+        miss_likelihood: 1e-3,
+        discount: 0.95,
+        myopic: Default::default(),
+    };
+    let x = Observed {
+        z: 1.0,
+        memory: RobotMemory::default(),
+    };
+    let mut candidates = env.candidate_targets(x.z);
+    candidates.push(env.default_target(x.z));
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = 4000;
+    let mut exact = 0;
+    for _ in 0..n {
+        let t = model.sample_target(&x, &mut rng);
+        let off = candidates
+            .iter()
+            .map(|c| (t - *c).abs().max_element())
+            .fold(f64::INFINITY, f64::min);
+        assert!(off <= 0.25, "{t} is {off} from every candidate");
+        exact += (off == 0.0) as usize;
+    }
+    let share = exact as f64 / n as f64;
+    assert!((0.45..0.55).contains(&share), "exact share {share}");
+}

@@ -1,0 +1,84 @@
+//! Simulation 2 with the real Unified and Latent planners (POMCPOW, the particle belief over phi
+//! and g_l) against the default rule-based humans, on a budget small enough for a test: 10
+//! humans x 50 interactions, 300 tree queries, 500 particles. The full run's claims are in
+//! docs/simulations.md; this checks the ones that hold with margin at this size (five seeds
+//! measured: Robot success 0.60-0.66 against 0.44-0.46, Driving collisions 0.02-0.04 against
+//! 0.13-0.21, Unified's belief in the true phi 0.81-0.88 at the end).
+
+use influence_sim::humans::HumanSpec;
+use influence_sim::sim::output::{Summary, summarize};
+use influence_sim::sim::sim2::{Sim2Config, run};
+use influence_sim::sim::{Row, Shard};
+use influence_sim::toys::ToyKind;
+use influence_sim::toys::methods::{self, ToyPlannerConfig};
+
+fn small_run() -> (Vec<Row>, Summary) {
+    let text = include_str!("../../humans/rule_based.toml");
+    let cfg = Sim2Config {
+        environments: vec![ToyKind::Driving, ToyKind::Robot],
+        methods: vec!["unified".into(), "latent".into()],
+        humans: 10,
+        interactions: 50,
+        seed: 1,
+        shard: Shard { index: 1, count: 1 },
+        spec: HumanSpec::parse(text).unwrap(),
+        spec_text: text.into(),
+        settings: serde_json::json!({}),
+        serial: false,
+    };
+    let planner = ToyPlannerConfig {
+        queries: 300,
+        particles: 500,
+        ..ToyPlannerConfig::default()
+    };
+    let factory =
+        |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
+    let (rows, meta) = run(&cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
+    let summary = summarize(&rows, &meta);
+    (rows, summary)
+}
+
+/// (Unified's mean, Latent's mean, p of the paired t-test) of a measure.
+fn compare(s: &Summary, env: &str, measure: &str) -> (f64, f64, f64) {
+    let e = &s.environments[env];
+    let mean = |m: &str| e.methods[m][measure].mean;
+    let test = e.tests.iter().find(|t| t.measure == measure).unwrap();
+    (mean("unified"), mean("latent"), test.p.unwrap())
+}
+
+#[test]
+fn unified_influences_more_in_robot_crashes_less_in_driving_and_learns_phi() {
+    let (rows, s) = small_run();
+    assert_eq!(rows.len(), 2 * 2 * 10 * 50);
+
+    let (u, l, p) = compare(&s, "robot", "success");
+    assert!(
+        u > l + 0.08 && p < 0.01,
+        "Robot success: Unified {u:.3} vs Latent {l:.3}, p = {p:.3}"
+    );
+    let (u, l, p) = compare(&s, "driving", "collisions");
+    assert!(
+        u < 0.5 * l && p < 0.01,
+        "Driving collisions: Unified {u:.3} vs Latent {l:.3}, p = {p:.3}"
+    );
+    let (u, l, p) = compare(&s, "driving", "robot_reward");
+    assert!(
+        u > l && p < 0.01,
+        "Driving reward: Unified {u:.2} vs Latent {l:.2}, p = {p:.3}"
+    );
+
+    // The belief starts uniform over four rules (0.25 on the true one) and must find it, though
+    // the human's phi changes as the robot exploits it.
+    for env in ["driving", "robot"] {
+        let late: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.environment == env && r.method == "unified" && r.interaction >= 40)
+            .map(|r| r.belief_true_phi.unwrap())
+            .collect();
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        assert!(
+            mean > 0.7,
+            "{env}: Unified's belief in the true phi at the end {mean:.2}"
+        );
+    }
+}
