@@ -78,8 +78,10 @@ pub struct ModelStep {
 
 impl ToyModel {
     /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
-    /// calm in {2, 3, 4}, exploited humans going to an unknown other rule, plus "never adapts";
-    /// every hypothesis also allows a small chance of a random switch.
+    /// evasive for 1 to 6 interactions (calm), exploited humans going to an unknown other rule,
+    /// plus "never adapts"; every hypothesis also allows a small chance of a random switch. A
+    /// human outside this grid (humans/rule_based_k2_m5_calm8.toml) tests how much the
+    /// advantage depends on it.
     pub fn unified_rules(random_switch: f64) -> Vec<Adaptation> {
         let mut rules = vec![Adaptation {
             random_switch,
