@@ -36,7 +36,8 @@ fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
+/// A plotters error as the message the user sees (shared with `sim::plots`).
+pub(crate) fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("drawing a plot failed: {e}")
 }
 

@@ -3,8 +3,8 @@
 
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
-use crate::analysis::plots::{TickedAxis, draw_png, legend_strip, padded_range, tick};
-use anyhow::{Result, anyhow};
+use crate::analysis::plots::{TickedAxis, draw_png, legend_strip, padded_range, plot_err, tick};
+use anyhow::Result;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 use std::collections::BTreeMap;
@@ -34,10 +34,6 @@ fn colour(i: usize) -> RGBColor {
         RGBColor(33, 102, 172),
         RGBColor(90, 160, 60),
     ][i % 3]
-}
-
-fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing a plot failed: {e:?}")
 }
 
 /// Mean and s.e. over humans of `value(row)` per interaction index.
@@ -105,7 +101,7 @@ fn line_panel(
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(TickedAxis::integers(1f64..n as f64, 12), y0..y1)
-        .map_err(err)?;
+        .map_err(plot_err)?;
     chart
         .configure_mesh()
         .x_desc("Interaction (number, 1 = first)")
@@ -116,7 +112,7 @@ fn line_panel(
         .axis_desc_style((FONT, 19))
         .light_line_style(WHITE.mix(0.0))
         .draw()
-        .map_err(err)?;
+        .map_err(plot_err)?;
     for (i, (_, s)) in series.iter().enumerate() {
         let c = colour(i);
         let clamp = |y: f64| y.clamp(y0, y1);
@@ -131,13 +127,13 @@ fn line_panel(
             .collect();
         chart
             .draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled())))
-            .map_err(err)?;
+            .map_err(plot_err)?;
         chart
             .draw_series(LineSeries::new(
                 s.iter().map(|&(x, m, _)| (x as f64 + 1.0, m)),
                 c.stroke_width(2),
             ))
-            .map_err(err)?;
+            .map_err(plot_err)?;
     }
     Ok(())
 }
@@ -161,7 +157,7 @@ fn legend(
 fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM1_PNG);
     draw_png(&path, (1500, 560), |root| {
-        root.fill(&WHITE).map_err(err)?;
+        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, false)?;
         let panels = rest.split_evenly((1, 3));
@@ -223,7 +219,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM2_PNG);
     let k = meta.environments.len().max(1);
     draw_png(&path, (460 * k as u32, 560), |root| {
-        root.fill(&WHITE).map_err(err)?;
+        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, true)?;
         let panels = rest.split_evenly((1, k));
@@ -250,7 +246,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
                 .x_label_area_size(45)
                 .y_label_area_size(70)
                 .build_cartesian_2d(0f64..meta.methods.len() as f64, 0f64..top)
-                .map_err(err)?;
+                .map_err(plot_err)?;
             let names = meta.methods.clone();
             chart
                 .configure_mesh()
@@ -273,7 +269,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
                 .axis_desc_style((FONT, 19))
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
-                .map_err(err)?;
+                .map_err(plot_err)?;
             for (i, &(m, e)) in bars.iter().enumerate() {
                 let x0 = i as f64 + 0.2;
                 let x1 = i as f64 + 0.8;
@@ -282,7 +278,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
                         [(x0, 0.0), (x1, m)],
                         colour(i).mix(0.85).filled(),
                     )))
-                    .map_err(err)?;
+                    .map_err(plot_err)?;
                 let xc = i as f64 + 0.5;
                 let w = 0.08;
                 chart
@@ -297,14 +293,14 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
                             BLACK.stroke_width(2),
                         ),
                     ])
-                    .map_err(err)?;
+                    .map_err(plot_err)?;
                 chart
                     .draw_series(std::iter::once(Text::new(
                         format!("{m:.1}"),
                         (xc + 0.1, m + top * 0.03),
                         (FONT, 18),
                     )))
-                    .map_err(err)?;
+                    .map_err(plot_err)?;
             }
         }
         Ok(())
@@ -312,7 +308,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     // Success per interaction, to show how influence holds up over the repeated interactions.
     let path = out.join(SIM2_LINES_PNG);
     draw_png(&path, (460 * k as u32, 520), |root| {
-        root.fill(&WHITE).map_err(err)?;
+        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, false)?;
         let panels = rest.split_evenly((1, k));
