@@ -18,7 +18,8 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
 
-const FONT: &str = "sans-serif";
+/// The family the embedded font is registered under (shared with `sim::plots`).
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Categorical colours (Tableau 10), by condition index so a condition keeps its colour.
 const PALETTE: [RGBColor; 8] = [
@@ -41,8 +42,9 @@ pub(crate) fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("drawing a plot failed: {e}")
 }
 
-/// Draws a figure into an RGB buffer and writes it as a PNG with the `image` crate. plotters' own
-/// file encoder would compile a second, older `image` and PNG stack only for this.
+/// Draws a figure on a white background into an RGB buffer and writes it as a PNG with the
+/// `image` crate. plotters' own file encoder would compile a second, older `image` and PNG stack
+/// only for this.
 pub fn draw_png(
     path: &Path,
     (width, height): (u32, u32),
@@ -51,6 +53,7 @@ pub fn draw_png(
     let mut pixels = vec![0u8; width as usize * height as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
         draw(&root)?;
         root.present().map_err(plot_err)?;
     }
@@ -298,7 +301,6 @@ pub fn lines_with_bands(
     ensure_font()?;
     let width = 40 + 560 * panels.len().max(1) as u32;
     draw_png(path, (width, 500), |root| {
-        root.fill(&WHITE).map_err(plot_err)?;
         let root = root
             .margin(10, 0, 0, 0)
             .titled(title, (FONT, 30))
@@ -397,7 +399,6 @@ pub fn grouped_bars(
     ensure_font()?;
     let width = (160 * groups.len() as u32 * series.len().max(1) as u32 / 2).clamp(640, 1600);
     draw_png(path, (width, 520), |root| {
-        root.fill(&WHITE).map_err(plot_err)?;
         draw_bars(root, title, x_label, y_label, groups, series, y_range)
     })
 }

@@ -3,29 +3,17 @@
 
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
-use crate::analysis::plots::{TickedAxis, draw_png, legend_strip, padded_range, plot_err, tick};
+use crate::analysis::plots::{
+    FONT, TickedAxis, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
+};
 use anyhow::Result;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Once;
 
 pub const SIM1_PNG: &str = "sim1_highway.png";
 pub const SIM2_PNG: &str = "sim2_success.png";
 pub const SIM2_LINES_PNG: &str = "sim2_success_per_interaction.png";
-
-const FONT: &str = "sans-serif";
-
-/// plotters draws text only with a registered font; the egui font crate ships one.
-fn fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        for style in [FontStyle::Normal, FontStyle::Bold] {
-            let _ = register_font(FONT, style, epaint_default_fonts::UBUNTU_LIGHT);
-        }
-    });
-}
 
 fn colour(i: usize) -> RGBColor {
     // The paper's pair: Unified in orange-red, the baseline in blue.
@@ -157,7 +145,6 @@ fn legend(
 fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM1_PNG);
     draw_png(&path, (1500, 560), |root| {
-        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, false)?;
         let panels = rest.split_evenly((1, 3));
@@ -219,7 +206,6 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM2_PNG);
     let k = meta.environments.len().max(1);
     draw_png(&path, (460 * k as u32, 560), |root| {
-        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, true)?;
         let panels = rest.split_evenly((1, k));
@@ -308,7 +294,6 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     // Success per interaction, to show how influence holds up over the repeated interactions.
     let path = out.join(SIM2_LINES_PNG);
     draw_png(&path, (460 * k as u32, 520), |root| {
-        root.fill(&WHITE).map_err(plot_err)?;
         let (top, rest) = root.split_vertically(40);
         legend(&top, meta, false)?;
         let panels = rest.split_evenly((1, k));
@@ -331,7 +316,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
 }
 
 pub fn write_plots(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
-    fonts();
+    ensure_font()?;
     if meta.simulation == "sim1" {
         sim1(out, rows, meta)
     } else {
