@@ -52,9 +52,16 @@ pub struct SimulateArgs {
     /// sim2: Unified's particles.
     #[arg(long)]
     pub particles: Option<usize>,
-    /// sim2: interactions of look-ahead.
+    /// sim2: interactions of look-ahead where the leaf is a rollout (Circle, Robot).
     #[arg(long)]
     pub depth: Option<usize>,
+    /// sim2: depth of the tree where the leaf is a value table (Driving).
+    #[arg(long)]
+    pub value_depth: Option<usize>,
+    /// sim2: what a new leaf of the search is worth (value: Driving's fully observable value
+    /// per hypothesis, rollouts elsewhere; rollout: myopic rollouts everywhere).
+    #[arg(long, value_enum)]
+    pub leaf: Option<methods::ToyLeaf>,
     /// Run the humans one after the other instead of in parallel (same results, for checks).
     #[arg(long)]
     pub serial: bool,
@@ -111,8 +118,18 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     if let Some(d) = args.depth {
         planner.depth = d;
     }
-    if planner.queries == 0 || planner.particles == 0 || planner.depth == 0 {
-        bail!("--queries, --particles and --depth must be at least 1");
+    if let Some(d) = args.value_depth {
+        planner.value_depth = d;
+    }
+    if let Some(leaf) = args.leaf {
+        planner.leaf = leaf;
+    }
+    if planner.queries == 0
+        || planner.particles == 0
+        || planner.depth == 0
+        || planner.value_depth == 0
+    {
+        bail!("--queries, --particles, --depth and --value-depth must be at least 1");
     }
     let (humans, shard) = humans_and_shard(args, 50)?;
     let environments = if args.envs.is_empty() {

@@ -46,6 +46,11 @@ pub struct Params {
     /// Initial Q and visit count of a new action node.
     pub init_q: f64,
     pub init_n: u32,
+    /// With `true`, a query that reaches the depth limit ends with the leaf estimate (given 0
+    /// steps) instead of 0. POMCPOW.jl stops at 0, which is harmless when `gamma^depth` is
+    /// small; with a value-function leaf and a short tree it would count the future on some
+    /// paths and not on others.
+    pub leaf_at_depth_limit: bool,
 }
 
 impl Default for Params {
@@ -66,6 +71,7 @@ impl Default for Params {
             final_criterion: FinalCriterion::MaxQ,
             init_q: 0.0,
             init_n: 0,
+            leaf_at_depth_limit: false,
         }
     }
 }

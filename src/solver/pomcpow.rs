@@ -233,8 +233,14 @@ where
         level: usize,
         rng: &mut SimRng,
     ) -> f64 {
-        if d == 0 || self.pomdp.is_terminal(&s) {
+        if self.pomdp.is_terminal(&s) {
             return 0.0;
+        }
+        if d == 0 {
+            return match self.params.leaf_at_depth_limit {
+                true => self.leaf.estimate(self.pomdp, &s, 0, rng),
+                false => 0.0,
+            };
         }
         self.max_level = self.max_level.max(level);
         self.expand(h, level, rng);

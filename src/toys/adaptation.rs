@@ -102,6 +102,66 @@ impl AdaptState {
         success: bool,
         rng: &mut R,
     ) -> Switch {
+        let mut switch = self.settle(rule, success);
+        if switch == Switch::Exploited {
+            let to = match &rule.on_exploited {
+                OnExploited::Map(map) => map.get(self.phi as usize).copied().unwrap_or(0),
+                OnExploited::AnyOther => other(self.phi as usize, n_phi, rng),
+            };
+            switch = self.exploit(to);
+        }
+        if rule.random_switch > 0.0 && n_phi > 1 && rng.random_bool(rule.random_switch.min(1.0)) {
+            self.switch_at_random(other(self.phi as usize, n_phi, rng));
+            switch = Switch::Random;
+        }
+        switch
+    }
+
+    /// Every state [`Self::update`] can move to, with its probability: g_l as a distribution,
+    /// for planners that sum over it instead of sampling it.
+    pub fn outcomes(&self, rule: &Adaptation, n_phi: usize, success: bool) -> Vec<(f64, Self)> {
+        let mut settled = *self;
+        let mut after_rule = Vec::with_capacity(n_phi);
+        if settled.settle(rule, success) != Switch::Exploited {
+            after_rule.push((1.0, settled));
+        } else {
+            let targets: Vec<usize> = match &rule.on_exploited {
+                OnExploited::Map(map) => vec![map.get(self.phi as usize).copied().unwrap_or(0)],
+                OnExploited::AnyOther if n_phi > 1 => {
+                    (0..n_phi).filter(|&to| to != self.phi as usize).collect()
+                }
+                OnExploited::AnyOther => vec![self.phi as usize],
+            };
+            let p = 1.0 / targets.len() as f64;
+            for to in targets {
+                let mut s = settled;
+                s.exploit(to);
+                after_rule.push((p, s));
+            }
+        }
+        let random = if n_phi > 1 {
+            rule.random_switch.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        if random == 0.0 {
+            return after_rule;
+        }
+        let mut out = Vec::with_capacity(after_rule.len() * n_phi);
+        for (p, s) in after_rule {
+            out.push((p * (1.0 - random), s));
+            for to in (0..n_phi).filter(|&to| to != s.phi as usize) {
+                let mut r = s;
+                r.switch_at_random(to);
+                out.push((p * random / (n_phi - 1) as f64, r));
+            }
+        }
+        out
+    }
+
+    /// The deterministic part of g_l: remembers the outcome and returns an evasive human home
+    /// once calm. Returns `Exploited` when the human should switch now (and has not yet).
+    fn settle(&mut self, rule: &Adaptation, success: bool) -> Switch {
         let window = rule.window.clamp(1, 32);
         let mask = if window == 32 {
             u32::MAX
@@ -110,34 +170,35 @@ impl AdaptState {
         };
         self.memory = ((self.memory << 1) | success as u32) & mask;
         self.remembered = (self.remembered + 1).min(window as u8);
-        let mut switch = Switch::None;
         if let Some(home) = self.home {
             self.evasive_for = self.evasive_for.saturating_add(1);
             if rule.calm > 0 && self.evasive_for as usize >= rule.calm {
                 self.phi = home;
                 self.home = None;
                 self.forget();
-                switch = Switch::Calmed;
+                return Switch::Calmed;
             }
         } else if self.successes() as usize > rule.threshold {
-            let to = match &rule.on_exploited {
-                OnExploited::Map(map) => map.get(self.phi as usize).copied().unwrap_or(0),
-                OnExploited::AnyOther => other(self.phi as usize, n_phi, rng),
-            };
-            if to != self.phi as usize {
-                self.home = Some(self.phi);
-                self.phi = to as u8;
-                self.forget();
-                switch = Switch::Exploited;
-            }
+            return Switch::Exploited;
         }
-        if rule.random_switch > 0.0 && n_phi > 1 && rng.random_bool(rule.random_switch.min(1.0)) {
-            self.phi = other(self.phi as usize, n_phi, rng) as u8;
-            self.home = None;
-            self.forget();
-            switch = Switch::Random;
+        Switch::None
+    }
+
+    /// An exploited human switches to the evasive rule `to` (no switch when `to` is its rule).
+    fn exploit(&mut self, to: usize) -> Switch {
+        if to == self.phi as usize {
+            return Switch::None;
         }
-        switch
+        self.home = Some(self.phi);
+        self.phi = to as u8;
+        self.forget();
+        Switch::Exploited
+    }
+
+    fn switch_at_random(&mut self, to: usize) {
+        self.phi = to as u8;
+        self.home = None;
+        self.forget();
     }
 }
 

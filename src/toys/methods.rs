@@ -7,7 +7,8 @@ use super::planners::{ToyObservation, ToyPlanner, ToyStep};
 use super::{T, ToyKind};
 use crate::influence::belief::{BeliefConfig, FnSampler, ParticleBelief};
 use crate::influence::pomdp::{Pomdp, SimRng, Step};
-use crate::solver::{FnActions, Params, Pomcpow, RolloutPolicy};
+use crate::solver::leaf::{LeafEstimate, rollout};
+use crate::solver::{FnActions, Params, Pomcpow};
 use glam::DVec3;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -64,8 +65,14 @@ impl Pomdp for InteractionPomdp {
 pub struct ToyPlannerConfig {
     /// POMCPOW tree queries per interaction.
     pub queries: usize,
-    /// Interactions of look-ahead.
+    /// Interactions of look-ahead where the leaf is a rollout (the tree and its rollouts
+    /// together).
     pub depth: usize,
+    /// Depth of the tree where the leaf is a value table (Driving with `leaf = "value"`); the
+    /// table looks `leaf_horizon` interactions further. Deeper trees average more of the
+    /// search's exploring play into each action's value: in Driving, Unified's mean reward was
+    /// best at 2 of depths 1, 2, 3, 5 and 10 (docs/simulations.md).
+    pub value_depth: usize,
     /// Discount per interaction.
     pub discount: f64,
     pub ucb: f64,
@@ -81,6 +88,23 @@ pub struct ToyPlannerConfig {
     pub model_random_switch: f64,
     /// Likelihood of a z the hypothesis did not predict.
     pub miss_likelihood: f64,
+    /// What a new leaf of the search is worth.
+    pub leaf: ToyLeaf,
+    /// Interactions the leaf value counts (with `leaf = "value"`), wherever the leaf is: with
+    /// discount 0.95, the 21st interaction weighs 0.36 of the first.
+    pub leaf_horizon: usize,
+}
+
+/// The leaf estimate of the simulation-2 search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum ToyLeaf {
+    /// Driving: the hypothesis's fully observable value over `leaf_horizon` interactions
+    /// ([`super::fo_value`]); Circle and Robot, whose z is continuous: the myopic rollout.
+    Value,
+    /// Everywhere: the myopic rollout (the best single interaction under the particle's
+    /// hypothesis, repeated to the search's depth).
+    Rollout,
 }
 
 impl Default for ToyPlannerConfig {
@@ -88,6 +112,7 @@ impl Default for ToyPlannerConfig {
         ToyPlannerConfig {
             queries: 800,
             depth: 10,
+            value_depth: 2,
             discount: 0.95,
             ucb: 100.0,
             k_action: 2.0,
@@ -98,23 +123,63 @@ impl Default for ToyPlannerConfig {
             reinvigorate: 0.01,
             model_random_switch: 0.02,
             miss_likelihood: 1e-3,
+            leaf: ToyLeaf::Value,
+            leaf_horizon: 20,
         }
     }
 }
 
 impl ToyPlannerConfig {
-    fn params(&self) -> Params {
+    /// The robot's model of `kind` with hypotheses `rules` under these settings.
+    fn model(&self, kind: ToyKind, rules: Vec<Adaptation>) -> ToyModel {
+        let horizon = (self.leaf == ToyLeaf::Value).then_some(self.leaf_horizon);
+        ToyModel::new(
+            kind.env(),
+            rules,
+            self.miss_likelihood,
+            self.discount,
+            horizon,
+        )
+    }
+
+    /// The solver's settings; `value_leaf` when the model has value tables.
+    fn params(&self, value_leaf: bool) -> Params {
         Params {
             tree_queries: self.queries,
-            max_depth: Some(self.depth),
+            max_depth: Some(if value_leaf {
+                self.value_depth
+            } else {
+                self.depth
+            }),
             ucb: self.ucb,
             k_action: self.k_action,
             alpha_action: self.alpha_action,
             k_obs: self.k_obs,
             alpha_obs: self.alpha_obs,
             check_repeat_act: true,
+            leaf_at_depth_limit: true,
             ..Params::default()
         }
+    }
+}
+
+/// The hypothesis's table value where the model has one (at new leaves and where a query
+/// reaches the tree's depth limit, so that every return counts the same future), else the
+/// myopic rollout over the interactions left.
+struct ToyLeafEstimate;
+
+impl LeafEstimate<&InteractionPomdp> for ToyLeafEstimate {
+    fn estimate(
+        &mut self,
+        p: &&InteractionPomdp,
+        s: &ToyState,
+        steps: usize,
+        rng: &mut SimRng,
+    ) -> f64 {
+        if let Some(v) = p.0.fo_value(&s.x, &s.y) {
+            return v;
+        }
+        rollout(p, s, steps, rng, |p, s, _| p.0.myopic_target(&s.x, &s.y))
     }
 }
 
@@ -134,10 +199,13 @@ fn search(
             p.0.sample_target(&s.x, rng)
         },
     );
-    let leaf = RolloutPolicy(|p: &&InteractionPomdp, s: &ToyState, _: &mut SimRng| {
-        p.0.myopic_target(&s.x, &s.y)
-    });
-    let mut planner = match Pomcpow::new(pomdp, cfg.params(), leaf, actions) {
+    let leaf = ToyLeafEstimate;
+    let mut planner = match Pomcpow::new(
+        pomdp,
+        cfg.params(!pomdp.0.fo_values.is_empty()),
+        leaf,
+        actions,
+    ) {
         Ok(p) => p,
         Err(_) => return env.candidate_targets(0.0)[0],
     };
@@ -164,13 +232,8 @@ pub struct Unified {
 
 impl Unified {
     pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> anyhow::Result<Self> {
-        let model = ToyModel {
-            env: kind.env(),
-            rules: ToyModel::unified_rules(cfg.model_random_switch),
-            miss_likelihood: cfg.miss_likelihood,
-            discount: cfg.discount,
-            myopic: Default::default(),
-        };
+        let rules = ToyModel::unified_rules(cfg.model_random_switch);
+        let model = cfg.model(kind, rules);
         let mut rng = SimRng::seed_from_u64(seed);
         let m = model.clone();
         let belief = ParticleBelief::from_prior(
@@ -250,13 +313,7 @@ pub struct Latent {
 
 impl Latent {
     pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> Self {
-        let model = ToyModel {
-            env: kind.env(),
-            rules: vec![Adaptation::never()],
-            miss_likelihood: cfg.miss_likelihood,
-            discount: cfg.discount,
-            myopic: Default::default(),
-        };
+        let model = cfg.model(kind, vec![Adaptation::never()]);
         Latent {
             pomdp: InteractionPomdp(model),
             cfg,

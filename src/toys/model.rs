@@ -9,6 +9,7 @@
 //! Driving depends on that z) and applies g_l (the next phi). The observation is the next z.
 
 use super::adaptation::{AdaptState, Adaptation, OnExploited};
+use super::fo_value::{self, FoTable};
 use super::{Environment, Interaction, RobotMemory, run_to};
 use glam::DVec3;
 use rand::Rng;
@@ -48,6 +49,9 @@ pub struct ToyModel {
     pub discount: f64,
     /// The candidate end points' interactions per z, for [`Self::myopic_target`].
     pub myopic: MyopicCache,
+    /// Per hypothesis in `rules`, its fully observable value table, where the environment has
+    /// one (Driving) and the planner uses it as its leaf estimate; empty otherwise.
+    pub fo_values: Vec<Arc<FoTable>>,
 }
 
 /// The interactions of the rollout policy's candidate end points, by the z they start from:
@@ -77,6 +81,39 @@ pub struct ModelStep {
 }
 
 impl ToyModel {
+    /// A model of `env` with hypotheses `rules`. With `fo_leaf` and a Driving `env` it carries
+    /// each hypothesis's value over `horizon` interactions (built once per process).
+    pub fn new(
+        env: &'static dyn Environment,
+        rules: Vec<Adaptation>,
+        miss_likelihood: f64,
+        discount: f64,
+        fo_leaf: Option<usize>,
+    ) -> Self {
+        let fo_values = match fo_leaf {
+            Some(horizon) if env.kind() == super::ToyKind::Driving => rules
+                .iter()
+                .map(|rule| fo_value::table(env, rule, discount, horizon))
+                .collect(),
+            _ => Vec::new(),
+        };
+        ToyModel {
+            env,
+            rules,
+            miss_likelihood,
+            discount,
+            myopic: Default::default(),
+            fo_values,
+        }
+    }
+
+    /// The leaf estimate's value of a state under its hypothesis, where there is a table.
+    pub fn fo_value(&self, x: &Observed, y: &Hypothesis) -> Option<f64> {
+        self.fo_values
+            .get(y.rule as usize)?
+            .value(&y.state, x.z, &x.memory)
+    }
+
     /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
     /// evasive for 1 to 6 interactions (calm), exploited humans going to an unknown other rule,
     /// plus "never adapts"; every hypothesis also allows a small chance of a random switch. A

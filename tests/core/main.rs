@@ -30,6 +30,7 @@ mod study_protocols;
 mod study_session;
 mod study_threaded;
 mod toys_dynamics;
+mod toys_fo_value;
 mod toys_optimum;
 mod unified_behaviour;
 mod unified_later_interactions;

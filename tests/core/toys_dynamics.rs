@@ -317,13 +317,7 @@ fn latent_point_estimate_is_the_rule_that_explains_most_transitions() {
 fn proposals_are_candidates_half_exactly_and_half_jittered() {
     use influence_sim::toys::model::{Observed, ToyModel};
     let env = ToyKind::Driving.env();
-    let model = ToyModel {
-        env,
-        rules: vec![Adaptation::never()],
-        miss_likelihood: 1e-3,
-        discount: 0.95,
-        myopic: Default::default(),
-    };
+    let model = ToyModel::new(env, vec![Adaptation::never()], 1e-3, 0.95, None);
     let x = Observed {
         z: 1.0,
         memory: RobotMemory::default(),
