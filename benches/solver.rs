@@ -1,5 +1,6 @@
 //! One POMCPOW search on Tiger (depth 10, as in the throughput target) and one on
-//! SimpleLightDark with the paper's settings. Throughput is in tree queries.
+//! SimpleLightDark with the paper's settings (throughput in tree queries), and the Driving leaf
+//! value table of simulation 2's largest hypothesis (a full run builds 91 once, about 2.4 s).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use influence_sim::influence::belief::{BeliefConfig, ParticleBelief};
@@ -67,5 +68,20 @@ fn lightdark(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, tiger, lightdark);
+fn driving_value_table(c: &mut Criterion) {
+    use influence_sim::toys::{ToyKind, fo_value, model::ToyModel};
+    let rules = ToyModel::unified_rules(0.02);
+    let largest = rules
+        .iter()
+        .max_by_key(|r| (r.window, r.threshold, r.calm))
+        .expect("the grid is not empty");
+    let mut group = c.benchmark_group("toys");
+    group.sample_size(10);
+    group.bench_function("driving_value_table_window8_threshold7_calm6", |b| {
+        b.iter(|| black_box(fo_value::build(ToyKind::Driving.env(), largest, 0.95, 20).states()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, tiger, lightdark, driving_value_table);
 criterion_main!(benches);
