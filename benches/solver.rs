@@ -1,6 +1,6 @@
 //! One POMCPOW search on Tiger (depth 10, as in the throughput target) and one on
 //! SimpleLightDark with the paper's settings (throughput in tree queries), and the Driving leaf
-//! value table of simulation 2's largest hypothesis (a full run builds 91 once, about 2.4 s).
+//! value table of simulation 2's largest hypothesis (a full run builds 91 once, about 4 s).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use influence_sim::influence::belief::{BeliefConfig, ParticleBelief};
