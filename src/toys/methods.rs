@@ -165,7 +165,9 @@ impl ToyPlannerConfig {
 
 /// The hypothesis's table value where the model has one (at new leaves and where a query
 /// reaches the tree's depth limit, so that every return counts the same future), else the
-/// myopic rollout over the interactions left.
+/// myopic rollout over the interactions left. With tables the rollout is only for a particle
+/// whose state its own hypothesis cannot reach (a human that did something the hypothesis
+/// does not predict): 72 of 1.6 million leaves in a 10-human Driving run.
 struct ToyLeafEstimate;
 
 impl LeafEstimate<&InteractionPomdp> for ToyLeafEstimate {
