@@ -52,7 +52,8 @@ pub struct SimulateArgs {
     /// sim2: Unified's particles.
     #[arg(long)]
     pub particles: Option<usize>,
-    /// sim2: interactions of look-ahead where the leaf is a rollout (Circle, Robot).
+    /// sim2: interactions of look-ahead where the leaf is a rollout (Circle, Robot; Driving
+    /// too with `--leaf rollout`).
     #[arg(long)]
     pub depth: Option<usize>,
     /// sim2: depth of the tree where the leaf is a value table (Driving).
