@@ -104,9 +104,10 @@ impl AdaptState {
     ) -> Switch {
         let mut switch = self.settle(rule, success);
         if switch == Switch::Exploited {
-            let to = match &rule.on_exploited {
-                OnExploited::Map(map) => map.get(self.phi as usize).copied().unwrap_or(0),
-                OnExploited::AnyOther => other(self.phi as usize, n_phi, rng),
+            let targets = self.evasive_rules(rule, n_phi);
+            let to = match targets.len() {
+                1 => targets[0],
+                n => targets[rng.random_range(0..n)],
             };
             switch = self.exploit(to);
         }
@@ -125,13 +126,7 @@ impl AdaptState {
         if settled.settle(rule, success) != Switch::Exploited {
             after_rule.push((1.0, settled));
         } else {
-            let targets: Vec<usize> = match &rule.on_exploited {
-                OnExploited::Map(map) => vec![map.get(self.phi as usize).copied().unwrap_or(0)],
-                OnExploited::AnyOther if n_phi > 1 => {
-                    (0..n_phi).filter(|&to| to != self.phi as usize).collect()
-                }
-                OnExploited::AnyOther => vec![self.phi as usize],
-            };
+            let targets = self.evasive_rules(rule, n_phi);
             let p = 1.0 / targets.len() as f64;
             for to in targets {
                 let mut s = settled;
@@ -150,13 +145,24 @@ impl AdaptState {
         let mut out = Vec::with_capacity(after_rule.len() * n_phi);
         for (p, s) in after_rule {
             out.push((p * (1.0 - random), s));
-            for to in (0..n_phi).filter(|&to| to != s.phi as usize) {
+            for to in others(s.phi as usize, n_phi) {
                 let mut r = s;
                 r.switch_at_random(to);
                 out.push((p * random / (n_phi - 1) as f64, r));
             }
         }
         out
+    }
+
+    /// The rules an exploited human may switch to, equally likely (one, its own, when there is
+    /// no other).
+    fn evasive_rules(&self, rule: &Adaptation, n_phi: usize) -> Vec<usize> {
+        let phi = self.phi as usize;
+        match &rule.on_exploited {
+            OnExploited::Map(map) => vec![map.get(phi).copied().unwrap_or(0)],
+            OnExploited::AnyOther if n_phi > 1 => others(phi, n_phi).collect(),
+            OnExploited::AnyOther => vec![phi],
+        }
     }
 
     /// The deterministic part of g_l: remembers the outcome and returns an evasive human home
@@ -202,11 +208,17 @@ impl AdaptState {
     }
 }
 
+/// The rules other than `phi`, in order.
+fn others(phi: usize, n: usize) -> impl Iterator<Item = usize> {
+    (0..n).filter(move |&to| to != phi)
+}
+
 /// A uniformly drawn rule other than `phi`.
 fn other<R: Rng + ?Sized>(phi: usize, n: usize, rng: &mut R) -> usize {
     if n <= 1 {
         return phi;
     }
-    let j = rng.random_range(0..n - 1);
-    if j >= phi { j + 1 } else { j }
+    others(phi, n)
+        .nth(rng.random_range(0..n - 1))
+        .unwrap_or(phi)
 }

@@ -47,6 +47,17 @@ impl FoTable {
     }
 }
 
+/// The robot's memory after a pass nearest lane `last` (`NO_PASS`: none yet), as the rules
+/// read it.
+fn memory_after(last: u8) -> RobotMemory {
+    RobotMemory {
+        last_final: LANES
+            .get(last as usize)
+            .map(|&x| DVec3::new(x, HUMAN_Y, 0.0)),
+        before_last_final: None,
+    }
+}
+
 /// One pass the robot can make: its interaction and where the human's rules send the human.
 struct Pass {
     inter: Interaction,
@@ -58,13 +69,7 @@ struct Pass {
 /// and which lanes it would hit.
 fn passes(env: &dyn Environment, lane: usize) -> Vec<Pass> {
     let z = lane as f64;
-    let memories: Vec<RobotMemory> = std::iter::once(None)
-        .chain(LANES.iter().map(|&x| Some(DVec3::new(x, HUMAN_Y, 0.0))))
-        .map(|last_final| RobotMemory {
-            last_final,
-            before_last_final: None,
-        })
-        .collect();
+    let memories: Vec<RobotMemory> = (0..=NO_PASS).map(memory_after).collect();
     let mut best: HashMap<Vec<u8>, Pass> = HashMap::new();
     for i in 0..=400 {
         let inter = run_to(env, z, DVec3::new(-2.0 + 0.01 * i as f64, HUMAN_Y, 0.0));
@@ -73,17 +78,14 @@ fn passes(env: &dyn Environment, lane: usize) -> Vec<Pass> {
             .flat_map(|phi| memories.iter().map(move |m| (phi, m)))
             .map(|(phi, m)| env.next_z(phi, z, xr, m) as u8)
             .collect();
-        signature.push(nearest_lane(xr.x) as u8);
+        let last_lane = nearest_lane(xr.x) as u8;
+        signature.push(last_lane);
         signature.extend((0..LANES.len()).map(|l| (env.final_reward(xr, z, l as f64) < 0.0) as u8));
-        let pass = Pass {
-            inter,
-            last_lane: nearest_lane(xr.x) as u8,
-        };
-        match best.get(&signature) {
-            Some(b) if b.inter.steps_reward >= inter.steps_reward => {}
-            _ => {
-                best.insert(signature, pass);
-            }
+        let cheaper = best
+            .get(&signature)
+            .is_none_or(|b| inter.steps_reward > b.inter.steps_reward);
+        if cheaper {
+            best.insert(signature, Pass { inter, last_lane });
         }
     }
     let mut out: Vec<Pass> = best.into_values().collect();
@@ -134,12 +136,7 @@ pub fn build(env: &dyn Environment, rule: &Adaptation, discount: f64, horizon: u
     }
     while let Some(i) = todo.pop() {
         let (state, lane, last) = g.keys[i as usize];
-        let memory = RobotMemory {
-            last_final: LANES
-                .get(last as usize)
-                .map(|&x| DVec3::new(x, HUMAN_Y, 0.0)),
-            before_last_final: None,
-        };
+        let memory = memory_after(last);
         let z = lane as f64;
         let mut moves = Vec::with_capacity(lane_passes[lane as usize].len());
         for pass in &lane_passes[lane as usize] {
