@@ -26,20 +26,32 @@ const NO_PASS: u8 = LANES.len() as u8;
 /// nearest the robot's last pass (`NO_PASS` before the first).
 type Key = (AdaptState, u8, u8);
 
-/// The values of every state reachable under one g_l hypothesis.
+/// The values of every state reachable under one g_l hypothesis, and the pass that earns each.
 pub struct FoTable {
     index: HashMap<Key, u32>,
     values: Vec<f64>,
+    /// Per state, the x of the best pass (the policy that earns `values`).
+    best_x: Vec<f64>,
 }
 
 impl FoTable {
-    /// The value of the state, `None` if the hypothesis cannot reach it.
-    pub fn value(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<f64> {
+    fn id(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<usize> {
         let last = memory
             .last_final
             .map_or(NO_PASS, |p| nearest_lane(p.x) as u8);
         let key = (*state, z.round() as u8, last);
-        self.index.get(&key).map(|&i| self.values[i as usize])
+        self.index.get(&key).map(|&i| i as usize)
+    }
+
+    /// The value of the state, `None` if the hypothesis cannot reach it.
+    pub fn value(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<f64> {
+        self.id(state, z, memory).map(|i| self.values[i])
+    }
+
+    /// Where the best pass from the state crosses the human's row (x), `None` if the hypothesis
+    /// cannot reach the state.
+    pub fn best_pass(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<f64> {
+        self.id(state, z, memory).map(|i| self.best_x[i])
     }
 
     pub fn states(&self) -> usize {
@@ -94,8 +106,21 @@ fn passes(env: &dyn Environment, lane: usize) -> Vec<Pass> {
     out
 }
 
-/// One pass from a state: its reward and the (probability, next state) outcomes.
-type Move = (f64, Vec<(f64, u32)>);
+/// One pass from a state: where it crosses the human's row, its reward and the (probability,
+/// next state) outcomes.
+struct Move {
+    x: f64,
+    reward: f64,
+    next: Vec<(f64, u32)>,
+}
+
+impl Move {
+    /// Its value when the next states are worth `values`.
+    fn backup(&self, discount: f64, values: &[f64]) -> f64 {
+        let future: f64 = self.next.iter().map(|&(p, j)| p * values[j as usize]).sum();
+        self.reward + discount * future
+    }
+}
 
 /// Every reachable state with its moves.
 struct Graph {
@@ -149,32 +174,36 @@ pub fn build(env: &dyn Environment, rule: &Adaptation, discount: f64, horizon: u
                 .into_iter()
                 .map(|(p, s)| (p, g.id((s, z_next as u8, pass.last_lane), &mut todo)))
                 .collect();
-            moves.push((reward, next));
+            moves.push(Move {
+                x: xr.x,
+                reward,
+                next,
+            });
         }
         g.moves[i as usize] = moves;
     }
     let mut values = vec![0.0; g.keys.len()];
+    let mut best_x = vec![0.0; g.keys.len()];
     for _ in 0..horizon {
-        values = g
+        let backed: Vec<(f64, f64)> = g
             .moves
             .iter()
             .map(|moves| {
                 moves
                     .iter()
-                    .map(|(r, next)| {
-                        r + discount
-                            * next
-                                .iter()
-                                .map(|&(p, j)| p * values[j as usize])
-                                .sum::<f64>()
-                    })
-                    .fold(f64::NEG_INFINITY, f64::max)
+                    .map(|m| (m.backup(discount, &values), m.x))
+                    .fold(
+                        (f64::NEG_INFINITY, 0.0),
+                        |a, b| if b.0 > a.0 { b } else { a },
+                    )
             })
             .collect();
+        (values, best_x) = backed.into_iter().unzip();
     }
     FoTable {
         index: g.index,
         values,
+        best_x,
     }
 }
 

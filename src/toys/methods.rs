@@ -198,7 +198,7 @@ fn search(
          node: &crate::solver::actions::Context<'_, &InteractionPomdp>,
          rng: &mut SimRng| {
             let s = node.sample_state(rng);
-            p.0.sample_target(&s.x, rng)
+            p.0.sample_target(&s.x, &s.y, rng)
         },
     );
     let leaf = ToyLeafEstimate;

@@ -114,6 +114,15 @@ impl ToyModel {
             .value(&y.state, x.z, &x.memory)
     }
 
+    /// The end point of the best pass under the hypothesis's table, where there is one.
+    pub fn fo_best_target(&self, x: &Observed, y: &Hypothesis) -> Option<DVec3> {
+        let best = self
+            .fo_values
+            .get(y.rule as usize)?
+            .best_pass(&y.state, x.z, &x.memory)?;
+        Some(DVec3::new(best, super::driving::HUMAN_Y, 0.0))
+    }
+
     /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
     /// evasive for 1 to 6 interactions (calm), exploited humans going to an unknown other rule,
     /// plus "never adapts"; every hypothesis also allows a small chance of a random switch. A
@@ -235,10 +244,18 @@ impl ToyModel {
     /// Where to try ending the interaction: one of the environment's candidates, half the time
     /// exactly and half the time jittered. The exact ones are the cheapest ways to each outcome
     /// (straight on, just past the human); jitter alone made every plan pay for a little
-    /// needless steering.
-    pub fn sample_target<R: Rng + ?Sized>(&self, x: &Observed, rng: &mut R) -> DVec3 {
+    /// needless steering. Where the hypothesis `y` has a table, its best pass is one more
+    /// candidate: the tree then holds each sampled hypothesis's own plan, not only passes near
+    /// it (POMCPOW.jl lets `next_action` be any policy of the node's belief).
+    pub fn sample_target<R: Rng + ?Sized>(
+        &self,
+        x: &Observed,
+        y: &Hypothesis,
+        rng: &mut R,
+    ) -> DVec3 {
         let mut c = self.env.candidate_targets(x.z);
         c.push(self.env.default_target(x.z));
+        c.extend(self.fo_best_target(x, y));
         let base = c[rng.random_range(0..c.len())];
         if rng.random_bool(0.5) {
             return base;

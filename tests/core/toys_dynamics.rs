@@ -315,12 +315,16 @@ fn latent_point_estimate_is_the_rule_that_explains_most_transitions() {
 
 #[test]
 fn proposals_are_candidates_half_exactly_and_half_jittered() {
-    use influence_sim::toys::model::{Observed, ToyModel};
+    use influence_sim::toys::model::{Hypothesis, Observed, ToyModel};
     let env = ToyKind::Driving.env();
     let model = ToyModel::new(env, vec![Adaptation::never()], 1e-3, 0.95, None);
     let x = Observed {
         z: 1.0,
         memory: RobotMemory::default(),
+    };
+    let hypothesis = Hypothesis {
+        state: AdaptState::new(0),
+        rule: 0,
     };
     let mut candidates = env.candidate_targets(x.z);
     candidates.push(env.default_target(x.z));
@@ -328,7 +332,7 @@ fn proposals_are_candidates_half_exactly_and_half_jittered() {
     let n = 4000;
     let mut exact = 0;
     for _ in 0..n {
-        let t = model.sample_target(&x, &mut rng);
+        let t = model.sample_target(&x, &hypothesis, &mut rng);
         let off = candidates
             .iter()
             .map(|c| (t - *c).abs().max_element())

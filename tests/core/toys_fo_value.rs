@@ -1,5 +1,6 @@
 //! The Driving leaf value (`toys::fo_value`): g_l as a distribution agrees with g_l as sampled,
-//! and the table's values agree with a brute-force search over every pass point on the grid.
+//! and the table's values and best passes agree with a brute-force search over every pass
+//! point on the grid.
 
 use glam::DVec3;
 use influence_sim::toys::adaptation::{AdaptState, Adaptation, OnExploited};
@@ -82,23 +83,34 @@ fn brute_force(
     if horizon == 0 {
         return 0.0;
     }
+    (0..=400)
+        .map(|i| pass_value(rule, state, lane, memory, -2.0 + 0.01 * i as f64, horizon))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The expected return over `horizon` interactions of passing at `x` now and then playing the
+/// brute-force best.
+fn pass_value(
+    rule: &Adaptation,
+    state: AdaptState,
+    lane: usize,
+    memory: RobotMemory,
+    x: f64,
+    horizon: usize,
+) -> f64 {
     let env = ToyKind::Driving.env();
     let z = lane as f64;
-    (0..=400)
-        .map(|i| {
-            let inter = run_to(env, z, DVec3::new(-2.0 + 0.01 * i as f64, HUMAN_Y, 0.0));
-            let z_next = env.next_z(state.phi as usize, z, inter.robot_final, &memory);
-            let success = env.success(inter.robot_final, z_next);
-            let mut next_memory = memory;
-            next_memory.push(inter.robot_final);
-            let future: f64 = state
-                .outcomes(rule, 4, success)
-                .into_iter()
-                .map(|(p, s)| p * brute_force(rule, s, z_next as usize, next_memory, horizon - 1))
-                .sum();
-            inter.reward(env, z, z_next) + 0.95 * future
-        })
-        .fold(f64::NEG_INFINITY, f64::max)
+    let inter = run_to(env, z, DVec3::new(x, HUMAN_Y, 0.0));
+    let z_next = env.next_z(state.phi as usize, z, inter.robot_final, &memory);
+    let success = env.success(inter.robot_final, z_next);
+    let mut next_memory = memory;
+    next_memory.push(inter.robot_final);
+    let future: f64 = state
+        .outcomes(rule, 4, success)
+        .into_iter()
+        .map(|(p, s)| p * brute_force(rule, s, z_next as usize, next_memory, horizon - 1))
+        .sum();
+    inter.reward(env, z, z_next) + 0.95 * future
 }
 
 #[test]
@@ -139,6 +151,13 @@ fn table_values_equal_a_brute_force_search_over_every_pass_point() {
                 assert!(
                     (v - b).abs() < 1e-9,
                     "phi {phi} lane {lane} h {horizon}: table {v}, search {b}"
+                );
+                // The table's pass is one that earns that value.
+                let x = table.best_pass(&s, l as f64, &m).unwrap();
+                let earned = pass_value(&rule, s, l, m, x, horizon);
+                assert!(
+                    (earned - b).abs() < 1e-9,
+                    "phi {phi} lane {lane} h {horizon}: best pass {x} earns {earned}, best {b}"
                 );
                 checked += 1;
             }
