@@ -185,26 +185,31 @@ pub fn build(env: &dyn Environment, rule: &Adaptation, discount: f64, horizon: u
     let mut values = vec![0.0; g.keys.len()];
     let mut best_x = vec![0.0; g.keys.len()];
     for _ in 0..horizon {
-        let backed: Vec<(f64, f64)> = g
-            .moves
-            .iter()
-            .map(|moves| {
-                moves
-                    .iter()
-                    .map(|m| (m.backup(discount, &values), m.x))
-                    .fold(
-                        (f64::NEG_INFINITY, 0.0),
-                        |a, b| if b.0 > a.0 { b } else { a },
-                    )
-            })
-            .collect();
-        (values, best_x) = backed.into_iter().unzip();
+        let mut next = Vec::with_capacity(values.len());
+        for (moves, x) in g.moves.iter().zip(best_x.iter_mut()) {
+            let (v, best) = best_move(moves, discount, &values);
+            next.push(v);
+            *x = best;
+        }
+        values = next;
     }
     FoTable {
         index: g.index,
         values,
         best_x,
     }
+}
+
+/// The best of a state's moves when the next states are worth `values`: its value and x.
+fn best_move(moves: &[Move], discount: f64, values: &[f64]) -> (f64, f64) {
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for m in moves {
+        let v = m.backup(discount, values);
+        if v > best.0 {
+            best = (v, m.x);
+        }
+    }
+    best
 }
 
 /// Tables already built, by hypothesis, discount and horizon: they are pure functions of those,
