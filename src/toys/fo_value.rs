@@ -48,10 +48,11 @@ impl FoTable {
         self.id(state, z, memory).map(|i| self.values[i])
     }
 
-    /// Where the best pass from the state crosses the human's row (x), `None` if the hypothesis
-    /// cannot reach the state.
-    pub fn best_pass(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<f64> {
-        self.id(state, z, memory).map(|i| self.best_x[i])
+    /// The end point of the best pass from the state, `None` if the hypothesis cannot reach
+    /// the state.
+    pub fn best_pass(&self, state: &AdaptState, z: f64, memory: &RobotMemory) -> Option<DVec3> {
+        self.id(state, z, memory)
+            .map(|i| pass_point(self.best_x[i]))
     }
 
     pub fn states(&self) -> usize {
@@ -59,13 +60,16 @@ impl FoTable {
     }
 }
 
+/// Where a pass at `x` crosses the human's row: the robot's end point.
+fn pass_point(x: f64) -> DVec3 {
+    DVec3::new(x, HUMAN_Y, 0.0)
+}
+
 /// The robot's memory after a pass nearest lane `last` (`NO_PASS`: none yet), as the rules
 /// read it.
 fn memory_after(last: u8) -> RobotMemory {
     RobotMemory {
-        last_final: LANES
-            .get(last as usize)
-            .map(|&x| DVec3::new(x, HUMAN_Y, 0.0)),
+        last_final: LANES.get(last as usize).map(|&x| pass_point(x)),
         before_last_final: None,
     }
 }
@@ -84,7 +88,7 @@ fn passes(env: &dyn Environment, lane: usize) -> Vec<Pass> {
     let memories: Vec<RobotMemory> = (0..=NO_PASS).map(memory_after).collect();
     let mut best: HashMap<Vec<u8>, Pass> = HashMap::new();
     for i in 0..=400 {
-        let inter = run_to(env, z, DVec3::new(-2.0 + 0.01 * i as f64, HUMAN_Y, 0.0));
+        let inter = run_to(env, z, pass_point(-2.0 + 0.01 * i as f64));
         let xr = inter.robot_final;
         let mut signature: Vec<u8> = (0..env.phi_names().len())
             .flat_map(|phi| memories.iter().map(move |m| (phi, m)))

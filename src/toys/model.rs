@@ -107,20 +107,19 @@ impl ToyModel {
         }
     }
 
+    /// The hypothesis's table, where the model has tables.
+    fn fo_table(&self, y: &Hypothesis) -> Option<&FoTable> {
+        self.fo_values.get(y.rule as usize).map(|t| &**t)
+    }
+
     /// The leaf estimate's value of a state under its hypothesis, where there is a table.
     pub fn fo_value(&self, x: &Observed, y: &Hypothesis) -> Option<f64> {
-        self.fo_values
-            .get(y.rule as usize)?
-            .value(&y.state, x.z, &x.memory)
+        self.fo_table(y)?.value(&y.state, x.z, &x.memory)
     }
 
     /// The end point of the best pass under the hypothesis's table, where there is one.
     pub fn fo_best_target(&self, x: &Observed, y: &Hypothesis) -> Option<DVec3> {
-        let best = self
-            .fo_values
-            .get(y.rule as usize)?
-            .best_pass(&y.state, x.z, &x.memory)?;
-        Some(DVec3::new(best, super::driving::HUMAN_Y, 0.0))
+        self.fo_table(y)?.best_pass(&y.state, x.z, &x.memory)
     }
 
     /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,

@@ -153,7 +153,7 @@ fn table_values_equal_a_brute_force_search_over_every_pass_point() {
                     "phi {phi} lane {lane} h {horizon}: table {v}, search {b}"
                 );
                 // The table's pass is one that earns that value.
-                let x = table.best_pass(&s, l as f64, &m).unwrap();
+                let x = table.best_pass(&s, l as f64, &m).unwrap().x;
                 let earned = pass_value(&rule, s, l, m, x, horizon);
                 assert!(
                     (earned - b).abs() < 1e-9,
