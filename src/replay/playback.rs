@@ -212,6 +212,7 @@ mod tests {
                 off_road_ticks: 0,
                 planner_overruns: 0,
                 robot_first: false,
+                robot_ahead_at_end: Some(false),
                 planner: "test".into(),
                 condition_position: 1,
                 block_position: 1,

@@ -221,6 +221,7 @@ mod tests {
             off_road_ticks: 0,
             planner_overruns: 0,
             robot_first: false,
+            robot_ahead_at_end: Some(false),
             planner: "hold_lane".into(),
             condition_position: 1,
             block_position: 1,

@@ -200,6 +200,12 @@ fn check_measures(
         ),
         ("robot_first", Flag(row.robot_first), Flag(e.robot_first())),
     ];
+    // A session of a version before the column has no robot_ahead_at_end to check.
+    let ahead = row.robot_ahead_at_end.map(|logged| {
+        let replayed = e.events().robot_ahead_at_end;
+        ("robot_ahead_at_end", Flag(logged), Flag(replayed))
+    });
+    let pairs = pairs.into_iter().chain(ahead);
     if let Some((field, l, r)) = pairs.into_iter().find(|(_, l, r)| !l.same(*r)) {
         return Some(
             Mismatch::new(row, None, field, l, r).with_note("summed over the replayed ticks"),

@@ -115,6 +115,11 @@ pub struct TrialRow {
     pub planner_overruns: u32,
     /// The robot got in front of the human (InteractionEvents::robot_first).
     pub robot_first: bool,
+    /// The robot was ahead of the human along its route when the trial ended
+    /// (InteractionEvents::robot_ahead_at_end, what simulation 1's driver counts as a merge).
+    /// Always written; `None` only when read from a session of a version before the column.
+    #[serde(default)]
+    pub robot_ahead_at_end: Option<bool>,
     pub planner: String,
     /// 1-based positions of the condition in the session and of the block in its condition.
     pub condition_position: usize,
@@ -352,6 +357,29 @@ pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
         .collect())
 }
 
+/// Refuses a session folder whose CSVs have another header than this version writes: rows with
+/// other columns appended under it would not load in R or pandas.
+pub fn check_headers(dir: &Path) -> anyhow::Result<()> {
+    for (name, header) in [
+        (TRIALS, header_of(&example_trial())),
+        (SURVEYS, header_of(&example_survey())),
+    ] {
+        let Ok(bytes) = fs::read(dir.join(name)) else {
+            continue;
+        };
+        let first = bytes.split_inclusive(|&b| b == b'\n').next().unwrap_or(&[]);
+        if first.ends_with(b"\n") && first != header.as_slice() {
+            anyhow::bail!(
+                "{} was written by a version of influence-sim with other columns\n  fix: finish \
+                 this session with that version, or move {} away to start a new session",
+                dir.join(name).display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// The writer of one session folder.
 #[derive(Clone, Debug)]
 pub struct SessionLog {
@@ -506,6 +534,7 @@ fn example_trial() -> TrialRow {
         off_road_ticks: 0,
         planner_overruns: 0,
         robot_first: false,
+        robot_ahead_at_end: Some(false),
         planner: String::new(),
         condition_position: 0,
         block_position: 0,

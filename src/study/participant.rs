@@ -3,12 +3,14 @@
 //!
 //! The driver is built fresh for every trial from the trial's seed and the block's history (the
 //! same contract the robot has), so a resumed headless session drives exactly as an
-//! uninterrupted one. TODO: load the sims engineer's human spec files through `humans::` once
-//! they land on main; until then a spec is `lane_keeper` or a TOML file with
-//! `kind = "lane_keeper"`.
+//! uninterrupted one. Two drivers can take the wheel: the `lane_keeper` (a built-in name or a
+//! file with `kind = "lane_keeper"`) and simulation 1's role-switching Boltzmann driver (a
+//! `humans/` spec with `kind = "role_switching"`), so that a researcher can try a protocol's
+//! planners against a human that adapts as the paper's does before booking the lab.
 
 use super::protocol::{FieldKind, Study};
-use crate::humans::HumanDriver;
+use crate::humans::spec::{MergeRule, RoleSwitchingSpec};
+use crate::humans::{HumanDriver, HumanSpec, RoleSwitchingDriver};
 use crate::influence::history::InteractionEvents;
 use crate::planners::track::{Target, track};
 use crate::world::{Control, State, World};
@@ -67,20 +69,27 @@ struct SpecFile {
     rest: toml::Table,
 }
 
-/// A simulated participant: its spec, by name (`lane_keeper`) or file.
+/// Who drives the human's car.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DriverSpec {
+    LaneKeeper(LaneKeeperSpec),
+    /// Simulation 1's driver: follower until the robot merged in front too often, then leader.
+    RoleSwitching(RoleSwitchingSpec),
+}
+
+/// A simulated participant: its driver and how it answers, from a spec given by name
+/// (`lane_keeper`) or file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulatedParticipant {
     pub name: String,
-    pub spec: LaneKeeperSpec,
+    pub driver: DriverSpec,
+    pub answers: Answers,
 }
 
 impl SimulatedParticipant {
     pub fn load(spec: &str) -> anyhow::Result<Self> {
         if spec == "lane_keeper" {
-            return Ok(SimulatedParticipant {
-                name: spec.into(),
-                spec: LaneKeeperSpec::default(),
-            });
+            return Ok(Self::lane_keeper(spec.into(), LaneKeeperSpec::default()));
         }
         let path = Path::new(spec);
         let text = std::fs::read_to_string(path).map_err(|e| {
@@ -91,29 +100,52 @@ impl SimulatedParticipant {
         })?;
         let file: SpecFile =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
-        if file.kind != "lane_keeper" {
-            // A humans:: spec: validate it so that its own errors show, then say what is missing.
-            crate::humans::HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))?;
-            anyhow::bail!(
-                "{spec}: a '{}' human cannot drive a headless study session yet (no driving \
-                 HumanDriver for it in this build)\n  fix: use --human lane_keeper or a spec \
-                 with kind = \"lane_keeper\"",
-                file.kind
-            );
+        let name = path.display().to_string();
+        if file.kind == "lane_keeper" {
+            let lk: LaneKeeperSpec = toml::Value::Table(file.rest)
+                .try_into()
+                .map_err(|e: toml::de::Error| anyhow::anyhow!("{spec}: {}", e.message()))?;
+            return Ok(Self::lane_keeper(name, lk));
         }
-        let spec_v: LaneKeeperSpec = toml::Value::Table(file.rest)
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow::anyhow!("{spec}: {}", e.message()))?;
-        Ok(SimulatedParticipant {
-            name: path.display().to_string(),
-            spec: spec_v,
-        })
+        // A humans:: spec: validated there, so that its own errors show.
+        match HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))? {
+            HumanSpec::RoleSwitching(rs) if rs.merge == MergeRule::CutIn => anyhow::bail!(
+                "{spec}: merge = \"cut_in\" needs where the cars ended in earlier trials, which a \
+                 headless session rebuilds its driver without (a resumed session must drive as \
+                 an uninterrupted one)\n  fix: use merge = \"ahead_at_end\" or \"robot_first\" \
+                 for a headless study, or run it with `influence-sim simulate sim1 --human`"
+            ),
+            HumanSpec::RoleSwitching(rs) => Ok(SimulatedParticipant {
+                name,
+                driver: DriverSpec::RoleSwitching(rs),
+                answers: Answers::Random,
+            }),
+            other => anyhow::bail!(
+                "{spec}: a '{}' human lives in simulation 2's toy environments and cannot drive \
+                 a car\n  fix: use --human lane_keeper, a spec with kind = \"lane_keeper\", or a \
+                 role_switching spec such as humans/role_switching.toml",
+                other.kind()
+            ),
+        }
     }
 
-    /// The driver for one trial.
+    fn lane_keeper(name: String, spec: LaneKeeperSpec) -> Self {
+        SimulatedParticipant {
+            name,
+            answers: spec.answers,
+            driver: DriverSpec::LaneKeeper(spec),
+        }
+    }
+
+    /// The driver for one trial. A role-switching driver reads its role for this trial from the
+    /// block's history (g_l, eq. I4) in `begin_interaction`.
     pub fn driver(&self, seed: u64, history: &[InteractionEvents]) -> Box<dyn HumanDriver> {
+        let spec = match &self.driver {
+            DriverSpec::RoleSwitching(rs) => return Box::new(RoleSwitchingDriver::new(rs, seed)),
+            DriverSpec::LaneKeeper(lk) => lk,
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let [lo, hi] = self.spec.speed;
+        let [lo, hi] = spec.speed;
         let base = if hi > lo {
             rng.random_range(lo..hi)
         } else {
@@ -121,14 +153,14 @@ impl SimulatedParticipant {
         };
         let pushed = history.iter().filter(|e| e.robot_first).count() as f64;
         Box::new(LaneKeeper {
-            speed: base + self.spec.adapt * pushed,
-            spec: self.spec.clone(),
+            speed: base + spec.adapt * pushed,
+            spec: spec.clone(),
         })
     }
 
     /// A Likert answer (1..=scale) and a response time, for one item.
     pub fn likert(&self, rng: &mut ChaCha8Rng, scale: u8) -> (u8, f64) {
-        let v = match self.spec.answers {
+        let v = match self.answers {
             Answers::Random => rng.random_range(1..=scale),
             Answers::Midpoint => scale.div_ceil(2),
         };

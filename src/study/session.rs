@@ -317,6 +317,7 @@ impl Session {
             &manifest.block_order,
             manifest.latin_square_row,
         )?;
+        log::check_headers(dir)?;
         let log = SessionLog::reopen(dir)?;
         let steps = plan::steps(&study, &order);
         let progress = super::resume::Progress::read(dir, &study, &steps)?;
@@ -790,6 +791,7 @@ impl Session {
             off_road_ticks: m.off_road_ticks,
             planner_overruns: run.overruns,
             robot_first: run.events.robot_first(),
+            robot_ahead_at_end: Some(run.events.events().robot_ahead_at_end),
             planner: run
                 .block
                 .planner
@@ -923,9 +925,8 @@ pub fn events_of(row: &TrialRow) -> InteractionEvents {
         robot_first: row.robot_first,
         collision: row.collisions > 0,
         lane_progress: row.lane_progress,
-        // Not in trials.csv yet: a study's history never counts "ahead at the end", so rules
-        // that read it (Rule::Switch with at_end) never switch in a study session.
-        robot_ahead_at_end: false,
+        // A session of a version before the column never counted "ahead at the end".
+        robot_ahead_at_end: row.robot_ahead_at_end.unwrap_or(false),
     }
 }
 

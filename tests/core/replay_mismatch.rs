@@ -135,17 +135,40 @@ fn altered_trial_measures_are_caught() {
         let m = first_mismatch(&dir);
         assert_eq!((m.trial, m.tick, m.field.as_str()), (trial, None, column));
     }
-    for (column, value) in [
-        ("collisions", "3"),
-        ("robot_first", "true"),
-        ("ticks", "23"),
-    ] {
+    let flip = |v: &str| if v == "true" { "false" } else { "true" }.to_string();
+    for column in ["collisions", "robot_first", "robot_ahead_at_end", "ticks"] {
         let (_tmp, dir) = golden_copy("two_planners");
-        edit_cell(&dir.join("trials.csv"), 5, column, |_| value.into());
+        let (_, value) = match column {
+            "collisions" => edit_cell(&dir.join("trials.csv"), 5, column, |_| "3".into()),
+            "ticks" => edit_cell(&dir.join("trials.csv"), 5, column, |_| "23".into()),
+            _ => edit_cell(&dir.join("trials.csv"), 5, column, flip),
+        };
         let m = first_mismatch(&dir);
         assert_eq!((m.trial, m.tick, m.field.as_str()), (6, None, column));
         assert_eq!(m.logged, value);
     }
+}
+
+/// A session written before trials.csv had `robot_ahead_at_end` still replays: there is just
+/// nothing to check for that column.
+#[test]
+fn a_session_without_the_ahead_at_end_column_still_replays() {
+    let (_tmp, dir) = golden_copy("two_planners");
+    let path = dir.join("trials.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let col = rows[0]
+        .iter()
+        .position(|c| *c == "robot_ahead_at_end")
+        .expect("the golden has the column");
+    for r in &mut rows {
+        r.remove(col);
+    }
+    let old: String = rows.iter().map(|r| r.join(",") + "\n").collect();
+    std::fs::write(&path, old).unwrap();
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
+    assert_eq!(report.trials_checked, 10);
 }
 
 #[test]

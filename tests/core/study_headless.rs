@@ -71,3 +71,120 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
         180
     );
 }
+
+const ROLE_PROTOCOL: &str = r#"
+[study]
+name = "role_check"
+seed = 3
+
+[defaults]
+dt = 0.05
+steps = 120
+planning_period = 2
+
+[counterbalance]
+conditions = "fixed"
+blocks = "fixed"
+
+[session]
+countdown_s = 1.0
+
+[[conditions]]
+name = "stackelberg"
+planner = "stackelberg"
+[[conditions.blocks]]
+name = "stackelberg_highway"
+scene = "highway"
+trials = 4
+"#;
+
+/// Runs ROLE_PROTOCOL headless with a role-switching driver of switching rule (k, m) and returns
+/// the trial rows.
+fn role_session(dir: &std::path::Path, k: usize, m: usize) -> Vec<log::TrialRow> {
+    let protocol = dir.join("protocol.toml");
+    std::fs::write(&protocol, ROLE_PROTOCOL).unwrap();
+    let spec = dir.join(format!("human_k{k}_m{m}.toml"));
+    std::fs::write(
+        &spec,
+        format!("kind = \"role_switching\"\nthreshold = {k}\nwindow = {m}\n"),
+    )
+    .unwrap();
+    let out = dir.join(format!("out_k{k}_m{m}"));
+    let report = headless::run(&HeadlessOptions {
+        protocol,
+        participant: "P01".into(),
+        human: spec.display().to_string(),
+        out,
+        seed: None,
+        planner: None,
+    })
+    .unwrap();
+    log::read_trials(&report.session_dir).unwrap()
+}
+
+/// Simulation 1's driver takes the wheel of a headless study and reads its role from the block's
+/// logged history, "ahead at the end" included: a driver that turns leader once the robot ended
+/// ahead drives like the one that never switches until then, and faster after.
+#[test]
+fn role_switching_driver_turns_leader_from_the_logged_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = role_session(dir.path(), 0, 1);
+    let never = role_session(dir.path(), 31, 32);
+    assert_eq!(quick.len(), 4);
+    let first_ahead = quick
+        .iter()
+        .position(|r| r.robot_ahead_at_end == Some(true))
+        .expect("Stackelberg ends ahead of a follower at least once in 4 trials");
+    assert!(first_ahead + 1 < quick.len(), "a trial after it to compare");
+    for i in 0..=first_ahead {
+        assert_eq!(
+            quick[i].lane_progress.to_bits(),
+            never[i].lane_progress.to_bits(),
+            "trial {}: both are followers until the robot ended ahead",
+            i + 1
+        );
+    }
+    let (q, n) = (&quick[first_ahead + 1], &never[first_ahead + 1]);
+    assert!(
+        q.lane_progress > n.lane_progress + 20.0,
+        "the leader drives on ({} m) where the follower yields ({} m)",
+        q.lane_progress,
+        n.lane_progress
+    );
+}
+
+/// A session whose trials.csv has another version's columns is not appended to (its rows would
+/// not load in R or pandas): resuming it says what to do.
+#[test]
+fn resuming_a_session_with_other_columns_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let protocol = dir.path().join("protocol.toml");
+    std::fs::write(&protocol, ROLE_PROTOCOL).unwrap();
+    let opts = HeadlessOptions {
+        protocol,
+        participant: "P02".into(),
+        human: "lane_keeper".into(),
+        out: dir.path().join("out"),
+        seed: None,
+        planner: Some("hold_lane".into()),
+    };
+    let session = headless::run(&opts).unwrap().session_dir;
+    // Make it an unfinished session of an older version: no end event, no new column.
+    let events = session.join("events.log");
+    let kept: String = std::fs::read_to_string(&events)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.contains("session_complete"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&events, kept).unwrap();
+    let trials = session.join("trials.csv");
+    let text = std::fs::read_to_string(&trials).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    let old = header.replace(",robot_ahead_at_end", "");
+    assert_ne!(old, header);
+    std::fs::write(&trials, format!("{old}\n{}", rows.lines().next().unwrap())).unwrap();
+    let err = headless::run(&opts).unwrap_err().to_string();
+    assert!(err.contains("other columns"), "{err}");
+    assert_eq!(std::fs::read_to_string(&trials).unwrap().lines().count(), 2);
+}
