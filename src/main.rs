@@ -1,7 +1,7 @@
 //! The `influence-sim` command line: parses, then calls into the library.
 
 use clap::{Parser, Subcommand};
-use influence_sim::cli::{self, analyze, calibrate, headless, replay, run, simulate, solve};
+use influence_sim::cli::{analyze, calibrate, headless, replay, run, simulate, solve};
 
 /// A driving simulator for studies of robots that influence humans over long-term interaction.
 ///
@@ -48,7 +48,8 @@ fn main() {
         Some(Command::Calibrate(a)) => calibrate::run(a),
     };
     if let Err(err) = result {
+        // Status 1 for every error; clap's own usage errors exit with 2.
         eprintln!("error: {err:#}");
-        std::process::exit(cli::exit_code(&err));
+        std::process::exit(1);
     }
 }

@@ -309,30 +309,10 @@ fn simulate_and_analyze(dir: &Path, name: &str, args: &[&str]) -> serde_json::Va
 
 const TINY: [&str; 6] = ["--humans", "2", "--interactions", "4", "--seed", "5"];
 
-/// `simulate sim1` at a tiny size, then `analyze`. While sim1 is not on main the command must
-/// refuse cleanly ("not implemented yet", exit 2); the test then leaves a note, and checks sim1
-/// for real as soon as it lands.
+/// `simulate sim1` at a tiny size, then `analyze`.
 #[test]
 fn a_simulate_sim1_output_analyzes_into_a_report() {
     let (_keep, tmp) = workdir("sim1");
-    let probe = run(
-        &[
-            "simulate",
-            "sim1",
-            "--humans",
-            "1",
-            "--interactions",
-            "1",
-            "--out",
-        ],
-        &[&tmp.join("probe")],
-    );
-    if probe.status.code() == Some(2) {
-        let stderr = String::from_utf8_lossy(&probe.stderr);
-        assert!(stderr.contains("not implemented yet"), "{stderr}");
-        eprintln!("NOTE: `simulate sim1` is not implemented yet; only sim2 is analysed end to end");
-        return;
-    }
     let args: Vec<&str> = ["simulate", "sim1", "--quiet"]
         .into_iter()
         .chain(TINY)
