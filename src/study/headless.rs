@@ -134,7 +134,10 @@ pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Res
                     let hseed = derive_seed(seed, &participant, Stream::Human, run.seed);
                     let mut d = human.driver(hseed, &run.history);
                     d.begin_interaction(&run.world, &run.history);
+                    let (z, phi) = d.truth();
+                    let truth = format!("{key} attempt {}: z {z}; phi {phi}", run.attempt);
                     driver = Some((key.clone(), run.attempt, d));
+                    session.note("simulated_human", &truth)?;
                 }
                 let d = &mut driver.as_mut().expect("driver built above").2;
                 let u = d.act(&run.world, &run.state, run.last_robot());

@@ -424,6 +424,12 @@ impl Session {
         }
     }
 
+    /// Writes a line to events.log at the session clock, for what only the front end knows (a
+    /// simulated participant's true z and phi for a trial).
+    pub fn note(&self, kind: &str, detail: &str) -> anyhow::Result<()> {
+        Ok(self.log.event(self.now, kind, detail)?)
+    }
+
     /// Feeds one input at session clock `now` (seconds, monotonic, from the front end).
     pub fn handle(&mut self, now: f64, input: Input) -> Response {
         if now.is_finite() {

@@ -99,8 +99,8 @@ trials = 4
 "#;
 
 /// Runs ROLE_PROTOCOL headless with a role-switching driver of switching rule (k, m) and returns
-/// the trial rows.
-fn role_session(dir: &std::path::Path, k: usize, m: usize) -> Vec<log::TrialRow> {
+/// the trial rows and the driver's role per trial as events.log notes it.
+fn role_session(dir: &std::path::Path, k: usize, m: usize) -> (Vec<log::TrialRow>, Vec<String>) {
     let protocol = dir.join("protocol.toml");
     std::fs::write(&protocol, ROLE_PROTOCOL).unwrap();
     let spec = dir.join(format!("human_k{k}_m{m}.toml"));
@@ -119,7 +119,22 @@ fn role_session(dir: &std::path::Path, k: usize, m: usize) -> Vec<log::TrialRow>
         planner: None,
     })
     .unwrap();
-    log::read_trials(&report.session_dir).unwrap()
+    let roles = log::read_events(&report.session_dir)
+        .unwrap()
+        .into_iter()
+        .filter(|e| e.kind == "simulated_human")
+        .map(|e| {
+            e.detail
+                .split("z ")
+                .nth(1)
+                .unwrap()
+                .split(';')
+                .next()
+                .unwrap()
+                .into()
+        })
+        .collect();
+    (log::read_trials(&report.session_dir).unwrap(), roles)
 }
 
 /// Simulation 1's driver takes the wheel of a headless study and reads its role from the block's
@@ -128,9 +143,10 @@ fn role_session(dir: &std::path::Path, k: usize, m: usize) -> Vec<log::TrialRow>
 #[test]
 fn role_switching_driver_turns_leader_from_the_logged_history() {
     let dir = tempfile::tempdir().unwrap();
-    let quick = role_session(dir.path(), 0, 1);
-    let never = role_session(dir.path(), 31, 32);
+    let (quick, quick_roles) = role_session(dir.path(), 0, 1);
+    let (never, never_roles) = role_session(dir.path(), 31, 32);
     assert_eq!(quick.len(), 4);
+    assert_eq!(never_roles, ["follower"; 4]);
     let first_ahead = quick
         .iter()
         .position(|r| r.robot_ahead_at_end == Some(true))
@@ -144,6 +160,12 @@ fn role_switching_driver_turns_leader_from_the_logged_history() {
             i + 1
         );
     }
+    let mut roles = vec!["follower"; first_ahead + 1];
+    roles.extend(vec!["leader"; 3 - first_ahead]);
+    assert_eq!(
+        quick_roles, roles,
+        "leader from the trial after the robot ended ahead"
+    );
     let (q, n) = (&quick[first_ahead + 1], &never[first_ahead + 1]);
     assert!(
         q.lane_progress > n.lane_progress + 20.0,
