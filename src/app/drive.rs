@@ -80,8 +80,9 @@ pub struct Drive {
 }
 
 impl Drive {
-    pub fn new(world: World, robot: Box<dyn RobotSource>) -> Drive {
+    pub fn new(world: World, mut robot: Box<dyn RobotSource>) -> Drive {
         let start = Drive::start_state(&world, robot.as_ref());
+        robot.new_trial(&world, &start);
         Drive {
             clock: FixedStep::new(world.dt),
             world,
@@ -108,6 +109,11 @@ impl Drive {
             s.robot = CarState::new(min - DVec2::splat(10_000.0), 0.0, 0.0);
         }
         s
+    }
+
+    /// The robot's planner-thread counters, when it plans on one.
+    pub fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
+        self.robot.stats()
     }
 
     pub fn robot_present(&self) -> bool {
@@ -192,6 +198,8 @@ impl Drive {
             let ur = self.robot.control(&self.world, &self.curr).sanitized();
             match self.world.step(&self.curr, uh, ur) {
                 Ok((next, tick)) => {
+                    self.robot
+                        .observe(&self.world, &self.curr, (&next, &tick), [uh, ur]);
                     self.prev = self.curr;
                     self.curr = next;
                     self.measures.add(&tick);
@@ -228,6 +236,7 @@ impl Drive {
     fn next_trial(&mut self) {
         self.trial += 1;
         let s = Drive::start_state(&self.world, self.robot.as_ref());
+        self.robot.new_trial(&self.world, &s);
         self.prev = s;
         self.curr = s;
         self.measures = TrialMeasures::default();

@@ -26,7 +26,8 @@ pub struct RunArgs {
     /// Scene for practice mode.
     #[arg(long, value_enum, default_value = "highway")]
     pub scene: SceneKind,
-    /// Add an autonomous car with this planner in practice mode.
+    /// Add an autonomous car in practice mode: hold-lane, or a planner (stackelberg, noise,
+    /// one-step, latent, unified) with its default parameters, planning on its own thread.
     #[arg(long)]
     pub robot: Option<String>,
     /// Input device.
@@ -68,6 +69,8 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 
 /// Physics step of practice driving (s), the protocol default (DESIGN.md, "Time").
 pub const PRACTICE_DT: f64 = 0.05;
+/// Ticks between a practice robot's planning calls (the protocols' default).
+pub const PRACTICE_PLANNING_PERIOD: u32 = 2;
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(s) = args.exit_after
@@ -183,8 +186,12 @@ fn practice(_args: &RunArgs) -> anyhow::Result<()> {
 fn practice(args: &RunArgs) -> anyhow::Result<()> {
     use crate::app::{self, Drive, Practice, robot};
     use crate::world::World;
-    let robot = robot::by_name(args.robot.as_deref().unwrap_or("none"))?;
     let world = World::from_kind(args.scene, PRACTICE_DT);
+    let robot = robot::by_name(
+        args.robot.as_deref().unwrap_or("none"),
+        &world,
+        PRACTICE_PLANNING_PERIOD,
+    )?;
     let drive = Drive::new(world, robot);
     let input = input_hub(args.input, args.profile.as_deref())?;
     let opts = app::Options {

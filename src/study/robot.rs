@@ -10,7 +10,7 @@
 use super::protocol::{self, Block};
 use crate::influence::history::InteractionEvents;
 use crate::planners::hold_lane::HoldLane;
-use crate::planners::thread::{PlannerThread, Source, ThreadConfig};
+use crate::planners::thread::{PlannerThread, Source, ThreadConfig, ThreadStats};
 use crate::planners::{self, Observation, Plan, Planner};
 use crate::world::{Control, State, World};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -230,6 +230,11 @@ impl ThreadedPlanner {
             notes,
             fallback_since: None,
         }
+    }
+
+    /// The planner thread's counters so far.
+    pub fn stats(&self) -> ThreadStats {
+        self.thread.stats
     }
 
     fn note(&self, tick: u32, kind: &'static str, detail: String) {

@@ -59,6 +59,13 @@ fn gui_window_intersection_screenshot_with_robot() {
 }
 
 #[test]
+fn gui_window_highway_screenshot_beside_unified() {
+    if have_display("gui_window_highway_screenshot_beside_unified") {
+        screenshot("highway", Some("unified"));
+    }
+}
+
+#[test]
 fn gui_window_roundabout_screenshot() {
     if have_display("gui_window_roundabout_screenshot") {
         screenshot("roundabout", None);

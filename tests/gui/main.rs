@@ -9,5 +9,6 @@ mod window_common;
 
 mod gui_input;
 mod gui_window;
+mod practice_robot;
 mod render_offscreen;
 mod replay_watch;
