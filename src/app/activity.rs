@@ -47,6 +47,10 @@ pub trait Activity {
     }
     /// Short description for summaries (e.g. the scene's name).
     fn label(&self) -> String;
+    /// The autonomous car's planner-thread counters, where it plans on one (for summaries).
+    fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
+        None
+    }
     /// Points at the right edge that a side panel covers: the scene is fitted left of them.
     fn scene_inset(&self) -> f32 {
         0.0
@@ -138,6 +142,10 @@ impl Activity for Practice {
 
     fn label(&self) -> String {
         self.drive.world.scene.kind.name().to_string()
+    }
+
+    fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
+        self.drive.robot_stats()
     }
 }
 

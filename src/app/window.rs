@@ -84,6 +84,10 @@ pub struct Summary {
     pub adapter: String,
     pub size: (u32, u32),
     pub screenshot: Option<PathBuf>,
+    /// The practice robot's planner thread: requests, plans, overruns, panics and ticks on the
+    /// safe default (absent without a planner).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<crate::planners::thread::ThreadStats>,
 }
 
 /// No display to open a window on: say so and point at the headless mode.
@@ -189,6 +193,7 @@ impl App {
             _ => 0.0,
         };
         Summary {
+            robot: self.activity.robot_stats(),
             label: self.activity.label(),
             frames: self.frames,
             seconds,

@@ -70,7 +70,7 @@ enum Reply {
 }
 
 /// Counters the session logs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct ThreadStats {
     pub requests: u64,
     pub plans: u64,

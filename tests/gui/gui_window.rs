@@ -10,14 +10,19 @@ use influence_sim::render::palette;
 use std::process::Command;
 use window_common::{BIN, assert_success, count_close, have_display, run_window};
 
-fn screenshot(scene: &str, robot: Option<&str>) {
+fn screenshot(scene: &str, robot: Option<&str>) -> serde_json::Value {
+    screenshot_after(scene, robot, 2)
+}
+
+/// Runs the practice window for `seconds` and checks its screenshot; returns the fps summary.
+fn screenshot_after(scene: &str, robot: Option<&str>, seconds: u32) -> serde_json::Value {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join(format!("{scene}.png"));
     let mut cmd = Command::new(BIN);
     cmd.args(["run", "--practice", "--scene", scene, "--input", "keyboard"])
         .arg("--screenshot")
         .arg(&png)
-        .args(["--exit-after", "2", "--fps"]);
+        .args(["--exit-after", &seconds.to_string(), "--fps"]);
     if let Some(r) = robot {
         cmd.args(["--robot", r]);
     }
@@ -42,6 +47,7 @@ fn screenshot(scene: &str, robot: Option<&str>) {
     } else {
         assert_eq!(robot_px, 0, "{scene}: practice without a robot shows none");
     }
+    summary
 }
 
 #[test]
@@ -61,7 +67,11 @@ fn gui_window_intersection_screenshot_with_robot() {
 #[test]
 fn gui_window_highway_screenshot_beside_unified() {
     if have_display("gui_window_highway_screenshot_beside_unified") {
-        screenshot("highway", Some("unified"));
+        // 3 s of countdown, then 3 s of driving beside Unified on its planner thread.
+        let summary = screenshot_after("highway", Some("unified"), 6);
+        let robot = &summary["robot"];
+        assert!(robot["plans"].as_u64().unwrap() >= 5, "{summary}");
+        assert_eq!(robot["panics"].as_u64(), Some(0), "{summary}");
     }
 }
 
