@@ -92,6 +92,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
 pub const PROTOCOL_DIR: &str = "study_protocols";
 pub const DEFAULT_PROTOCOL: &str = "demo.toml";
 
+/// The launcher's protocols: ./study_protocols, else the folder of the source tree this binary
+/// was built from, so that `target/release/influence-sim` started from another folder (or a
+/// desktop shortcut) still offers them.
+#[cfg(feature = "gui")]
+fn protocol_dir() -> std::path::PathBuf {
+    let here = std::path::PathBuf::from(PROTOCOL_DIR);
+    let built = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(PROTOCOL_DIR);
+    if !here.is_dir() && built.is_dir() {
+        built
+    } else {
+        here
+    }
+}
+
 #[cfg(not(feature = "gui"))]
 fn study(_args: &RunArgs) -> anyhow::Result<()> {
     practice(_args)
@@ -118,12 +132,7 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
             (a, format!("influence-sim - {id}"))
         }
         (None, Some(id)) => {
-            let a = StudyApp::for_participant(
-                std::path::Path::new(PROTOCOL_DIR),
-                DEFAULT_PROTOCOL,
-                &args.out,
-                id,
-            )?;
+            let a = StudyApp::for_participant(&protocol_dir(), DEFAULT_PROTOCOL, &args.out, id)?;
             (a, format!("influence-sim - {id}"))
         }
         (Some(_), None) => anyhow::bail!(
@@ -132,7 +141,7 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
              choose in the launcher"
         ),
         (None, None) => {
-            let dir = std::path::Path::new(PROTOCOL_DIR);
+            let dir = protocol_dir();
             if !dir.is_dir() {
                 tracing::warn!(
                     "no {PROTOCOL_DIR}/ folder here: run influence-sim from the project folder, \
@@ -140,7 +149,7 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
                 );
             }
             (
-                StudyApp::launcher(dir, DEFAULT_PROTOCOL, &args.out),
+                StudyApp::launcher(&dir, DEFAULT_PROTOCOL, &args.out),
                 "influence-sim - launcher".to_string(),
             )
         }

@@ -952,6 +952,8 @@ fn fresh_session_dir(base: &Path) -> (String, PathBuf) {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LauncherForm {
     pub protocols: Vec<PathBuf>,
+    /// Where `protocols` were looked for (shown when none were found).
+    pub protocol_dir: PathBuf,
     pub selected: usize,
     pub participant: String,
     pub out_root: PathBuf,
@@ -981,6 +983,7 @@ impl LauncherForm {
         LauncherForm {
             protocols,
             selected,
+            protocol_dir: dir.to_path_buf(),
             out_root: out_root.to_path_buf(),
             ..Default::default()
         }

@@ -202,6 +202,13 @@ pub fn draw_launcher(
                     }
                 }
             });
+        if form.protocols.is_empty() {
+            ui.label(format!(
+                "No protocols (.toml) in {}: start influence-sim from its project folder, or \
+                 use `influence-sim run --protocol FILE --participant ID`.",
+                form.protocol_dir.display()
+            ));
+        }
         ui.add_space(8.0);
         ui.label("Participant ID");
         let r = ui.add(egui::TextEdit::singleline(id_text).hint_text("e.g. P01"));
