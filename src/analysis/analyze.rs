@@ -53,6 +53,8 @@ pub struct Analysis {
     pub likert_test: LikertTest,
     pub results: Vec<EnvironmentResult>,
     pub likert: Vec<LikertItemResult>,
+    /// The demographics form's answers, per field (study sessions with a form).
+    pub demographics: Vec<super::demographics::DemographicItem>,
     /// PNG file names written beside stats.json.
     pub plots: Vec<String>,
 }
@@ -216,6 +218,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         likert_test: options.likert_test,
         results,
         likert: analyse_likert(data, options.likert_test),
+        demographics: super::demographics::summarise(&data.demographics),
         plots: Vec::new(),
     }
 }

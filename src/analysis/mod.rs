@@ -8,6 +8,7 @@
 
 pub mod analyze;
 pub mod csv_out;
+pub mod demographics;
 pub mod plots;
 pub mod report;
 pub mod stats;

@@ -138,6 +138,9 @@ pub fn markdown(a: &Analysis) -> String {
          ANOVA (Greenhouse-Geisser corrected when Mauchly's test gives p < .05) and \
          Bonferroni-corrected pairwise paired t-tests.\n"
     );
+    if !a.demographics.is_empty() {
+        participants_section(&mut s, a);
+    }
     for env in &a.results {
         environment_section(&mut s, env, a.decay_k);
     }
@@ -151,6 +154,31 @@ pub fn markdown(a: &Analysis) -> String {
         }
     }
     s
+}
+
+/// The demographics form: numbers as mean ± s.d., choices as counts.
+fn participants_section(s: &mut String, a: &Analysis) {
+    let _ = writeln!(
+        s,
+        "## Participants
+
+| Field | n | Answers |
+|---|---|---|"
+    );
+    for d in &a.demographics {
+        let answers = match (d.mean, d.sd) {
+            (Some(m), Some(sd)) => format!("{m:.1} ± {sd:.1} (mean ± s.d.)"),
+            (Some(m), None) => format!("{m:.1}"),
+            _ => d
+                .counts
+                .iter()
+                .map(|(v, n)| format!("{v}: {n}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        };
+        let _ = writeln!(s, "| {} | {} | {answers} |", d.item, d.n);
+    }
+    let _ = writeln!(s);
 }
 
 fn environment_section(s: &mut String, env: &EnvironmentResult, k: usize) {

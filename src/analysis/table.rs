@@ -64,6 +64,14 @@ pub struct LikertResponse {
     pub response: f64,
 }
 
+/// One answer of the demographics form (surveys.csv rows of block `demographics`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demographic {
+    pub subject: String,
+    pub item: String,
+    pub response: String,
+}
+
 #[derive(Debug, Clone)]
 pub struct Dataset {
     pub kind: SourceKind,
@@ -71,6 +79,8 @@ pub struct Dataset {
     pub files: Vec<PathBuf>,
     pub observations: Vec<Observation>,
     pub likert: Vec<LikertResponse>,
+    /// Answers to the demographics form: text as well as numbers, so never Likert data.
+    pub demographics: Vec<Demographic>,
     /// Rows skipped (aborted trials, truncated lines), for the report.
     pub skipped_rows: usize,
 }
@@ -103,6 +113,7 @@ pub fn load(dir: &Path) -> Result<Dataset> {
         files: Vec::new(),
         observations: Vec::new(),
         likert: Vec::new(),
+        demographics: Vec::new(),
         skipped_rows: 0,
     };
     for file in files {
@@ -112,8 +123,9 @@ pub fn load(dir: &Path) -> Result<Dataset> {
         let surveys = file.with_file_name("surveys.csv");
         data.files.push(file);
         if kind == SourceKind::Study && surveys.is_file() {
-            let (likert, skipped) = read_surveys(&surveys)?;
+            let (likert, demographics, skipped) = read_surveys(&surveys)?;
             data.likert.extend(likert);
+            data.demographics.extend(demographics);
             data.skipped_rows += skipped;
             data.files.push(surveys);
         }
@@ -255,20 +267,31 @@ fn read_observations(file: &Path) -> Result<(Vec<Observation>, usize)> {
     Ok((out, skipped))
 }
 
-fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, usize)> {
+/// The Likert responses and the demographics answers of a surveys.csv.
+fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, Vec<Demographic>, usize)> {
     let mut rdr = reader(file)?;
     let headers = rdr.headers()?.clone();
     let subject = require(&headers, &["participant"], file)?;
     let condition = require(&headers, &["condition"], file)?;
     let item = require(&headers, &["item"], file)?;
     let response = require(&headers, &["response"], file)?;
+    let block = headers.iter().position(|h| h == "block");
     let mut out = Vec::new();
+    let mut demographics = Vec::new();
     let mut skipped = 0;
     for (row, record) in rdr.records().enumerate() {
         let line = row + 2;
         let record = record.with_context(|| format!("{} line {line}", file.display()))?;
         if record.len() != headers.len() {
             skipped += 1;
+            continue;
+        }
+        if block.is_some_and(|b| &record[b] == "demographics") {
+            demographics.push(Demographic {
+                subject: record[subject].to_string(),
+                item: record[item].to_string(),
+                response: record[response].to_string(),
+            });
             continue;
         }
         let value = parse_value(&record[response]).map_err(|()| {
@@ -288,5 +311,5 @@ fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, usize)> {
             None => skipped += 1,
         }
     }
-    Ok((out, skipped))
+    Ok((out, demographics, skipped))
 }

@@ -9,7 +9,8 @@ use std::process::{Command, Output};
 const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
 
 /// Three conditions (so RM-ANOVA, Mauchly and Bonferroni pairs run), two environments, four
-/// short trials per block (per-trial curves), a two-item survey after each condition.
+/// short trials per block (per-trial curves), a two-item survey after each condition, and a
+/// demographics form with a number and a choice.
 const PROTOCOL: &str = r#"
 [study]
 name = "e2e"
@@ -26,6 +27,21 @@ blocks = "fixed"
 
 [session]
 countdown_s = 0.5
+
+# Text answers ("yes"/"no") sit in surveys.csv beside the Likert numbers; analyze must tell them
+# apart.
+[demographics]
+[[demographics.fields]]
+id = "age"
+text = "Age (years)"
+kind = "number"
+min = 18
+max = 80
+[[demographics.fields]]
+id = "racing_games"
+text = "Have you played racing video games?"
+kind = "choice"
+options = ["yes", "no"]
 
 [[surveys]]
 name = "after"
@@ -272,6 +288,9 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
         "F(2, 6) = ",
         "Bonferroni",
         "predictable",
+        "## Participants",
+        "| age | 4 | 49.0 ± 0.0 (mean ± s.d.) |",
+        "| racing_games | 4 |",
     ] {
         assert!(report.contains(expected), "report.md lacks '{expected}'");
     }
