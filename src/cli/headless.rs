@@ -12,7 +12,8 @@ pub struct HeadlessArgs {
     /// Participant ID.
     #[arg(long)]
     pub participant: String,
-    /// Simulated human spec (TOML file, or the built-in `lane_keeper`).
+    /// Simulated human: the built-in `lane_keeper`, a spec file with kind = "lane_keeper", or
+    /// simulation 1's role-switching driver (e.g. humans/role_switching.toml).
     #[arg(long)]
     pub human: String,
     /// Where session data is written; an unfinished session of the participant here is resumed.
