@@ -110,10 +110,11 @@ impl SimulatedParticipant {
         // A humans:: spec: validated there, so that its own errors show.
         match HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))? {
             HumanSpec::RoleSwitching(rs) if rs.merge == MergeRule::CutIn => anyhow::bail!(
-                "{spec}: merge = \"cut_in\" needs where the cars ended in earlier trials, which a \
-                 headless session rebuilds its driver without (a resumed session must drive as \
-                 an uninterrupted one)\n  fix: use merge = \"ahead_at_end\" or \"robot_first\" \
-                 for a headless study, or run it with `influence-sim simulate sim1 --human`"
+                "{spec}: merge = \"cut_in\" needs where the cars ended in earlier trials, which \
+                 trials.csv does not keep (a headless session rebuilds its driver from the log \
+                 every trial, so that a resumed session drives as an uninterrupted one)\n  fix: \
+                 use merge = \"ahead_at_end\" or \"robot_first\" for a headless study, or run \
+                 this spec with `influence-sim simulate sim1 --human`"
             ),
             HumanSpec::RoleSwitching(rs) => Ok(SimulatedParticipant {
                 name,

@@ -210,3 +210,31 @@ fn resuming_a_session_with_other_columns_is_refused() {
     assert!(err.contains("other columns"), "{err}");
     assert_eq!(std::fs::read_to_string(&trials).unwrap().lines().count(), 2);
 }
+
+/// Specs that cannot drive a headless study say why and what to use instead.
+#[test]
+fn specs_that_cannot_drive_a_study_are_refused_with_a_fix() {
+    use influence_sim::study::participant::SimulatedParticipant;
+    let dir = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let cut_in = dir.path().join("cut_in.toml");
+    std::fs::write(&cut_in, "kind = \"role_switching\"\nmerge = \"cut_in\"\n").unwrap();
+    for (spec, says) in [
+        (cut_in, "trials.csv does not keep"),
+        (root.join("humans/rule_based.toml"), "toy environments"),
+        (root.join("humans/static.toml"), "toy environments"),
+    ] {
+        let err = SimulatedParticipant::load(&spec.display().to_string())
+            .err()
+            .unwrap_or_else(|| panic!("{} should be refused", spec.display()))
+            .to_string();
+        assert!(err.contains(says) && err.contains("fix:"), "{err}");
+    }
+    let ok = SimulatedParticipant::load(
+        &root
+            .join("humans/role_switching.toml")
+            .display()
+            .to_string(),
+    );
+    assert!(ok.is_ok(), "{:?}", ok.err());
+}
