@@ -215,7 +215,7 @@ pub fn legend_strip<DB: DrawingBackend>(
 
 /// Probability measures, drawn on a [0, 1] axis.
 pub fn is_probability(measure: &str) -> bool {
-    matches!(measure, "success" | "belief_true_phi")
+    matches!(measure, "success" | "robot_first" | "belief_true_phi")
 }
 
 /// The y-axis title of a measure, with its unit.
@@ -232,6 +232,7 @@ pub fn axis_label(measure: &str, kind: SourceKind) -> String {
         "min_distance" => "m".into(),
         "off_road_ticks" => format!("count of dt steps per {per}"),
         "success" => "fraction of subjects, 0-1".into(),
+        "robot_first" => format!("fraction of {per}s, 0-1"),
         "belief_true_phi" => "probability".into(),
         _ => String::new(),
     };
@@ -668,6 +669,7 @@ mod tests {
         for (m, _) in super::super::table::MEASURES {
             assert!(axis_label(m, SourceKind::Study).ends_with(')'), "{m}");
         }
-        assert!(is_probability("success") && !is_probability("collisions"));
+        assert!(is_probability("success") && is_probability("robot_first"));
+        assert!(!is_probability("collisions"));
     }
 }

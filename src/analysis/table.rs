@@ -21,6 +21,9 @@ pub const MEASURES: &[(&str, &str)] = &[
     ("min_distance", "Minimum distance"),
     ("off_road_ticks", "Off-road ticks"),
     ("planner_overruns", "Planner overruns"),
+    // The robot got in front of the human (merged ahead, crossed or entered the ring first):
+    // how often the robot's influence worked, as a rate.
+    ("robot_first", "Robot went first"),
     ("success", "Success rate"),
     ("belief_true_phi", "Belief in the true phi"),
 ];

@@ -277,7 +277,12 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
         serde_json::json!(["hold", "noise", "stackelberg"])
     );
     let files = summary["files"].to_string();
-    for plot in ["lane_progress.png", "human_score.png", "likert.png"] {
+    for plot in [
+        "lane_progress.png",
+        "human_score.png",
+        "robot_first.png",
+        "likert.png",
+    ] {
         assert!(files.contains(plot), "{plot} missing: {files}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -288,6 +293,7 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
         "F(2, 6) = ",
         "Bonferroni",
         "predictable",
+        "| Robot went first |",
         "## Participants",
         "| age | 4 | 49.0 ± 0.0 (mean ± s.d.) |",
         "| racing_games | 4 |",
