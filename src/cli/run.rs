@@ -69,8 +69,6 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 
 /// Physics step of practice driving (s), the protocol default (DESIGN.md, "Time").
 pub const PRACTICE_DT: f64 = 0.05;
-/// Ticks between a practice robot's planning calls (the protocols' default).
-pub const PRACTICE_PLANNING_PERIOD: u32 = 2;
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if let Some(s) = args.exit_after
@@ -199,7 +197,7 @@ fn practice(args: &RunArgs) -> anyhow::Result<()> {
     let robot = robot::by_name(
         args.robot.as_deref().unwrap_or("none"),
         &world,
-        PRACTICE_PLANNING_PERIOD,
+        crate::study::protocol::DEFAULT_PLANNING_PERIOD,
     )?;
     let drive = Drive::new(world, robot);
     let input = input_hub(args.input, args.profile.as_deref())?;

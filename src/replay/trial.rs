@@ -205,8 +205,7 @@ fn check_measures(
         let replayed = e.events().robot_ahead_at_end;
         ("robot_ahead_at_end", Flag(logged), Flag(replayed))
     });
-    let pairs = pairs.into_iter().chain(ahead);
-    if let Some((field, l, r)) = pairs.into_iter().find(|(_, l, r)| !l.same(*r)) {
+    if let Some((field, l, r)) = pairs.into_iter().chain(ahead).find(|(_, l, r)| !l.same(*r)) {
         return Some(
             Mismatch::new(row, None, field, l, r).with_note("summed over the replayed ticks"),
         );

@@ -357,13 +357,18 @@ pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
         .collect())
 }
 
+/// The session's appended CSVs with the header this version writes.
+fn csv_headers() -> [(&'static str, Vec<u8>); 2] {
+    [
+        (TRIALS, header_of(&example_trial())),
+        (SURVEYS, header_of(&example_survey())),
+    ]
+}
+
 /// Refuses a session folder whose CSVs have another header than this version writes: rows with
 /// other columns appended under it would not load in R or pandas.
 pub fn check_headers(dir: &Path) -> anyhow::Result<()> {
-    for (name, header) in [
-        (TRIALS, header_of(&example_trial())),
-        (SURVEYS, header_of(&example_survey())),
-    ] {
+    for (name, header) in csv_headers() {
         let Ok(bytes) = fs::read(dir.join(name)) else {
             continue;
         };
@@ -425,10 +430,7 @@ impl SessionLog {
 
     /// Writes the CSV headers into files that are missing or empty.
     fn ensure_headers(&self) -> Result<(), LogError> {
-        for (name, header) in [
-            (TRIALS, header_of(&example_trial())),
-            (SURVEYS, header_of(&example_survey())),
-        ] {
+        for (name, header) in csv_headers() {
             let empty = fs::metadata(self.dir.join(name)).map_or(true, |m| m.len() == 0);
             if empty {
                 self.append(name, &header)?;

@@ -16,6 +16,9 @@ use toml::Spanned;
 
 /// Planners the design names (DESIGN.md) that a protocol may use even when this build has not
 /// registered them yet; running one that is missing fails at the block with a clear message.
+/// Ticks between planning calls when a protocol does not say (2 ticks = 0.1 s at dt 0.05).
+pub const DEFAULT_PLANNING_PERIOD: u32 = 2;
+
 pub const PAPER_PLANNERS: &[&str] = &["stackelberg", "noise", "one_step", "latent", "unified"];
 
 /// A protocol that cannot be used, located in its file.
@@ -894,7 +897,7 @@ impl Validator<'_> {
             planner,
             planning_period: self.count(
                 d.planning_period,
-                2,
+                DEFAULT_PLANNING_PERIOD as i64,
                 "planning_period",
                 "use 1 or more ticks",
             )?,
@@ -999,7 +1002,7 @@ impl Validator<'_> {
             planner: Some(self.planner(planner_name, params)?),
             planning_period: self.count(
                 b.planning_period.as_ref().or(d.planning_period),
-                2,
+                DEFAULT_PLANNING_PERIOD as i64,
                 "planning_period",
                 "planning_period is in ticks: use 1 or more (2 ticks = 0.1 s at dt 0.05)",
             )?,
