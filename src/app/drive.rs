@@ -213,12 +213,7 @@ impl Drive {
 
     /// The human left the scene, finished its route, or ran out of time.
     fn trial_over(&self) -> bool {
-        let (min, max) = self.world.scene.bounds;
-        let p = self.curr.human.pos;
-        let outside = p.x < min.x || p.y < min.y || p.x > max.x || p.y > max.y;
-        let route = &self.world.scene.human_route;
-        let done = self.world.progress(&self.curr.human) >= route.length() - 1.0;
-        outside || done || self.trial_time >= MAX_TRIAL_TIME
+        self.world.trial_end(&self.curr.human).is_some() || self.trial_time >= MAX_TRIAL_TIME
     }
 
     fn end_trial(&mut self) -> Phase {

@@ -1,9 +1,14 @@
 //! The 2-D camera: which world rectangle the viewport shows (CameraHint::Whole fits the scene,
-//! FollowHuman follows the human along the road). The world is f64; the GPU gets f32 offsets
-//! relative to the camera so that precision does not depend on how far along the highway we are.
+//! FollowHuman follows the human along the road, FollowOnMap follows it within the map). The world
+//! is f64; the GPU gets f32 offsets relative to the camera so that precision does not depend on
+//! how far along the highway we are.
 
+use crate::world::CarState;
 use crate::world::scene::{CameraHint, Scene};
 use glam::{DVec2, Vec2};
+
+/// Metres the following camera keeps between the human's car and the view's edge.
+const FOLLOW_MARGIN: f64 = 8.0;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -16,27 +21,25 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// The camera for `scene` with the human's car at `human`.
-    pub fn for_scene(scene: &Scene, human: DVec2, viewport: (u32, u32)) -> Camera {
+    /// The camera for `scene` with the human's car at `human` and the autonomous car, when there
+    /// is one, at `robot`.
+    pub fn for_scene(
+        scene: &Scene,
+        human: &CarState,
+        robot: Option<&CarState>,
+        viewport: (u32, u32),
+    ) -> Camera {
         let (w, h) = (viewport.0.max(1) as f64, viewport.1.max(1) as f64);
         let (min, max) = scene.bounds;
         match scene.camera {
-            CameraHint::Whole => {
-                let size = max - min;
-                let zoom = (w / size.x).min(h / size.y);
-                Camera {
-                    centre: (min + max) * 0.5,
-                    zoom,
-                    viewport,
-                }
-            }
+            CameraHint::Whole => Camera::whole(scene, viewport),
             CameraHint::FollowHuman { span, ahead } => {
                 // The road runs along the human's route; show `span` metres of it on the screen's
                 // height with `ahead` metres in front of the car, centred across the road.
                 let (start, dir) = scene.human_route.at(0.0);
                 let across = DVec2::new(dir.y, -dir.x);
                 let road_centre = (min + max) * 0.5;
-                let along = (human - start).dot(dir) + ahead - span / 2.0;
+                let along = (human.pos - start).dot(dir) + ahead - span / 2.0;
                 let lateral = (road_centre - start).dot(across);
                 Camera {
                     centre: start + dir * along + across * lateral,
@@ -44,6 +47,45 @@ impl Camera {
                     viewport,
                 }
             }
+            CameraHint::FollowOnMap { span, ahead } => {
+                let zoom = h / span;
+                let half = DVec2::new(w, h) / (2.0 * zoom);
+                let mut want = human.pos + DVec2::from_angle(human.heading) * ahead;
+                if let Some(r) = robot {
+                    // Between the two cars, so that the participant sees the other car coming,
+                    // but never so far that the human's car nears the view's edge.
+                    let keep = (half - DVec2::splat(FOLLOW_MARGIN)).max(DVec2::ZERO);
+                    want = ((want + r.pos) * 0.5).clamp(human.pos - keep, human.pos + keep);
+                }
+                // Per axis: keep the view on the map; a map narrower than the view is centred.
+                let fit = |c: f64, lo: f64, hi: f64, half: f64| {
+                    if hi - lo <= 2.0 * half {
+                        (lo + hi) / 2.0
+                    } else {
+                        c.clamp(lo + half, hi - half)
+                    }
+                };
+                Camera {
+                    centre: DVec2::new(
+                        fit(want.x, min.x, max.x, half.x),
+                        fit(want.y, min.y, max.y, half.y),
+                    ),
+                    zoom,
+                    viewport,
+                }
+            }
+        }
+    }
+
+    /// The whole scene fitted into the viewport.
+    pub fn whole(scene: &Scene, viewport: (u32, u32)) -> Camera {
+        let (w, h) = (viewport.0.max(1) as f64, viewport.1.max(1) as f64);
+        let (min, max) = scene.bounds;
+        let size = max - min;
+        Camera {
+            centre: (min + max) * 0.5,
+            zoom: (w / size.x).min(h / size.y),
+            viewport,
         }
     }
 
@@ -77,12 +119,13 @@ impl Camera {
     /// its right edge, where a side panel is drawn over it (`replay --watch`'s belief panel).
     pub fn for_scene_inset(
         scene: &Scene,
-        human: DVec2,
+        human: &CarState,
+        robot: Option<&CarState>,
         viewport: (u32, u32),
         right: u32,
     ) -> Camera {
         let right = right.min(viewport.0.saturating_sub(1));
-        let mut c = Camera::for_scene(scene, human, (viewport.0 - right, viewport.1));
+        let mut c = Camera::for_scene(scene, human, robot, (viewport.0 - right, viewport.1));
         // The left part's centre is `right / 2` pixels left of the whole viewport's centre.
         c.centre.x += right as f64 / (2.0 * c.zoom);
         c.viewport = viewport;
@@ -93,22 +136,64 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::SceneKind;
+    use crate::planners::track::{Target, track};
+    use crate::world::{Control, SceneKind, World};
 
     #[test]
-    fn an_inset_fits_the_scene_into_the_left_part() {
+    fn an_inset_fits_the_view_into_the_left_part() {
         let scene = SceneKind::Intersection.build();
-        let (min, max) = scene.bounds;
-        let whole = Camera::for_scene(&scene, DVec2::ZERO, (1280, 720));
-        let inset = Camera::for_scene_inset(&scene, DVec2::ZERO, (1280, 720), 400);
+        let (human, robot) = scene.start_states::<rand::rngs::ThreadRng>(None);
+        let full = Camera::for_scene(&scene, &human, Some(&robot), (880, 720));
+        let inset = Camera::for_scene_inset(&scene, &human, Some(&robot), (1280, 720), 400);
         assert_eq!(inset.viewport, (1280, 720));
-        let (l, _) = inset.to_pixel(DVec2::new(min.x, min.y));
-        let (r, _) = inset.to_pixel(DVec2::new(max.x, max.y));
-        assert!(l >= -1e-6 && r <= 880.0 + 1e-6, "scene spans {l}..{r} px");
-        let (cx, cy) = inset.to_pixel((min + max) * 0.5);
-        assert!((cx - 440.0).abs() < 1e-6 && (cy - 360.0).abs() < 1e-6);
-        assert!(inset.zoom <= whole.zoom);
-        let same = Camera::for_scene_inset(&scene, DVec2::ZERO, (1280, 720), 0);
-        assert_eq!(same, whole);
+        assert_eq!(inset.zoom, full.zoom);
+        let (x, y) = inset.to_pixel(full.centre);
+        assert!(
+            (x - 440.0).abs() < 1e-6 && (y - 360.0).abs() < 1e-6,
+            "{x} {y}"
+        );
+        let same = Camera::for_scene_inset(&scene, &human, None, (1280, 720), 0);
+        assert_eq!(same, Camera::for_scene(&scene, &human, None, (1280, 720)));
+    }
+
+    /// The cars must be readable (at least 40 px long at 1280x720) and the participant's car
+    /// must stay in the picture until its trial ends: here a drive at full throttle, straight on
+    /// or along the route, for longer than any shipped protocol's trial (20 s).
+    #[test]
+    fn the_human_car_is_large_and_on_screen_until_the_trial_ends() {
+        for kind in SceneKind::ALL {
+            for follow_route in [false, true] {
+                let world = World::from_kind(kind, 0.05);
+                let mut s = world.start::<rand::rngs::ThreadRng>(None);
+                for tick in 0..400 {
+                    let cam =
+                        Camera::for_scene(&world.scene, &s.human, Some(&s.robot), (1280, 720));
+                    let px = world.scene.human_car.length * cam.zoom;
+                    assert!(px >= 40.0, "{kind:?}: the car is {px:.1} px long");
+                    let (x, y) = cam.to_pixel(s.human.pos);
+                    assert!(
+                        (0.0..=1280.0).contains(&x) && (0.0..=720.0).contains(&y),
+                        "{kind:?} tick {tick}: the car's centre is at ({x:.0}, {y:.0}) px"
+                    );
+                    let car = &world.scene.human_car;
+                    let steer = if follow_route {
+                        let target = Target {
+                            offset: 0.0,
+                            speed: car.max_speed,
+                        };
+                        track(car, &s.human, &world.scene.human_route, target).steer
+                    } else {
+                        0.0
+                    };
+                    s = world
+                        .step(&s, Control::new(steer, 10.0), Control::ZERO)
+                        .unwrap()
+                        .0;
+                    if world.trial_end(&s.human).is_some() {
+                        break;
+                    }
+                }
+            }
+        }
     }
 }

@@ -46,7 +46,7 @@ impl FrameView {
             scene,
             human,
             robot,
-            Camera::for_scene(scene, human.pos, viewport),
+            Camera::for_scene(scene, human, robot, viewport),
         )
     }
 
@@ -58,7 +58,7 @@ impl FrameView {
         viewport: (u32, u32),
         right_inset: u32,
     ) -> FrameView {
-        let camera = Camera::for_scene_inset(scene, human.pos, viewport, right_inset);
+        let camera = Camera::for_scene_inset(scene, human, robot, viewport, right_inset);
         FrameView::with_camera(scene, human, robot, camera)
     }
 

@@ -221,6 +221,7 @@ mod tests {
                 dt: 0.05,
                 steps: 40,
                 tick_file: "ticks/trial_001.csv".into(),
+                end_reason: String::new(),
             },
             world,
             robot_present: true,

@@ -230,6 +230,7 @@ mod tests {
             dt: 0.05,
             steps: 10,
             tick_file: format!("ticks/trial_{trial:03}.csv"),
+            end_reason: String::new(),
         }
     }
 

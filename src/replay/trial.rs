@@ -10,7 +10,7 @@ use super::report::Mismatch;
 use crate::study::interaction::EventTracker;
 use crate::study::log::{Manifest, Status, TickRow, TrialRow, read_ticks};
 use crate::study::protocol::{Block, world_for};
-use crate::world::{TrialMeasures, World};
+use crate::world::{TrialEnd, TrialMeasures, World};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -36,6 +36,8 @@ struct TickReplay {
     events: EventTracker,
     checked: u64,
     mismatch: Option<Mismatch>,
+    /// The first tick at which the trial should have ended, and why ([`World::trial_end_at`]).
+    end: Option<(u32, TrialEnd)>,
 }
 
 impl TickReplay {
@@ -46,6 +48,7 @@ impl TickReplay {
             events: EventTracker::new(world, row.trial_in_block.saturating_sub(1)),
             checked: 0,
             mismatch: None,
+            end: None,
         }
     }
 
@@ -80,7 +83,8 @@ pub fn replay_trial(session_dir: &Path, manifest: &Manifest, row: &TrialRow) -> 
     let r = replay_ticks(&world, row, &ticks);
     let mismatch = r
         .mismatch
-        .or_else(|| check_measures(row, block, &r.measures, &r.events));
+        .or_else(|| check_measures(row, &r.measures, &r.events))
+        .or_else(|| check_end(row, block, r.measures.ticks, r.end));
     Ok(TrialCheck {
         ticks_checked: r.checked,
         mismatch,
@@ -141,6 +145,11 @@ fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay 
         r.events.observe(world, &next, &tick);
         r.checked += 1;
         state = next;
+        if r.end.is_none()
+            && let Some(end) = world.trial_end_at(&state.human, state.tick, row.steps)
+        {
+            r.end = Some((i as u32, end));
+        }
     }
     r
 }
@@ -163,12 +172,7 @@ fn refused(row: &TrialRow, tick: u32, logged: &TickRow, why: &str) -> Mismatch {
 }
 
 /// The trial's measures in trials.csv against the ones summed over the replayed ticks.
-fn check_measures(
-    row: &TrialRow,
-    block: &Block,
-    m: &TrialMeasures,
-    e: &EventTracker,
-) -> Option<Mismatch> {
+fn check_measures(row: &TrialRow, m: &TrialMeasures, e: &EventTracker) -> Option<Mismatch> {
     use Value::{Count, Flag, Float};
     let pairs = [
         ("ticks", Count(row.ticks as u64), Count(m.ticks as u64)),
@@ -210,29 +214,73 @@ fn check_measures(
             Mismatch::new(row, None, field, l, r).with_note("summed over the replayed ticks"),
         );
     }
-    // A completed trial ran the block's full length; an aborted one stopped somewhere before.
-    let full = m.ticks == block.steps;
-    let length_ok = match row.status {
-        Status::Completed => full,
-        Status::Aborted => m.ticks <= block.steps,
-    };
-    (!length_ok).then(|| {
-        Mismatch::new(
-            row,
-            None,
-            "ticks",
-            Count(row.ticks as u64),
-            Count(block.steps as u64),
+    None
+}
+
+/// Where the trial stopped against where the replay says it had to: a completed trial at the
+/// first tick its end condition held, with that reason; an aborted one within the block's steps.
+/// A completed row of a version before `end_reason` always ran the block's full length.
+fn check_end(
+    row: &TrialRow,
+    block: &Block,
+    ticks: u32,
+    end: Option<(u32, TrialEnd)>,
+) -> Option<Mismatch> {
+    use Value::Count;
+    let fail = |want: u32, note: String| {
+        Some(
+            Mismatch::new(row, None, "ticks", Count(ticks as u64), Count(want as u64))
+                .with_note(note),
         )
-        .with_note(format!(
-            "a {:?} trial must have {} the block's {} steps",
-            row.status,
-            if row.status == Status::Completed {
-                "exactly"
-            } else {
-                "at most"
-            },
-            block.steps
-        ))
-    })
+    };
+    match row.status {
+        Status::Aborted if ticks > block.steps => fail(
+            block.steps,
+            format!(
+                "an aborted trial must have at most the block's {} steps",
+                block.steps
+            ),
+        ),
+        Status::Aborted => None,
+        Status::Completed if row.end_reason.is_empty() => {
+            if ticks == block.steps {
+                return None;
+            }
+            let note = format!(
+                "a completed trial of a version before end_reason must have exactly the block's \
+                 {} steps",
+                block.steps
+            );
+            fail(block.steps, note)
+        }
+        Status::Completed => {
+            let Some((at, why)) = end else {
+                return fail(
+                    block.steps,
+                    format!("the trial never reached its end in {ticks} ticks"),
+                );
+            };
+            if at != ticks {
+                return fail(
+                    at,
+                    format!("the trial had to end at tick {at} ({})", why.as_str()),
+                );
+            }
+            (row.end_reason != why.as_str()).then(|| {
+                let code = |e: Option<TrialEnd>| Count(e.map_or(u64::MAX, |e| e as u64));
+                Mismatch::new(
+                    row,
+                    None,
+                    "end_reason",
+                    code(TrialEnd::parse(&row.end_reason)),
+                    code(Some(why)),
+                )
+                .with_note(format!(
+                    "logged '{}', the replayed trial ended with '{}'",
+                    row.end_reason,
+                    why.as_str()
+                ))
+            })
+        }
+    }
 }

@@ -132,6 +132,11 @@ pub struct TrialRow {
     pub steps: u32,
     /// Relative to the session folder.
     pub tick_file: String,
+    /// Why a completed trial ended: `time` (its steps ran out), `left_map` (the human's car left
+    /// the map) or `route_done` (it drove its whole route); "" for an aborted trial, and when
+    /// read from a session of a version before the column.
+    #[serde(default)]
+    pub end_reason: String,
 }
 
 /// One row of surveys.csv.
@@ -545,6 +550,7 @@ fn example_trial() -> TrialRow {
         dt: 0.0,
         steps: 0,
         tick_file: String::new(),
+        end_reason: String::new(),
     }
 }
 

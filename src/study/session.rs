@@ -15,7 +15,7 @@ use super::protocol::{self, Block, Study};
 use super::robot::{RobotController, RobotFactory};
 use super::survey::{Answer, DemographicsForm, SurveyError, SurveyForm};
 use crate::influence::history::InteractionEvents;
-use crate::world::{CarState, Control, State, TrialMeasures, World};
+use crate::world::{CarState, Control, State, TrialEnd, TrialMeasures, World};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -165,6 +165,8 @@ pub struct TrialRun {
     last_human: Control,
     overruns: u32,
     events: EventTracker,
+    /// Why the trial ended, once it has.
+    end: Option<TrialEnd>,
 }
 
 impl TrialRun {
@@ -467,7 +469,8 @@ impl Session {
                     }
                     run.countdown_until = None;
                 }
-                if tick(run, human) {
+                if let Some(end) = tick(run, human) {
+                    run.end = Some(end);
                     self.finish_trial()?;
                 }
                 Ok(Response::Accepted)
@@ -764,6 +767,7 @@ impl Session {
             last_human: Control::ZERO,
             overruns: 0,
             events: EventTracker::new(&world, trial_in_block - 1),
+            end: None,
             world,
             block,
         })
@@ -810,6 +814,7 @@ impl Session {
             dt: run.block.dt,
             steps: run.block.steps,
             tick_file,
+            end_reason: run.end.map_or("", TrialEnd::as_str).into(),
         }
     }
 
@@ -873,8 +878,9 @@ impl Session {
     }
 }
 
-/// Steps the trial by one tick; true when it has reached its length.
-fn tick(run: &mut TrialRun, human: Control) -> bool {
+/// Steps the trial by one tick; `Some` when it is over: its length reached, or the human's car
+/// off the map or at its route's end ([`World::trial_end_at`]).
+fn tick(run: &mut TrialRun, human: Control) -> Option<TrialEnd> {
     let human = human.sanitized();
     let interaction = run.trial_in_block - 1;
     let r = run.robot.control(
@@ -907,7 +913,8 @@ fn tick(run: &mut TrialRun, human: Control) -> bool {
     ));
     run.state = next;
     run.last_human = human;
-    run.state.tick >= run.block.steps
+    run.world
+        .trial_end_at(&run.state.human, run.state.tick, run.block.steps)
 }
 
 fn answer(r: Result<(), SurveyError>) -> Response {

@@ -9,12 +9,14 @@ pub mod measures;
 pub mod route;
 pub mod scene;
 pub mod scenes;
+pub mod trial_end;
 pub mod vehicle;
 
 pub use geometry::Shape;
 pub use measures::{RewardWeights, Tick, TrialMeasures};
 pub use route::{Piece, Route};
 pub use scene::{Scene, SceneKind};
+pub use trial_end::TrialEnd;
 pub use vehicle::{CarState, Control, InputError, Model, VehicleParams};
 
 use geometry::rect_corners;

@@ -88,6 +88,10 @@ pub enum CameraHint {
     Whole,
     /// Follow the human's car, showing `span` metres along the road, `ahead` of it in front.
     FollowHuman { span: f64, ahead: f64 },
+    /// Follow the human's car, showing `span` metres of the map's height, centred `ahead` metres
+    /// in front of the car along its heading, but never past the map's edges (where the map is
+    /// wider than the view, all of its width shows).
+    FollowOnMap { span: f64, ahead: f64 },
 }
 
 /// Random perturbation of the start poses, so that trials differ but stay comparable.

@@ -29,6 +29,7 @@ mod study_kill;
 mod study_protocols;
 mod study_session;
 mod study_threaded;
+mod study_trial_end;
 mod toys_dynamics;
 mod toys_fo_value;
 mod toys_optimum;

@@ -26,10 +26,16 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
     let m = log::read_manifest(&report.session_dir).unwrap();
     let rows = log::read_trials(&report.session_dir).unwrap();
     assert_eq!(rows.len(), 180);
-    assert!(
-        rows.iter()
-            .all(|r| r.status == Status::Completed && r.ticks == 200)
-    );
+    assert!(rows.iter().all(|r| r.status == Status::Completed));
+    // The highway is 3 km long: every trial runs its 10 s. The lane keeper (18-26 m/s) crosses
+    // the 120 m intersection in less: those trials end at the route's end, before 200 ticks.
+    for r in &rows {
+        let (reason, ticks) = (r.end_reason.as_str(), r.ticks);
+        match r.environment.as_str() {
+            "highway" => assert!(reason == "time" && ticks == 200, "{reason} {ticks}"),
+            _ => assert!(reason == "route_done" && ticks < 200, "{reason} {ticks}"),
+        }
+    }
     let mut expected = vec![];
     for (cpos, blocks) in m.block_order.iter().enumerate() {
         for b in blocks {

@@ -182,3 +182,56 @@ fn render_follow_camera_moves_with_the_human_on_the_highway() {
         .count();
     assert_eq!(orange, 0, "an absent robot must not be drawn");
 }
+
+/// The last frame of a trial at full throttle (straight on, and along the route) still shows
+/// the participant's car, found by its colour, in every scene: the trial ends at the map's edge
+/// and the camera keeps the car in the picture until then.
+#[test]
+fn render_the_last_frame_of_a_full_throttle_trial_shows_the_human_car() {
+    use influence_sim::planners::track::{Target, track};
+    use influence_sim::world::Control;
+    let Some(gpu) = offscreen_or_skip("render_last_frame") else {
+        return;
+    };
+    for kind in SceneKind::ALL {
+        for along_route in [false, true] {
+            let world = World::from_kind(kind, 0.05);
+            let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
+            let car = &world.scene.human_car;
+            for _ in 0..400 {
+                let steer = if along_route {
+                    let target = Target {
+                        offset: 0.0,
+                        speed: car.max_speed,
+                    };
+                    track(car, &s.human, &world.scene.human_route, target).steer
+                } else {
+                    0.0
+                };
+                s = world
+                    .step(&s, Control::new(steer, 10.0), Control::ZERO)
+                    .unwrap()
+                    .0;
+                if world.trial_end(&s.human).is_some() {
+                    break;
+                }
+            }
+            let (img, _) =
+                render_offscreen(&gpu, &world.scene, &s.human, Some(&s.robot), (1280, 720))
+                    .unwrap();
+            if let Ok(dir) = std::env::var("INFLUENCE_SIM_RENDER_OUT") {
+                img.save(format!("{dir}/last_{}_{along_route}.png", kind.name()))
+                    .unwrap();
+            }
+            let blue = img
+                .pixels()
+                .filter(|p| close(p, palette::HUMAN_CAR, 20))
+                .count();
+            // A whole car is about 41 x 20 px; half of it at the edge is still plainly there.
+            assert!(
+                blue >= 250,
+                "{kind:?} (along the route: {along_route}): {blue} blue pixels in the last frame"
+            );
+        }
+    }
+}

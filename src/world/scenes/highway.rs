@@ -78,9 +78,10 @@ pub fn highway() -> Scene {
         },
         human_car: point_mass_car(35.0),
         robot_car: point_mass_car(35.0),
+        // 11.25 px per metre at 720 px high: the 4 m cars are 45 px long.
         camera: CameraHint::FollowHuman {
-            span: 90.0,
-            ahead: 35.0,
+            span: 64.0,
+            ahead: 36.0,
         },
     }
 }

@@ -9,6 +9,9 @@ const HALF: f64 = 60.0;
 const V_HALF: f64 = 3.0;
 const H_HALF: f64 = 5.5;
 const SIDEWALK: f64 = 2.0;
+/// The roads go on past the map's edge, so that a car crossing the edge (where its trial ends)
+/// is still on the road: off-road is measured only on the map.
+const BEYOND: f64 = 10.0;
 
 /// A four-way crossing with buildings on the corners. The human drives north on the vertical road,
 /// the robot east on the horizontal one; they reach the crossing together, so one must yield.
@@ -70,8 +73,8 @@ pub fn intersection() -> Scene {
         kind: SceneKind::Intersection,
         bounds: (v(-HALF, -HALF), v(HALF, HALF)),
         drivable: vec![
-            Shape::aabb(v(-V_HALF, -HALF), v(V_HALF, HALF)),
-            Shape::aabb(v(-HALF, -H_HALF), v(HALF, H_HALF)),
+            Shape::aabb(v(-V_HALF, -HALF - BEYOND), v(V_HALF, HALF + BEYOND)),
+            Shape::aabb(v(-HALF - BEYOND, -H_HALF), v(HALF + BEYOND, H_HALF)),
         ],
         buildings,
         markings,
@@ -113,6 +116,10 @@ pub fn intersection() -> Scene {
         },
         human_car: point_mass_car(20.0),
         robot_car: point_mass_car(20.0),
-        camera: CameraHint::Whole,
+        // 10.3 px per metre at 720 px high: the 4 m cars are 41 px long.
+        camera: CameraHint::FollowOnMap {
+            span: 70.0,
+            ahead: 18.0,
+        },
     }
 }

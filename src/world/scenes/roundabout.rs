@@ -10,6 +10,9 @@ const LANE: f64 = 3.5;
 const MARKER: f64 = 0.5;
 pub const RING_OUTER: f64 = RING_INNER + 2.0 * LANE + MARKER;
 const HALF: f64 = 70.0;
+/// The entry roads go on past the map's edge, so that a car crossing the edge (where its trial
+/// ends) is still on the road: off-road is measured only on the map.
+const BEYOND: f64 = 10.0;
 
 /// A route that enters the ring on the right-hand lane of the road from `entry_angle`, drives
 /// counter-clockwise in the outer lane and leaves on the road towards `exit_angle`.
@@ -95,8 +98,8 @@ pub fn roundabout() -> Scene {
     for k in 0..4 {
         let a = k as f64 * FRAC_PI_2;
         let dir = DVec2::from_angle(a);
-        let center = dir * (RING_OUTER - 2.0 + HALF) / 2.0;
-        let len = HALF - RING_OUTER + 2.0;
+        let center = dir * (RING_OUTER - 2.0 + HALF + BEYOND) / 2.0;
+        let len = HALF + BEYOND - RING_OUTER + 2.0;
         // The entries are axis-aligned: store them so, which spares the on-road test a rotation.
         let half = (dir * len / 2.0).abs() + (dir.perp() * LANE).abs();
         drivable.push(Shape::aabb(center - half, center + half));
@@ -163,6 +166,10 @@ pub fn roundabout() -> Scene {
         },
         human_car: point_mass_car(18.0),
         robot_car: point_mass_car(18.0),
-        camera: CameraHint::Whole,
+        // 10.3 px per metre at 720 px high: the 4 m cars are 41 px long.
+        camera: CameraHint::FollowOnMap {
+            span: 70.0,
+            ahead: 14.0,
+        },
     }
 }

@@ -1,0 +1,135 @@
+//! A trial ends where the participant's car leaves the picture: at the map's edge or its route's
+//! end, logged with that reason (trials.csv `end_reason`), and off-road is measured only on the
+//! map. Replay checks that a completed trial stopped exactly there.
+
+use influence_sim::replay::replay_session;
+use influence_sim::study::log::{self, Status, TrialRow};
+use influence_sim::study::robot::SyncFactory;
+use influence_sim::study::session::{Input, NewSession, Screen, Session};
+use influence_sim::world::Control;
+use std::path::Path;
+
+/// One 20 s trial (longer than any shipped protocol's) in `scene`, with no countdown.
+fn protocol(scene: &str) -> String {
+    format!(
+        r#"
+[study]
+name = "edge_{scene}"
+seed = 3
+
+[defaults]
+dt = 0.05
+steps = 400
+
+[counterbalance]
+conditions = "fixed"
+blocks = "fixed"
+
+[session]
+countdown_s = 0.0
+
+[[conditions]]
+name = "c"
+planner = "hold_lane"
+[[conditions.blocks]]
+name = "b"
+scene = "{scene}"
+trials = 1
+"#
+    )
+}
+
+/// Runs the one trial with `human` on every tick and returns its row.
+fn drive(out: &Path, scene: &str, human: Control) -> TrialRow {
+    let path = out.join(format!("{scene}.toml"));
+    std::fs::write(&path, protocol(scene)).unwrap();
+    let cfg = NewSession {
+        out_root: out.to_path_buf(),
+        protocol_path: path,
+        participant: "E1".into(),
+        ..Default::default()
+    };
+    let mut s = Session::create(&cfg, Box::new(SyncFactory)).unwrap();
+    let mut now = 0.0;
+    for _ in 0..1000 {
+        match s.screen() {
+            Screen::Trial(_) | Screen::Countdown { .. } => {
+                now += 0.05;
+                s.handle(now, Input::Tick { human });
+            }
+            Screen::End { .. } => break,
+            _ => {
+                s.handle(now, Input::Continue);
+            }
+        }
+    }
+    let dir = s.dir().to_path_buf();
+    let rows = log::read_trials(&dir).unwrap();
+    assert_eq!(rows.len(), 1, "{rows:?}");
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
+    rows.into_iter().next().unwrap()
+}
+
+#[test]
+fn full_throttle_through_the_intersection_ends_at_the_edge_with_no_off_road_tick() {
+    let out = tempfile::tempdir().unwrap();
+    let row = drive(out.path(), "intersection", Control::new(0.0, 10.0));
+    assert_eq!(row.status, Status::Completed);
+    assert!(
+        row.end_reason == "route_done" || row.end_reason == "left_map",
+        "{}",
+        row.end_reason
+    );
+    assert!(row.ticks < 400, "ran on past the map: {} ticks", row.ticks);
+    assert_eq!(
+        row.off_road_ticks, 0,
+        "the road goes on past the map's edge"
+    );
+}
+
+#[test]
+fn straight_across_the_roundabout_island_is_off_road_and_ends_at_the_exit() {
+    let out = tempfile::tempdir().unwrap();
+    let row = drive(out.path(), "roundabout", Control::new(0.0, 10.0));
+    // Straight north across the island lands on the route's last stretch (the northern exit).
+    assert!(
+        row.end_reason == "route_done" || row.end_reason == "left_map",
+        "{}",
+        row.end_reason
+    );
+    assert!(row.ticks < 400);
+    assert!(
+        row.off_road_ticks > 20,
+        "the island is off-road: {}",
+        row.off_road_ticks
+    );
+}
+
+#[test]
+fn a_highway_trial_runs_its_time() {
+    let out = tempfile::tempdir().unwrap();
+    let row = drive(out.path(), "highway", Control::new(0.0, 1.0));
+    assert_eq!((row.end_reason.as_str(), row.ticks), ("time", 400));
+}
+
+#[test]
+fn replay_refuses_a_trial_logged_past_its_end_or_with_another_reason() {
+    let out = tempfile::tempdir().unwrap();
+    let row = drive(out.path(), "intersection", Control::new(0.0, 10.0));
+    let dir = std::fs::read_dir(out.path().join("edge_intersection/E1"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let trials = dir.join("trials.csv");
+    let text = std::fs::read_to_string(&trials).unwrap();
+    let changed = text.replace(&format!(",{}\n", row.end_reason), ",time\n");
+    assert_ne!(changed, text);
+    std::fs::write(&trials, changed).unwrap();
+    let report = replay_session(&dir).unwrap();
+    assert!(!report.ok, "a changed end_reason passed");
+    let m = report.first_mismatch.unwrap();
+    assert_eq!(m.field, "end_reason", "{m:?}");
+}
