@@ -26,7 +26,11 @@ pub struct Frame<'a> {
     /// Seconds since the last frame.
     pub dt: f64,
     pub input: &'a mut InputHub,
+    /// The window has the keyboard focus, or has never had it (a bare X server gives none).
     pub focused: bool,
+    /// The window has never had the keyboard focus: keys may go elsewhere. A study trial never
+    /// runs so (`app::study`); free practice does.
+    pub never_focused: bool,
     pub pressed: &'a [UiKey],
 }
 
@@ -40,6 +44,8 @@ pub struct SceneFrame<'a> {
 pub trait Activity {
     fn update(&mut self, f: &mut Frame<'_>);
     fn ui(&mut self, ctx: &egui::Context);
+    /// Sees (and may drop) this frame's egui input before any widget does.
+    fn filter_input(&mut self, _raw: &mut egui::RawInput) {}
     fn scene(&self) -> Option<SceneFrame<'_>>;
     /// True when the window should close.
     fn done(&self) -> bool {

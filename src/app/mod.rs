@@ -9,6 +9,7 @@ pub mod activity;
 pub mod clock;
 pub mod drive;
 pub mod interpolate;
+pub mod key_gate;
 pub mod pause;
 pub mod robot;
 pub mod study;

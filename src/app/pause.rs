@@ -14,6 +14,8 @@ use crate::ui::study::PauseView;
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Cause {
     FocusLost,
+    /// The window has never had the keyboard focus (e.g. it opened behind another window).
+    NoFocusYet,
     /// The input device's problem, as the participant is told (e.g. "The wheel was
     /// disconnected. Plug it back in to continue.").
     Device(String),
@@ -21,9 +23,11 @@ pub enum Cause {
 
 impl Cause {
     /// The cause this frame: focus first (without it no input arrives at all), then the device.
-    pub fn of(focused: bool, device: Option<String>) -> Option<Cause> {
+    pub fn of(focused: bool, never_focused: bool, device: Option<String>) -> Option<Cause> {
         if !focused {
             Some(Cause::FocusLost)
+        } else if never_focused {
+            Some(Cause::NoFocusYet)
         } else {
             device.map(Cause::Device)
         }
@@ -33,6 +37,7 @@ impl Cause {
     pub fn log_text(&self) -> String {
         match self {
             Cause::FocusLost => "the window lost focus".into(),
+            Cause::NoFocusYet => "the window has not had the keyboard focus yet".into(),
             Cause::Device(m) => m.clone(),
         }
     }
@@ -100,6 +105,10 @@ impl AutoPause {
                 reason: "The window lost focus.".into(),
                 how: format!("Click on this window to continue. {after}"),
             },
+            (Some(Cause::NoFocusYet), _) => PauseView {
+                reason: "This window does not have the keyboard focus yet.".into(),
+                how: format!("Click on this window to start. {after}"),
+            },
             (Some(Cause::Device(m)), _) => PauseView {
                 reason: m.clone(),
                 how: format!("Once the wheel and pedals work again: {after}"),
@@ -109,7 +118,9 @@ impl AutoPause {
                 how: format!(
                     "It can continue once this is solved: {}",
                     match c {
-                        Cause::FocusLost => "the window has no focus".to_string(),
+                        Cause::FocusLost | Cause::NoFocusYet => {
+                            "the window has no focus".to_string()
+                        }
                         Cause::Device(m) => m.clone(),
                     }
                 ),

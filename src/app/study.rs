@@ -12,6 +12,7 @@
 
 use super::activity::{Activity, Frame, SceneFrame, UiKey};
 use super::clock::FixedStep;
+use super::key_gate::KeyGate;
 use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
 use crate::study::log::SessionLog;
@@ -22,10 +23,6 @@ use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::Receiver;
-
-/// Seconds a new screen ignores Enter: the press that closed one screen must not also close the
-/// next, and a participant who double-presses does not skip the instructions.
-pub const ENTER_GRACE_S: f64 = 0.4;
 
 /// The robot's planners for window sessions: each on its own thread, with its overruns and
 /// fallbacks reported for events.log.
@@ -78,9 +75,12 @@ pub struct StudyApp {
     pause: AutoPause,
     /// What stops driving this frame (focus, device), from the last update.
     cause: Option<Cause>,
-    /// The screen on display and since when (for [`ENTER_GRACE_S`]).
+    /// The screen on display.
     screen: ScreenId,
-    screen_since: f64,
+    /// No key carries over from one screen to the next.
+    gate: KeyGate,
+    /// A resumed session waits on a "Ready" card for the operator before its trial counts down.
+    await_ready: bool,
     /// The screen egui last drew (its focus is cleared when this changes).
     drawn: Option<ScreenId>,
     survey_cursor: usize,
@@ -106,7 +106,8 @@ impl StudyApp {
             pause: AutoPause::default(),
             cause: None,
             screen: (usize::MAX, 0),
-            screen_since: 0.0,
+            gate: KeyGate::default(),
+            await_ready: false,
             drawn: None,
             survey_cursor: 0,
             demo_error: None,
@@ -147,14 +148,14 @@ impl StudyApp {
         ))
     }
 
-    /// Continues an unfinished session from its folder.
+    /// Continues an unfinished session from its folder; a trial waits for the operator's
+    /// "Ready" before it counts down.
     pub fn resume(dir: &Path) -> anyhow::Result<Self> {
         let (f, rx) = factory();
         let session = Session::resume(dir, f)?;
-        Ok(Self::with_stage(
-            Stage::Session(Box::new(session)),
-            Some(rx),
-        ))
+        let mut app = Self::with_stage(Stage::Session(Box::new(session)), Some(rx));
+        app.await_ready = true;
+        Ok(app)
     }
 
     /// `run --participant ID` alone: resumes the participant's most recent unfinished session in
@@ -225,13 +226,25 @@ impl StudyApp {
                 }
                 Action::SetParticipant(id) => form.set_participant(&id),
                 Action::Close => self.quit = true,
+                Action::ConfirmRepeat => form.repeat_confirmed = true,
                 Action::Start => {
                     let (f, rx) = factory();
+                    let repeat_of = form.completed.clone();
                     match form
                         .start()
                         .and_then(|cfg| Session::create(&cfg, f).map_err(|e| format!("{e:#}")))
                     {
                         Ok(s) => {
+                            if let Some(done) = repeat_of {
+                                let detail = format!(
+                                    "the operator confirmed a second session; the completed one \
+                                     is {}",
+                                    done.display()
+                                );
+                                if let Err(e) = s.note("repeat_participant", &detail) {
+                                    tracing::error!("cannot write to events.log: {e}");
+                                }
+                            }
                             self.stage = Stage::Session(Box::new(s));
                             self.notes = Some(rx);
                         }
@@ -245,6 +258,7 @@ impl StudyApp {
                             Ok(s) => {
                                 self.stage = Stage::Session(Box::new(s));
                                 self.notes = Some(rx);
+                                self.await_ready = true;
                             }
                             Err(e) => *start_error = Some(format!("{e:#}")),
                         }
@@ -296,6 +310,21 @@ impl StudyApp {
                             return;
                         }
                     }
+                    Action::Ready => {
+                        let paused = s.trial().is_some_and(|t| t.paused);
+                        if !self.await_ready || !paused {
+                            return;
+                        }
+                        if !AutoPause::operator_may_resume(self.cause.as_ref()) {
+                            return;
+                        }
+                        self.await_ready = false;
+                        let key = s.step_key();
+                        if let Err(e) = s.note("ready", &key) {
+                            tracing::error!("cannot write to events.log: {e}");
+                        }
+                        Input::Operator(Operator::Unpause)
+                    }
                     Action::Operator(op) => Input::Operator(op),
                     Action::Close => {
                         if s.is_finished() {
@@ -320,6 +349,26 @@ impl StudyApp {
         let Some(rx) = &self.notes else { return };
         while let Ok(n) = rx.try_recv() {
             self.event(n.kind, &format!("{step} {}", n.detail));
+        }
+    }
+
+    /// After a resume, holds the trial (or its countdown) paused until the operator's "Ready";
+    /// a resume onto any other screen needs none.
+    fn hold_for_ready(&mut self) {
+        if !self.await_ready {
+            return;
+        }
+        let Stage::Session(s) = &mut self.stage else {
+            return;
+        };
+        match s.trial().map(|t| t.paused) {
+            None => self.await_ready = false,
+            Some(true) => {}
+            Some(false) => {
+                s.handle(self.now, Input::Operator(Operator::Pause));
+                let key = s.step_key();
+                self.event("ready_wait", &key);
+            }
         }
     }
 
@@ -425,12 +474,12 @@ impl StudyApp {
         };
     }
 
-    /// Notes when the screen changes (a new screen's Enter grace and survey highlight).
+    /// Notes when the screen changes (a new screen's key gate and survey highlight).
     fn track_screen(&mut self) {
         let id = self.screen_id();
         if id != self.screen {
             self.screen = id;
-            self.screen_since = self.now;
+            self.gate.new_screen(self.now);
             self.survey_cursor = 0;
             self.demo_error = None;
         }
@@ -462,7 +511,11 @@ impl Activity for StudyApp {
                 f.input.input().steer
             ),
         };
-        self.cause = Cause::of(f.focused, f.input.block().map(|b| b.message()));
+        self.cause = Cause::of(
+            f.focused,
+            f.never_focused,
+            f.input.block().map(|b| b.message()),
+        );
         if let Stage::Launcher { form, .. } = &mut self.stage {
             form.input_ok = f.input.block().is_none();
             if f.pressed.contains(&UiKey::Escape) {
@@ -482,9 +535,14 @@ impl Activity for StudyApp {
         {
             s.handle(f.now, Input::Time);
         }
+        self.hold_for_ready();
         self.auto_pause();
         self.tick_trial(f);
         self.track_screen();
+    }
+
+    fn filter_input(&mut self, raw: &mut egui::RawInput) {
+        self.gate.filter(&mut raw.events, self.now);
     }
 
     fn ui(&mut self, ctx: &egui::Context) {
@@ -492,7 +550,7 @@ impl Activity for StudyApp {
             screens::clear_focus(ctx);
             self.drawn = Some(self.screen);
         }
-        let keys = Keys::read(ctx, self.now - self.screen_since >= ENTER_GRACE_S);
+        let keys = Keys::read(ctx);
         let (ops, legend) = screens::operator_chords(ctx);
         self.legend ^= legend;
         let mut acts: Vec<Action> = ops.into_iter().map(Action::Operator).collect();
@@ -526,13 +584,22 @@ impl Activity for StudyApp {
                     }
                     Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
                         draw_hud(ctx, &self.hud);
-                        if v.paused {
-                            let view = self
-                                .pause
-                                .view(self.cause.as_ref(), s.study().session.countdown_s);
-                            screens::draw_paused(ctx, &view);
+                        if v.paused && self.await_ready {
+                            let next = if v.practice {
+                                format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
+                            } else {
+                                format!("Trial {} of {}", v.trial_overall, v.total_trials)
+                            };
+                            screens::draw_ready(ctx, &next, keys)
+                        } else {
+                            if v.paused {
+                                let view = self
+                                    .pause
+                                    .view(self.cause.as_ref(), s.study().session.countdown_s);
+                                screens::draw_paused(ctx, &view);
+                            }
+                            Vec::new()
                         }
-                        Vec::new()
                     }
                     Screen::Survey(f) => {
                         screens::draw_survey(ctx, f, &mut self.survey_cursor, keys)
@@ -709,14 +776,126 @@ mod tests {
     }
 
     fn frame(app: &mut StudyApp, hub: &mut InputHub, now: f64, focused: bool) {
+        frame_with(app, hub, now, focused, false);
+    }
+
+    fn frame_with(
+        app: &mut StudyApp,
+        hub: &mut InputHub,
+        now: f64,
+        focused: bool,
+        never_focused: bool,
+    ) {
         hub.update(now, 0.05);
         app.update(&mut Frame {
             now,
             dt: 0.05,
             input: hub,
             focused,
+            never_focused,
             pressed: &[],
         });
+    }
+
+    #[test]
+    fn a_window_that_never_had_focus_does_not_count_down_or_drive() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = new_session(tmp.path(), "U1");
+        to_trial(&mut app);
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        hub.keyboard.keys.up = true;
+        let mut t = 1.0;
+        while t < 8.0 {
+            frame_with(&mut app, &mut hub, t, true, true);
+            t += 0.05;
+        }
+        assert_eq!(tick(&app), 0, "the trial ran without the keyboard focus");
+        assert!(app.session().unwrap().trial().unwrap().paused);
+        assert!(events(&app).contains("not had the keyboard focus"));
+        // The first real focus lets it count down and drive.
+        while t < 14.0 {
+            frame_with(&mut app, &mut hub, t, true, false);
+            t += 0.05;
+        }
+        assert!(tick(&app) > 0, "focused, the trial runs");
+    }
+
+    #[test]
+    fn a_resumed_trial_waits_for_the_operators_ready() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut first = new_session(tmp.path(), "Y1");
+        to_trial(&mut first);
+        let dir = first.session_dir().unwrap();
+        drop(first);
+        let mut app = StudyApp::resume(&dir).unwrap();
+        assert!(
+            app.session().unwrap().trial().is_some(),
+            "resumed at a trial"
+        );
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        hub.keyboard.keys.up = true;
+        let mut t = 100.0;
+        while t < 110.0 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        assert_eq!(tick(&app), 0, "no countdown before Ready");
+        assert!(events(&app).contains("ready_wait"));
+        app.apply(t, Action::Ready);
+        assert!(matches!(
+            app.session().unwrap().screen(),
+            Screen::Countdown { .. }
+        ));
+        while t < 116.0 {
+            frame(&mut app, &mut hub, t, true);
+            t += 0.05;
+        }
+        assert!(
+            tick(&app) > 0,
+            "after Ready and the countdown, the trial runs"
+        );
+        assert!(events(&app).contains("\tready\t"));
+    }
+
+    #[test]
+    fn a_participant_who_completed_the_study_starts_again_only_when_confirmed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut done = new_session(tmp.path(), "C1");
+        for k in 0..200 {
+            if done.session().unwrap().is_finished() {
+                break;
+            }
+            done.apply(k as f64, Action::Operator(Operator::Skip));
+        }
+        assert!(done.session().unwrap().is_finished());
+        let first = done.session_dir().unwrap();
+        drop(done);
+        let dir = demo().parent().unwrap().to_path_buf();
+        let mut app = StudyApp::launcher(&dir, "demo.toml", tmp.path());
+        if let Stage::Launcher { form, .. } = &mut app.stage {
+            form.input_ok = true;
+        }
+        app.apply(0.0, Action::SetParticipant("C1".into()));
+        app.apply(0.1, Action::Start);
+        assert!(
+            app.session().is_none(),
+            "a finished ID started again unasked"
+        );
+        let Stage::Launcher { start_error, .. } = &app.stage else {
+            unreachable!()
+        };
+        assert!(
+            start_error
+                .as_deref()
+                .is_some_and(|e| e.contains("already completed")),
+            "{start_error:?}"
+        );
+        app.apply(0.2, Action::ConfirmRepeat);
+        app.apply(0.3, Action::Start);
+        let second = app.session_dir().expect("confirmed: a second session");
+        assert_ne!(second, first);
+        let log = events(&app);
+        assert!(log.contains("repeat_participant"), "{log}");
     }
 
     fn events(app: &StudyApp) -> String {

@@ -339,6 +339,7 @@ impl App {
             dt,
             input: &mut self.input,
             focused: self.focused,
+            never_focused: !self.had_focus,
             pressed: &pressed,
         });
         if self.activity.done() {
@@ -429,8 +430,9 @@ impl App {
         };
         let size = (g.config.width, g.config.height);
         let view = tex.texture.create_view(&Default::default());
-        let raw = g.egui_state.take_egui_input(&g.window);
+        let mut raw = g.egui_state.take_egui_input(&g.window);
         let activity = &mut self.activity;
+        activity.filter_input(&mut raw);
         let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
         let settled = out
             .viewport_output

@@ -119,6 +119,15 @@ pub fn find_unfinished(out_root: &Path, study: &str, participant: &str) -> Optio
         .find(|d| !is_complete(d))
 }
 
+/// The participant's most recent completed session of this study, if any: starting another
+/// needs the operator's explicit confirmation (a second session for one ID is rarely intended).
+pub fn find_completed(out_root: &Path, study: &str, participant: &str) -> Option<PathBuf> {
+    sessions(out_root, study, participant)
+        .into_iter()
+        .rev()
+        .find(|d| is_complete(d))
+}
+
 /// Latin-square rows of the study's completed sessions (a slot counts as used only when its
 /// session completes).
 pub fn completed_rows(out_root: &Path, study: &str) -> Vec<usize> {

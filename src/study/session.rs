@@ -969,6 +969,10 @@ pub struct LauncherForm {
     pub error: Option<String>,
     /// The unfinished session found for this participant, if any (offer "resume").
     pub resumable: Option<PathBuf>,
+    /// A completed session of this participant and study, if any: a new one needs
+    /// `repeat_confirmed` (the operator's explicit "start a second session").
+    pub completed: Option<PathBuf>,
+    pub repeat_confirmed: bool,
 }
 
 impl LauncherForm {
@@ -1000,13 +1004,16 @@ impl LauncherForm {
     pub fn set_participant(&mut self, id: &str) {
         self.participant = id.trim().to_string();
         self.resumable = None;
+        self.completed = None;
+        self.repeat_confirmed = false;
         self.error = validate_participant_id(&self.participant).err();
         if self.error.is_none()
             && let Some(p) = self.protocols.get(self.selected)
             && let Ok(study) = protocol::load(p)
         {
-            self.resumable =
-                super::resume::find_unfinished(&self.out_root, &study.name, &self.participant);
+            let (out, id) = (&self.out_root, &self.participant);
+            self.resumable = super::resume::find_unfinished(out, &study.name, id);
+            self.completed = super::resume::find_completed(out, &study.name, id);
         }
     }
 
@@ -1021,6 +1028,14 @@ impl LauncherForm {
             .get(self.selected)
             .ok_or("no protocol selected: put .toml protocols in study_protocols/")?;
         protocol::load(p).map_err(|e| e.to_string())?;
+        if let Some(done) = self.completed.as_ref().filter(|_| !self.repeat_confirmed) {
+            return Err(format!(
+                "participant {} has already completed this study ({}); confirm to start a second \
+                 session",
+                self.participant,
+                done.display()
+            ));
+        }
         Ok(NewSession {
             out_root: self.out_root.clone(),
             protocol_path: p.clone(),

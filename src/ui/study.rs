@@ -30,6 +30,10 @@ pub enum Action {
         value: String,
     },
     DemographicsSubmit,
+    /// The operator confirms a new session for a participant who has completed the study.
+    ConfirmRepeat,
+    /// The operator has the participant ready: a resumed trial counts down.
+    Ready,
     Operator(Operator),
     /// Close the window (launcher, end and quit screens only).
     Close,
@@ -69,9 +73,8 @@ pub struct Keys {
 }
 
 impl Keys {
-    /// This frame's keys. `accept_enter` false drops Enter (a screen that has just appeared does
-    /// not take the press that closed the previous one).
-    pub fn read(ctx: &egui::Context, accept_enter: bool) -> Keys {
+    /// This frame's keys (after `app::key_gate`, which drops what a new screen must not see).
+    pub fn read(ctx: &egui::Context) -> Keys {
         ctx.input(|i| {
             let mut k = Keys::default();
             for e in &i.events {
@@ -90,7 +93,7 @@ impl Keys {
                 }
                 use egui::Key as K;
                 match key {
-                    K::Enter if !repeat && accept_enter => k.enter = true,
+                    K::Enter if !repeat => k.enter = true,
                     K::ArrowUp => k.up = true,
                     K::ArrowDown => k.down = true,
                     K::ArrowLeft => k.left = true,
@@ -251,6 +254,28 @@ pub fn draw_launcher(
             hint(
                 ui,
                 "Enter resumes it; Tab to \"Start a new session\" and Space starts anew.",
+            );
+        } else if let Some(done) = form.completed.as_ref().filter(|_| !form.repeat_confirmed) {
+            ui.colored_label(
+                ERROR,
+                RichText::new(format!(
+                    "Participant {} has already completed this study ({}).",
+                    form.participant,
+                    done.display()
+                ))
+                .size(16.0),
+            );
+            // Enter does not start it: a second session must be asked for on purpose.
+            if ui
+                .button(format!("Start a second session for {}", form.participant))
+                .clicked()
+            {
+                out.push(Action::ConfirmRepeat);
+                out.push(Action::Start);
+            }
+            hint(
+                ui,
+                "Check the ID. To run this participant again, Tab to the button and press Space.",
             );
         } else {
             let ready = form.error.is_none() && !form.participant.is_empty() && form.input_ok;
@@ -526,6 +551,35 @@ pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
             ui.add_space(6.0);
             ui.label(RichText::new(&view.how).size(16.0).color(HINT));
         });
+}
+
+/// After a resume: the scene dimmed behind a card that waits for the operator.
+pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
+    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("ready-dim"));
+    ctx.layer_painter(dim)
+        .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
+    let mut out = Vec::new();
+    egui::Window::new("Ready")
+        .title_bar(false)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .default_width(640.0)
+        .show(ctx, |ui| {
+            ui.label(RichText::new("The session continues").size(32.0).strong());
+            ui.add_space(6.0);
+            ui.label(RichText::new(format!("Next: {next}.")).size(20.0));
+            ui.add_space(6.0);
+            if ui.button(RichText::new("Ready").size(18.0)).clicked() || keys.enter {
+                out.push(Action::Ready);
+            }
+            ui.label(
+                RichText::new("Operator: press Enter when the participant is ready to drive.")
+                    .size(16.0)
+                    .color(HINT),
+            );
+        });
+    out
 }
 
 /// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
