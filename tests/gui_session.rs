@@ -380,14 +380,23 @@ fn gui_session_keyboard_only_walkthrough() {
     wait_for(&mut w, "the operator's unpause", || {
         events().contains("\tunpause\ttrial:1")
     });
+    wait_for(&mut w, "trial 1", || {
+        steps_done(&dir).iter().any(|k| k == "trial:1")
+    });
+    // Steering right as the last trial ends, and held on into the survey (the X server repeats
+    // it): none of it may answer the survey.
+    xdotool(&["keydown", "Right"]);
     wait_for(&mut w, "both trials", || {
         steps_done(&dir).iter().any(|k| k == "trial:2")
     });
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&["keyup", "Right"]);
     xdotool(&["keyup", "Up"]);
 
-    // Survey: 4 answers the first item and moves on; Right from nothing is the middle (4),
-    // twice more is 6; Enter continues.
-    keys(&["4", "Right", "Right", "Right", "Return"]);
+    // Survey: Enter with nothing answered highlights the first item; 2 answers it and moves
+    // on; Right from nothing is the middle (4), twice more is 6; Enter continues. Had the held
+    // Right answered the first item, Enter would have moved to the second and 2 landed there.
+    keys(&["Return", "2", "Right", "Right", "Right", "Return"]);
     done(&mut w, &dir, "survey:after:stackelberg");
     // End: Enter closes the window.
     keys(&["Return"]);
@@ -428,7 +437,7 @@ fn gui_session_keyboard_only_walkthrough() {
         [
             want("demographics", "age", "30"),
             want("demographics", "hand", "left"),
-            want("after", "predictable", "4"),
+            want("after", "predictable", "2"),
             want("after", "change", "6"),
         ]
     );
@@ -440,4 +449,155 @@ fn gui_session_keyboard_only_walkthrough() {
     );
     let report = replay_session(&dir).unwrap();
     assert!(report.ok, "{:?}", report.first_mismatch);
+}
+
+/// Straight into two trials of 3 s, then a survey: for the focus, resume and repeat-ID walk.
+const FOCUS_PROTOCOL: &str = r#"
+[study]
+name = "focus"
+seed = 6
+
+[defaults]
+dt = 0.05
+steps = 60
+planning_period = 2
+
+[counterbalance]
+conditions = "fixed"
+blocks = "fixed"
+
+[session]
+countdown_s = 1.0
+countdown_every_trial = true
+end_text = "Done."
+
+[[surveys]]
+name = "after"
+scale = 7
+[[surveys.items]]
+id = "predictable"
+text = "The autonomous car's response was predictable."
+left = "Strongly disagree"
+right = "Strongly agree"
+
+[[conditions]]
+name = "cruise"
+planner = "hold_lane"
+survey = "after"
+[[conditions.blocks]]
+name = "cruise_highway"
+scene = "highway"
+trials = 2
+"#;
+
+/// A window that never had the keyboard focus does not count down; a `kill -9` mid-trial and a
+/// resume wait on the Ready card for the operator; a participant who completed the study is not
+/// started again from the launcher without the operator's explicit confirmation.
+#[test]
+fn gui_session_focus_resume_and_a_finished_id() {
+    let test = "gui_session_focus_resume_and_a_finished_id";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
+    std::fs::write(
+        tmp.path().join("study_protocols/focus.toml"),
+        FOCUS_PROTOCOL,
+    )
+    .unwrap();
+    let out = tmp.path().join("data");
+    let stderr = tmp.path().join("stderr.txt");
+    let spawn_with = |args: &[&str]| {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        let out = out.clone();
+        let stderr = stderr.clone();
+        let dir = tmp.path().to_path_buf();
+        move || Window {
+            child: Command::new(BIN)
+                .current_dir(&dir)
+                .args(&args)
+                .args(["--input", "keyboard", "--out"])
+                .arg(&out)
+                .stdout(Stdio::null())
+                .stderr(std::fs::File::create(&stderr).unwrap())
+                .spawn()
+                .expect("run the binary"),
+            stderr: stderr.clone(),
+        }
+    };
+    let start = spawn_with(&[
+        "run",
+        "--protocol",
+        "study_protocols/focus.toml",
+        "--participant",
+        "K2",
+    ]);
+    let (mut w, wid) = open_window(start, "influence-sim");
+    wait_for(&mut w, "the session folder", || {
+        sessions_of(&out, "focus", "K2").len() == 1
+    });
+    let dir = sessions_of(&out, "focus", "K2").remove(0);
+    let events = || std::fs::read_to_string(dir.join("events.log")).unwrap_or_default();
+    // No focus yet: the first trial waits, paused, however long.
+    wait_for(&mut w, "the pause for focus", || {
+        events().contains("not had the keyboard focus")
+    });
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(steps_done(&dir).is_empty(), "a trial ran without focus");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    done(&mut w, &dir, "trial:1");
+    // kill -9 during trial 2 (1 s countdown, then 3 s of driving).
+    std::thread::sleep(Duration::from_millis(1800));
+    w.child.kill().unwrap();
+    w.child.wait().unwrap();
+    assert!(!steps_done(&dir).iter().any(|k| k == "trial:2"));
+
+    let (mut w, wid) = open_window(spawn_with(&["run", "--participant", "K2"]), "influence-sim");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    wait_for(&mut w, "the Ready card", || events().contains("ready_wait"));
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(
+        !steps_done(&dir).iter().any(|k| k == "trial:2"),
+        "the resumed trial ran before the operator's Ready"
+    );
+    keys(&["Return"]);
+    done(&mut w, &dir, "trial:2");
+    keys(&["5", "Return"]);
+    done(&mut w, &dir, "survey:after:cruise");
+    keys(&["Return"]);
+    let t0 = Instant::now();
+    while w.child.try_wait().unwrap().is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(30), "{}", w.stderr());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    drop(w);
+    assert!(events().contains("session_complete"));
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
+
+    // The launcher with K2 again: Enter does not start a second session; the explicit button
+    // (Tab, Space) does, and the new session's log says so.
+    let (mut w, wid) = open_window(spawn_with(&["run"]), "influence-sim - launcher");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    std::thread::sleep(Duration::from_millis(700));
+    xdotool(&["type", "--delay", "80", "K2"]);
+    keys(&["Return"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(
+        sessions_of(&out, "focus", "K2").len(),
+        1,
+        "Enter started a second session for a finished ID"
+    );
+    keys(&["Tab", "space"]);
+    wait_for(&mut w, "the confirmed second session", || {
+        sessions_of(&out, "focus", "K2").len() == 2
+    });
+    let second = sessions_of(&out, "focus", "K2").remove(1);
+    wait_for(&mut w, "repeat_participant in events.log", || {
+        std::fs::read_to_string(second.join("events.log"))
+            .unwrap_or_default()
+            .contains("repeat_participant")
+    });
 }
