@@ -107,6 +107,11 @@ fn fs_scene(in: SceneOut) -> @location(0) vec4<f32> {
 
 // ---- cars, instanced ----
 
+// palette::BRAKE_OFF, BRAKE_ON, INDICATOR_ON (sRGB).
+const BRAKE_OFF: vec4<f32> = vec4<f32>(0.431, 0.078, 0.078, 1.0);
+const BRAKE_ON: vec4<f32> = vec4<f32>(1.0, 0.118, 0.118, 1.0);
+const INDICATOR_ON: vec4<f32> = vec4<f32>(1.0, 0.745, 0.0, 1.0);
+
 @vertex
 fn vs_car(
     @location(0) unit: vec2<f32>,
@@ -116,8 +121,14 @@ fn vs_car(
     @location(3) centre: vec2<f32>,
     @location(4) dir: vec2<f32>,
     @location(5) size: vec2<f32>,
-    @location(6) body: vec4<f32>,
+    @location(6) body_in: vec4<f32>,
+    // Bits: 1 brake lights, 2 left indicator, 4 right indicator, 8 collision flash.
+    @location(7) lights: u32,
 ) -> SceneOut {
+    var body = body_in;
+    if ((lights & 8u) != 0u) {
+        body = vec4<f32>(mix(body_in.rgb, vec3<f32>(1.0, 0.15, 0.1), 0.65), body_in.a);
+    }
     let local = unit * size;
     let world = centre + vec2<f32>(local.x * dir.x - local.y * dir.y, local.x * dir.y + local.y * dir.x);
     var out: SceneOut;
@@ -126,6 +137,11 @@ fn vs_car(
         out.color = body;
     } else if (part == 1u) {
         out.color = vec4<f32>(body.rgb * 0.62, body.a);
+    } else if (part == 3u) {
+        out.color = select(BRAKE_OFF, BRAKE_ON, (lights & 1u) != 0u);
+    } else if (part == 4u || part == 5u) {
+        let bit = select(4u, 2u, part == 4u);
+        out.color = select(vec4<f32>(body.rgb * 0.62, body.a), INDICATOR_ON, (lights & bit) != 0u);
     } else {
         out.color = fixed_color;
     }

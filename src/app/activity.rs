@@ -6,6 +6,7 @@ use super::drive::{Drive, Hold, Phase};
 use crate::input::Profile;
 use crate::input::hub::InputHub;
 use crate::input::wizard::{CalibrationWizard, Step};
+use crate::render::view::CarLights;
 use crate::ui::calibration::{WizardView, draw_wizard};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::{CarState, Scene};
@@ -37,6 +38,8 @@ pub struct Frame<'a> {
 /// The scene to draw this frame, with interpolated cars.
 pub struct SceneFrame<'a> {
     pub scene: &'a Scene,
+    /// What the (human, robot) cars signal ([`super::lights`]); none by default.
+    pub lights: (CarLights, CarLights),
     pub human: CarState,
     pub robot: Option<CarState>,
 }
@@ -126,6 +129,7 @@ impl Activity for Practice {
                     "arrows / WASD"
                 }
             ),
+            ..Default::default()
         };
     }
 
@@ -137,6 +141,7 @@ impl Activity for Practice {
         let (human, robot) = self.drive.render_cars();
         Some(SceneFrame {
             scene: &self.drive.world.scene,
+            lights: Default::default(),
             human,
             robot,
         })

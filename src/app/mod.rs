@@ -10,6 +10,7 @@ pub mod clock;
 pub mod drive;
 pub mod interpolate;
 pub mod key_gate;
+pub mod lights;
 pub mod pause;
 pub mod robot;
 pub mod study;

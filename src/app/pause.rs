@@ -127,7 +127,7 @@ impl AutoPause {
             },
             (None, None) => PauseView {
                 reason: "The experimenter paused the trial. Please wait.".into(),
-                how: "Operator: Ctrl+Shift+P continues (after a countdown).".into(),
+                how: format!("The experimenter will continue it. {after}"),
             },
         }
     }

@@ -13,6 +13,7 @@
 use super::activity::{Activity, Frame, SceneFrame, UiKey};
 use super::clock::FixedStep;
 use super::key_gate::KeyGate;
+use super::lights::scene_lights;
 use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
 use crate::study::log::SessionLog;
@@ -21,6 +22,7 @@ use crate::study::robot::{PlannerNote, RobotFactory, ThreadFactory};
 use crate::study::session::{Input, LauncherForm, NewSession, Operator, Response, Screen, Session};
 use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
+use crate::world::Control;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::Receiver;
 
@@ -81,6 +83,10 @@ pub struct StudyApp {
     gate: KeyGate,
     /// A resumed session waits on a "Ready" card for the operator before its trial counts down.
     await_ready: bool,
+    /// The participant's text sizes are set on the egui context.
+    styled: bool,
+    /// Planner overruns and failures the robot's thread reported (shown to the operator).
+    overruns: u32,
     /// The screen egui last drew (its focus is cleared when this changes).
     drawn: Option<ScreenId>,
     survey_cursor: usize,
@@ -108,6 +114,8 @@ impl StudyApp {
             screen: (usize::MAX, 0),
             gate: KeyGate::default(),
             await_ready: false,
+            styled: false,
+            overruns: 0,
             drawn: None,
             survey_cursor: 0,
             demo_error: None,
@@ -345,9 +353,13 @@ impl StudyApp {
 
     /// Writes what the planner threads reported since the last call to events.log, under the
     /// step it happened in.
-    fn drain_notes(&self, step: &str) {
+    fn drain_notes(&mut self, step: &str) {
         let Some(rx) = &self.notes else { return };
-        while let Ok(n) = rx.try_recv() {
+        let notes: Vec<PlannerNote> = rx.try_iter().collect();
+        for n in notes {
+            if matches!(n.kind, "planner_overrun" | "planner_failed") {
+                self.overruns += 1;
+            }
             self.event(n.kind, &format!("{step} {}", n.detail));
         }
     }
@@ -469,6 +481,12 @@ impl StudyApp {
                 } else {
                     "arrows / WASD".into()
                 },
+                collision: v.state.in_contact,
+                notice: (!v.practice
+                    && v.trial_overall == 1
+                    && !s.study().practice.is_empty()
+                    && matches!(s.screen(), Screen::Countdown { .. }))
+                .then(|| "Practice is over: the study begins".to_string()),
             },
             _ => HudInfo::default(),
         };
@@ -483,6 +501,33 @@ impl StudyApp {
             self.survey_cursor = 0;
             self.demo_error = None;
         }
+    }
+}
+
+/// The screen as the operator reads it ("Trial 9 of 12"), not the session's step id.
+fn screen_name(screen: &Screen<'_>) -> String {
+    match screen {
+        Screen::Demographics(_) => "demographics form".into(),
+        Screen::Text { title, .. } => format!("text screen \"{title}\""),
+        Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
+            let what = if v.practice {
+                format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
+            } else {
+                format!("Trial {} of {}", v.trial_overall, v.total_trials)
+            };
+            let robot = v
+                .block
+                .planner
+                .as_ref()
+                .map_or("no robot", |p| p.name.as_str());
+            let paused = if v.paused { ", paused" } else { "" };
+            format!("{what} ({}, {robot}{paused})", v.block.scene.name())
+        }
+        Screen::Survey(f) => format!("survey \"{}\"", f.spec.title),
+        Screen::Break { .. } => "break".into(),
+        Screen::End { .. } => "end of the study".into(),
+        Screen::Quit { .. } => "saved and stopped".into(),
+        Screen::Stopped { .. } => "stopped by an error".into(),
     }
 }
 
@@ -546,6 +591,9 @@ impl Activity for StudyApp {
     }
 
     fn ui(&mut self, ctx: &egui::Context) {
+        if !std::mem::replace(&mut self.styled, true) {
+            crate::ui::fonts::participant_text(ctx);
+        }
         if self.drawn != Some(self.screen) {
             screens::clear_focus(ctx);
             self.drawn = Some(self.screen);
@@ -629,16 +677,13 @@ impl Activity for StudyApp {
                 };
                 acts.extend(more);
                 if self.legend {
-                    let (i, n) = s.progress();
-                    screens::draw_operator_legend(
-                        ctx,
-                        &format!(
-                            "participant {} - step {} of {n} ({})",
-                            s.ids().participant,
-                            i + 1,
-                            s.step_key()
-                        ),
+                    let status = format!(
+                        "Participant {}: {}\nPlanner overruns this session: {}",
+                        s.ids().participant,
+                        screen_name(&s.screen()),
+                        self.overruns
                     );
+                    screens::draw_operator_legend(ctx, &status);
                 }
             }
         }
@@ -651,11 +696,18 @@ impl Activity for StudyApp {
     fn scene(&self) -> Option<SceneFrame<'_>> {
         let s = self.session()?;
         match s.screen() {
-            Screen::Trial(v) | Screen::Countdown { trial: v, .. } => Some(SceneFrame {
-                scene: &v.world.scene,
-                human: v.state.human,
-                robot: v.robot_present.then_some(v.state.robot),
-            }),
+            Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+                let (h, r) = s
+                    .trial()
+                    .and_then(|t| t.ticks().last())
+                    .map_or((Control::ZERO, Control::ZERO), |t| t.controls());
+                Some(SceneFrame {
+                    scene: &v.world.scene,
+                    lights: scene_lights(&v.world.scene, v.state, h, r, self.now),
+                    human: v.state.human,
+                    robot: v.robot_present.then_some(v.state.robot),
+                })
+            }
             _ => None,
         }
     }

@@ -110,6 +110,7 @@ impl Activity for Watch {
         let rec = &p.recording;
         Some(SceneFrame {
             scene: &rec.world.scene,
+            lights: Default::default(),
             human: lerp_car(&a.state.human, &b.state.human, t),
             robot: rec
                 .robot_present

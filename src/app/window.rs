@@ -455,7 +455,8 @@ impl App {
                 }
                 let r = &mut g.scene.as_mut().expect("just set").1;
                 let inset = (activity.scene_inset() * out.pixels_per_point).round() as u32;
-                let fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
+                let mut fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
+                fv.set_lights(sf.lights.0, sf.lights.1);
                 r.prepare(queue, &fv);
                 r.record(device, &mut enc, &view, size);
             }

@@ -367,6 +367,10 @@ pub enum CarPart {
     /// Darker shade of the body colour (outline, roof).
     BodyDark = 1,
     Fixed = 2,
+    /// Brake lights: on or off per the instance's [`super::view::CarLights`].
+    Brake = 3,
+    IndicatorLeft = 4,
+    IndicatorRight = 5,
 }
 
 #[repr(C)]
@@ -448,6 +452,28 @@ pub fn car_mesh() -> (Vec<CarVertex>, Vec<u32>) {
             ),
             CarPart::Fixed,
         );
+        // Brake lights at the rear, where the headlights are at the front.
+        add(
+            poly(
+                &[[-0.5, lo], [-0.44, lo], [-0.44, hi], [-0.5, hi]],
+                [0.0; 4],
+            ),
+            CarPart::Brake,
+        );
+        // Indicators at the four corners (left is +y).
+        let part = if side > 0.0 {
+            CarPart::IndicatorLeft
+        } else {
+            CarPart::IndicatorRight
+        };
+        let (a, b) = (side * 0.40, side * 0.5);
+        let (lo, hi) = (a.min(b), a.max(b));
+        for (x0, x1) in [(0.38, 0.5), (-0.5, -0.38)] {
+            add(
+                poly(&[[x0, lo], [x1, lo], [x1, hi], [x0, hi]], [0.0; 4]),
+                part,
+            );
+        }
     }
     out
 }

@@ -20,4 +20,9 @@ pub const HUMAN_CAR: Rgba = rgb(40, 110, 235);
 pub const ROBOT_CAR: Rgba = rgb(245, 140, 20);
 pub const GLASS: Rgba = rgb(28, 36, 48);
 pub const HEADLIGHT: Rgba = rgb(255, 244, 190);
+/// Brake lights off and on (the shader picks one per the instance's light bits).
+pub const BRAKE_OFF: Rgba = rgb(110, 20, 20);
+pub const BRAKE_ON: Rgba = rgb(255, 30, 30);
+/// Indicators on (off, they take the body's dark shade).
+pub const INDICATOR_ON: Rgba = rgb(255, 190, 0);
 pub const CAR_SHADOW: Rgba = [0.0, 0.0, 0.0, 0.35];

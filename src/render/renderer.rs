@@ -92,7 +92,7 @@ impl SceneRenderer {
         });
         let scene_attrs = vertex_attrs();
         let car_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4, 2 => Uint32];
-        let inst_attrs = wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x2, 6 => Float32x4];
+        let inst_attrs = wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x2, 6 => Float32x4, 7 => Uint32];
         let pipeline =
             |label: &str, vs: &str, fs: &str, buffers: &[Option<wgpu::VertexBufferLayout>]| {
                 device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

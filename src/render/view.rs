@@ -17,6 +17,28 @@ pub struct CarInstance {
     /// Length and width (m).
     pub size: [f32; 2],
     pub color: [f32; 4],
+    /// [`CarLights::bits`].
+    pub lights: u32,
+}
+
+/// What a car signals: brake lights, indicators (already blinking: the caller knows the time),
+/// and the flash of a collision in progress.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CarLights {
+    pub brake: bool,
+    pub left: bool,
+    pub right: bool,
+    pub flash: bool,
+}
+
+impl CarLights {
+    /// The bits the shader reads (shaders/scene.wgsl, `vs_car`).
+    pub fn bits(self) -> u32 {
+        self.brake as u32
+            | (self.left as u32) << 1
+            | (self.right as u32) << 2
+            | (self.flash as u32) << 3
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -35,6 +57,17 @@ pub struct CarDraw<'a> {
 }
 
 impl FrameView {
+    /// Sets the cars' lights (the human's car is the last instance, the robot's the first).
+    pub fn set_lights(&mut self, human: CarLights, robot: CarLights) {
+        let n = self.cars.len();
+        if let Some(h) = self.cars.last_mut() {
+            h.lights = human.bits();
+        }
+        if n == 2 {
+            self.cars[0].lights = robot.bits();
+        }
+    }
+
     /// The frame for the human's car and, when present, the autonomous car.
     pub fn new(
         scene: &Scene,
@@ -95,5 +128,6 @@ pub fn instance(camera: &Camera, c: &CarDraw<'_>) -> CarInstance {
         dir: [co as f32, s as f32],
         size: [c.length as f32, c.width as f32],
         color: c.color,
+        lights: 0,
     }
 }

@@ -5,6 +5,7 @@
 //! [`session::Input`]s; the headless runner does the same with a simulated participant.
 
 pub mod counterbalance;
+pub mod estimate;
 pub mod headless;
 pub mod interaction;
 pub mod log;

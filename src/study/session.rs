@@ -973,6 +973,8 @@ pub struct LauncherForm {
     /// `repeat_confirmed` (the operator's explicit "start a second session").
     pub completed: Option<PathBuf>,
     pub repeat_confirmed: bool,
+    /// The selected protocol's title and length, or why it cannot be loaded.
+    pub about: Option<Result<(String, super::estimate::Estimate), String>>,
 }
 
 impl LauncherForm {
@@ -991,13 +993,15 @@ impl LauncherForm {
             .iter()
             .position(|p| p.file_name().is_some_and(|n| n == default))
             .unwrap_or(0);
-        LauncherForm {
+        let mut form = LauncherForm {
             protocols,
             selected,
             protocol_dir: dir.to_path_buf(),
             out_root: out_root.to_path_buf(),
             ..Default::default()
-        }
+        };
+        form.set_participant("");
+        form
     }
 
     /// Updates the participant ID and looks for an unfinished session of theirs.
@@ -1007,9 +1011,13 @@ impl LauncherForm {
         self.completed = None;
         self.repeat_confirmed = false;
         self.error = validate_participant_id(&self.participant).err();
+        let study = self.protocols.get(self.selected).map(|p| protocol::load(p));
+        self.about = study.as_ref().map(|r| match r {
+            Ok(s) => Ok((s.title.clone(), super::estimate::estimate(s))),
+            Err(e) => Err(format!("{e:#}")),
+        });
         if self.error.is_none()
-            && let Some(p) = self.protocols.get(self.selected)
-            && let Ok(study) = protocol::load(p)
+            && let Some(Ok(study)) = study
         {
             let (out, id) = (&self.out_root, &self.participant);
             self.resumable = super::resume::find_unfinished(out, &study.name, id);

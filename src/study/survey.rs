@@ -21,7 +21,8 @@ pub struct Answer {
 pub enum SurveyError {
     #[error("please answer every question before continuing (unanswered: {})", .0.join(", "))]
     Unanswered(Vec<String>),
-    #[error("'{value}' is not a valid answer to '{item}': {why}")]
+    /// `item` is the question as the participant reads it (its text, not its id).
+    #[error("{item} {why} (not '{value}')")]
     Invalid {
         item: String,
         value: String,
@@ -71,7 +72,7 @@ impl SurveyForm {
             return Err(SurveyError::Invalid {
                 item: spec_item.id.clone(),
                 value: value.to_string(),
-                why: format!("choose 1 to {}", self.spec.scale),
+                why: format!("must be from 1 to {}", self.spec.scale),
             });
         }
         self.answers[item] = Some(value);
@@ -151,7 +152,7 @@ impl DemographicsForm {
             .iter()
             .zip(&self.values)
             .filter(|(f, v)| !f.optional && v.is_none())
-            .map(|(f, _)| f.id.clone())
+            .map(|(f, _)| f.text.clone())
             .collect()
     }
 
@@ -190,28 +191,30 @@ fn submit_answers(
 }
 
 fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
+    // A long paste is not echoed in full.
+    let shown: String = value.chars().take(40).collect();
     let bad = |why: String| SurveyError::Invalid {
-        item: f.id.clone(),
-        value: value.to_string(),
+        item: f.text.clone(),
+        value: shown.clone(),
         why,
     };
     match &f.kind {
         FieldKind::Number { min, max } => {
             let x: f64 = value
                 .parse()
-                .map_err(|_| bad("enter a number".to_string()))?;
+                .map_err(|_| bad("must be a number".to_string()))?;
             if !(x.is_finite() && *min <= x && x <= *max) {
-                return Err(bad(format!("enter a number from {min} to {max}")));
+                return Err(bad(format!("must be between {min} and {max}")));
             }
         }
         FieldKind::Choice { options } => {
             if !options.iter().any(|o| o == value) {
-                return Err(bad(format!("choose one of: {}", options.join(", "))));
+                return Err(bad(format!("must be one of: {}", options.join(", "))));
             }
         }
         FieldKind::Text => {
             if value.len() > 200 || value.contains(['\n', '\r']) {
-                return Err(bad("use one line of at most 200 characters".to_string()));
+                return Err(bad("must be one line of at most 200 characters".to_string()));
             }
         }
     }

@@ -22,3 +22,20 @@ pub fn install(ctx: &egui::Context) {
         .insert(FontFamily::Monospace, vec!["hack".into(), "ubuntu".into()]);
     ctx.set_fonts(defs);
 }
+
+/// Text sizes for everything a participant reads: at least 16 px at 1280x720 (small print
+/// included), 18 px for body text and buttons.
+pub fn participant_text(ctx: &egui::Context) {
+    use egui::{FontId, TextStyle};
+    ctx.all_styles_mut(|style| {
+        style.text_styles = [
+            (TextStyle::Small, FontId::proportional(16.0)),
+            (TextStyle::Body, FontId::proportional(18.0)),
+            (TextStyle::Button, FontId::proportional(18.0)),
+            (TextStyle::Monospace, FontId::monospace(16.0)),
+            (TextStyle::Heading, FontId::proportional(26.0)),
+        ]
+        .into();
+        style.spacing.interact_size.y = 30.0;
+    });
+}

@@ -18,6 +18,16 @@ pub struct HudInfo {
     pub result: Option<f64>,
     /// Small print at the bottom (input device, keys).
     pub footer: String,
+    /// The cars are touching: a banner for as long as the contact lasts.
+    pub collision: bool,
+    /// A line at the top centre (e.g. "Practice is over: the study begins").
+    pub notice: Option<String>,
+}
+
+/// The score as shown: whole points, never "-0".
+pub fn score_text(score: f64) -> String {
+    // -0.4 rounds to -0.0; adding +0.0 turns it into 0.0.
+    format!("{:.0}", score.round() + 0.0)
 }
 
 fn panel() -> egui::Frame {
@@ -35,9 +45,9 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
             // Numbers grow (score 9 -> 174): extend the panel rather than wrap the digits.
             ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
             panel().show(ui, |ui| {
-                ui.label(RichText::new("SCORE").size(14.0).color(Color32::LIGHT_GRAY));
+                ui.label(RichText::new("SCORE").size(16.0).color(Color32::LIGHT_GRAY));
                 ui.label(
-                    RichText::new(format!("{:.0}", hud.score))
+                    RichText::new(score_text(hud.score))
                         .size(36.0)
                         .strong()
                         .color(Color32::WHITE),
@@ -82,9 +92,36 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
                 ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
                 ui.label(
                     RichText::new(&hud.footer)
-                        .size(13.0)
-                        .color(Color32::from_white_alpha(200)),
+                        .size(16.0)
+                        .color(Color32::from_white_alpha(220)),
                 );
+            });
+    }
+    let banner = if hud.collision {
+        Some((
+            "COLLISION".to_string(),
+            Color32::from_rgb(220, 30, 30),
+            34.0,
+        ))
+    } else {
+        hud.notice
+            .clone()
+            .map(|n| (n, Color32::from_rgb(30, 90, 170), 26.0))
+    };
+    if let Some((text, fill, size)) = banner {
+        egui::Area::new(egui::Id::unique("hud-banner"))
+            .anchor(Align2::CENTER_TOP, [0.0, 16.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
+                panel().fill(fill).show(ui, |ui| {
+                    ui.label(
+                        RichText::new(text)
+                            .size(size)
+                            .strong()
+                            .color(Color32::WHITE),
+                    );
+                });
             });
     }
     let centre = if let Some(m) = &hud.message {
@@ -93,7 +130,7 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
         Some((format!("{}", c.ceil().max(1.0) as u32), 72.0))
     } else {
         hud.result
-            .map(|r| (format!("Trial over - score {r:.0}"), 34.0))
+            .map(|r| (format!("Trial over - score {}", score_text(r)), 34.0))
     };
     if let Some((text, size)) = centre {
         egui::Area::new(egui::Id::unique("hud-centre"))
@@ -110,5 +147,15 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
                     );
                 });
             });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_score_never_reads_minus_zero() {
+        assert_eq!(super::score_text(-0.4), "0");
+        assert_eq!(super::score_text(-0.6), "-1");
+        assert_eq!(super::score_text(12.5), "13");
     }
 }

@@ -51,7 +51,10 @@ mod tests {
 }
 
 const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
-const HINT: Color32 = Color32::from_gray(170);
+/// Key hints: small print (16 px), light enough to read on the dark panels.
+const HINT: Color32 = Color32::from_gray(205);
+/// A chosen Likert answer: filled, bright, outlined, so that it cannot be missed.
+const CHOSEN: Color32 = Color32::from_rgb(40, 120, 230);
 
 /// The keys a study screen reacts to this frame, besides Tab and Space (egui's focus handles
 /// those). Presses with Ctrl or Alt are left to the operator chords.
@@ -205,6 +208,25 @@ pub fn draw_launcher(
                     }
                 }
             });
+        match &form.about {
+            Some(Ok((title, e))) => {
+                ui.label(RichText::new(title).size(20.0).strong());
+                ui.label(format!(
+                    "{} trials (and {} practice drives); about {:.0} minutes, {:.0} of them \
+                     driving",
+                    e.recorded_trials,
+                    e.practice_trials,
+                    (e.total_s / 60.0).ceil(),
+                    (e.driving_s / 60.0).ceil()
+                ));
+            }
+            Some(Err(e)) => {
+                ui.colored_label(ERROR, format!("This protocol cannot be used: {e}"));
+            }
+            None => {}
+        }
+        let data = std::path::absolute(&form.out_root).unwrap_or_else(|_| form.out_root.clone());
+        ui.label(format!("Data are saved in {}", data.display()));
         if form.protocols.is_empty() {
             ui.label(format!(
                 "No protocols (.toml) in {}: start influence-sim from its project folder, or \
@@ -337,14 +359,15 @@ pub fn draw_demographics(
                 }
             }
             // A value the form refused is not kept: the field counts as unanswered until fixed.
-            if let Some((_, e)) = field_error.filter(|(f, _)| *f == i) {
-                ui.colored_label(ERROR, e);
-            }
-            ui.add_space(6.0);
+            // The line is there, empty, without an error, so that the card does not jump.
+            let e = field_error
+                .filter(|(f, _)| *f == i)
+                .map(|(_, e)| e.as_str());
+            ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ")).size(16.0));
+            ui.add_space(2.0);
         }
-        if let Some(e) = &form.error {
-            ui.colored_label(ERROR, e.to_string());
-        }
+        let e = form.error.as_ref().map(|e| e.to_string());
+        ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ".into())).size(16.0));
         // The first text field takes the keyboard on arrival; Tab moves on from there.
         if let Some(r) = first_input
             && ui.memory(|m| m.focused().is_none())
@@ -460,10 +483,7 @@ pub fn draw_survey(
                 ui.horizontal(|ui| {
                     ui.label(&item.left);
                     for v in 1..=scale {
-                        if ui
-                            .radio(form.answers[i] == Some(v), v.to_string())
-                            .clicked()
-                        {
+                        if likert_button(ui, v, form.answers[i] == Some(v)).clicked() {
                             out.push(Action::SurveySelect { item: i, value: v });
                         }
                     }
@@ -483,7 +503,7 @@ pub fn draw_survey(
             out.push(Action::SurveySubmit);
         }
         if !ready {
-            ui.label(RichText::new("Please answer every question.").small());
+            ui.label(RichText::new("Please answer every question.").size(16.0));
             if keys.enter
                 && let Some(first) = form.answers.iter().position(Option::is_none)
             {
@@ -503,6 +523,21 @@ pub fn draw_survey(
         *cursor += 1;
     }
     out
+}
+
+/// One answer of a Likert item: a numbered box, filled and outlined once chosen.
+fn likert_button(ui: &mut egui::Ui, value: u8, chosen: bool) -> egui::Response {
+    let text = RichText::new(value.to_string()).size(20.0).strong();
+    let b = if chosen {
+        egui::Button::new(text.color(Color32::WHITE))
+            .fill(CHOSEN)
+            .stroke(egui::Stroke::new(3.0, Color32::WHITE))
+    } else {
+        egui::Button::new(text.color(Color32::from_gray(225)))
+            .fill(Color32::from_gray(55))
+            .stroke(egui::Stroke::new(1.0, Color32::from_gray(120)))
+    };
+    ui.add(b.min_size(egui::vec2(44.0, 40.0)))
 }
 
 /// A break between conditions: the Continue button appears when it is over.
@@ -549,7 +584,7 @@ pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
             ui.add_space(6.0);
             ui.label(RichText::new(&view.reason).size(20.0));
             ui.add_space(6.0);
-            ui.label(RichText::new(&view.how).size(16.0).color(HINT));
+            ui.label(RichText::new(&view.how).size(18.0).color(HINT));
         });
 }
 
@@ -584,10 +619,12 @@ pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
 
 /// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
 pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
+    // Bottom left: clear of the participant's score (top left), "Trial k of n" (top right) and
+    // speed (bottom right).
     egui::Window::new("Operator")
         .collapsible(false)
         .resizable(false)
-        .anchor(egui::Align2::RIGHT_TOP, [-16.0, 16.0])
+        .anchor(egui::Align2::LEFT_BOTTOM, [16.0, -48.0])
         .show(ctx, |ui| {
             ui.label(status);
             egui::Grid::new("operator-keys").show(ui, |ui| {

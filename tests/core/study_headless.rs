@@ -28,12 +28,16 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
     assert_eq!(rows.len(), 180);
     assert!(rows.iter().all(|r| r.status == Status::Completed));
     // The highway is 3 km long: every trial runs its 10 s. The lane keeper (18-26 m/s) crosses
-    // the 120 m intersection in less: those trials end at the route's end, before 200 ticks.
+    // the 120 m intersection in less: those trials end at the route's end (which is the map's
+    // edge), before 200 ticks.
     for r in &rows {
         let (reason, ticks) = (r.end_reason.as_str(), r.ticks);
         match r.environment.as_str() {
             "highway" => assert!(reason == "time" && ticks == 200, "{reason} {ticks}"),
-            _ => assert!(reason == "route_done" && ticks < 200, "{reason} {ticks}"),
+            _ => assert!(
+                (reason == "route_done" || reason == "left_map") && ticks < 200,
+                "{reason} {ticks}"
+            ),
         }
     }
     let mut expected = vec![];

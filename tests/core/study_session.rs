@@ -120,18 +120,19 @@ fn survey_cannot_be_passed_with_an_unanswered_item() {
             value: "30".into(),
         },
     );
-    assert!(matches!(
-        s.handle(
-            0.0,
-            Input::DemographicsSet {
-                field: 0,
-                value: "300".into()
-            }
-        ),
-        Response::Rejected(_)
-    ));
+    // The refusal names the field as the participant reads it, and why.
+    match s.handle(
+        0.0,
+        Input::DemographicsSet {
+            field: 0,
+            value: "300".into(),
+        },
+    ) {
+        Response::Rejected(m) => assert!(m.starts_with("Age must be between 16 and 99"), "{m}"),
+        r => panic!("{r:?}"),
+    }
     match s.handle(0.0, Input::DemographicsSubmit) {
-        Response::Rejected(m) => assert!(m.contains("hand"), "{m}"),
+        Response::Rejected(m) => assert!(m.contains("Handedness"), "{m}"),
         r => panic!("{r:?}"),
     }
     assert_eq!(kind(&s), "demographics");
