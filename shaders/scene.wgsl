@@ -127,7 +127,7 @@ fn vs_car(
 ) -> SceneOut {
     var body = body_in;
     if ((lights & 8u) != 0u) {
-        body = vec4<f32>(mix(body_in.rgb, vec3<f32>(1.0, 0.15, 0.1), 0.65), body_in.a);
+        body = vec4<f32>(mix(body_in.rgb, vec3<f32>(1.0, 0.15, 0.1), 0.8), body_in.a);
     }
     let local = unit * size;
     let world = centre + vec2<f32>(local.x * dir.x - local.y * dir.y, local.x * dir.y + local.y * dir.x);

@@ -35,7 +35,7 @@ fn factory() -> (Box<dyn RobotFactory>, Receiver<PlannerNote>) {
 
 enum Stage {
     Launcher {
-        form: LauncherForm,
+        form: Box<LauncherForm>,
         id_text: String,
         start_error: Option<String>,
     },
@@ -128,7 +128,7 @@ impl StudyApp {
     pub fn launcher(protocol_dir: &Path, default: &str, out_root: &Path) -> Self {
         Self::with_stage(
             Stage::Launcher {
-                form: LauncherForm::new(protocol_dir, default, out_root),
+                form: Box::new(LauncherForm::new(protocol_dir, default, out_root)),
                 id_text: String::new(),
                 start_error: None,
             },
@@ -163,6 +163,7 @@ impl StudyApp {
         let session = Session::resume(dir, f)?;
         let mut app = Self::with_stage(Stage::Session(Box::new(session)), Some(rx));
         app.await_ready = true;
+        app.overruns = overruns_logged(dir);
         Ok(app)
     }
 
@@ -267,6 +268,7 @@ impl StudyApp {
                                 self.stage = Stage::Session(Box::new(s));
                                 self.notes = Some(rx);
                                 self.await_ready = true;
+                                self.overruns = overruns_logged(&dir);
                             }
                             Err(e) => *start_error = Some(format!("{e:#}")),
                         }
@@ -502,6 +504,16 @@ impl StudyApp {
             self.demo_error = None;
         }
     }
+}
+
+/// Planner overruns and failures events.log holds, so that the operator's count goes on across
+/// resumes.
+fn overruns_logged(dir: &Path) -> u32 {
+    crate::study::log::read_events(dir)
+        .unwrap_or_default()
+        .iter()
+        .filter(|e| matches!(e.kind.as_str(), "planner_overrun" | "planner_failed"))
+        .count() as u32
 }
 
 /// The screen as the operator reads it ("Trial 9 of 12"), not the session's step id.

@@ -113,13 +113,23 @@ pub fn render_offscreen(
     robot: Option<&CarState>,
     size: (u32, u32),
 ) -> anyhow::Result<(image::RgbaImage, FrameView)> {
+    let frame = FrameView::new(scene, human, robot, size);
+    Ok((render_frame(gpu, scene, &frame, size)?, frame))
+}
+
+/// Draws a prepared frame (cars, lights, camera) of `scene` into an image, without a window.
+pub fn render_frame(
+    gpu: &Gpu,
+    scene: &Scene,
+    frame: &FrameView,
+    size: (u32, u32),
+) -> anyhow::Result<image::RgbaImage> {
     let mut r = SceneRenderer::new(gpu, OFFSCREEN_FORMAT, scene);
     let tex = offscreen_texture(gpu, size, OFFSCREEN_FORMAT);
     let view = tex.create_view(&Default::default());
-    let frame = FrameView::new(scene, human, robot, size);
-    r.prepare(&gpu.queue, &frame);
+    r.prepare(&gpu.queue, frame);
     let mut enc = gpu.device.create_command_encoder(&Default::default());
     r.record(&gpu.device, &mut enc, &view, size);
     gpu.queue.submit([enc.finish()]);
-    Ok((read_texture(gpu, &tex, size)?, frame))
+    read_texture(gpu, &tex, size)
 }

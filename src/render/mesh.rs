@@ -455,7 +455,7 @@ pub fn car_mesh() -> (Vec<CarVertex>, Vec<u32>) {
         // Brake lights at the rear, where the headlights are at the front.
         add(
             poly(
-                &[[-0.5, lo], [-0.44, lo], [-0.44, hi], [-0.5, hi]],
+                &[[-0.5, lo], [-0.41, lo], [-0.41, hi], [-0.5, hi]],
                 [0.0; 4],
             ),
             CarPart::Brake,

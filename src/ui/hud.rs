@@ -124,10 +124,30 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
                 });
             });
     }
+    // The countdown goes below the banner, clear of the cars (the follow cameras keep the
+    // participant's car in the lower and middle part of the screen).
+    if hud.message.is_none()
+        && let Some(c) = hud.countdown
+    {
+        let text = format!("{}", c.ceil().max(1.0) as u32);
+        egui::Area::new(egui::Id::unique("hud-countdown"))
+            .anchor(Align2::CENTER_TOP, [0.0, 80.0])
+            .interactable(false)
+            .show(ctx, |ui| {
+                panel().show(ui, |ui| {
+                    ui.label(
+                        RichText::new(text)
+                            .size(64.0)
+                            .strong()
+                            .color(Color32::WHITE),
+                    );
+                });
+            });
+    }
     let centre = if let Some(m) = &hud.message {
         Some((m.clone(), 26.0))
-    } else if let Some(c) = hud.countdown {
-        Some((format!("{}", c.ceil().max(1.0) as u32), 72.0))
+    } else if hud.countdown.is_some() {
+        None
     } else {
         hud.result
             .map(|r| (format!("Trial over - score {}", score_text(r)), 34.0))

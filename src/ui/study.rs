@@ -617,34 +617,43 @@ pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
     out
 }
 
-/// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
+/// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`]: compact, top left
+/// under the score, where it covers neither the participant's car (the cameras keep it in the
+/// middle and lower part), nor "Trial k of n" (top right), nor the speed (bottom right).
 pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
-    // Bottom left: clear of the participant's score (top left), "Trial k of n" (top right) and
-    // speed (bottom right).
     egui::Window::new("Operator")
+        .title_bar(false)
         .collapsible(false)
         .resizable(false)
-        .anchor(egui::Align2::LEFT_BOTTOM, [16.0, -48.0])
+        .anchor(egui::Align2::LEFT_TOP, [16.0, 112.0])
+        .frame(
+            egui::Frame::new()
+                .fill(Color32::from_black_alpha(200))
+                .corner_radius(6.0)
+                .inner_margin(egui::Margin::same(8)),
+        )
         .show(ctx, |ui| {
-            ui.label(status);
-            egui::Grid::new("operator-keys").show(ui, |ui| {
-                // Pause and unpause share a chord: one row, "pause ...; again: continue ...".
-                let mut rows: Vec<(&str, String)> = Vec::new();
-                for (_, chord, what) in OPERATOR_KEYS {
-                    match rows.last_mut() {
-                        Some((c, w)) if c == chord => *w = format!("{w}; again: {what}"),
-                        _ => rows.push((chord, what.to_string())),
-                    }
+            ui.label(RichText::new(status).size(14.0).color(Color32::WHITE));
+            // Pause and unpause share a chord: one entry.
+            let mut rows: Vec<(&str, &str)> = Vec::new();
+            for (_, chord, what) in OPERATOR_KEYS {
+                if rows.last().is_none_or(|(c, _)| c != chord) {
+                    rows.push((chord, what));
                 }
-                for (chord, what) in rows {
-                    ui.label(RichText::new(chord).monospace());
-                    ui.label(what);
-                    ui.end_row();
-                }
-                ui.label(RichText::new("Ctrl+Shift+H").monospace());
-                ui.label("show or hide this panel");
-                ui.end_row();
-            });
+            }
+            for (chord, what) in rows {
+                let short = what.split([';', '(']).next().unwrap_or(what).trim();
+                ui.label(
+                    RichText::new(format!("{chord}  {short}"))
+                        .size(13.0)
+                        .color(Color32::from_gray(210)),
+                );
+            }
+            ui.label(
+                RichText::new("Ctrl+Shift+H  hide this panel")
+                    .size(13.0)
+                    .color(Color32::from_gray(210)),
+            );
         });
 }
 

@@ -235,3 +235,49 @@ fn render_the_last_frame_of_a_full_throttle_trial_shows_the_human_car() {
         }
     }
 }
+
+/// Brake lights light up red at the car's rear, and a collision's flash turns the body red.
+#[test]
+fn render_brake_lights_and_the_collision_flash() {
+    use influence_sim::render::view::CarLights;
+    let Some(gpu) = offscreen_or_skip("render_lights") else {
+        return;
+    };
+    let world = World::from_kind(SceneKind::Highway, 0.05);
+    let s = world.start::<rand_chacha::ChaCha8Rng>(None);
+    let shot = |lights: CarLights| {
+        let mut frame = FrameView::new(&world.scene, &s.human, None, (1280, 720));
+        frame.set_lights(lights, CarLights::default());
+        influence_sim::render::capture::render_frame(&gpu, &world.scene, &frame, (1280, 720))
+            .expect("render")
+    };
+    let cam = Camera::for_scene(&world.scene, &s.human, None, (1280, 720));
+    let dir = DVec2::from_angle(s.human.heading);
+    let left = dir.perp();
+    // The left brake light: at the rear, a quarter of the width to the left.
+    let brake_at = s.human.pos - dir * 1.9 + left * 0.55;
+    let body_at = s.human.pos + dir * 1.4; // the bonnet
+    let off = shot(CarLights::default());
+    let on = shot(CarLights {
+        brake: true,
+        ..Default::default()
+    });
+    let flash = shot(CarLights {
+        flash: true,
+        ..Default::default()
+    });
+    let red = |img: &image::RgbaImage, p: DVec2| {
+        let px = pixel(img, &cam, p).unwrap();
+        px[0] as i32 - px[1].max(px[2]) as i32
+    };
+    assert!(
+        red(&on, brake_at) > red(&off, brake_at) + 80,
+        "brake lights on"
+    );
+    assert!(close(
+        &pixel(&off, &cam, body_at).unwrap(),
+        palette::HUMAN_CAR,
+        20
+    ));
+    assert!(red(&flash, body_at) > 100, "the flash turns the body red");
+}
