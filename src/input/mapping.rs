@@ -9,7 +9,7 @@
 //! about 7.7 m/s the car's own limit applies (tight turns at the intersection and roundabout).
 
 use super::DriverInput;
-use crate::world::{Control, VehicleParams};
+use crate::world::{Control, Model, VehicleParams};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SteeringFeel {
@@ -29,10 +29,17 @@ impl Default for SteeringFeel {
 }
 
 impl SteeringFeel {
-    /// Curvature (1/m) of a full steering command at `speed`.
+    /// A full steering command at `speed`: a curvature (1/m) for the point mass, a front-wheel
+    /// angle (rad) for the bicycle, so that a wheel feels alike in both: the same lateral
+    /// acceleration at most, and the car's own limit at low speed.
     pub fn authority(&self, car: &VehicleParams, speed: f64) -> f64 {
         let v = speed.abs().max(self.min_speed);
-        car.max_steer.min(self.max_lateral_accel / (v * v))
+        let curvature = self.max_lateral_accel / (v * v);
+        match car.model {
+            Model::PointMass => car.max_steer.min(curvature),
+            // The front-wheel angle that drives this curvature (as planners::track steers).
+            Model::Bicycle => car.max_steer.min((curvature * car.length).atan()),
+        }
     }
 }
 
@@ -48,4 +55,46 @@ pub fn to_control(
     let steer = d.steer * feel.authority(car, speed);
     let accel = d.throttle * car.max_accel - d.brake * car.max_brake;
     Control::new(steer, accel).sanitized().clamped(car)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{CarState, Model, World};
+
+    /// A full turn of the wheel asks for the same lateral acceleration from either car model:
+    /// a curvature for the point mass, the front-wheel angle that drives it for the bicycle.
+    #[test]
+    fn a_full_turn_feels_alike_on_the_point_mass_and_the_bicycle() {
+        let feel = SteeringFeel::default();
+        let point = World::from_kind(crate::world::SceneKind::Highway, 0.05)
+            .scene
+            .human_car;
+        let bicycle = VehicleParams {
+            model: Model::Bicycle,
+            max_steer: 0.5,
+            ..point
+        };
+        let full = DriverInput {
+            steer: 1.0,
+            throttle: 0.0,
+            brake: 0.0,
+        };
+        let speed = 25.0;
+        let yaw = |p: &VehicleParams| {
+            let c = to_control(full, p, speed, &feel);
+            let s = CarState::new(glam::DVec2::ZERO, 0.0, speed);
+            let mut s2 = s;
+            for _ in 0..20 {
+                s2 = crate::world::vehicle::integrate(p, &s2, c, 0.05);
+            }
+            (s2.heading - s.heading) / 1.0
+        };
+        let (a, b) = (yaw(&point), yaw(&bicycle));
+        assert!(a > 0.0 && b > 0.0, "{a} {b}");
+        assert!(
+            (a - b).abs() < 0.15 * a,
+            "point mass {a:.4} rad/s, bicycle {b:.4} rad/s"
+        );
+    }
 }

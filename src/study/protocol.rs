@@ -6,7 +6,7 @@
 //! `docs/protocols.md`.
 
 use crate::planners;
-use crate::world::{RewardWeights, SceneKind, World};
+use crate::world::{Model, RewardWeights, SceneKind, VehicleParams, World};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::fmt;
@@ -84,6 +84,7 @@ struct RawDefaults {
     score_display: Option<bool>,
     jitter: Option<bool>,
     reward: Option<Spanned<RewardWeights>>,
+    vehicle: Option<Model>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -158,6 +159,7 @@ struct RawPractice {
     trials: Option<Spanned<i64>>,
     dt: Option<Spanned<f64>>,
     steps: Option<Spanned<i64>>,
+    vehicle: Option<Model>,
     #[serde(default)]
     text: String,
 }
@@ -217,6 +219,7 @@ struct RawBlock {
     score_display: Option<bool>,
     jitter: Option<bool>,
     reward: Option<Spanned<RewardWeights>>,
+    vehicle: Option<Model>,
     #[serde(default)]
     text: String,
 }
@@ -291,6 +294,10 @@ pub struct Block {
     pub score_display: bool,
     /// Jitter the start poses with the trial's seed.
     pub jitter: bool,
+    /// The car model both cars drive (CARLO's point mass, as the paper's study did, or its
+    /// kinematic bicycle). Sessions of a version before the field drove the point mass.
+    #[serde(default = "point_mass")]
+    pub vehicle: Model,
     /// Shown before the block's first trial (empty: nothing).
     pub text: String,
 }
@@ -390,7 +397,24 @@ impl Study {
 
 /// The world a block's trials run in (scene, dt and reward weights); what `replay` rebuilds.
 pub fn world_for(block: &Block) -> World {
-    World::new(block.scene.build(), block.dt, block.reward)
+    let mut scene = block.scene.build();
+    if block.vehicle == Model::Bicycle {
+        // The scene's speeds and pedals; CARLO's bicycle steering limit (front wheel, rad) and
+        // friction (a constant deceleration).
+        let bicycle = |car: VehicleParams| VehicleParams {
+            model: Model::Bicycle,
+            max_steer: VehicleParams::default().max_steer,
+            friction: VehicleParams::default().friction,
+            ..car
+        };
+        scene.human_car = bicycle(scene.human_car);
+        scene.robot_car = bicycle(scene.robot_car);
+    }
+    World::new(scene, block.dt, block.reward)
+}
+
+fn point_mass() -> Model {
+    Model::PointMass
 }
 
 /// Loads and validates a protocol file.
@@ -482,6 +506,7 @@ struct Inherited<'a> {
     score_display: Option<bool>,
     jitter: Option<bool>,
     reward: Option<&'a Spanned<RewardWeights>>,
+    vehicle: Option<Model>,
 }
 
 struct Validator<'a> {
@@ -517,6 +542,7 @@ impl Validator<'_> {
             score_display: d.score_display,
             jitter: d.jitter,
             reward: d.reward.as_ref(),
+            vehicle: d.vehicle,
         };
         let mut names = BTreeSet::new();
         let surveys = self.surveys(&raw.surveys)?;
@@ -904,6 +930,7 @@ impl Validator<'_> {
             reward: self.reward(d.reward)?,
             score_display: d.score_display.unwrap_or(true),
             jitter: d.jitter.unwrap_or(true),
+            vehicle: p.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: p.text.clone(),
         })
     }
@@ -1009,6 +1036,7 @@ impl Validator<'_> {
             reward: self.reward(b.reward.as_ref().or(d.reward))?,
             score_display: b.score_display.or(d.score_display).unwrap_or(true),
             jitter: b.jitter.or(d.jitter).unwrap_or(true),
+            vehicle: b.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: b.text.clone(),
         })
     }

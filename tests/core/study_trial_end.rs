@@ -41,8 +41,12 @@ trials = 1
 
 /// Runs the one trial with `human` on every tick and returns its row.
 fn drive(out: &Path, scene: &str, human: Control) -> TrialRow {
+    drive_protocol(out, scene, &protocol(scene), human)
+}
+
+fn drive_protocol(out: &Path, scene: &str, text: &str, human: Control) -> TrialRow {
     let path = out.join(format!("{scene}.toml"));
-    std::fs::write(&path, protocol(scene)).unwrap();
+    std::fs::write(&path, text).unwrap();
     let cfg = NewSession {
         out_root: out.to_path_buf(),
         protocol_path: path,
@@ -132,4 +136,29 @@ fn replay_refuses_a_trial_logged_past_its_end_or_with_another_reason() {
     assert!(!report.ok, "a changed end_reason passed");
     let m = report.first_mismatch.unwrap();
     assert_eq!(m.field, "end_reason", "{m:?}");
+}
+
+/// A protocol may drive CARLO's bicycle instead of the point mass (`vehicle`, per block or in
+/// [defaults]); the session logs and replays it like any other.
+#[test]
+fn a_block_can_drive_the_bicycle_model() {
+    use influence_sim::study::protocol;
+    use influence_sim::world::Model;
+    let text = protocol("highway").replace("steps = 400", "steps = 400\nvehicle = \"bicycle\"");
+    let out = tempfile::tempdir().unwrap();
+    let path = out.path().join("bike.toml");
+    std::fs::write(&path, &text).unwrap();
+    let study = protocol::load(&path).unwrap();
+    let block = &study.conditions[0].blocks[0];
+    assert_eq!(block.vehicle, Model::Bicycle);
+    let world = protocol::world_for(block);
+    assert_eq!(world.scene.human_car.model, Model::Bicycle);
+    assert_eq!(world.scene.robot_car.model, Model::Bicycle);
+    // A session on the bicycle logs and replays.
+    let row = drive_protocol(out.path(), "highway", &text, Control::new(0.02, 1.0));
+    assert_eq!(row.status, Status::Completed);
+    let bad = protocol("highway").replace("steps = 400", "steps = 400\nvehicle = \"tricycle\"");
+    std::fs::write(&path, bad).unwrap();
+    let e = protocol::load(&path).unwrap_err().to_string();
+    assert!(e.contains("tricycle") && e.contains("bicycle"), "{e}");
 }

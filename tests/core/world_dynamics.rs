@@ -205,3 +205,40 @@ proptest! {
         }
     }
 }
+
+/// CARLO's point-mass block as the reference implementation writes it: the trapezoid step on
+/// speed, then the *mean* of the old and the new velocity stored as the new velocity (with
+/// `carlo_mean` true). Without that last step it is our `Model::PointMass`.
+fn carlo_point_mass_x(ticks: u32, dt: f64, u: f64, carlo_mean: bool) -> (f64, f64) {
+    let (friction, v_max) = (0.06, 35.0);
+    let (mut x, mut v, mut a_prev) = (0.0, 10.0, 0.0);
+    for _ in 0..ticks {
+        let a = u - friction * v;
+        let mut v1 = (v + (a_prev + a) * dt / 2.0).clamp(0.0, v_max);
+        if carlo_mean {
+            v1 = (v + v1) / 2.0;
+        }
+        x += (v + v1) / 2.0 * dt;
+        v = v1;
+        a_prev = a;
+    }
+    (x, v)
+}
+
+/// docs/world.md states the difference: full throttle from 10 m/s for 100 ticks of 0.1 s, our
+/// point mass matches CARLO's update without its velocity averaging to rounding, and is 63 m
+/// ahead of CARLO's own car (which gains speed at half the commanded rate).
+#[test]
+fn the_point_mass_differs_from_carlo_by_its_velocity_averaging() {
+    let p = World::from_kind(SceneKind::Highway, 0.1).scene.human_car;
+    let mut s = CarState::new(DVec2::ZERO, std::f64::consts::FRAC_PI_2, 10.0);
+    for _ in 0..100 {
+        s = integrate(&p, &s, Control::new(0.0, 4.0), 0.1);
+    }
+    let (ours, _) = carlo_point_mass_x(100, 0.1, 4.0, false);
+    let (carlo, carlo_v) = carlo_point_mass_x(100, 0.1, 4.0, true);
+    assert!((s.pos.y - ours).abs() < 1e-9, "{} vs {ours}", s.pos.y);
+    let gap = s.pos.y - carlo;
+    assert!((gap - 63.3).abs() < 0.1, "gap {gap:.2} m");
+    assert!((s.speed - 35.0).abs() < 1e-9 && (carlo_v - 24.66).abs() < 0.01);
+}
