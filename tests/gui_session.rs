@@ -601,3 +601,47 @@ fn gui_session_focus_resume_and_a_finished_id() {
             .contains("repeat_participant")
     });
 }
+
+/// `calibrate` without a wheel: Esc cancels with a non-zero exit and says nothing was saved.
+#[test]
+fn gui_session_calibrate_without_a_wheel_cancels_non_zero() {
+    let test = "gui_session_calibrate_without_a_wheel_cancels_non_zero";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = tempfile::tempdir().unwrap();
+    let stderr = tmp.path().join("stderr.txt");
+    let profile = tmp.path().join("wheel.toml");
+    let spawn = || Window {
+        child: Command::new(BIN)
+            .args(["calibrate", "--profile"])
+            .arg(&profile)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .expect("run the binary"),
+        stderr: stderr.clone(),
+    };
+    let (mut w, wid) = open_window(spawn, "influence-sim - calibrate");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    keys(&["Escape"]);
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = w.child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "Esc did not close the wizard"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(status.code(), Some(1), "{}", w.stderr());
+    assert!(
+        w.stderr().contains("no profile was saved"),
+        "{}",
+        w.stderr()
+    );
+    assert!(!profile.exists());
+}

@@ -219,11 +219,20 @@ impl Activity for Calibrate {
             Step::Done => "Done",
         };
         let connected = f.input.wheel.is_connected();
+        // Without a wheel there is nothing to calibrate: say that first, and large.
+        let title = if connected || self.saved.is_some() {
+            step.to_string()
+        } else {
+            "No wheel found".to_string()
+        };
         self.view = WizardView {
-            title: step.to_string(),
+            title,
             instruction: match &self.saved {
                 Some(Ok(p)) => format!("Saved to {}. Press Enter to close.", p.display()),
                 Some(Err(e)) => format!("Could not save the profile: {e}"),
+                None if !connected => "Plug in the wheel and pedals: the calibration starts when \
+                                        the wheel is found."
+                    .to_string(),
                 None => self.wizard.instruction().to_string(),
             },
             live,
@@ -233,7 +242,7 @@ impl Activity for Calibrate {
             status: if connected {
                 "Wheel connected. Esc cancels without saving.".to_string()
             } else {
-                "No wheel detected: plug in the wheel and pedals. Esc cancels.".to_string()
+                "Esc cancels (nothing is saved).".to_string()
             },
         };
     }
@@ -252,5 +261,34 @@ impl Activity for Calibrate {
 
     fn label(&self) -> String {
         "calibrate".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::hub::{InputHub, InputMode};
+
+    /// Without a wheel the wizard says so first (its title), not "Step 1 of 4".
+    #[test]
+    fn the_wizard_without_a_wheel_says_no_wheel_found_first() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut c = Calibrate::new(Profile::default(), tmp.path().join("wheel.toml"));
+        let mut hub = InputHub::new(InputMode::Wheel, Profile::default());
+        hub.update(0.0, 0.05);
+        c.update(&mut Frame {
+            now: 0.0,
+            dt: 0.05,
+            input: &mut hub,
+            focused: true,
+            never_focused: false,
+            pressed: &[],
+        });
+        assert_eq!(c.view.title, "No wheel found");
+        assert!(
+            c.view.instruction.contains("Plug in"),
+            "{}",
+            c.view.instruction
+        );
     }
 }

@@ -41,9 +41,29 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
         title: "influence-sim - calibrate".into(),
         ..Default::default()
     };
-    app::window::run(Box::new(Calibrate::new(base, path.clone())), hub, opts)?;
-    if path.exists() {
-        eprintln!("wheel profile: {}", path.display());
+    let started = std::time::SystemTime::now();
+    let run = app::window::run(Box::new(Calibrate::new(base, path.clone())), hub, opts);
+    if let Err(e) = &run
+        && let Some(app::window::NoDisplay(why)) = e.downcast_ref::<app::window::NoDisplay>()
+    {
+        anyhow::bail!(
+            "calibrate needs a display, and the wheel and pedals plugged into this machine \
+             (cannot open a window: {why})\n  \
+             fix: run `influence-sim calibrate` at the computer the wheel is plugged into; a \
+             profile can also be copied there as {}",
+            path.display()
+        );
     }
+    run?;
+    let saved = std::fs::metadata(&path)
+        .and_then(|m| m.modified())
+        .is_ok_and(|t| t >= started);
+    if !saved {
+        anyhow::bail!(
+            "calibration cancelled: no profile was saved\n  fix: plug in the wheel and pedals, run \
+             `influence-sim calibrate` again and confirm each step with Enter"
+        );
+    }
+    eprintln!("wheel profile: {}", path.display());
     Ok(())
 }

@@ -22,7 +22,7 @@ pub fn draw_wizard(ctx: &egui::Context, v: &WizardView) {
         .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
         .default_width(560.0)
         .show(ctx, |ui| {
-            ui.heading(&v.title);
+            ui.label(RichText::new(&v.title).size(28.0).strong());
             ui.add_space(8.0);
             ui.label(RichText::new(&v.instruction).size(18.0));
             ui.add_space(8.0);
@@ -42,6 +42,6 @@ pub fn draw_wizard(ctx: &egui::Context, v: &WizardView) {
                 ui.colored_label(Color32::from_rgb(230, 80, 60), e);
             }
             ui.add_space(8.0);
-            ui.label(RichText::new(&v.status).small());
+            ui.label(RichText::new(&v.status).size(16.0));
         });
 }

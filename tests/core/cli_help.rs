@@ -55,3 +55,22 @@ fn a_bad_argument_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'chess'"));
 }
+
+/// `calibrate` without a display says what to do instead, in its own words.
+#[cfg(feature = "gui")]
+#[test]
+fn calibrate_without_a_display_says_where_to_run_it() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_influence-sim"))
+        .arg("calibrate")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("calibrate needs a display"), "{err}");
+    assert!(
+        !err.contains("headless"),
+        "calibrate has no headless mode: {err}"
+    );
+}
