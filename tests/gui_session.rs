@@ -300,7 +300,7 @@ fn wait_for(w: &mut Window, what: &str, mut cond: impl FnMut() -> bool) {
     }
 }
 
-/// Presses keys, after the new screen's Enter grace (app::study::ENTER_GRACE_S) has passed.
+/// Presses keys, after the new screen's key grace (app::key_gate::KEY_GRACE_S) has passed.
 fn keys(keys: &[&str]) {
     std::thread::sleep(Duration::from_millis(700));
     for k in keys {
