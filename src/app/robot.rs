@@ -6,6 +6,7 @@
 use crate::influence::history::{EventRecorder, InteractionEvents};
 use crate::planners::thread::ThreadStats;
 use crate::study::robot::{RobotController, ThreadedPlanner};
+use crate::world::track::{Target, track};
 use crate::world::{Control, State, Tick, World};
 
 pub trait RobotSource {
@@ -43,7 +44,7 @@ impl RobotSource for Absent {
     }
 }
 
-/// Follows its nominal route at its start speed with a pure-pursuit steering law.
+/// Follows its nominal route at its start speed ([`track`], as the planners' HoldLane).
 pub struct HoldLane {
     pub target_speed: Option<f64>,
 }
@@ -52,16 +53,10 @@ impl RobotSource for HoldLane {
     fn control(&mut self, world: &World, s: &State) -> Control {
         let car = &s.robot;
         let route = &world.scene.robot_route;
-        let v_target = *self.target_speed.get_or_insert(car.speed);
-        let lookahead = (car.speed * 1.0).max(6.0);
-        let (along, _) = route.project(car.pos);
-        let (goal, _) = route.at(along + lookahead);
-        let to_goal = goal - car.pos;
-        let local = glam::DVec2::from_angle(-car.heading).rotate(to_goal);
-        // Pure pursuit: curvature of the arc through the goal point.
-        let curvature = 2.0 * local.y / to_goal.length_squared().max(1e-6);
-        let accel = 1.5 * (v_target - car.speed) + world.scene.robot_car.friction * car.speed;
-        Control::new(curvature, accel)
+        let speed = *self.target_speed.get_or_insert(car.speed);
+        // The one route-tracking law every car drives (the planners' HoldLane too).
+        let target = Target { offset: 0.0, speed };
+        track(&world.scene.robot_car, car, route, target)
     }
     fn name(&self) -> &str {
         "hold-lane"

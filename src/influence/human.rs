@@ -21,9 +21,7 @@
 //!   "outlier" part so that one odd action never rules a hypothesis out.
 
 use super::history::InteractionEvents;
-use crate::world::{
-    CarState, Control, Model, Route, Scene, SceneKind, State, Tick, VehicleParams, World,
-};
+use crate::world::{CarState, Control, Route, Scene, SceneKind, State, Tick, VehicleParams, World};
 use glam::DVec2;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -336,22 +334,7 @@ fn block_offset(route: &Route, s: f64, other: &CarState) -> Option<f64> {
     Some(lateral_offset(route, other.pos))
 }
 
-/// Pure-pursuit look-ahead distance, as in [`crate::planners::track`].
-fn lookahead(speed: f64) -> f64 {
-    (6.0 + 0.6 * speed).clamp(6.0, 30.0)
-}
-
-fn pursuit_steer(p: &VehicleParams, car: &CarState, goal: DVec2) -> f64 {
-    crate::planners::track::steer_towards(p, car, goal)
-}
-
-/// The acceleration that cancels the car model's friction at `speed`.
-pub fn hold_speed_accel(p: &VehicleParams, speed: f64) -> f64 {
-    match p.model {
-        Model::PointMass => p.friction * speed,
-        Model::Bicycle => p.friction,
-    }
-}
+use crate::world::track::{hold_speed_accel, lookahead, steer_towards as pursuit_steer};
 
 /// How one car is driven in a look-ahead.
 #[derive(Clone, Copy, Debug)]

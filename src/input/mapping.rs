@@ -37,7 +37,7 @@ impl SteeringFeel {
         let curvature = self.max_lateral_accel / (v * v);
         match car.model {
             Model::PointMass => car.max_steer.min(curvature),
-            // The front-wheel angle that drives this curvature (as planners::track steers).
+            // The front-wheel angle that drives this curvature (as world::track steers).
             Model::Bicycle => car.max_steer.min((curvature * car.length).atan()),
         }
     }

@@ -1,7 +1,8 @@
 //! The robot's candidate plans: a grid of manoeuvres (each lane the robot may take x each
 //! acceleration) plus seeded random two-phase manoeuvres, plus the previous plan carried over.
 
-use crate::influence::human::{Intent, hold_speed_accel, lane_offsets};
+use crate::influence::human::{Intent, lane_offsets};
+use crate::world::track::hold_speed_accel;
 use crate::world::{Control, SceneKind, State, World, vehicle};
 use rand::Rng;
 

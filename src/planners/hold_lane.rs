@@ -1,9 +1,9 @@
 //! The safe default: hold the lane, brake gently. Used when a planner is late or panics, and as
 //! the scripted car of practice blocks.
 
-use super::track::{Target, track};
 use super::{Observation, Plan, PlanStats, Planner};
 use crate::world::World;
+use crate::world::track::{Target, track};
 
 /// Keeps the robot on its route at a fixed fraction of its current speed each planning period.
 #[derive(Clone, Debug)]

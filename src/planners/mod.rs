@@ -80,7 +80,6 @@ pub mod one_step;
 pub mod params;
 pub mod stackelberg;
 pub mod thread;
-pub mod track;
 pub mod unified;
 
 /// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from

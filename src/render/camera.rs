@@ -136,7 +136,7 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planners::track::{Target, track};
+    use crate::world::track::{Target, track};
     use crate::world::{Control, SceneKind, World};
 
     #[test]

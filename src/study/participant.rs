@@ -12,7 +12,7 @@ use super::protocol::{FieldKind, Study};
 use crate::humans::spec::{MergeRule, RoleSwitchingSpec};
 use crate::humans::{HumanDriver, HumanSpec, RoleSwitchingDriver};
 use crate::influence::history::InteractionEvents;
-use crate::planners::track::{Target, track};
+use crate::world::track::{Target, track};
 use crate::world::{Control, State, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

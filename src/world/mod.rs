@@ -9,6 +9,7 @@ pub mod measures;
 pub mod route;
 pub mod scene;
 pub mod scenes;
+pub mod track;
 pub mod trial_end;
 pub mod vehicle;
 

@@ -1,7 +1,8 @@
 //! Each scene's start poses are on the road and apart, and the safe default keeps the robot on
 //! its road for a whole interaction.
 
-use influence_sim::planners::{Observation, Planner, hold_lane::HoldLane, track};
+use influence_sim::planners::{Observation, Planner, hold_lane::HoldLane};
+use influence_sim::world::track;
 use influence_sim::world::{Control, SceneKind, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

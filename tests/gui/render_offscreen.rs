@@ -188,8 +188,8 @@ fn render_follow_camera_moves_with_the_human_on_the_highway() {
 /// and the camera keeps the car in the picture until then.
 #[test]
 fn render_the_last_frame_of_a_full_throttle_trial_shows_the_human_car() {
-    use influence_sim::planners::track::{Target, track};
     use influence_sim::world::Control;
+    use influence_sim::world::track::{Target, track};
     let Some(gpu) = offscreen_or_skip("render_last_frame") else {
         return;
     };

@@ -1,9 +1,10 @@
 //! Following a route: pure-pursuit steering and proportional speed control.
 //!
 //! The low-level law every car uses to turn "drive this lane at this speed" into controls: the
-//! planners' safe default, scripted practice cars, and the simulated humans.
+//! planners' safe default, scripted practice cars, the paper's human model and the simulated
+//! humans. It lives here, below all of them, so that none of them imports another for it.
 
-use crate::world::{CarState, Control, Model, Route, VehicleParams};
+use super::{CarState, Control, Model, Route, VehicleParams};
 use glam::DVec2;
 
 /// Where to drive: a route, a lateral offset from it (left positive) and a speed.
@@ -14,7 +15,7 @@ pub struct Target {
 }
 
 /// Look-ahead distance of pure pursuit: longer when faster, so that lane changes are smooth.
-fn lookahead(speed: f64) -> f64 {
+pub fn lookahead(speed: f64) -> f64 {
     (6.0 + 0.6 * speed).clamp(6.0, 30.0)
 }
 
@@ -46,9 +47,13 @@ pub fn steer_towards(p: &VehicleParams, car: &CarState, goal: DVec2) -> f64 {
 /// Proportional speed control towards `target` (m/s), within the car's pedal limits.
 pub fn speed_control(p: &VehicleParams, speed: f64, target: f64) -> f64 {
     // Compensate the model's friction so that the car holds its speed at the target.
-    let friction = match p.model {
+    (1.5 * (target - speed) + hold_speed_accel(p, speed)).clamp(-p.max_brake, p.max_accel)
+}
+
+/// The acceleration that cancels the car model's friction at `speed`.
+pub fn hold_speed_accel(p: &VehicleParams, speed: f64) -> f64 {
+    match p.model {
         Model::PointMass => p.friction * speed,
         Model::Bicycle => p.friction,
-    };
-    (1.5 * (target - speed) + friction).clamp(-p.max_brake, p.max_accel)
+    }
 }
