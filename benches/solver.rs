@@ -3,9 +3,9 @@
 //! value table of simulation 2's largest hypothesis (a full run builds 91 once, about 4 s).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use influence_sim::influence::belief::{BeliefConfig, ParticleBelief};
-use influence_sim::influence::pomdp::SimRng;
+use influence_sim::solver::belief::{BeliefConfig, ParticleBelief};
 use influence_sim::solver::lightdark::SimpleLightDark;
+use influence_sim::solver::pomdp::SimRng;
 use influence_sim::solver::tiger::Tiger;
 use influence_sim::solver::{
     Params, Pomcpow, RandomAction, RandomRollout, ValueFunction, ZeroValue,

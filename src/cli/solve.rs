@@ -10,10 +10,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::influence::belief::BeliefConfig;
-use crate::influence::pomdp::SimRng;
+use crate::solver::belief::BeliefConfig;
 use crate::solver::episode::{EpisodeResult, EpisodeSetup, episode_rngs, run_episode};
 use crate::solver::lightdark::{LIGHTDARK_MAX_STEPS, SimpleLightDark};
+use crate::solver::pomdp::SimRng;
 use crate::solver::tiger::{TIGER_OPTIMAL_VALUE, Tiger};
 use crate::solver::{
     ActionGenerator, Clock, FinalCriterion, LeafEstimate, Params, Pomcpow, RandomAction,
@@ -323,7 +323,7 @@ fn episodes<'p, P, E>(
     leaf: impl Fn() -> E + Sync,
 ) -> anyhow::Result<Vec<EpisodeResult>>
 where
-    P: crate::influence::pomdp::FiniteActions + Sync,
+    P: crate::solver::pomdp::FiniteActions + Sync,
     E: LeafEstimate<&'p P>,
     RandomAction: ActionGenerator<&'p P>,
 {

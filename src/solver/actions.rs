@@ -5,8 +5,8 @@
 use rand::Rng;
 
 use super::tree::{BeliefNode, NodeBelief, Tree};
-use crate::influence::belief::BeliefSampler;
-use crate::influence::pomdp::{FiniteActions, Pomdp, SimRng};
+use crate::solver::belief::BeliefSampler;
+use crate::solver::pomdp::{FiniteActions, Pomdp, SimRng};
 
 /// What a generator may look at when it proposes an action at a belief node.
 pub struct NodeContext<'a, S, A, O> {

@@ -9,8 +9,8 @@ use super::actions::ActionGenerator;
 use super::clock::Clock;
 use super::leaf::LeafEstimate;
 use super::pomcpow::{Pomcpow, SearchError};
-use crate::influence::belief::{BeliefConfig, BeliefError, ParticleBelief};
-use crate::influence::pomdp::{Pomdp, SimRng};
+use crate::solver::belief::{BeliefConfig, BeliefError, ParticleBelief};
+use crate::solver::pomdp::{Pomdp, SimRng};
 
 /// The episode's length and belief.
 #[derive(Clone, Copy, Debug, Serialize)]

@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use crate::influence::pomdp::{FiniteActions, Pomdp, SimRng};
+use crate::solver::pomdp::{FiniteActions, Pomdp, SimRng};
 
 /// Estimates the discounted return from state `s` with `steps` steps left in the search.
 pub trait LeafEstimate<P: Pomdp> {

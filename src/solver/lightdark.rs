@@ -7,7 +7,7 @@ use rand_distr::StandardNormal;
 use serde::Serialize;
 
 use super::value_iteration::{ValueTable, value_iteration};
-use crate::influence::pomdp::{FiniteActions, Pomdp, SimRng, Step};
+use crate::solver::pomdp::{FiniteActions, Pomdp, SimRng, Step};
 
 /// Integer states `-radius..=radius`, plus `radius + 1` for "stopped" (terminal).
 /// Actions {-10, -1, 0, 1, 10}: 0 stops (+100 at the origin, -100 elsewhere), others move by `a`

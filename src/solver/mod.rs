@@ -1,14 +1,14 @@
 //! A generic POMCPOW solver and its benchmark problems (Tiger, SimpleLightDark).
 //!
-//! Build a planner from a [`Pomdp`](crate::influence::pomdp::Pomdp), [`Params`], a
+//! Build a planner from a [`Pomdp`](crate::solver::pomdp::Pomdp), [`Params`], a
 //! [`LeafEstimate`] and an [`ActionGenerator`], then call [`Pomcpow::search`] with a belief
-//! (anything implementing [`BeliefSampler`](crate::influence::belief::BeliefSampler)) and a
+//! (anything implementing [`BeliefSampler`](crate::solver::belief::BeliefSampler)) and a
 //! seeded rng:
 //!
 //! ```
 //! use influence_sim::solver::{Params, Pomcpow, RandomAction, RandomRollout, tiger::Tiger};
-//! use influence_sim::influence::belief::FnSampler;
-//! use influence_sim::influence::pomdp::SimRng;
+//! use influence_sim::solver::belief::FnSampler;
+//! use influence_sim::solver::pomdp::SimRng;
 //! use rand::SeedableRng;
 //!
 //! let tiger = Tiger::default();
@@ -20,12 +20,14 @@
 //! ```
 
 pub mod actions;
+pub mod belief;
 pub mod clock;
 pub mod episode;
 pub mod leaf;
 pub mod lightdark;
 pub mod params;
 pub mod pomcpow;
+pub mod pomdp;
 pub mod tiger;
 pub mod tree;
 pub mod value_iteration;

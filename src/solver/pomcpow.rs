@@ -17,8 +17,8 @@ use super::clock::{Clock, WallClock};
 use super::leaf::LeafEstimate;
 use super::params::{FinalCriterion, Params, ParamsError};
 use super::tree::{ActionNode, BeliefNode, Tree};
-use crate::influence::belief::BeliefSampler;
-use crate::influence::pomdp::{Pomdp, SimRng};
+use crate::solver::belief::BeliefSampler;
+use crate::solver::pomdp::{Pomdp, SimRng};
 
 /// What one search did.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -3,7 +3,7 @@
 use rand::Rng;
 use serde::Serialize;
 
-use crate::influence::pomdp::{FiniteActions, Pomdp, SimRng, Step};
+use crate::solver::pomdp::{FiniteActions, Pomdp, SimRng, Step};
 
 /// Where the tiger is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]

@@ -7,7 +7,7 @@
 
 use rand::Rng;
 
-use crate::influence::pomdp::SimRng;
+use crate::solver::pomdp::SimRng;
 
 /// Index of a belief (observation) node.
 pub type BeliefNode = u32;

@@ -5,9 +5,9 @@ use super::adaptation::{AdaptState, Adaptation};
 use super::model::{Hypothesis, Observed, ToyModel, point_estimate, z_key};
 use super::planners::{ToyObservation, ToyPlanner, ToyStep};
 use super::{T, ToyKind};
-use crate::influence::belief::{BeliefConfig, FnSampler, ParticleBelief};
-use crate::influence::pomdp::{Pomdp, SimRng, Step};
+use crate::solver::belief::{BeliefConfig, FnSampler, ParticleBelief};
 use crate::solver::leaf::{LeafEstimate, rollout};
+use crate::solver::pomdp::{Pomdp, SimRng, Step};
 use crate::solver::{FnActions, Params, Pomcpow};
 use glam::DVec3;
 use rand::SeedableRng;
@@ -272,7 +272,7 @@ impl ToyPlanner for Unified {
         };
         let belief = &self.belief;
         let draw = |rng: &mut SimRng| {
-            use crate::influence::belief::BeliefSampler;
+            use crate::solver::belief::BeliefSampler;
             ToyState {
                 x,
                 y: belief.sample(rng),

@@ -1,9 +1,9 @@
 //! The weighted particle belief: exact Bayes on Tiger within sampling error, reinvigoration when
 //! every particle is ruled out, resampling that keeps the weights, and no NaN anywhere.
 
-use influence_sim::influence::belief::{BeliefConfig, BeliefSampler, ParticleBelief, ess};
-use influence_sim::influence::pomdp::{Pomdp, SimRng, Step};
+use influence_sim::solver::belief::{BeliefConfig, BeliefSampler, ParticleBelief, ess};
 use influence_sim::solver::lightdark::SimpleLightDark;
+use influence_sim::solver::pomdp::{Pomdp, SimRng, Step};
 use influence_sim::solver::tiger::{Tiger, TigerAction, TigerObs, TigerState};
 use proptest::prelude::*;
 use rand::SeedableRng;

@@ -2,10 +2,10 @@
 //! observable MDP.
 
 use influence_sim::cli::solve::mean_stderr;
-use influence_sim::influence::belief::BeliefConfig;
-use influence_sim::influence::pomdp::SimRng;
+use influence_sim::solver::belief::BeliefConfig;
 use influence_sim::solver::episode::{EpisodeSetup, episode_rngs, run_episode};
 use influence_sim::solver::lightdark::{LIGHTDARK_MAX_STEPS, SimpleLightDark};
+use influence_sim::solver::pomdp::SimRng;
 use influence_sim::solver::{Params, Pomcpow, RandomAction, ValueFunction};
 use rayon::prelude::*;
 

@@ -4,9 +4,9 @@
 
 use clap::Parser;
 use influence_sim::cli::solve::{SolveArgs, solve};
-use influence_sim::influence::belief::{BeliefConfig, FnSampler, MomdpBelief, ParticleBelief};
-use influence_sim::influence::pomdp::{AsPomdp, Momdp, MomdpStep, Pomdp, SimRng, Step};
+use influence_sim::solver::belief::{BeliefConfig, FnSampler, MomdpBelief, ParticleBelief};
 use influence_sim::solver::lightdark::SimpleLightDark;
+use influence_sim::solver::pomdp::{AsPomdp, Momdp, MomdpStep, Pomdp, SimRng, Step};
 use influence_sim::solver::tiger::Tiger;
 use influence_sim::solver::{
     FinalCriterion, FnActions, Params, ParamsError, Pomcpow, RandomAction, RandomRollout,
@@ -366,7 +366,7 @@ fn bad_cli_input_is_an_error_not_a_panic() {
 
 #[test]
 fn an_episode_without_particles_is_an_error() {
-    use influence_sim::influence::belief::BeliefError;
+    use influence_sim::solver::belief::BeliefError;
     use influence_sim::solver::episode::{EpisodeError, EpisodeSetup, episode_rngs, run_episode};
     let tiger = Tiger::default();
     let mut planner = Pomcpow::new(&tiger, Params::default(), ZeroValue, RandomAction).unwrap();

@@ -7,9 +7,9 @@
 //! tolerance comes from their standard error, so a solver that is off by a few units still fails.
 
 use influence_sim::cli::solve::mean_stderr;
-use influence_sim::influence::belief::{BeliefConfig, FnSampler};
-use influence_sim::influence::pomdp::SimRng;
+use influence_sim::solver::belief::{BeliefConfig, FnSampler};
 use influence_sim::solver::episode::{EpisodeSetup, episode_rngs, run_episode};
+use influence_sim::solver::pomdp::SimRng;
 use influence_sim::solver::tiger::{TIGER_OPTIMAL_VALUE, Tiger, TigerAction};
 use influence_sim::solver::{Params, Pomcpow, RandomAction, RandomRollout, ZeroValue};
 use rand::SeedableRng;
@@ -94,7 +94,7 @@ fn same_seed_same_action_and_statistics() {
 
 #[test]
 fn a_confident_belief_opens_the_safe_door() {
-    use influence_sim::influence::belief::ParticleBelief;
+    use influence_sim::solver::belief::ParticleBelief;
     use influence_sim::solver::tiger::TigerState;
     let tiger = Tiger::default();
     let mut planner = Pomcpow::new(&tiger, tiger_params(5000), ZeroValue, RandomAction).unwrap();

@@ -16,11 +16,11 @@
 //!   rule for good, and a human who follows none of the rules ends up on `random` rather than on
 //!   a wrong rule.
 
-use crate::influence::belief::{BeliefConfig, ParticleBelief};
 use crate::influence::history::InteractionEvents;
 use crate::influence::human::{Phi, Rule, Z, g_l, sample_z};
-use crate::influence::pomdp::SimRng;
 use crate::planners::Hypothesis;
+use crate::solver::belief::{BeliefConfig, ParticleBelief};
+use crate::solver::pomdp::SimRng;
 use rand::Rng;
 
 /// The latent part of the augmented state: phi = (rule, mode) and z.
@@ -167,7 +167,7 @@ impl HumanBelief {
             // Rebuild with k prior draws in place of low-weight mass: resample to n - k, add k.
             let mut drawn: Vec<Latent> = (0..n - k)
                 .map(|_| {
-                    use crate::influence::belief::BeliefSampler;
+                    use crate::solver::belief::BeliefSampler;
                     self.particles.sample(&mut self.rng)
                 })
                 .collect();

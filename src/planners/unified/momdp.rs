@@ -19,7 +19,7 @@
 use super::belief::{Hypotheses, Latent};
 use crate::influence::history::InteractionEvents;
 use crate::influence::human::{Z, g_l, g_s, sample_z};
-use crate::influence::pomdp::{Momdp, MomdpStep, SimRng};
+use crate::solver::pomdp::{Momdp, MomdpStep, SimRng};
 use rand::Rng;
 
 /// The robot's style for a whole interaction.
