@@ -7,6 +7,7 @@
 //! replays and tests exercise the same code a participant meets.
 
 pub mod analysis;
+pub mod assets;
 pub mod cli;
 pub mod humans;
 pub mod influence;

@@ -3,7 +3,7 @@
 //! per environment (simulation 2).
 //!
 //! plotters draws text with ab_glyph, which needs a registered font: we register the Ubuntu font
-//! that `epaint_default_fonts` embeds, so no system fonts are needed.
+//! in `assets/fonts` (embedded, crate::assets), so no system fonts are needed.
 
 use super::analyze::{Analysis, POOLED};
 use super::table::{SourceKind, measure_label};
@@ -72,7 +72,7 @@ pub fn draw_png(
 pub fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
-        let bytes = epaint_default_fonts::UBUNTU_LIGHT;
+        let bytes = crate::assets::UBUNTU_LIGHT;
         [FontStyle::Normal, FontStyle::Bold]
             .into_iter()
             .all(|style| register_font(FONT, style, bytes).is_ok())

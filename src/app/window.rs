@@ -222,8 +222,12 @@ impl App {
     }
 
     fn create_gfx(&self, event_loop: &ActiveEventLoop) -> anyhow::Result<Gfx> {
+        let icon = crate::assets::icon_rgba()
+            .ok()
+            .and_then(|(rgba, w, h)| winit::window::Icon::from_rgba(rgba, w, h).ok());
         let attrs = Window::default_attributes()
             .with_title(self.opts.title.clone())
+            .with_window_icon(icon)
             .with_inner_size(winit::dpi::PhysicalSize::new(
                 self.opts.size.0,
                 self.opts.size.1,

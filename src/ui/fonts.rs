@@ -1,5 +1,5 @@
 //! Fonts for egui: egui 0.38 is built without its bundled fonts here, so the UI installs the
-//! Ubuntu and Hack faces from `epaint_default_fonts` itself (otherwise no text is drawn).
+//! Ubuntu and Hack faces from `assets/fonts` (crate::assets) (otherwise no text is drawn).
 
 use egui::epaint::text::{FontData, FontDefinitions, FontFamily};
 use std::sync::Arc;
@@ -8,11 +8,11 @@ pub fn install(ctx: &egui::Context) {
     let mut defs = FontDefinitions::empty();
     defs.font_data.insert(
         "ubuntu".into(),
-        Arc::new(FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)),
+        Arc::new(FontData::from_static(crate::assets::UBUNTU_LIGHT)),
     );
     defs.font_data.insert(
         "hack".into(),
-        Arc::new(FontData::from_static(epaint_default_fonts::HACK_REGULAR)),
+        Arc::new(FontData::from_static(crate::assets::HACK_REGULAR)),
     );
     defs.families.insert(
         FontFamily::Proportional,
