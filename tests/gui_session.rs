@@ -271,6 +271,27 @@ fn open_window(spawn: impl Fn() -> Window, name: &str) -> (Window, String) {
     unreachable!("the loop returns or panics")
 }
 
+/// Starts `influence-sim ARGS --input keyboard --out OUT` in `dir`, its stderr to `stderr`.
+fn spawner<'a>(
+    dir: &'a Path,
+    args: &'a [&'a str],
+    out: &'a Path,
+    stderr: &'a Path,
+) -> impl Fn() -> Window + 'a {
+    move || Window {
+        child: Command::new(BIN)
+            .current_dir(dir)
+            .args(args)
+            .args(["--input", "keyboard", "--out"])
+            .arg(out)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(stderr).unwrap())
+            .spawn()
+            .expect("run the binary"),
+        stderr: stderr.to_path_buf(),
+    }
+}
+
 /// The session folder's step_done lines, in order.
 fn steps_done(dir: &Path) -> Vec<String> {
     log::read_events(dir)
@@ -330,17 +351,7 @@ fn gui_session_keyboard_only_walkthrough() {
     .unwrap();
     let out = tmp.path().join("data");
     let stderr = tmp.path().join("stderr.txt");
-    let spawn = || Window {
-        child: Command::new(BIN)
-            .current_dir(tmp.path())
-            .args(["run", "--input", "keyboard", "--out"])
-            .arg(&out)
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&stderr).unwrap())
-            .spawn()
-            .expect("run the binary"),
-        stderr: stderr.clone(),
-    };
+    let spawn = spawner(tmp.path(), &["run"], &out, &stderr);
     let (mut w, wid) = open_window(spawn, "influence-sim - launcher");
     // Under a bare X server nothing gives the window the focus: do what a click would.
     xdotool(&["windowfocus", "--sync", &wid]);
@@ -509,24 +520,7 @@ fn gui_session_focus_resume_and_a_finished_id() {
     .unwrap();
     let out = tmp.path().join("data");
     let stderr = tmp.path().join("stderr.txt");
-    let spawn_with = |args: &[&str]| {
-        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
-        let out = out.clone();
-        let stderr = stderr.clone();
-        let dir = tmp.path().to_path_buf();
-        move || Window {
-            child: Command::new(BIN)
-                .current_dir(&dir)
-                .args(&args)
-                .args(["--input", "keyboard", "--out"])
-                .arg(&out)
-                .stdout(Stdio::null())
-                .stderr(std::fs::File::create(&stderr).unwrap())
-                .spawn()
-                .expect("run the binary"),
-            stderr: stderr.clone(),
-        }
-    };
+    let spawn_with = |args: &'static [&'static str]| spawner(tmp.path(), args, &out, &stderr);
     let start = spawn_with(&[
         "run",
         "--protocol",

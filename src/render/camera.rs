@@ -136,8 +136,7 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::track::{Target, track};
-    use crate::world::{Control, SceneKind, World};
+    use crate::world::SceneKind;
 
     #[test]
     fn an_inset_fits_the_view_into_the_left_part() {
@@ -154,46 +153,5 @@ mod tests {
         );
         let same = Camera::for_scene_inset(&scene, &human, None, (1280, 720), 0);
         assert_eq!(same, Camera::for_scene(&scene, &human, None, (1280, 720)));
-    }
-
-    /// The cars must be readable (at least 40 px long at 1280x720) and the participant's car
-    /// must stay in the picture until its trial ends: here a drive at full throttle, straight on
-    /// or along the route, for longer than any shipped protocol's trial (20 s).
-    #[test]
-    fn the_human_car_is_large_and_on_screen_until_the_trial_ends() {
-        for kind in SceneKind::ALL {
-            for follow_route in [false, true] {
-                let world = World::from_kind(kind, 0.05);
-                let mut s = world.start::<rand::rngs::ThreadRng>(None);
-                for tick in 0..400 {
-                    let cam =
-                        Camera::for_scene(&world.scene, &s.human, Some(&s.robot), (1280, 720));
-                    let px = world.scene.human_car.length * cam.zoom;
-                    assert!(px >= 40.0, "{kind:?}: the car is {px:.1} px long");
-                    let (x, y) = cam.to_pixel(s.human.pos);
-                    assert!(
-                        (0.0..=1280.0).contains(&x) && (0.0..=720.0).contains(&y),
-                        "{kind:?} tick {tick}: the car's centre is at ({x:.0}, {y:.0}) px"
-                    );
-                    let car = &world.scene.human_car;
-                    let steer = if follow_route {
-                        let target = Target {
-                            offset: 0.0,
-                            speed: car.max_speed,
-                        };
-                        track(car, &s.human, &world.scene.human_route, target).steer
-                    } else {
-                        0.0
-                    };
-                    s = world
-                        .step(&s, Control::new(steer, 10.0), Control::ZERO)
-                        .unwrap()
-                        .0;
-                    if world.trial_end(&s.human).is_some() {
-                        break;
-                    }
-                }
-            }
-        }
     }
 }

@@ -568,52 +568,48 @@ pub struct PauseView {
     pub how: String,
 }
 
-/// The paused screen: the scene dimmed behind a card that says why and what continues it.
-pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
-    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("paused-dim"));
+/// The scene dimmed behind a card without a title bar (the paused and Ready screens).
+fn dimmed_card(ctx: &egui::Context, name: &str, body: impl FnOnce(&mut egui::Ui)) {
+    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique(name));
     ctx.layer_painter(dim)
         .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
-    egui::Window::new("Paused")
+    egui::Window::new(name)
         .title_bar(false)
         .collapsible(false)
         .resizable(false)
         .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
         .default_width(640.0)
-        .show(ctx, |ui| {
-            ui.label(RichText::new("Paused").size(40.0).strong());
-            ui.add_space(6.0);
-            ui.label(RichText::new(&view.reason).size(20.0));
-            ui.add_space(6.0);
-            ui.label(RichText::new(&view.how).size(18.0).color(HINT));
-        });
+        .show(ctx, body);
+}
+
+/// The paused screen: the scene dimmed behind a card that says why and what continues it.
+pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
+    dimmed_card(ctx, "Paused", |ui| {
+        ui.label(RichText::new("Paused").size(40.0).strong());
+        ui.add_space(6.0);
+        ui.label(RichText::new(&view.reason).size(20.0));
+        ui.add_space(6.0);
+        ui.label(RichText::new(&view.how).size(18.0).color(HINT));
+    });
 }
 
 /// After a resume: the scene dimmed behind a card that waits for the operator.
 pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
-    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("ready-dim"));
-    ctx.layer_painter(dim)
-        .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
     let mut out = Vec::new();
-    egui::Window::new("Ready")
-        .title_bar(false)
-        .collapsible(false)
-        .resizable(false)
-        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
-        .default_width(640.0)
-        .show(ctx, |ui| {
-            ui.label(RichText::new("The session continues").size(32.0).strong());
-            ui.add_space(6.0);
-            ui.label(RichText::new(format!("Next: {next}.")).size(20.0));
-            ui.add_space(6.0);
-            if ui.button(RichText::new("Ready").size(18.0)).clicked() || keys.enter {
-                out.push(Action::Ready);
-            }
-            ui.label(
-                RichText::new("Operator: press Enter when the participant is ready to drive.")
-                    .size(16.0)
-                    .color(HINT),
-            );
-        });
+    dimmed_card(ctx, "Ready", |ui| {
+        ui.label(RichText::new("The session continues").size(32.0).strong());
+        ui.add_space(6.0);
+        ui.label(RichText::new(format!("Next: {next}.")).size(20.0));
+        ui.add_space(6.0);
+        if ui.button(RichText::new("Ready").size(18.0)).clicked() || keys.enter {
+            out.push(Action::Ready);
+        }
+        ui.label(
+            RichText::new("Operator: press Enter when the participant is ready to drive.")
+                .size(16.0)
+                .color(HINT),
+        );
+    });
     out
 }
 

@@ -183,39 +183,72 @@ fn render_follow_camera_moves_with_the_human_on_the_highway() {
     assert_eq!(orange, 0, "an absent robot must not be drawn");
 }
 
+/// Drives the human at full throttle in `kind`, straight on or along its route, until its trial
+/// ends (or 20 s, longer than any shipped protocol's trial), calling `each` on every state.
+fn full_throttle(
+    kind: SceneKind,
+    along_route: bool,
+    mut each: impl FnMut(&World, &influence_sim::world::State),
+) -> (World, influence_sim::world::State) {
+    use influence_sim::world::Control;
+    use influence_sim::world::track::{Target, track};
+    let world = World::from_kind(kind, 0.05);
+    let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
+    let car = world.scene.human_car;
+    for _ in 0..400 {
+        each(&world, &s);
+        let target = Target {
+            offset: 0.0,
+            speed: car.max_speed,
+        };
+        let steer = match along_route {
+            true => track(&car, &s.human, &world.scene.human_route, target).steer,
+            false => 0.0,
+        };
+        s = world
+            .step(&s, Control::new(steer, 10.0), Control::ZERO)
+            .unwrap()
+            .0;
+        if world.trial_end(&s.human).is_some() {
+            break;
+        }
+    }
+    each(&world, &s);
+    (world, s)
+}
+
+/// The cars are readable (at least 40 px long at 1280x720) and the participant's car stays in
+/// the picture until its trial ends, on every tick of a full-throttle drive in every scene.
+#[test]
+fn the_human_car_is_large_and_on_screen_until_the_trial_ends() {
+    for kind in SceneKind::ALL {
+        for along_route in [false, true] {
+            full_throttle(kind, along_route, |world, s| {
+                let cam = Camera::for_scene(&world.scene, &s.human, Some(&s.robot), (1280, 720));
+                let px = world.scene.human_car.length * cam.zoom;
+                assert!(px >= 40.0, "{kind:?}: the car is {px:.1} px long");
+                let (x, y) = cam.to_pixel(s.human.pos);
+                assert!(
+                    (0.0..=1280.0).contains(&x) && (0.0..=720.0).contains(&y),
+                    "{kind:?} tick {}: the car's centre is at ({x:.0}, {y:.0}) px",
+                    s.tick
+                );
+            });
+        }
+    }
+}
+
 /// The last frame of a trial at full throttle (straight on, and along the route) still shows
 /// the participant's car, found by its colour, in every scene: the trial ends at the map's edge
 /// and the camera keeps the car in the picture until then.
 #[test]
 fn render_the_last_frame_of_a_full_throttle_trial_shows_the_human_car() {
-    use influence_sim::world::Control;
-    use influence_sim::world::track::{Target, track};
     let Some(gpu) = offscreen_or_skip("render_last_frame") else {
         return;
     };
     for kind in SceneKind::ALL {
         for along_route in [false, true] {
-            let world = World::from_kind(kind, 0.05);
-            let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
-            let car = &world.scene.human_car;
-            for _ in 0..400 {
-                let steer = if along_route {
-                    let target = Target {
-                        offset: 0.0,
-                        speed: car.max_speed,
-                    };
-                    track(car, &s.human, &world.scene.human_route, target).steer
-                } else {
-                    0.0
-                };
-                s = world
-                    .step(&s, Control::new(steer, 10.0), Control::ZERO)
-                    .unwrap()
-                    .0;
-                if world.trial_end(&s.human).is_some() {
-                    break;
-                }
-            }
+            let (world, s) = full_throttle(kind, along_route, |_, _| {});
             let (img, _) =
                 render_offscreen(&gpu, &world.scene, &s.human, Some(&s.robot), (1280, 720))
                     .unwrap();
