@@ -2,7 +2,7 @@
 //! `run --protocol F --participant ID` starts a session whose folder has a manifest and
 //! `run --participant ID` resumes it; a keyboard-only participant (synthetic key events from
 //! xdotool) goes from the launcher through demographics, instructions, practice, trials and a
-//! survey to the end, and the session folder holds what DESIGN.md lists and replays.
+//! survey to the end, and the session folder holds what docs/protocols.md lists and replays.
 //!
 //! Skips without a display (or without xdotool) unless INFLUENCE_SIM_REQUIRE_DISPLAY=1 (CI,
 //! under xvfb-run), where it must pass.
@@ -425,7 +425,7 @@ fn gui_session_keyboard_only_walkthrough() {
     };
     assert!(status.success(), "exit {status}\n{}", w.stderr());
 
-    // The session folder holds what DESIGN.md lists.
+    // The session folder holds what docs/protocols.md lists.
     for f in ["manifest.json", "trials.csv", "surveys.csv", "events.log"] {
         assert!(dir.join(f).is_file(), "{f} missing in {}", dir.display());
     }

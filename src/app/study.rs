@@ -414,7 +414,7 @@ impl StudyApp {
         }
     }
 
-    /// Logs wheel connections and disconnections (DESIGN.md: events.log has device changes).
+    /// Logs wheel connections and disconnections (docs/gui.md: events.log records device changes).
     fn device_events(&self, f: &mut Frame<'_>) {
         for e in f.input.wheel.drain_events() {
             let what = if e.connected {

@@ -1,4 +1,5 @@
-//! Device events by evdev code (facts.md section 5), independent of gilrs.
+//! Device events by evdev code (docs/references.md, "Logitech G29 on Linux"), independent of
+//! gilrs.
 
 /// evdev event type of absolute axes.
 pub const EV_ABS: u32 = 3;

@@ -1,4 +1,5 @@
-//! Steering and pedal response curves: linear by default, CARLA's as an option (facts.md s. 4).
+//! Steering and pedal response curves: linear by default, CARLA's as an option
+//! (docs/references.md, "Other simulators").
 
 use serde::{Deserialize, Serialize};
 

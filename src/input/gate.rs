@@ -1,5 +1,5 @@
-//! Pedal gating: G29 pedals report nothing until first touched (facts.md section 5), so a trial
-//! may not start until every pedal has reported a value.
+//! Pedal gating: G29 pedals report nothing until first touched (docs/references.md, "Logitech
+//! G29 on Linux"), so a trial may not start until every pedal has reported a value.
 
 use super::axes::AxisCode;
 
