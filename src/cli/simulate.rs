@@ -90,6 +90,18 @@ fn load_spec(path: Option<&Path>, default: &str) -> Result<(HumanSpec, String)> 
     Ok((spec, text))
 }
 
+/// The simulations' progress as a terminal bar.
+struct Bar(indicatif::ProgressBar);
+
+impl crate::sim::Progress for Bar {
+    fn start(&self, jobs: usize) {
+        self.0.set_length(jobs as u64);
+    }
+    fn job_done(&self) {
+        self.0.inc(1);
+    }
+}
+
 fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
     if quiet {
         return indicatif::ProgressBar::hidden();
@@ -196,7 +208,7 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
 fn run_sim1(args: &SimulateArgs) -> Result<()> {
     let cfg = sim1_config(args)?;
     let pb = progress_bar(args.quiet);
-    let (rows, meta) = sim1::run(&cfg, &pb)?;
+    let (rows, meta) = sim1::run(&cfg, &Bar(pb.clone()))?;
     pb.finish_and_clear();
     let summary = output::write_run(&args.out, &rows, &meta)?;
     report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);
@@ -208,7 +220,7 @@ fn run_sim2(args: &SimulateArgs) -> Result<()> {
     let pb = progress_bar(args.quiet);
     let factory =
         |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
-    let (rows, meta) = sim2::run(&cfg, &factory, &pb)?;
+    let (rows, meta) = sim2::run(&cfg, &factory, &Bar(pb.clone()))?;
     pb.finish_and_clear();
     let summary = output::write_run(&args.out, &rows, &meta)?;
     report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);

@@ -370,7 +370,9 @@ fn summarise(
 ) -> Summary {
     let n = results.len() as f64;
     let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
-    let (mean, stderr) = mean_stderr(&returns);
+    let d = crate::analysis::stats::describe::describe(&returns);
+    // One episode has no spread to report: 0, not NaN (which JSON cannot hold).
+    let (mean, stderr) = (d.mean, if d.n < 2 { 0.0 } else { d.se });
     let steps: usize = results.iter().map(|r| r.steps).sum();
     let queries: usize = results.iter().map(|r| r.queries).sum();
     let search_time: f64 = results.iter().map(|r| r.search_time).sum();
@@ -413,18 +415,4 @@ fn summarise(
         search_time_s: search_time,
         params,
     }
-}
-
-/// Mean and standard error of the mean (0 for a single value).
-pub fn mean_stderr(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    if x.is_empty() {
-        return (0.0, 0.0);
-    }
-    let mean = x.iter().sum::<f64>() / n;
-    if x.len() < 2 {
-        return (mean, 0.0);
-    }
-    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
 }

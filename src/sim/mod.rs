@@ -96,20 +96,37 @@ pub struct RunMeta {
     pub environments: Vec<String>,
 }
 
+/// Where a simulation reports how far it is (the command line shows a progress bar; tests and
+/// library users need not show anything: [`NoProgress`]).
+pub trait Progress: Sync {
+    /// `jobs` jobs are about to run.
+    fn start(&self, jobs: usize);
+    /// One more job is done (called from any of rayon's threads).
+    fn job_done(&self);
+}
+
+/// Reports nothing.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn start(&self, _: usize) {}
+    fn job_done(&self) {}
+}
+
 /// Runs one job per human and method (and environment, in sim2), in parallel with rayon or one
 /// after the other when `serial`, ticking `progress`; the rows come back in job order whichever
 /// way they ran, which is what makes parallel, serial and sharded runs write the same CSV.
 pub fn run_jobs<J: Sync>(
     jobs: &[J],
     serial: bool,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn Progress,
     run: impl Fn(&J) -> Result<Vec<Row>> + Sync,
 ) -> Result<Vec<Row>> {
     use rayon::prelude::*;
-    progress.set_length(jobs.len() as u64);
+    progress.start(jobs.len());
     let work = |job: &J| {
         let rows = run(job);
-        progress.inc(1);
+        progress.job_done();
         rows
     };
     let results: Vec<Result<Vec<Row>>> = if serial {

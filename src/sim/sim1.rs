@@ -153,7 +153,7 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
 }
 
 /// Runs both methods for this shard's humans; rows in canonical order.
-pub fn run(cfg: &Sim1Config, progress: &indicatif::ProgressBar) -> Result<(Vec<Row>, RunMeta)> {
+pub fn run(cfg: &Sim1Config, progress: &dyn super::Progress) -> Result<(Vec<Row>, RunMeta)> {
     let start = std::time::Instant::now();
     let jobs: Vec<(usize, String)> = (0..cfg.humans)
         .filter(|h| cfg.shard.has(*h))
@@ -197,7 +197,7 @@ mod tests {
 
     #[test]
     fn sim1_is_deterministic_for_a_seed_parallel_or_serial_and_writes_the_files() {
-        let pb = indicatif::ProgressBar::hidden();
+        let pb = super::super::NoProgress;
         let (a, meta) = run(&cfg(false, 5), &pb).unwrap();
         let (b, _) = run(&cfg(true, 5), &pb).unwrap();
         assert_eq!(a.len(), 2 * 2 * 3);

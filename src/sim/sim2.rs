@@ -91,7 +91,7 @@ pub fn run_human(
 pub fn run(
     cfg: &Sim2Config,
     factory: &PlannerFactory,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn super::Progress,
 ) -> Result<(Vec<Row>, RunMeta)> {
     let start = std::time::Instant::now();
     let mut jobs = Vec::new();

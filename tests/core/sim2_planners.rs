@@ -34,7 +34,7 @@ fn small_run() -> (Vec<Row>, Summary) {
     };
     let factory =
         |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
-    let (rows, meta) = run(&cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
+    let (rows, meta) = run(&cfg, &factory, &influence_sim::sim::NoProgress).unwrap();
     let summary = summarize(&rows, &meta);
     (rows, summary)
 }

@@ -60,7 +60,7 @@ fn config(shard: Shard, serial: bool, seed: u64) -> Sim2Config {
 
 fn csv_of(cfg: &Sim2Config) -> (String, influence_sim::sim::RunMeta, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
-    let (rows, meta) = run(cfg, &factory, &indicatif::ProgressBar::hidden()).unwrap();
+    let (rows, meta) = run(cfg, &factory, &influence_sim::sim::NoProgress).unwrap();
     output::write_run(dir.path(), &rows, &meta).unwrap();
     let csv = std::fs::read_to_string(dir.path().join(CSV_NAME)).unwrap();
     (csv, meta, dir)

@@ -1,7 +1,13 @@
 //! POMCPOW on SimpleLightDark with the paper's settings, and the value iteration of its fully
 //! observable MDP.
 
-use influence_sim::cli::solve::mean_stderr;
+use influence_sim::analysis::stats::describe::describe;
+
+/// Mean and standard error of the mean.
+fn mean_stderr(x: &[f64]) -> (f64, f64) {
+    let d = describe(x);
+    (d.mean, d.se)
+}
 use influence_sim::solver::belief::BeliefConfig;
 use influence_sim::solver::episode::{EpisodeSetup, episode_rngs, run_episode};
 use influence_sim::solver::lightdark::{LIGHTDARK_MAX_STEPS, SimpleLightDark};

@@ -6,7 +6,13 @@
 //! (figures in docs/solver.md). Here 48 episodes keep the test to about a minute on 2 cores, and the
 //! tolerance comes from their standard error, so a solver that is off by a few units still fails.
 
-use influence_sim::cli::solve::mean_stderr;
+use influence_sim::analysis::stats::describe::describe;
+
+/// Mean and standard error of the mean.
+fn mean_stderr(x: &[f64]) -> (f64, f64) {
+    let d = describe(x);
+    (d.mean, d.se)
+}
 use influence_sim::solver::belief::{BeliefConfig, FnSampler};
 use influence_sim::solver::episode::{EpisodeSetup, episode_rngs, run_episode};
 use influence_sim::solver::pomdp::SimRng;
