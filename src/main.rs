@@ -1,7 +1,7 @@
 //! The `influence-sim` command line: parses, then calls into the library.
 
 use clap::{Parser, Subcommand};
-use influence_sim::cli::{analyze, calibrate, headless, replay, run, simulate, solve};
+use influence_sim::cli::{analyze, calibrate, headless, repair, replay, run, simulate, solve};
 
 /// A driving simulator for studies of robots that influence humans over long-term interaction.
 ///
@@ -23,6 +23,8 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Re-simulate a logged session and verify every tick bit for bit.
     Replay(replay::ReplayArgs),
+    /// Rebuild what a damaged session folder lost (its manifest.json) and report the rest.
+    Repair(repair::RepairArgs),
     /// Statistics, report and plots from session or simulation data.
     Analyze(analyze::AnalyzeArgs),
     /// Run POMCPOW on the benchmark problems (Tiger, SimpleLightDark) and print JSON.
@@ -43,6 +45,7 @@ fn main() {
         Some(Command::Headless(a)) => headless::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
         Some(Command::Replay(a)) => replay::run(a),
+        Some(Command::Repair(a)) => repair::run(a),
         Some(Command::Analyze(a)) => analyze::run(a),
         Some(Command::Solve(a)) => solve::run(a),
         Some(Command::Calibrate(a)) => calibrate::run(a),

@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod calibrate;
 pub mod headless;
+pub mod repair;
 pub mod replay;
 pub mod run;
 pub mod simulate;

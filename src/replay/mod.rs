@@ -23,7 +23,9 @@ pub mod trial;
 pub use fields::Value;
 pub use report::{Mismatch, Report};
 
+use crate::study::check;
 use crate::study::log::{self, Status};
+use crate::study::plan::{self, Order};
 use anyhow::{Context, Result};
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -50,6 +52,11 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         unreferenced_tick_files: unreferenced_tick_files(session_dir, &rows)?,
         first_mismatch: None,
     };
+    if let Some(m) = check_plan(session_dir, &manifest, &rows)? {
+        report.ok = false;
+        report.first_mismatch = Some(m);
+        return Ok(report);
+    }
     for row in &rows {
         let check = trial::replay_trial(session_dir, &manifest, row)?;
         report.trials_checked += 1;
@@ -62,6 +69,73 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         }
     }
     Ok(report)
+}
+
+/// trials.csv against the manifest's plan: the rows are its first trials in order, with no gap,
+/// duplicate or moved row, and the columns the plan fixes are the plan's; a session that says it
+/// completed has every trial.
+fn check_plan(
+    session_dir: &Path,
+    manifest: &log::Manifest,
+    rows: &[log::TrialRow],
+) -> Result<Option<Mismatch>> {
+    let study = &manifest.resolved;
+    let order = Order::from_names(
+        study,
+        &manifest.condition_order,
+        &manifest.block_order,
+        manifest.latin_square_row,
+    )?;
+    let steps = plan::steps(study, &order);
+    if let Some(p) = check::check_rows(
+        study,
+        &steps,
+        manifest.seed,
+        &manifest.participant,
+        &manifest.session,
+        rows,
+    ) {
+        let row = &rows[p.line - 2];
+        return Ok(Some(Mismatch {
+            trial: p.row_trial,
+            attempt: p.row_attempt,
+            tick_file: row.tick_file.clone(),
+            tick: None,
+            field: p.field.clone(),
+            logged: p.logged.clone(),
+            replayed: p.expected.clone(),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "trials.csv line {} against the plan in manifest.json: {}",
+                p.line, p.message
+            )),
+        }));
+    }
+    let planned = study.total_trials();
+    let finished = check::finished_trials(rows);
+    let complete = log::read_events(session_dir)?
+        .iter()
+        .any(|e| e.kind == "session_complete");
+    if complete && finished < planned {
+        let missing = finished + 1;
+        return Ok(Some(Mismatch {
+            trial: missing,
+            attempt: 0,
+            tick_file: String::new(),
+            tick: None,
+            field: "trial_overall".into(),
+            logged: format!("{finished} trials"),
+            replayed: format!("{planned} trials"),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "events.log says the session completed, but trials.csv ends after trial \
+                 {finished}: trial {missing} and later are missing"
+            )),
+        }));
+    }
+    Ok(None)
 }
 
 /// Files under ticks/ that no trials.csv row names, sorted.

@@ -74,7 +74,14 @@ pub fn validate_participant_id(id: &str) -> Result<(), String> {
         .find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_'))
     {
         return Err(format!(
-            "the participant ID may only use letters, digits, '-' and '_' (found '{c}')"
+            "the participant ID may only use letters, digits, '-' and '_' (found '{c}' in \
+             {id:?}), e.g. P01"
+        ));
+    }
+    if !id.starts_with(|c: char| c.is_ascii_alphanumeric()) {
+        // "-P1" reads as an option to every other program that gets the folder name.
+        return Err(format!(
+            "the participant ID must start with a letter or a digit (got {id:?}), e.g. P01"
         ));
     }
     Ok(())

@@ -4,7 +4,6 @@
 
 use super::counterbalance::{Stream, derive_seed};
 use super::participant::SimulatedParticipant;
-use super::protocol;
 use super::robot::SyncFactory;
 use super::session::{Input, NewSession, Screen, Session};
 use crate::humans::HumanDriver;
@@ -35,35 +34,17 @@ pub struct HeadlessReport {
 /// Runs (or resumes) the participant's session to its end.
 pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
     let human = SimulatedParticipant::load(&opts.human)?;
-    let study = protocol::load(&opts.protocol)?;
-    let mut session =
-        match super::resume::find_unfinished(&opts.out, &study.name, &opts.participant) {
-            Some(dir) => {
-                let m = super::log::read_manifest(&dir)?;
-                if opts.seed.is_some_and(|s| s != m.seed) || opts.planner != m.planner_override {
-                    anyhow::bail!(
-                        "{} is an unfinished session of {} with seed {} and planner override {:?}; \
-                     resume it with the same --seed/--planner, or move it away to start anew",
-                        dir.display(),
-                        opts.participant,
-                        m.seed,
-                        m.planner_override
-                    );
-                }
-                Session::resume(&dir, Box::new(SyncFactory))?
-            }
-            None => Session::create(
-                &NewSession {
-                    out_root: opts.out.clone(),
-                    protocol_path: opts.protocol.clone(),
-                    participant: opts.participant.clone(),
-                    seed_override: opts.seed,
-                    planner_override: opts.planner.clone(),
-                    simulated_human: Some(human.name.clone()),
-                },
-                Box::new(SyncFactory),
-            )?,
-        };
+    let mut session = Session::open(
+        &NewSession {
+            out_root: opts.out.clone(),
+            protocol_path: opts.protocol.clone(),
+            participant: opts.participant.clone(),
+            seed_override: opts.seed,
+            planner_override: opts.planner.clone(),
+            simulated_human: Some(human.name.clone()),
+        },
+        Box::new(SyncFactory),
+    )?;
     let resumed = session.was_resumed();
     let ticks = drive(&mut session, &human)?;
     Ok(HeadlessReport {
@@ -83,11 +64,24 @@ fn advance(now: &mut f64, by: f64) {
 
 /// Plays the participant's part until the session ends; returns the ticks simulated.
 pub fn drive(session: &mut Session, human: &SimulatedParticipant) -> anyhow::Result<u64> {
+    drive_while(session, human, &mut |_| true)
+}
+
+/// [`drive`], stopping before the next input as soon as `go_on` says no (the session is left as
+/// a crash would leave it: what is logged stays, the trial in progress is lost).
+pub fn drive_while(
+    session: &mut Session,
+    human: &SimulatedParticipant,
+    go_on: &mut dyn FnMut(&Session) -> bool,
+) -> anyhow::Result<u64> {
     let mut now = 0.0;
     let mut driver: Option<(String, u32, Box<dyn HumanDriver>)> = None;
     let mut ticks = 0u64;
     let (seed, participant) = (session.ids().seed, session.ids().participant.clone());
     loop {
+        if !go_on(session) {
+            return Ok(ticks);
+        }
         let key = session.step_key();
         let rng_for = |key: &str| {
             let h = key

@@ -1,4 +1,4 @@
-//! The files a session writes (DESIGN.md, "Data a session writes"), written so that nothing
+//! The files a session writes (docs/protocols.md, "The files a session writes"), written so that nothing
 //! finished is ever lost:
 //!
 //! - `manifest.json` first, before any trial (written to a temporary file, fsynced, renamed);
@@ -325,6 +325,17 @@ pub fn read_manifest(session_dir: &Path) -> anyhow::Result<Manifest> {
         .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
     serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{} is not a valid manifest: {e}", path.display()))
+}
+
+/// Writes manifest.json atomically (temporary file, fsync, rename), e.g. when `repair` rebuilds
+/// a lost one.
+pub fn write_manifest(session_dir: &Path, manifest: &Manifest) -> Result<(), LogError> {
+    let log = SessionLog {
+        dir: session_dir.to_path_buf(),
+    };
+    let json = serde_json::to_vec_pretty(manifest).map_err(|e| log.error(session_dir, e.into()))?;
+    log.write_atomic(&session_dir.join(MANIFEST), &json)?;
+    sync_dir(session_dir).map_err(|e| log.error(session_dir, e))
 }
 
 /// One parsed line of events.log.

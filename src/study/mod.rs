@@ -4,13 +4,16 @@
 //! Free of windows: the GUI renders [`session::Session::screen`] and feeds it
 //! [`session::Input`]s; the headless runner does the same with a simulated participant.
 
+pub mod check;
 pub mod counterbalance;
 pub mod headless;
 pub mod interaction;
+pub mod lock;
 pub mod log;
 pub mod participant;
 pub mod plan;
 pub mod protocol;
+pub mod repair;
 pub mod resume;
 pub mod robot;
 pub mod session;

@@ -5,9 +5,9 @@
 //! other step when events.log says `step_done`. The session continues at the step after the last
 //! finished one, so nothing is run twice and nothing is skipped.
 
-use super::log::{self, Status};
+use super::check::{self, RowProblem};
+use super::log::{self, Manifest, Status};
 use super::plan::Step;
-use super::protocol::Study;
 use super::session::{answered_items, events_of};
 use crate::influence::history::InteractionEvents;
 use std::collections::{BTreeMap, BTreeSet};
@@ -27,7 +27,11 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn read(dir: &Path, study: &Study, steps: &[Step]) -> anyhow::Result<Progress> {
+    /// Reads what the session's files say is finished. Refuses trials.csv when its rows are not
+    /// the plan's first trials in order ([`check::check_rows`]): a row lost, duplicated, moved
+    /// or edited would make the session skip or repeat a trial.
+    pub fn read(dir: &Path, manifest: &Manifest, steps: &[Step]) -> anyhow::Result<Progress> {
+        let study = &manifest.resolved;
         let trials = log::read_trials(dir)?;
         let surveys = log::read_surveys(dir)?;
         let done_keys: BTreeSet<String> = log::read_events(dir)?
@@ -35,6 +39,16 @@ impl Progress {
             .filter(|e| e.kind == "step_done")
             .map(|e| e.detail)
             .collect();
+        if let Some(p) = check::check_rows(
+            study,
+            steps,
+            manifest.seed,
+            &manifest.participant,
+            &manifest.session,
+            &trials,
+        ) {
+            anyhow::bail!("{}", damaged_trials_message(dir, &p));
+        }
         let mut finished_trials = BTreeSet::new();
         let mut attempts = BTreeMap::new();
         let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();
@@ -42,13 +56,8 @@ impl Progress {
         for row in &trials {
             let a = attempts.entry(row.trial_overall).or_insert(0);
             *a = (*a).max(row.attempt);
-            let finished = row.status == Status::Completed || row.abort_reason == "skip";
-            if finished && !finished_trials.insert(row.trial_overall) {
-                anyhow::bail!(
-                    "{} has trial {} twice; the file was edited by hand - restore it from a backup",
-                    dir.join(log::TRIALS).display(),
-                    row.trial_overall
-                );
+            if row.status == Status::Completed || row.abort_reason == "skip" {
+                finished_trials.insert(row.trial_overall);
             }
             if row.status == Status::Completed {
                 histories
@@ -88,6 +97,71 @@ impl Progress {
             attempts,
         })
     }
+}
+
+/// What resume (and replay) say about a trials.csv that does not fit the plan.
+pub fn damaged_trials_message(dir: &Path, p: &RowProblem) -> String {
+    format!(
+        "{} line {}: {} ({} is {}, the plan says {})\n  fix: trials.csv was edited or damaged, \
+         so this session cannot resume without skipping or repeating trial {}; restore trials.csv \
+         from a backup, or run `influence-sim repair {}` to see what can be rebuilt",
+        dir.join(log::TRIALS).display(),
+        p.line,
+        p.message,
+        p.field,
+        p.logged,
+        p.expected,
+        p.trial,
+        dir.display()
+    )
+}
+
+/// A folder under the participant's that holds session data (logged trials, answers or events)
+/// but no manifest.json: a session whose manifest was lost. Without it the session cannot be
+/// resumed; starting a new one would orphan the trials already run.
+pub fn damaged_session_dirs(out_root: &Path, study: &str, participant: &str) -> Vec<PathBuf> {
+    let base = out_root.join(study).join(participant);
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&base)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_dir() && !p.join(log::MANIFEST).is_file() && has_data(p))
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.sort();
+    dirs
+}
+
+/// More than a session's creation writes before its manifest (the CSV headers, an empty
+/// events.log and ticks/ folder).
+fn has_data(dir: &Path) -> bool {
+    let lines = |name: &str| {
+        std::fs::read(dir.join(name)).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+    };
+    let ticks = std::fs::read_dir(dir.join(log::TICKS)).map_or(0, |d| d.count());
+    lines(log::TRIALS) > 1
+        || lines(log::SURVEYS) > 1
+        || std::fs::metadata(dir.join(log::EVENTS)).is_ok_and(|m| m.len() > 0)
+        || ticks > 0
+}
+
+/// Refuses to start or resume while the participant has a session folder without a manifest.
+pub fn refuse_damaged(out_root: &Path, study: &str, participant: &str) -> anyhow::Result<()> {
+    if let Some(dir) = damaged_session_dirs(out_root, study, participant).first() {
+        anyhow::bail!(
+            "{} holds session data of participant {participant} but no {}, so it cannot be \
+             resumed, and a new session would leave its trials behind\n  fix: run \
+             `influence-sim repair {} --protocol PROTOCOL` (with the --seed and --planner the \
+             session was started with, if any) to rebuild the manifest, then start again; or \
+             move the folder out of {} to start a new session",
+            dir.display(),
+            log::MANIFEST,
+            dir.display(),
+            out_root.join(study).join(participant).display()
+        );
+    }
+    Ok(())
 }
 
 fn is_complete(session_dir: &Path) -> bool {

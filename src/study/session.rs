@@ -9,6 +9,7 @@
 
 use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
 use super::interaction::EventTracker;
+use super::lock::ParticipantLock;
 use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow};
 use super::plan::{self, Order, Step, TrialSlot};
 use super::protocol::{self, Block, Study};
@@ -228,11 +229,34 @@ pub struct Session {
     resumed: bool,
     /// The next step entered is the first after a resume (it gets a countdown).
     countdown_pending: bool,
+    /// No other process runs a session of this participant while this one lives.
+    _lock: ParticipantLock,
 }
 
 impl Session {
     /// Starts a new session: validates the protocol, picks the order, writes the manifest.
+    ///
+    /// Holds the participant's lock ([`ParticipantLock`]) from before the order is chosen until
+    /// the session is dropped: a second process starting or resuming a session of the same
+    /// participant and study is refused, naming the process that holds it.
     pub fn create(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
+        let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
+            anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
+        })?;
+        let study = protocol::parse(&text, &cfg.protocol_path)?;
+        let lock =
+            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        Self::create_locked(cfg, factory, lock)
+    }
+
+    /// [`Session::create`] under a lock the caller already holds (taken before it looked for an
+    /// unfinished session, so that nothing can start one in between).
+    pub fn create_locked(
+        cfg: &NewSession,
+        factory: Box<dyn RobotFactory>,
+        lock: ParticipantLock,
+    ) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
         let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
             anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
@@ -241,6 +265,7 @@ impl Session {
         if let Some(p) = &cfg.planner_override {
             study.override_planner(p)?;
         }
+        super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
         let seed = cfg.seed_override.unwrap_or(study.seed);
         let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
         let completed = super::resume::completed_rows(&cfg.out_root, &study.name);
@@ -301,15 +326,70 @@ impl Session {
             now: 0.0,
             resumed: false,
             countdown_pending: false,
+            _lock: lock,
         };
         s.enter_step();
         Ok(s)
     }
 
+    /// Resumes the participant's unfinished session of the protocol's study, or starts one if
+    /// there is none: what `headless` does, and `run --protocol F --participant ID`. The lock is
+    /// taken before looking, so two processes can never both start (or both resume) a session of
+    /// one participant. An unfinished session started with another `--seed` or `--planner` is
+    /// refused rather than left behind.
+    pub fn open(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
+        let study = protocol::load(&cfg.protocol_path)?;
+        let lock =
+            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
+        match super::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant) {
+            Some(dir) => {
+                let m = log::read_manifest(&dir)?;
+                if cfg.seed_override.is_some_and(|s| s != m.seed)
+                    || cfg.planner_override != m.planner_override
+                {
+                    anyhow::bail!(
+                        "{} is an unfinished session of {} with seed {} and planner override \
+                         {:?}\n  fix: resume it with the same --seed/--planner, or move it away \
+                         to start anew",
+                        dir.display(),
+                        cfg.participant,
+                        m.seed,
+                        m.planner_override
+                    );
+                }
+                Self::resume_locked(&dir, factory, lock)
+            }
+            None => Self::create_locked(cfg, factory, lock),
+        }
+    }
+
     /// Continues an unfinished session from its folder: same protocol (from the manifest), same
     /// order, same seeds, at the step after the last one finished.
+    ///
+    /// Holds the participant's lock, as [`Session::create`] does.
     pub fn resume(dir: &Path, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        let lock = ParticipantLock::for_session_dir(dir)?;
+        Self::resume_locked(dir, factory, lock)
+    }
+
+    /// [`Session::resume`] under a lock the caller already holds.
+    pub fn resume_locked(
+        dir: &Path,
+        factory: Box<dyn RobotFactory>,
+        lock: ParticipantLock,
+    ) -> anyhow::Result<Session> {
         let manifest = log::read_manifest(dir)?;
+        validate_participant_id(&manifest.participant).map_err(|e| {
+            anyhow::anyhow!(
+                "{} names participant {:?}: {e}\n  fix: the manifest was edited; restore it or \
+                 rebuild it with `influence-sim repair {}`",
+                dir.join(log::MANIFEST).display(),
+                manifest.participant,
+                dir.display()
+            )
+        })?;
         let study = manifest.resolved.clone();
         let order = Order::from_names(
             &study,
@@ -320,7 +400,7 @@ impl Session {
         log::check_headers(dir)?;
         let log = SessionLog::reopen(dir)?;
         let steps = plan::steps(&study, &order);
-        let progress = super::resume::Progress::read(dir, &study, &steps)?;
+        let progress = super::resume::Progress::read(dir, &manifest, &steps)?;
         let ids = SessionIds {
             participant: manifest.participant.clone(),
             session: manifest.session.clone(),
@@ -341,6 +421,7 @@ impl Session {
             now: 0.0,
             resumed: true,
             countdown_pending: true,
+            _lock: lock,
         };
         s.enter_step();
         Ok(s)

@@ -233,11 +233,12 @@ fn unreadable_sessions_are_errors_that_say_what_is_wrong() {
     edit_cell(&dir.join("trials.csv"), 1, "block", |_| {
         "nonexistent".into()
     });
-    let err = format!("{:#}", replay_session(&dir).unwrap_err());
-    assert!(
-        err.contains("nonexistent") && err.contains("manifest"),
-        "{err}"
-    );
+    // A block the plan does not have at that row is a mismatch against the manifest's plan.
+    let report = replay_session(&dir).unwrap();
+    let m = report.first_mismatch.expect("a renamed block is caught");
+    assert_eq!((m.trial, m.field.as_str()), (2, "block"));
+    assert_eq!(m.logged, "nonexistent");
+    assert!(m.note.unwrap().contains("manifest"));
 
     let err = format!("{:#}", replay_session(&golden_root()).unwrap_err());
     assert!(err.contains("manifest.json"), "{err}");

@@ -1,0 +1,203 @@
+//! Is trials.csv the plan's trials, in order? Resume and replay both ask before they trust it.
+//!
+//! A session writes its trials strictly in the plan's order: each trial's attempts (aborted ones
+//! first, numbered 1, 2, ...) and then its completed or skipped row, before the next trial's
+//! first row. So the rows must be a prefix of the plan with no gap, no trial twice and no row out
+//! of order, and every column the plan fixes (block, condition, scene, positions, seed, planner)
+//! must be the plan's. A row deleted, duplicated, moved or edited breaks one of these.
+
+use super::log::{Status, TrialRow};
+use super::plan::{Step, TrialSlot, block_of};
+use super::protocol::Study;
+use super::session::trial_seed;
+
+/// The first row that does not fit the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowProblem {
+    /// Line in trials.csv (the header is line 1).
+    pub line: usize,
+    /// The trial the plan expects at this point (what is missing, or what the row should be).
+    pub trial: usize,
+    /// The row's `trial_overall` and `attempt`.
+    pub row_trial: usize,
+    pub row_attempt: u32,
+    /// The trials.csv column that is wrong.
+    pub field: String,
+    pub logged: String,
+    pub expected: String,
+    /// What is wrong, in words.
+    pub message: String,
+}
+
+/// Why a trial can stop without completing.
+pub const ABORT_REASONS: &[&str] = &["redo", "skip", "quit", "interrupted"];
+
+/// The rows' trials must be the plan's first ones, in order, without a gap or a duplicate.
+/// `participant` and `session` are the session's (from its manifest).
+pub fn check_rows(
+    study: &Study,
+    steps: &[Step],
+    seed: u64,
+    participant: &str,
+    session: &str,
+    rows: &[TrialRow],
+) -> Option<RowProblem> {
+    let slots: Vec<TrialSlot> = steps
+        .iter()
+        .filter_map(|s| match s {
+            Step::Trial(slot) => Some(*slot),
+            _ => None,
+        })
+        .collect();
+    // The next trial the plan runs, and the attempts its rows have used so far.
+    let mut next = 1usize;
+    let mut attempts = 0u32;
+    for (i, row) in rows.iter().enumerate() {
+        let line = i + 2;
+        let problem = |field: &str, logged: String, expected: String, message: String| {
+            Some(RowProblem {
+                line,
+                trial: next,
+                row_trial: row.trial_overall,
+                row_attempt: row.attempt,
+                field: field.into(),
+                logged,
+                expected,
+                message,
+            })
+        };
+        let t = row.trial_overall;
+        if t == 0 || t > slots.len() {
+            return problem(
+                "trial_overall",
+                t.to_string(),
+                next.to_string(),
+                format!("the plan has trials 1 to {}", slots.len()),
+            );
+        }
+        if t < next {
+            return problem(
+                "trial_overall",
+                t.to_string(),
+                next.to_string(),
+                format!("trial {t} appears again after it was finished (a duplicated row)"),
+            );
+        }
+        if t > next {
+            return problem(
+                "trial_overall",
+                t.to_string(),
+                next.to_string(),
+                format!(
+                    "trial {next} is missing: it has no completed row, yet a row of trial {t} \
+                     follows"
+                ),
+            );
+        }
+        let slot = slots[next - 1];
+        if row.attempt != attempts + 1 {
+            return problem(
+                "attempt",
+                row.attempt.to_string(),
+                (attempts + 1).to_string(),
+                format!(
+                    "trial {t}'s attempts must be numbered 1, 2, ... in order (a row lost, \
+                     duplicated or moved)"
+                ),
+            );
+        }
+        let block = block_of(study, &slot);
+        let cond = &study.conditions[slot.condition];
+        let planner = block.planner.as_ref().map_or("none", |p| p.name.as_str());
+        let fixed: [(&str, String, String); 10] = [
+            ("participant", row.participant.clone(), participant.into()),
+            ("session", row.session.clone(), session.into()),
+            ("block", row.block.clone(), block.name.clone()),
+            ("condition", row.condition.clone(), cond.name.clone()),
+            (
+                "environment",
+                row.environment.clone(),
+                block.scene.name().into(),
+            ),
+            (
+                "trial_in_block",
+                row.trial_in_block.to_string(),
+                slot.trial_in_block.to_string(),
+            ),
+            (
+                "condition_position",
+                row.condition_position.to_string(),
+                slot.condition_position.to_string(),
+            ),
+            (
+                "block_position",
+                row.block_position.to_string(),
+                slot.block_position.to_string(),
+            ),
+            (
+                "seed",
+                row.seed.to_string(),
+                trial_seed(seed, participant, t).to_string(),
+            ),
+            ("planner", row.planner.clone(), planner.into()),
+        ];
+        for (field, logged, expected) in fixed {
+            if logged != expected {
+                return problem(
+                    field,
+                    logged,
+                    expected,
+                    format!("trial {t}'s {field} is not the plan's"),
+                );
+            }
+        }
+        let reason_ok = match row.status {
+            Status::Completed => row.abort_reason.is_empty(),
+            Status::Aborted => ABORT_REASONS.contains(&row.abort_reason.as_str()),
+        };
+        if !reason_ok {
+            return problem(
+                "abort_reason",
+                row.abort_reason.clone(),
+                match row.status {
+                    Status::Completed => "(empty)".into(),
+                    Status::Aborted => ABORT_REASONS.join(" or "),
+                },
+                format!("a {:?} row cannot have this abort_reason", row.status),
+            );
+        }
+        let expected_file = match row.status {
+            Status::Completed => format!("{}/trial_{t:03}.csv", super::log::TICKS),
+            Status::Aborted => {
+                format!(
+                    "{}/trial_{t:03}_aborted_{}.csv",
+                    super::log::TICKS,
+                    row.attempt
+                )
+            }
+        };
+        if row.tick_file != expected_file {
+            return problem(
+                "tick_file",
+                row.tick_file.clone(),
+                expected_file,
+                format!("trial {t}'s tick file is not the one the session writes"),
+            );
+        }
+        let finished = row.status == Status::Completed || row.abort_reason == "skip";
+        if finished {
+            next += 1;
+            attempts = 0;
+        } else {
+            attempts = row.attempt;
+        }
+    }
+    None
+}
+
+/// How many trials the rows finish (completed or skipped), assuming [`check_rows`] passed.
+pub fn finished_trials(rows: &[TrialRow]) -> usize {
+    rows.iter()
+        .filter(|r| r.status == Status::Completed || r.abort_reason == "skip")
+        .count()
+}
