@@ -98,7 +98,7 @@ pub enum MergeRule {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RoleSwitchingSpec {
-    /// Rationality of the Boltzmann driver (facts.md section 2: beta = 1).
+    /// Rationality of the Boltzmann driver (the authors' code uses beta = 1).
     pub beta: f64,
     pub start_role: Role,
     /// k: switch to leader when the robot merged in front in more than k ...
@@ -157,27 +157,34 @@ fn check_window(threshold: usize, window: usize, what: &str) -> Result<()> {
     })
 }
 
-fn check_sd(name: &str, v: f64) -> Result<()> {
-    check(v.is_finite() && v >= 0.0, || {
-        format!("{name} = {v} is invalid: use a standard deviation >= 0")
+fn check_sd(name: &str, v: f64, max: f64) -> Result<()> {
+    check(v.is_finite() && (0.0..=max).contains(&v), || {
+        format!("{name} = {v} is invalid: use a standard deviation from 0 to {max}")
     })
 }
 
 impl RoleSwitchingSpec {
     pub fn validate(&self) -> Result<()> {
-        check(self.beta.is_finite() && self.beta > 0.0, || {
-            format!(
-                "beta = {} is invalid: use a rationality > 0 (1 is the paper's)",
-                self.beta
-            )
-        })?;
+        check(
+            self.beta.is_finite() && self.beta > 0.0 && self.beta <= 100.0,
+            || {
+                format!(
+                    "beta = {} is invalid: use a rationality above 0 and up to 100 (1 is the \
+                     paper's)",
+                    self.beta
+                )
+            },
+        )?;
         check_window(self.threshold, self.window, "the robot merged in front")?;
-        check(self.merge_gap.is_finite() && self.merge_gap > 0.0, || {
-            format!(
-                "merge_gap = {} is invalid: use a positive distance in metres",
-                self.merge_gap
-            )
-        })?;
+        check(
+            self.merge_gap.is_finite() && self.merge_gap > 0.0 && self.merge_gap <= 1000.0,
+            || {
+                format!(
+                    "merge_gap = {} is invalid: use a distance above 0 and up to 1000 metres",
+                    self.merge_gap
+                )
+            },
+        )?;
         check(self.reaction_delay <= 100, || {
             format!(
                 "reaction_delay = {} ticks is invalid: use 0 to 100 ticks",
@@ -193,8 +200,8 @@ impl RoleSwitchingSpec {
                 )
             },
         )?;
-        check_sd("steer_noise", self.steer_noise)?;
-        check_sd("pedal_noise", self.pedal_noise)
+        check_sd("steer_noise", self.steer_noise, 1.0)?;
+        check_sd("pedal_noise", self.pedal_noise, 10.0)
     }
 }
 
@@ -357,13 +364,20 @@ impl ToySpec {
                 kind.name()
             )
         })?;
+        let calm = a.calm.unwrap_or(DEFAULT_CALM);
+        check(calm <= 1000, || {
+            format!(
+                "[{}] calm = {calm} is invalid: use 0 to 1000 interactions",
+                kind.name()
+            )
+        })?;
         Ok(ToyHumanParams {
             start,
             adaptation: Adaptation {
                 window,
                 threshold,
                 on_exploited: OnExploited::Map(map),
-                calm: a.calm.unwrap_or(DEFAULT_CALM),
+                calm,
                 random_switch,
             },
         })

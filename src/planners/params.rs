@@ -5,6 +5,12 @@ use anyhow::{Context, Result, bail};
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 
+/// Every planner number is within +-MAX_NUMBER, every count at most MAX_COUNT, every list at
+/// most MAX_LIST long; parameters that set the work per planning call have narrower ranges.
+pub const MAX_NUMBER: f64 = 1.0e6;
+pub const MAX_COUNT: usize = 1_000_000;
+pub const MAX_LIST: usize = 100;
+
 pub struct Params<'a> {
     planner: &'a str,
     table: &'a toml::Table,
@@ -26,15 +32,47 @@ impl<'a> Params<'a> {
     }
 
     pub fn f64(&self, key: &str, default: f64) -> Result<f64> {
-        match self.get(key) {
-            None => Ok(default),
-            Some(toml::Value::Float(x)) if x.is_finite() => Ok(*x),
-            Some(toml::Value::Integer(i)) => Ok(*i as f64),
+        let x = match self.get(key) {
+            None => return Ok(default),
+            Some(toml::Value::Float(x)) if x.is_finite() => *x,
+            Some(toml::Value::Integer(i)) => *i as f64,
             Some(v) => bail!(
                 "planner '{}': parameter '{key}' must be a finite number, got {v}",
                 self.planner
             ),
+        };
+        if x.abs() > MAX_NUMBER {
+            bail!(
+                "planner '{}': parameter '{key}' = {x} is out of range: use -{MAX_NUMBER} to \
+                 {MAX_NUMBER}",
+                self.planner
+            );
         }
+        Ok(x)
+    }
+
+    /// A number in `lo..=hi`.
+    pub fn f64_range(&self, key: &str, default: f64, lo: f64, hi: f64) -> Result<f64> {
+        let x = self.f64(key, default)?;
+        if !(lo..=hi).contains(&x) {
+            bail!(
+                "planner '{}': parameter '{key}' = {x} is out of range: use {lo} to {hi}",
+                self.planner
+            );
+        }
+        Ok(x)
+    }
+
+    /// A whole number in `0..=max`.
+    pub fn usize_max(&self, key: &str, default: usize, max: usize) -> Result<usize> {
+        let n = self.usize(key, default)?;
+        if n > max {
+            bail!(
+                "planner '{}': parameter '{key}' = {n} is out of range: use 0 to {max}",
+                self.planner
+            );
+        }
+        Ok(n)
     }
 
     /// A number that must be >= `min`.
@@ -52,6 +90,10 @@ impl<'a> Params<'a> {
     pub fn usize(&self, key: &str, default: usize) -> Result<usize> {
         match self.get(key) {
             None => Ok(default),
+            Some(toml::Value::Integer(i)) if *i > MAX_COUNT as i64 => bail!(
+                "planner '{}': parameter '{key}' = {i} is out of range: use 0 to {MAX_COUNT}",
+                self.planner
+            ),
             Some(toml::Value::Integer(i)) if *i >= 0 => Ok(*i as usize),
             Some(v) => bail!(
                 "planner '{}': parameter '{key}' must be a non-negative integer, got {v}",
@@ -63,11 +105,16 @@ impl<'a> Params<'a> {
     pub fn f64_list(&self, key: &str, default: &[f64]) -> Result<Vec<f64>> {
         match self.get(key) {
             None => Ok(default.to_vec()),
+            Some(toml::Value::Array(a)) if a.len() > MAX_LIST => bail!(
+                "planner '{}': parameter '{key}' has {} entries; use 1 to {MAX_LIST}",
+                self.planner,
+                a.len()
+            ),
             Some(toml::Value::Array(a)) if !a.is_empty() => a
                 .iter()
                 .map(|v| match v {
-                    toml::Value::Float(x) if x.is_finite() => Ok(*x),
-                    toml::Value::Integer(i) => Ok(*i as f64),
+                    toml::Value::Float(x) if x.is_finite() && x.abs() <= MAX_NUMBER => Ok(*x),
+                    toml::Value::Integer(i) if (*i as f64).abs() <= MAX_NUMBER => Ok(*i as f64),
                     _ => bail!("not a number: {v}"),
                 })
                 .collect::<Result<Vec<f64>>>()

@@ -52,14 +52,14 @@ impl NestedConfig {
         let d = NestedConfig::default();
         let mut human = d.human.clone();
         human.beta = p.f64_min("beta", human.beta, 0.0)?;
-        human.horizon = p.f64_min("human_horizon", human.horizon, 0.05)?;
+        human.horizon = p.f64_range("human_horizon", human.horizon, 0.05, 20.0)?;
         Ok(NestedConfig {
-            horizon: p.f64_min("horizon", d.horizon, 0.05)?,
-            step: p.f64_min("step", d.step, 0.001)?,
-            plan_ticks: p.usize("plan_ticks", d.plan_ticks)?.max(1),
+            horizon: p.f64_range("horizon", d.horizon, 0.05, 20.0)?,
+            step: p.f64_range("step", d.step, 0.01, 5.0)?,
+            plan_ticks: p.usize_max("plan_ticks", d.plan_ticks, 1000)?.max(1),
             candidates: CandidateConfig {
                 accels: p.f64_list("accels", &d.candidates.accels)?,
-                samples: p.usize("samples", d.candidates.samples)?,
+                samples: p.usize_max("samples", d.candidates.samples, 1000)?,
                 accel_range: d.candidates.accel_range,
             },
             human,

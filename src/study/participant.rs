@@ -52,6 +52,28 @@ fn default_answers() -> Answers {
     Answers::Random
 }
 
+impl LaneKeeperSpec {
+    /// Speeds from 0 to 60 m/s (lower first), adapt from -10 to 10 m/s per interaction.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let [lo, hi] = self.speed;
+        let speed_ok = |v: f64| v.is_finite() && (0.0..=60.0).contains(&v);
+        if !(speed_ok(lo) && speed_ok(hi) && lo <= hi) {
+            anyhow::bail!(
+                "speed = [{lo}, {hi}] is not a range of speeds\n  fix: give [lowest, highest] \
+                 in m/s, both from 0 to 60, e.g. speed = [20, 28]"
+            );
+        }
+        if !(self.adapt.is_finite() && (-10.0..=10.0).contains(&self.adapt)) {
+            anyhow::bail!(
+                "adapt = {} is out of range\n  fix: use -10 to 10 m/s per earlier trial where \
+                 the robot went first, e.g. adapt = 0.5",
+                self.adapt
+            );
+        }
+        Ok(())
+    }
+}
+
 impl Default for LaneKeeperSpec {
     fn default() -> Self {
         LaneKeeperSpec {
@@ -105,6 +127,7 @@ impl SimulatedParticipant {
             let lk: LaneKeeperSpec = toml::Value::Table(file.rest)
                 .try_into()
                 .map_err(|e: toml::de::Error| anyhow::anyhow!("{spec}: {}", e.message()))?;
+            lk.validate().map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
             return Ok(Self::lane_keeper(name, lk));
         }
         // A humans:: spec: validated there, so that its own errors show.

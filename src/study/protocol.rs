@@ -14,12 +14,42 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// Planners the design names (DESIGN.md) that a protocol may use even when this build has not
-/// registered them yet; running one that is missing fails at the block with a clear message.
 /// Ticks between planning calls when a protocol does not say (2 ticks = 0.1 s at dt 0.05).
 pub const DEFAULT_PLANNING_PERIOD: u32 = 2;
 
+/// Planners the paper names that a protocol may use even when this build has not
+/// registered them yet; running one that is missing fails at the block with a clear message.
 pub const PAPER_PLANNERS: &[&str] = &["stackelberg", "noise", "one_step", "latent", "unified"];
+
+/// The range of every number in a protocol: wide enough for any real study, narrow enough that
+/// no protocol can exhaust memory or run for days (docs/protocols.md, "Ranges").
+pub mod limits {
+    /// Physics step, seconds.
+    pub const DT: (f64, f64) = (0.001, 1.0);
+    /// Ticks per trial.
+    pub const STEPS: i64 = 100_000;
+    /// Longest trial, seconds (steps x dt).
+    pub const TRIAL_S: f64 = 3600.0;
+    /// Trials per block (practice or recorded).
+    pub const TRIALS: i64 = 1000;
+    /// Ticks between planning calls.
+    pub const PLANNING_PERIOD: i64 = 1000;
+    /// Practice block duration, seconds.
+    pub const PRACTICE_S: f64 = 3600.0;
+    /// Countdown before a trial, seconds.
+    pub const COUNTDOWN_S: f64 = 60.0;
+    /// Break between conditions, seconds.
+    pub const BREAK_S: f64 = 3600.0;
+    /// Driving time of a whole session (every trial at full length, practice included), seconds.
+    pub const SESSION_S: f64 = 12.0 * 3600.0;
+    /// Absolute value of a reward weight.
+    pub const REWARD_WEIGHT: f64 = 1.0e6;
+    /// Absolute value of a demographics number field's min and max.
+    pub const DEMOGRAPHIC_NUMBER: f64 = 1.0e9;
+    /// Conditions, blocks per condition, practice blocks, instructions screens, surveys, items
+    /// per survey, demographics fields, options per choice field.
+    pub const LIST: usize = 100;
+}
 
 /// A protocol that cannot be used, located in its file.
 #[derive(Clone, Debug, PartialEq)]
@@ -519,6 +549,23 @@ impl Validator<'_> {
             reward: d.reward.as_ref(),
         };
         let mut names = BTreeSet::new();
+        self.at_most(&raw.conditions, limits::LIST, "conditions")?;
+        for (what, n) in [
+            ("[[practice]] blocks", raw.practice.len()),
+            ("[[instructions]] screens", raw.instructions.len()),
+            ("[[surveys]]", raw.surveys.len()),
+        ] {
+            if n > limits::LIST {
+                return Err(self.err(
+                    0..0,
+                    format!(
+                        "{n} {what} is more than the {} a protocol may have",
+                        limits::LIST
+                    ),
+                    format!("use at most {}", limits::LIST),
+                ));
+            }
+        }
         let surveys = self.surveys(&raw.surveys)?;
         let practice = raw
             .practice
@@ -547,6 +594,23 @@ impl Validator<'_> {
                 self.condition(c, cname, &defaults, &surveys, &mut names)
             })
             .collect::<V<Vec<_>>>()?;
+        let driving_s: f64 = practice
+            .iter()
+            .chain(conditions.iter().flat_map(|c| &c.blocks))
+            .map(|b| b.trials as f64 * b.steps as f64 * b.dt)
+            .sum();
+        if driving_s > limits::SESSION_S {
+            return Err(self.err(
+                raw.conditions.span(),
+                format!(
+                    "the session drives {:.1} hours (every trial's steps x dt, practice \
+                     included), more than {} hours",
+                    driving_s / 3600.0,
+                    limits::SESSION_S / 3600.0
+                ),
+                "lower trials or steps, or split the study into several sessions (protocols)",
+            ));
+        }
         Ok(Study {
             name,
             title: raw.study.title.clone(),
@@ -600,10 +664,16 @@ impl Validator<'_> {
     }
 
     fn session(&self, s: &RawSession) -> V<SessionSettings> {
-        let countdown_s = self.seconds(s.countdown_s.as_ref(), 3.0, "countdown_s")?;
+        let countdown_s = self.seconds(
+            s.countdown_s.as_ref(),
+            3.0,
+            limits::COUNTDOWN_S,
+            "countdown_s",
+        )?;
         let brk = self.seconds(
             s.break_between_conditions_s.as_ref(),
             0.0,
+            limits::BREAK_S,
             "break_between_conditions_s",
         )?;
         Ok(SessionSettings {
@@ -617,14 +687,14 @@ impl Validator<'_> {
         })
     }
 
-    fn seconds(&self, v: Option<&Spanned<f64>>, default: f64, what: &str) -> V<f64> {
+    fn seconds(&self, v: Option<&Spanned<f64>>, default: f64, max: f64, what: &str) -> V<f64> {
         let Some(v) = v else { return Ok(default) };
         let x = *v.get_ref();
-        if !x.is_finite() || x < 0.0 {
+        if !(x.is_finite() && (0.0..=max).contains(&x)) {
             return Err(self.err(
                 v.span(),
-                format!("{what} = {x} is not a duration"),
-                format!("set {what} to 0 or a positive number of seconds"),
+                format!("{what} = {x} is not a duration from 0 to {max} seconds"),
+                format!("set {what} to 0 (none) up to {max} seconds"),
             ));
         }
         Ok(x)
@@ -640,6 +710,7 @@ impl Validator<'_> {
                     &mut names,
                     "give every [[surveys]] table its own name",
                 )?;
+                self.at_most(&s.items, limits::LIST, "survey items")?;
                 let scale = *s.scale.get_ref();
                 if !(2..=11).contains(&scale) {
                     return Err(self.err(
@@ -686,6 +757,7 @@ impl Validator<'_> {
     }
 
     fn demographics(&self, d: &RawDemographics) -> V<Demographics> {
+        self.at_most(&d.fields, limits::LIST, "demographics fields")?;
         let mut ids = BTreeSet::new();
         let fields = d
             .fields
@@ -701,16 +773,29 @@ impl Validator<'_> {
                 let kind = match f.kind {
                     FieldKindName::Number => {
                         let (min, max) = (f.min.unwrap_or(0.0), f.max.unwrap_or(150.0));
-                        if !(min.is_finite() && max.is_finite() && min <= max) {
+                        let lim = limits::DEMOGRAPHIC_NUMBER;
+                        let bounded = |x: f64| x.is_finite() && x.abs() <= lim;
+                        if !(bounded(min) && bounded(max) && min <= max) {
                             return Err(self.err(
                                 f.id.span(),
                                 format!("field '{id}': min {min} and max {max} are not a range"),
-                                "set min <= max",
+                                format!("set min <= max, both from -{lim} to {lim}"),
                             ));
                         }
                         FieldKind::Number { min, max }
                     }
                     FieldKindName::Choice => {
+                        if f.options.len() > limits::LIST {
+                            return Err(self.err(
+                                f.id.span(),
+                                format!(
+                                    "choice field '{id}' has {} options, more than {}",
+                                    f.options.len(),
+                                    limits::LIST
+                                ),
+                                format!("use 2 to {} options", limits::LIST),
+                            ));
+                        }
                         if f.options.len() < 2 {
                             return Err(self.err(
                                 f.id.span(),
@@ -797,25 +882,82 @@ impl Validator<'_> {
     fn dt(&self, v: Option<&Spanned<f64>>) -> V<f64> {
         let Some(v) = v else { return Ok(0.05) };
         let dt = *v.get_ref();
-        if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
+        if !(dt.is_finite() && (limits::DT.0..=limits::DT.1).contains(&dt)) {
             return Err(self.err(
                 v.span(),
                 format!("dt = {dt} is not a time step"),
-                "dt is the physics step in seconds: use a positive number up to 1, e.g. dt = 0.05",
+                format!(
+                    "dt is the physics step in seconds: use {} to {}, e.g. dt = 0.05",
+                    limits::DT.0,
+                    limits::DT.1
+                ),
             ));
         }
         Ok(dt)
     }
 
-    fn count(&self, v: Option<&Spanned<i64>>, default: i64, what: &str, fix: &str) -> V<u32> {
+    /// A trial's length in ticks: 1 to [`limits::STEPS`], and at most [`limits::TRIAL_S`]
+    /// seconds at the block's `dt`.
+    fn steps(&self, v: Option<&Spanned<i64>>, dt: f64) -> V<u32> {
+        let steps = self.count(
+            v,
+            200,
+            limits::STEPS,
+            "steps",
+            "steps is the trial length in ticks",
+        )?;
+        if steps as f64 * dt > limits::TRIAL_S {
+            let span = v.map_or(0..0, |v| v.span());
+            return Err(self.err(
+                span,
+                format!(
+                    "steps = {steps} at dt = {dt} is a trial of {:.0} s, longer than {} s",
+                    steps as f64 * dt,
+                    limits::TRIAL_S
+                ),
+                format!(
+                    "a trial may last up to {} s: lower steps or dt",
+                    limits::TRIAL_S
+                ),
+            ));
+        }
+        Ok(steps)
+    }
+
+    /// A whole number in `1..=max` (`what` names the field, `fix` says what it means).
+    fn count(
+        &self,
+        v: Option<&Spanned<i64>>,
+        default: i64,
+        max: i64,
+        what: &str,
+        fix: &str,
+    ) -> V<u32> {
         let Some(v) = v else {
             return Ok(default as u32);
         };
         let n = *v.get_ref();
-        if !(1..=10_000_000).contains(&n) {
-            return Err(self.err(v.span(), format!("{what} = {n} must be at least 1"), fix));
+        if !(1..=max).contains(&n) {
+            return Err(self.err(
+                v.span(),
+                format!("{what} = {n} is out of range: it must be 1 to {max}"),
+                format!("{fix} (1 to {max})"),
+            ));
         }
         Ok(n as u32)
+    }
+
+    /// A list no longer than `max` (conditions, blocks, items...).
+    fn at_most<T>(&self, list: &Spanned<Vec<T>>, max: usize, what: &str) -> V<()> {
+        let n = list.get_ref().len();
+        if n > max {
+            return Err(self.err(
+                list.span(),
+                format!("{n} {what} is more than the {max} a protocol may have"),
+                format!("use at most {max} {what}; split the study into several protocols"),
+            ));
+        }
+        Ok(())
     }
 
     fn reward(&self, r: Option<&Spanned<RewardWeights>>) -> V<RewardWeights> {
@@ -830,11 +972,20 @@ impl Validator<'_> {
             w.human_off_road,
             w.human_collision,
         ];
-        if all.iter().any(|x| !x.is_finite()) {
+        if all
+            .iter()
+            .any(|x| !(x.is_finite() && x.abs() <= limits::REWARD_WEIGHT))
+        {
             return Err(self.err(
                 r.span(),
-                "a reward weight is not a finite number",
-                "use plain numbers",
+                format!(
+                    "a reward weight is not a number from -{0} to {0}",
+                    limits::REWARD_WEIGHT
+                ),
+                format!(
+                    "use plain numbers from -{0} to {0} (the paper's are -100 to 1)",
+                    limits::REWARD_WEIGHT
+                ),
             ));
         }
         Ok(*w)
@@ -844,12 +995,7 @@ impl Validator<'_> {
         let name = self.unique_block_name(&p.name, names)?;
         let scene = self.scene(&p.scene)?;
         let dt = self.dt(p.dt.as_ref().or(d.dt))?;
-        let steps = self.count(
-            p.steps.as_ref().or(d.steps),
-            200,
-            "steps",
-            "steps is the trial length in ticks: set it to 1 or more",
-        )?;
+        let steps = self.steps(p.steps.as_ref().or(d.steps), dt)?;
         let trials = match (&p.duration_s, &p.trials) {
             (Some(_), Some(t)) => {
                 return Err(self.err(
@@ -861,16 +1007,20 @@ impl Validator<'_> {
             (None, Some(t)) => self.count(
                 Some(t),
                 1,
+                limits::TRIALS,
                 "trials",
-                "a practice block needs trials = 1 or more (or duration_s)",
+                "a practice block needs a number of trials (or duration_s)",
             )? as usize,
             (Some(s), None) => {
                 let secs = *s.get_ref();
-                if !(secs.is_finite() && secs > 0.0) {
+                if !(secs.is_finite() && secs > 0.0 && secs <= limits::PRACTICE_S) {
                     return Err(self.err(
                         s.span(),
                         format!("practice duration_s = {secs} is not a duration"),
-                        "set duration_s to a positive number of seconds, e.g. 300",
+                        format!(
+                            "set duration_s to more than 0 and up to {} seconds, e.g. 300",
+                            limits::PRACTICE_S
+                        ),
                     ));
                 }
                 (secs / (steps as f64 * dt)).ceil().max(1.0) as usize
@@ -898,8 +1048,9 @@ impl Validator<'_> {
             planning_period: self.count(
                 d.planning_period,
                 DEFAULT_PLANNING_PERIOD as i64,
+                limits::PLANNING_PERIOD,
                 "planning_period",
-                "use 1 or more ticks",
+                "planning_period is in ticks between planning calls",
             )?,
             reward: self.reward(d.reward)?,
             score_display: d.score_display.unwrap_or(true),
@@ -916,6 +1067,7 @@ impl Validator<'_> {
         surveys: &[SurveySpec],
         names: &mut BTreeSet<String>,
     ) -> V<Condition> {
+        self.at_most(&c.blocks, limits::LIST, "blocks in a condition")?;
         if c.blocks.get_ref().is_empty() {
             return Err(self.err(
                 c.blocks.span(),
@@ -979,6 +1131,20 @@ impl Validator<'_> {
                 "a block needs at least 1 trial; remove the block if it should not run",
             ));
         }
+        if n > limits::TRIALS {
+            return Err(self.err(
+                b.trials.span(),
+                format!(
+                    "block '{name}' has trials = {n}, more than {}",
+                    limits::TRIALS
+                ),
+                format!(
+                    "use 1 to {} trials per block; split a longer block in two",
+                    limits::TRIALS
+                ),
+            ));
+        }
+        let dt = self.dt(b.dt.as_ref().or(d.dt))?;
         let planner_name = b.planner.as_ref().or(c.planner.as_ref()).ok_or_else(|| {
             self.err(
                 b.name.span(),
@@ -992,17 +1158,13 @@ impl Validator<'_> {
             condition: cname.to_string(),
             scene,
             trials: n as usize,
-            steps: self.count(
-                b.steps.as_ref().or(d.steps),
-                200,
-                "steps",
-                "steps is the trial length in ticks: set it to 1 or more",
-            )?,
-            dt: self.dt(b.dt.as_ref().or(d.dt))?,
+            steps: self.steps(b.steps.as_ref().or(d.steps), dt)?,
+            dt,
             planner: Some(self.planner(planner_name, params)?),
             planning_period: self.count(
                 b.planning_period.as_ref().or(d.planning_period),
                 DEFAULT_PLANNING_PERIOD as i64,
+                limits::PLANNING_PERIOD,
                 "planning_period",
                 "planning_period is in ticks: use 1 or more (2 ticks = 0.1 s at dt 0.05)",
             )?,

@@ -25,6 +25,7 @@ mod solver_search;
 mod solver_tiger;
 mod study_counterbalance;
 mod study_damage;
+mod study_fuzz;
 mod study_headless;
 mod study_kill;
 mod study_lock;

@@ -104,7 +104,7 @@ const CASES: &[(&str, usize, &str, &str)] = &[
         "broken_negative_dt.toml",
         17,
         "dt = -0.05",
-        "positive number",
+        "use 0.001 to 1",
     ),
     (
         "broken_duplicate_block.toml",

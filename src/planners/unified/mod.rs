@@ -142,17 +142,22 @@ impl UnifiedConfig {
         }
         Ok(UnifiedConfig {
             nested,
-            queries: p.usize("queries", d.queries)?.max(1),
-            depth: p.usize("depth", d.depth)?.max(1),
+            queries: p.usize_max("queries", d.queries, 200_000)?.max(1),
+            depth: p.usize_max("depth", d.depth, 50)?.max(1),
             discount,
-            particles: p.usize("particles", d.particles)?.max(1),
+            particles: p.usize_max("particles", d.particles, 100_000)?.max(1),
             reinvigorate,
             temper: p.f64_min("temper", d.temper, 0.0)?,
-            observe_every: p.usize("observe_every", d.observe_every)?,
-            interaction_seconds: p.f64_min("interaction_seconds", d.interaction_seconds, 0.1)?,
+            observe_every: p.usize_max("observe_every", d.observe_every, 1000)?,
+            interaction_seconds: p.f64_range(
+                "interaction_seconds",
+                d.interaction_seconds,
+                0.1,
+                600.0,
+            )?,
             human_period: d.human_period,
             reveal: d.reveal,
-            yield_seconds: p.f64_min("yield_seconds", d.yield_seconds, 0.0)?,
+            yield_seconds: p.f64_range("yield_seconds", d.yield_seconds, 0.0, 600.0)?,
             hypotheses,
         })
     }
