@@ -48,6 +48,7 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         ok: true,
         trials_checked: 0,
         aborted_trials_checked: 0,
+        interrupted_trials: 0,
         ticks_checked: 0,
         unreferenced_tick_files: unreferenced_tick_files(session_dir, &rows)?,
         first_mismatch: None,
@@ -58,6 +59,11 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         return Ok(report);
     }
     for row in &rows {
+        if row.status == Status::Interrupted {
+            // Its ticks were lost with the process that crashed; nothing to re-simulate.
+            report.interrupted_trials += 1;
+            continue;
+        }
         let check = trial::replay_trial(session_dir, &manifest, row)?;
         report.trials_checked += 1;
         report.aborted_trials_checked += (row.status == Status::Aborted) as usize;

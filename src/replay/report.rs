@@ -89,6 +89,8 @@ pub struct Report {
     /// trials.csv rows checked (completed and aborted), and of those the aborted ones.
     pub trials_checked: usize,
     pub aborted_trials_checked: usize,
+    /// Rows of trials cut off by a crash (status interrupted): they have no ticks to check.
+    pub interrupted_trials: usize,
     /// Ticks re-simulated and compared (row 0 of each file, the start state, is not a tick).
     pub ticks_checked: u64,
     /// Files in ticks/ that no trials.csv row names (e.g. a trial killed between writing its

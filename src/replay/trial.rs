@@ -214,7 +214,7 @@ fn check_measures(
     let full = m.ticks == block.steps;
     let length_ok = match row.status {
         Status::Completed => full,
-        Status::Aborted => m.ticks <= block.steps,
+        Status::Aborted | Status::Interrupted => m.ticks <= block.steps,
     };
     (!length_ok).then(|| {
         Mismatch::new(

@@ -30,7 +30,7 @@ pub struct RowProblem {
 }
 
 /// Why a trial can stop without completing.
-pub const ABORT_REASONS: &[&str] = &["redo", "skip", "quit", "interrupted"];
+pub const ABORT_REASONS: &[&str] = &["redo", "skip", "quit"];
 
 /// The rows' trials must be the plan's first ones, in order, without a gap or a duplicate.
 /// `participant` and `session` are the session's (from its manifest).
@@ -152,7 +152,7 @@ pub fn check_rows(
             }
         }
         let reason_ok = match row.status {
-            Status::Completed => row.abort_reason.is_empty(),
+            Status::Completed | Status::Interrupted => row.abort_reason.is_empty(),
             Status::Aborted => ABORT_REASONS.contains(&row.abort_reason.as_str()),
         };
         if !reason_ok {
@@ -160,7 +160,7 @@ pub fn check_rows(
                 "abort_reason",
                 row.abort_reason.clone(),
                 match row.status {
-                    Status::Completed => "(empty)".into(),
+                    Status::Completed | Status::Interrupted => "(empty)".into(),
                     Status::Aborted => ABORT_REASONS.join(" or "),
                 },
                 format!("a {:?} row cannot have this abort_reason", row.status),
@@ -175,6 +175,7 @@ pub fn check_rows(
                     row.attempt
                 )
             }
+            Status::Interrupted => String::new(),
         };
         if row.tick_file != expected_file {
             return problem(

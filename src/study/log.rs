@@ -89,6 +89,9 @@ impl Manifest {
 pub enum Status {
     Completed,
     Aborted,
+    /// Cut off by a crash (or kill, or power cut): the participant drove part of it, but its
+    /// ticks were lost with the process. Logged on resume, from events.log's `trial_start`.
+    Interrupted,
 }
 
 /// One row of trials.csv. No wall-clock column: a resumed session writes the same bytes as an

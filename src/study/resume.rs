@@ -24,6 +24,12 @@ pub struct Progress {
     pub tick_files: BTreeMap<String, Vec<String>>,
     /// Highest attempt logged per trial_overall (aborted attempts included).
     pub attempts: BTreeMap<usize, u32>,
+    /// The trial at the cursor and its attempt, when events.log says that attempt began
+    /// (`trial_start`) but trials.csv has no row of it: a crash cut it off.
+    pub interrupted: Option<(usize, u32)>,
+    /// The session clock where events.log ends (seconds), so that a resumed session's clock
+    /// goes on from there.
+    pub clock_s: f64,
 }
 
 impl Progress {
@@ -34,7 +40,18 @@ impl Progress {
         let study = &manifest.resolved;
         let trials = log::read_trials(dir)?;
         let surveys = log::read_surveys(dir)?;
-        let done_keys: BTreeSet<String> = log::read_events(dir)?
+        let events = log::read_events(dir)?;
+        let clock_s = events
+            .iter()
+            .map(|e| e.clock_s)
+            .filter(|c| c.is_finite())
+            .fold(0.0, f64::max);
+        let started: Vec<(usize, u32)> = events
+            .iter()
+            .filter(|e| e.kind == "trial_start")
+            .filter_map(|e| parse_trial_start(&e.detail))
+            .collect();
+        let done_keys: BTreeSet<String> = events
             .into_iter()
             .filter(|e| e.kind == "step_done")
             .map(|e| e.detail)
@@ -90,13 +107,39 @@ impl Progress {
             other => done_keys.contains(&other.key(study)),
         };
         let cursor = steps.iter().rposition(is_done).map_or(0, |i| i + 1);
+        let interrupted = match steps.get(cursor) {
+            Some(Step::Trial(slot)) => {
+                let t = slot.trial_overall;
+                let logged = attempts.get(&t).copied().unwrap_or(0);
+                started
+                    .iter()
+                    .filter(|(st, a)| *st == t && *a > logged)
+                    .map(|&(_, a)| a)
+                    .max()
+                    .map(|a| (t, a))
+            }
+            _ => None,
+        };
         Ok(Progress {
             cursor,
             histories,
             tick_files,
             attempts,
+            interrupted,
+            clock_s,
         })
     }
+}
+
+/// The detail of a `trial_start` event, "trial:N attempt A".
+pub fn trial_start_detail(trial_overall: usize, attempt: u32) -> String {
+    format!("trial:{trial_overall} attempt {attempt}")
+}
+
+fn parse_trial_start(detail: &str) -> Option<(usize, u32)> {
+    let rest = detail.strip_prefix("trial:")?;
+    let (t, a) = rest.split_once(" attempt ")?;
+    Some((t.parse().ok()?, a.trim().parse().ok()?))
 }
 
 /// What resume (and replay) say about a trials.csv that does not fit the plan.

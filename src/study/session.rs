@@ -226,6 +226,9 @@ pub struct Session {
     /// Highest attempt logged per trial_overall.
     attempts: BTreeMap<usize, u32>,
     now: f64,
+    /// Added to the front end's clock: where the session clock stood when it was resumed (0
+    /// for a new session), so that events.log has one clock across resumes.
+    clock_offset: f64,
     resumed: bool,
     /// The next step entered is the first after a resume (it gets a countdown).
     countdown_pending: bool,
@@ -324,6 +327,7 @@ impl Session {
             tick_files: BTreeMap::new(),
             attempts: BTreeMap::new(),
             now: 0.0,
+            clock_offset: 0.0,
             resumed: false,
             countdown_pending: false,
             _lock: lock,
@@ -406,7 +410,10 @@ impl Session {
             session: manifest.session.clone(),
             seed: manifest.seed,
         };
-        log.event(0.0, "resume", &format!("at step {}", progress.cursor))?;
+        // On the headless clock's 1/1024 s grid, so that clock differences (survey response
+        // times) stay exact and a resumed run writes what an uninterrupted one does.
+        let clock = (progress.clock_s * 1024.0).ceil() / 1024.0;
+        log.event(clock, "resume", &format!("at step {}", progress.cursor))?;
         let mut s = Session {
             study,
             ids,
@@ -418,13 +425,67 @@ impl Session {
             histories: progress.histories,
             tick_files: progress.tick_files,
             attempts: progress.attempts,
-            now: 0.0,
+            now: clock,
+            clock_offset: clock,
             resumed: true,
             countdown_pending: true,
             _lock: lock,
         };
+        if let Some((trial, attempt)) = progress.interrupted {
+            s.log_interrupted(trial, attempt)?;
+        }
         s.enter_step();
         Ok(s)
+    }
+
+    /// Logs the attempt a crash cut off (status interrupted; its ticks were lost), so that the
+    /// record shows the participant drove part of it and the next attempt is numbered after it.
+    fn log_interrupted(&mut self, trial: usize, attempt: u32) -> anyhow::Result<()> {
+        let Some(Step::Trial(slot)) = self.steps.get(self.cursor).cloned() else {
+            return Ok(());
+        };
+        debug_assert_eq!(slot.trial_overall, trial);
+        let block = plan::block_of(&self.study, &slot);
+        let row = TrialRow {
+            participant: self.ids.participant.clone(),
+            session: self.ids.session.clone(),
+            block: block.name.clone(),
+            condition: block.condition.clone(),
+            environment: block.scene.name().into(),
+            trial_in_block: slot.trial_in_block,
+            trial_overall: trial,
+            seed: trial_seed(self.ids.seed, &self.ids.participant, trial),
+            status: Status::Interrupted,
+            ticks: 0,
+            lane_progress: 0.0,
+            collisions: 0,
+            robot_reward: 0.0,
+            human_score: 0.0,
+            min_distance: 0.0,
+            off_road_ticks: 0,
+            planner_overruns: 0,
+            robot_first: false,
+            robot_ahead_at_end: Some(false),
+            planner: block
+                .planner
+                .as_ref()
+                .map_or("none".into(), |p| p.name.clone()),
+            condition_position: slot.condition_position,
+            block_position: slot.block_position,
+            attempt,
+            abort_reason: String::new(),
+            dt: block.dt,
+            steps: block.steps,
+            tick_file: String::new(),
+        };
+        self.log.append_trial(&row)?;
+        self.log.event(
+            self.now,
+            "interrupted",
+            &super::resume::trial_start_detail(trial, attempt),
+        )?;
+        self.attempts.insert(trial, attempt);
+        Ok(())
     }
 
     pub fn study(&self) -> &Study {
@@ -513,6 +574,7 @@ impl Session {
 
     /// Feeds one input at session clock `now` (seconds, monotonic, from the front end).
     pub fn handle(&mut self, now: f64, input: Input) -> Response {
+        let now = self.clock_offset + now;
         if now.is_finite() {
             self.now = self.now.max(now);
         }
@@ -548,6 +610,17 @@ impl Session {
                     }
                     run.countdown_until = None;
                 }
+                if run.ticks.len() == 1
+                    && let Some(slot) = run.slot
+                {
+                    // Before the first tick of a recorded attempt: if a crash cuts it off, the
+                    // resume knows it was driven (and logs it as interrupted).
+                    let detail = super::resume::trial_start_detail(slot.trial_overall, run.attempt);
+                    self.log.event(now, "trial_start", &detail)?;
+                }
+                let Phase::Trial(run) = &mut self.phase else {
+                    unreachable!("the phase is a trial");
+                };
                 if tick(run, human) {
                     self.finish_trial()?;
                 }

@@ -27,6 +27,7 @@ mod study_counterbalance;
 mod study_damage;
 mod study_fuzz;
 mod study_headless;
+mod study_interrupted;
 mod study_kill;
 mod study_lock;
 mod study_protocols;

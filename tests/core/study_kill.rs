@@ -38,15 +38,25 @@ fn session_dir(out: &Path) -> PathBuf {
     dirs[0].clone()
 }
 
-/// A CSV without its `session` column (the session's start time, the only wall-clock value).
+/// A CSV without its `session` column (the session's start time, the only wall-clock value)
+/// and, in trials.csv, without the rows of attempts a kill cut off (status interrupted) and the
+/// `attempt` column (which counts them).
 fn without_session(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "session").unwrap();
+    let mut cols: Vec<usize> = ["session", "attempt"]
+        .iter()
+        .filter_map(|c| header.iter().position(|h| h == c))
+        .collect();
+    cols.sort_unstable_by(|a, b| b.cmp(a));
+    let status = header.iter().position(|h| *h == "status");
     text.lines()
+        .filter(|l| status.is_none_or(|c| l.split(',').nth(c) != Some("interrupted")))
         .map(|l| {
             let mut f: Vec<&str> = l.split(',').collect();
-            f.remove(col);
+            for &c in &cols {
+                f.remove(c);
+            }
             f.join(",")
         })
         .collect::<Vec<_>>()
@@ -160,7 +170,15 @@ fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
 
     let a = session_dir(reference.path());
     let b = session_dir(killed.path());
-    let rows = log::read_trials(&b).expect("trials.csv parses completely");
+    let all_rows = log::read_trials(&b).expect("trials.csv parses completely");
+    let interrupted = all_rows
+        .iter()
+        .filter(|r| r.status == Status::Interrupted)
+        .count();
+    let rows: Vec<_> = all_rows
+        .into_iter()
+        .filter(|r| r.status != Status::Interrupted)
+        .collect();
     assert_eq!(
         rows.iter().map(|r| r.trial_overall).collect::<Vec<_>>(),
         (1..=20).collect::<Vec<_>>(),
@@ -190,6 +208,14 @@ fn sigkill_at_random_moments_loses_and_duplicates_nothing() {
         .iter()
         .filter(|e| e.kind == "resume")
         .count();
-    eprintln!("{kills} kills in {runs} runs, {resumes} resumes; uninterrupted run {full:?}");
+    eprintln!(
+        "{kills} kills in {runs} runs, {resumes} resumes, {interrupted} interrupted attempts \
+         logged; uninterrupted run {full:?}"
+    );
     assert!(resumes >= 1);
+    // Attempts cut off are numbered in order before the completed one, and the whole session
+    // (its order against the plan, every tick) replays.
+    let report = influence_sim::replay::replay_session(&b).unwrap();
+    assert!(report.ok, "{report:?}");
+    assert_eq!(report.interrupted_trials, interrupted);
 }
