@@ -14,6 +14,7 @@
 //! belief rebuilt by [`belief`]) and [`playback`] is the cursor the window moves.
 
 pub mod belief;
+pub mod controls;
 pub mod fields;
 pub mod playback;
 pub mod recording;
@@ -23,11 +24,12 @@ pub mod trial;
 pub use fields::Value;
 pub use report::{Mismatch, Report};
 
+use crate::influence::history::InteractionEvents;
 use crate::study::check;
 use crate::study::log::{self, Status};
 use crate::study::plan::{self, Order};
 use anyhow::{Context, Result};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Replays every trial of trials.csv (completed and aborted, in file order) and stops at the
@@ -49,6 +51,7 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         trials_checked: 0,
         aborted_trials_checked: 0,
         interrupted_trials: 0,
+        controls_recomputed: false,
         ticks_checked: 0,
         unreferenced_tick_files: unreferenced_tick_files(session_dir, &rows)?,
         first_mismatch: None,
@@ -58,6 +61,11 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         report.first_mismatch = Some(m);
         return Ok(report);
     }
+    let drivers = controls::Drivers::of(session_dir, &manifest)?;
+    report.controls_recomputed = drivers.robot;
+    // The block's completed trials so far: what its planner had seen (events and tick files).
+    let mut histories: BTreeMap<&str, Vec<InteractionEvents>> = BTreeMap::new();
+    let mut earlier: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for row in &rows {
         if row.status == Status::Interrupted {
             // Its ticks were lost with the process that crashed; nothing to re-simulate.
@@ -68,10 +76,38 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         report.trials_checked += 1;
         report.aborted_trials_checked += (row.status == Status::Aborted) as usize;
         report.ticks_checked += check.ticks_checked;
-        if let Some(m) = check.mismatch {
+        let mut mismatch = check.mismatch;
+        if mismatch.is_none() && drivers.robot {
+            let block = manifest
+                .block(&row.block)
+                .context("the plan check found the block")?;
+            let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
+            mismatch = controls::check(
+                session_dir,
+                &manifest,
+                &drivers,
+                row,
+                block,
+                &crate::study::protocol::world_for(block),
+                &ticks,
+                histories.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+                earlier.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+            )?;
+        }
+        if let Some(m) = mismatch {
             report.ok = false;
             report.first_mismatch = Some(m);
             break;
+        }
+        if row.status == Status::Completed {
+            histories
+                .entry(row.block.as_str())
+                .or_default()
+                .push(crate::study::session::events_of(row));
+            earlier
+                .entry(row.block.as_str())
+                .or_default()
+                .push(row.tick_file.clone());
         }
     }
     Ok(report)
@@ -114,6 +150,30 @@ fn check_plan(
             replayed_bits: None,
             note: Some(format!(
                 "trials.csv line {} against the plan in manifest.json: {}",
+                p.line, p.message
+            )),
+        }));
+    }
+    let surveys = log::read_surveys(session_dir)?;
+    if let Some(p) = check::check_surveys(
+        study,
+        &manifest.condition_order,
+        &manifest.participant,
+        &manifest.session,
+        &surveys,
+    ) {
+        return Ok(Some(Mismatch {
+            trial: 0,
+            attempt: 0,
+            tick_file: log::SURVEYS.into(),
+            tick: None,
+            field: p.field.clone(),
+            logged: p.logged.clone(),
+            replayed: p.expected.clone(),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "surveys.csv line {} against the forms in manifest.json: {}",
                 p.line, p.message
             )),
         }));

@@ -91,6 +91,9 @@ pub struct Report {
     pub aborted_trials_checked: usize,
     /// Rows of trials cut off by a crash (status interrupted): they have no ticks to check.
     pub interrupted_trials: usize,
+    /// The robot's controls (and the simulated human's, where its spec loads) were recomputed
+    /// and compared, not only their effect: true for headless sessions (replay::controls).
+    pub controls_recomputed: bool,
     /// Ticks re-simulated and compared (row 0 of each file, the start state, is not a tick).
     pub ticks_checked: u64,
     /// Files in ticks/ that no trials.csv row names (e.g. a trial killed between writing its

@@ -6,10 +6,11 @@
 //! of order, and every column the plan fixes (block, condition, scene, positions, seed, planner)
 //! must be the plan's. A row deleted, duplicated, moved or edited breaks one of these.
 
-use super::log::{Status, TrialRow};
+use super::log::{Status, SurveyRow, TrialRow};
 use super::plan::{Step, TrialSlot, block_of};
 use super::protocol::Study;
 use super::session::trial_seed;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// The first row that does not fit the plan.
 #[derive(Clone, Debug, PartialEq)]
@@ -201,4 +202,168 @@ pub fn finished_trials(rows: &[TrialRow]) -> usize {
     rows.iter()
         .filter(|r| r.status == Status::Completed || r.abort_reason == "skip")
         .count()
+}
+
+/// The first surveys.csv row that does not fit the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurveyProblem {
+    /// Line in surveys.csv (the header is line 1); for a form left incomplete, its last line.
+    pub line: usize,
+    pub field: String,
+    pub logged: String,
+    pub expected: String,
+    pub message: String,
+}
+
+/// surveys.csv against the plan: every row belongs to the session, names a form of the plan
+/// (`demographics`, or a survey after a condition that asks for it, at the condition's position
+/// in this participant's order) and one of its items, once; every response is one the form
+/// accepts; and every form is complete (a form is appended in one write, so a form with some of
+/// its answers means a line was lost).
+pub fn check_surveys(
+    study: &Study,
+    condition_order: &[String],
+    participant: &str,
+    session: &str,
+    rows: &[SurveyRow],
+) -> Option<SurveyProblem> {
+    let mut seen: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
+    let mut last_line: BTreeMap<(String, String), usize> = BTreeMap::new();
+    for (i, row) in rows.iter().enumerate() {
+        let line = i + 2;
+        let problem = |field: &str, logged: &str, expected: String, message: String| {
+            Some(SurveyProblem {
+                line,
+                field: field.into(),
+                logged: logged.into(),
+                expected,
+                message,
+            })
+        };
+        if row.participant != participant {
+            return problem(
+                "participant",
+                &row.participant,
+                participant.into(),
+                "the row is of another participant".into(),
+            );
+        }
+        if row.session != session {
+            return problem(
+                "session",
+                &row.session,
+                session.into(),
+                "the row is of another session".into(),
+            );
+        }
+        if !(row.response_time_s.is_finite() && row.response_time_s >= 0.0) {
+            return problem(
+                "response_time_s",
+                &row.response_time_s.to_string(),
+                "a time of 0 s or more".into(),
+                "not a response time".into(),
+            );
+        }
+        let valid: Result<(), String> = if row.block == "demographics" {
+            match &study.demographics {
+                None => Err("the protocol has no demographics form".into()),
+                Some(_) if !row.condition.is_empty() || row.condition_position != 0 => {
+                    Err("a demographics answer belongs to no condition".into())
+                }
+                Some(d) => match d.fields.iter().find(|f| f.id == row.item) {
+                    None => Err(format!("the demographics form has no field '{}'", row.item)),
+                    Some(f) if row.response.is_empty() && f.optional => Ok(()),
+                    Some(f) => super::survey::check_field(f, &row.response)
+                        .map_err(|e| format!("field '{}': {e}", f.id)),
+                },
+            }
+        } else {
+            let pos = condition_order.iter().position(|c| *c == row.condition);
+            let cond = study.conditions.iter().find(|c| c.name == row.condition);
+            let survey = cond.and_then(|c| c.survey).map(|s| &study.surveys[s]);
+            match (pos, survey) {
+                (None, _) => Err(format!("the session has no condition '{}'", row.condition)),
+                (_, None) => Err(format!("condition '{}' asks no survey", row.condition)),
+                (Some(_), Some(s)) if s.name != row.block => Err(format!(
+                    "condition '{}' asks survey '{}', not '{}'",
+                    row.condition, s.name, row.block
+                )),
+                (Some(p), Some(_)) if p + 1 != row.condition_position => Err(format!(
+                    "condition '{}' is at position {} of this participant's order, not {}",
+                    row.condition,
+                    p + 1,
+                    row.condition_position
+                )),
+                (Some(_), Some(s)) => {
+                    if !s.items.iter().any(|it| it.id == row.item) {
+                        Err(format!("survey '{}' has no item '{}'", s.name, row.item))
+                    } else {
+                        match row.response.parse::<u8>() {
+                            Ok(v) if (1..=s.scale).contains(&v) => Ok(()),
+                            _ => Err(format!(
+                                "survey '{}' answers are 1 to {}, not {:?}",
+                                s.name, s.scale, row.response
+                            )),
+                        }
+                    }
+                }
+            }
+        };
+        if let Err(message) = valid {
+            return problem(
+                "response",
+                &row.response,
+                "an answer of the form".into(),
+                message,
+            );
+        }
+        let key = (row.block.clone(), row.condition.clone());
+        if !seen
+            .entry(key.clone())
+            .or_default()
+            .insert(row.item.clone())
+        {
+            return problem(
+                "item",
+                &row.item,
+                "each item once".into(),
+                format!("item '{}' of {} is answered twice", row.item, row.block),
+            );
+        }
+        last_line.insert(key, line);
+    }
+    for ((block, condition), items) in &seen {
+        let expected: Vec<&str> = if block == "demographics" {
+            study
+                .demographics
+                .iter()
+                .flat_map(|d| d.fields.iter().map(|f| f.id.as_str()))
+                .collect()
+        } else {
+            study
+                .surveys
+                .iter()
+                .filter(|s| &s.name == block)
+                .flat_map(|s| s.items.iter().map(|i| i.id.as_str()))
+                .collect()
+        };
+        if let Some(missing) = expected.iter().find(|id| !items.contains(**id)) {
+            return Some(SurveyProblem {
+                line: last_line[&(block.clone(), condition.clone())],
+                field: "item".into(),
+                logged: format!("{} of {} answers", items.len(), expected.len()),
+                expected: format!("{} answers", expected.len()),
+                message: format!(
+                    "the answer to item '{missing}' of {block}{} is missing (a form is written \
+                     whole, so a line was lost)",
+                    if condition.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" after condition '{condition}'")
+                    }
+                ),
+            });
+        }
+    }
+    None
 }

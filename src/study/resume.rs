@@ -66,6 +66,25 @@ impl Progress {
         ) {
             anyhow::bail!("{}", damaged_trials_message(dir, &p));
         }
+        if let Some(p) = check::check_surveys(
+            study,
+            &manifest.condition_order,
+            &manifest.participant,
+            &manifest.session,
+            &surveys,
+        ) {
+            anyhow::bail!(
+                "{} line {}: {} ({} is {:?}, expected {})\n  fix: surveys.csv was edited or \
+                 damaged, so this session cannot resume without losing or repeating an answer; \
+                 restore it from a backup",
+                dir.join(log::SURVEYS).display(),
+                p.line,
+                p.message,
+                p.field,
+                p.logged,
+                p.expected
+            );
+        }
         let mut finished_trials = BTreeSet::new();
         let mut attempts = BTreeMap::new();
         let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();
@@ -129,6 +148,62 @@ impl Progress {
             clock_s,
         })
     }
+}
+
+/// A kill while a form's answers were appended leaves the form's first rows without the rest
+/// (its step was not marked done, so it is asked again). Removes those rows from the end of
+/// surveys.csv, so that the form is answered once, whole. Returns how many rows went.
+pub fn drop_incomplete_last_form(
+    dir: &Path,
+    study: &super::protocol::Study,
+) -> anyhow::Result<usize> {
+    let path = dir.join(log::SURVEYS);
+    let rows = match log::read_surveys(dir) {
+        Ok(r) => r,
+        Err(_) => return Ok(0), // reported by the checks that follow
+    };
+    let Some(last) = rows.last() else {
+        return Ok(0);
+    };
+    let tail = rows
+        .iter()
+        .rev()
+        .take_while(|r| r.block == last.block && r.condition == last.condition)
+        .count();
+    let expected = if last.block == "demographics" {
+        study.demographics.as_ref().map_or(0, |d| d.fields.len())
+    } else {
+        study
+            .surveys
+            .iter()
+            .find(|s| s.name == last.block)
+            .map_or(0, |s| s.items.len())
+    };
+    let key = if last.block == "demographics" {
+        "demographics".to_string()
+    } else {
+        format!("survey:{}:{}", last.block, last.condition)
+    };
+    let marked_done = log::read_events(dir)?
+        .iter()
+        .any(|e| e.kind == "step_done" && e.detail == key);
+    // A form whose step was finished lost its lines later: that is damage, refused (not cut).
+    if tail >= expected || marked_done {
+        return Ok(0);
+    }
+    let bytes = std::fs::read(&path)?;
+    // Line starts; rows have no line breaks inside (answers are one line).
+    let keep_lines = 1 + rows.len() - tail;
+    let cut = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b == b'\n')
+        .nth(keep_lines - 1)
+        .map_or(bytes.len(), |(i, _)| i + 1);
+    let f = std::fs::OpenOptions::new().write(true).open(&path)?;
+    f.set_len(cut as u64)?;
+    f.sync_all()?;
+    Ok(tail)
 }
 
 /// The detail of a `trial_start` event, "trial:N attempt A".

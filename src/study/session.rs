@@ -403,6 +403,12 @@ impl Session {
         )?;
         log::check_headers(dir)?;
         let log = SessionLog::reopen(dir)?;
+        let dropped = super::resume::drop_incomplete_last_form(dir, &study).map_err(|e| {
+            anyhow::anyhow!(
+                "cannot repair {}: {e}\n  fix: check the permissions of the session folder",
+                dir.join(log::SURVEYS).display()
+            )
+        })?;
         let steps = plan::steps(&study, &order);
         let progress = super::resume::Progress::read(dir, &manifest, &steps)?;
         let ids = SessionIds {
@@ -414,6 +420,13 @@ impl Session {
         // times) stay exact and a resumed run writes what an uninterrupted one does.
         let clock = (progress.clock_s * 1024.0).ceil() / 1024.0;
         log.event(clock, "resume", &format!("at step {}", progress.cursor))?;
+        if dropped > 0 {
+            log.event(
+                clock,
+                "survey_incomplete",
+                &format!("{dropped} answers of a form cut off by a crash removed; asked again"),
+            )?;
+        }
         let mut s = Session {
             study,
             ids,

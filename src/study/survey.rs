@@ -189,7 +189,7 @@ fn submit_answers(
     Ok(answers.collect())
 }
 
-fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
+pub(crate) fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
     let bad = |why: String| SurveyError::Invalid {
         item: f.id.clone(),
         value: value.to_string(),

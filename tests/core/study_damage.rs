@@ -257,3 +257,179 @@ fn participant_ids_are_checked_on_every_path() {
     );
     assert!(err.contains("participant"), "{err}");
 }
+
+/// A tick file's cell, rewritten by `f`.
+fn edit_tick(path: &Path, row: usize, column: &str, f: impl FnOnce(&str) -> String) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let c = lines[0].split(',').position(|h| h == column).unwrap();
+    let mut cells: Vec<String> = lines[row].split(',').map(str::to_string).collect();
+    cells[c] = f(&cells[c]);
+    lines[row] = cells.join(",");
+    std::fs::write(path, lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn replay_recomputes_the_logged_controls_not_only_their_effect() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = partial(out.path(), "P08", 3);
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok && report.controls_recomputed, "{report:?}");
+    let file = dir.join("ticks/trial_002.csv");
+    let clean = std::fs::read_to_string(&file).unwrap();
+    let next_up = |x: &str| {
+        let x: f64 = x.parse().unwrap();
+        let b = if x == 0.0 { 1 } else { x.to_bits() + 1 };
+        format!("{:?}", f64::from_bits(b))
+    };
+    for column in [
+        "robot_ctrl_steer",
+        "robot_ctrl_accel",
+        "human_ctrl_steer",
+        "human_ctrl_accel",
+    ] {
+        std::fs::write(&file, &clean).unwrap();
+        // One unit in the last place: far too small to move the next state.
+        edit_tick(&file, 8, column, next_up);
+        let m = replay_session(&dir)
+            .unwrap()
+            .first_mismatch
+            .unwrap_or_else(|| panic!("a changed last digit of {column} passed"));
+        assert_eq!((m.trial, m.tick), (2, Some(7)), "{column}: {m}");
+        if column == "human_ctrl_accel" {
+            // The lane keeper's pedal is at its limit there: the next state does not move, so
+            // only asking the simulated human again catches it.
+            assert_eq!(m.field, column, "{m}");
+            assert!(m.note.unwrap().contains("recomputed"));
+        }
+    }
+    std::fs::write(&file, &clean).unwrap();
+    edit_tick(&file, 5, "planned", |_| "true".into());
+    edit_tick(&file, 6, "planned", |_| "true".into());
+    let m = replay_session(&dir).unwrap().first_mismatch.unwrap();
+    assert_eq!((m.trial, m.field.as_str()), (2, "planned"), "{m}");
+
+    std::fs::write(&file, &clean).unwrap();
+    edit_lines(&dir, |l| {
+        let header: Vec<&str> = l[0].split(',').collect();
+        let c = header
+            .iter()
+            .position(|h| *h == "planner_overruns")
+            .unwrap();
+        let mut cells: Vec<String> = l[2].split(',').map(str::to_string).collect();
+        cells[c] = "3".into();
+        l[2] = cells.join(",");
+    });
+    let m = replay_session(&dir).unwrap().first_mismatch.unwrap();
+    assert_eq!((m.trial, m.field.as_str()), (2, "planner_overruns"), "{m}");
+}
+
+#[test]
+fn replay_and_resume_check_surveys_csv_against_the_forms() {
+    let out = tempfile::tempdir().unwrap();
+    // Past the survey after the first condition (10 trials).
+    let dir = partial(out.path(), "P09", 12);
+    let path = dir.join(log::SURVEYS);
+    let clean = std::fs::read_to_string(&path).unwrap();
+    assert!(replay_session(&dir).unwrap().ok);
+    let lines: Vec<&str> = clean.lines().collect();
+    let after = lines
+        .iter()
+        .position(|l| l.contains(",after,"))
+        .expect("the first condition's survey is answered");
+    let edits: Vec<(String, &str)> = vec![
+        // An answer lost.
+        (
+            lines
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != after)
+                .map(|(_, l)| *l)
+                .collect::<Vec<_>>()
+                .join("\n"),
+            "missing",
+        ),
+        // An answer off the scale, and one moved to another condition position.
+        (
+            clean.replacen(
+                &format!("{}\n", lines[after]),
+                &{
+                    let mut c: Vec<&str> = lines[after].split(',').collect();
+                    c[6] = "9";
+                    format!("{}\n", c.join(","))
+                },
+                1,
+            ),
+            "1 to 7",
+        ),
+        (
+            clean.replacen(
+                &format!("{}\n", lines[after]),
+                &{
+                    let mut c: Vec<&str> = lines[after].split(',').collect();
+                    c[4] = "2";
+                    format!("{}\n", c.join(","))
+                },
+                1,
+            ),
+            "position",
+        ),
+        // An answer twice.
+        (format!("{clean}{}\n", lines[after]), "twice"),
+    ];
+    for (text, what) in edits {
+        std::fs::write(&path, text.trim_end().to_string() + "\n").unwrap();
+        let m = replay_session(&dir).unwrap().first_mismatch;
+        let m = m.unwrap_or_else(|| panic!("{what}: passed replay"));
+        assert_eq!(m.tick_file, "surveys.csv");
+        assert!(m.note.as_ref().unwrap().contains(what), "{what}: {m}");
+        let err = format!("{:#}", headless::run(&opts(out.path(), "P09")).unwrap_err());
+        assert!(err.contains("surveys.csv line"), "{what}: {err}");
+    }
+    std::fs::write(&path, &clean).unwrap();
+    assert!(headless::run(&opts(out.path(), "P09")).unwrap().resumed);
+    assert!(replay_session(&dir).unwrap().ok);
+}
+
+#[test]
+fn a_form_cut_off_mid_write_is_asked_again_whole() {
+    let out = tempfile::tempdir().unwrap();
+    // Stopped on the demographics form (the first screen).
+    let s = Session::open(
+        &NewSession {
+            out_root: out.path().to_path_buf(),
+            protocol_path: small(),
+            participant: "P10".into(),
+            simulated_human: Some(lane_keeper()),
+            ..Default::default()
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
+    let dir = s.dir().to_path_buf();
+    drop(s);
+    let m = log::read_manifest(&dir).unwrap();
+    // What a kill while the form's two answers were appended leaves: one row and half of one.
+    let cut = format!(
+        "P10,{0},demographics,,0,age,57,1.0\nP10,{0},demographics,,0,ha",
+        m.session
+    );
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(dir.join(log::SURVEYS))
+        .unwrap();
+    std::io::Write::write_all(&mut f, cut.as_bytes()).unwrap();
+    drop(f);
+    let r = headless::run(&opts(out.path(), "P10")).unwrap();
+    assert!(r.resumed);
+    let demo: Vec<String> = log::read_surveys(&dir)
+        .unwrap()
+        .into_iter()
+        .filter(|r| r.block == "demographics")
+        .map(|r| r.item)
+        .collect();
+    assert_eq!(demo, ["age", "hand"], "the form answered once, whole");
+    assert!(replay_session(&dir).unwrap().ok);
+    let events = log::read_events(&dir).unwrap();
+    assert!(events.iter().any(|e| e.kind == "survey_incomplete"));
+}
