@@ -32,6 +32,8 @@ pub struct Options {
     /// Interactions averaged at each end for the first-vs-last comparison (the paper: 1).
     pub decay_k: usize,
     pub likert_test: LikertTest,
+    /// Leave bad rows out (each listed in the report) instead of failing on the first.
+    pub skip_bad_rows: bool,
 }
 
 /// The label the pooled environment gets when the data hold more than one.
@@ -45,6 +47,8 @@ pub struct Analysis {
     pub files: Vec<String>,
     pub n_observations: usize,
     pub skipped_rows: usize,
+    /// Bad rows left out with --skip-bad-rows, each with its file, line and reason.
+    pub bad_rows: Vec<table::BadRow>,
     pub subjects: Vec<String>,
     pub conditions: Vec<String>,
     pub environments: Vec<String>,
@@ -148,7 +152,12 @@ pub struct LikertItemResult {
 
 /// Loads `data_dir`, computes everything and writes the output files.
 pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
-    let data = table::load(data_dir)?;
+    let policy = if options.skip_bad_rows {
+        table::BadRows::Skip
+    } else {
+        table::BadRows::Fail
+    };
+    let data = table::load_with(data_dir, policy)?;
     let mut analysis = compute(data_dir, &data, options);
     std::fs::create_dir_all(&options.out)
         .with_context(|| format!("cannot create the output folder {}", options.out.display()))?;
@@ -210,6 +219,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         files: data.files.iter().map(|f| f.display().to_string()).collect(),
         n_observations: data.observations.len(),
         skipped_rows: data.skipped_rows,
+        bad_rows: data.bad_rows.clone(),
         subjects,
         conditions,
         environments,

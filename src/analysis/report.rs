@@ -120,8 +120,8 @@ pub fn markdown(a: &Analysis) -> String {
     let _ = writeln!(s, "# Analysis of `{}`\n", a.data_dir);
     let _ = writeln!(
         s,
-        "Data from {source}: {} subjects, {} observations ({} rows skipped: aborted or \
-         truncated), {} file(s).  \nConditions: {}. Environments: {}.\n",
+        "Data from {source}: {} subjects, {} observations ({} rows left out: aborted or \
+         interrupted trials, blank answers), {} file(s).  \nConditions: {}. Environments: {}.\n",
         a.subjects.len(),
         a.n_observations,
         a.skipped_rows,
@@ -129,6 +129,17 @@ pub fn markdown(a: &Analysis) -> String {
         a.conditions.join(", "),
         a.environments.join(", ")
     );
+    if !a.bad_rows.is_empty() {
+        let _ = writeln!(
+            s,
+            "**{} bad rows were left out** (`--skip-bad-rows`):\n",
+            a.bad_rows.len()
+        );
+        for b in &a.bad_rows {
+            let _ = writeln!(s, "- `{}` line {}: {}", b.file, b.line, b.reason);
+        }
+        let _ = writeln!(s);
+    }
     let _ = writeln!(
         s,
         "Values are means ± standard errors across subjects of each subject's mean over all \

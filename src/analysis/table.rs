@@ -84,13 +84,61 @@ pub struct Dataset {
     pub likert: Vec<LikertResponse>,
     /// Answers to the demographics form: text as well as numbers, so never Likert data.
     pub demographics: Vec<Demographic>,
-    /// Rows skipped (aborted trials, truncated lines), for the report.
+    /// Rows left out by design (aborted and interrupted trials, blank Likert answers).
     pub skipped_rows: usize,
+    /// Bad rows (a truncated line, a measure that is not a finite number) left out because the
+    /// researcher asked to (`--skip-bad-rows`); without it the first one is an error.
+    pub bad_rows: Vec<BadRow>,
+}
+
+/// A row `analyze` could not use, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BadRow {
+    pub file: String,
+    pub line: usize,
+    pub reason: String,
+}
+
+/// What to do with a bad row: fail (the default), or note it and go on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BadRows {
+    #[default]
+    Fail,
+    Skip,
+}
+
+/// Either the error for the first bad row, or the row noted in `bad`.
+fn bad_row(
+    policy: BadRows,
+    bad: &mut Vec<BadRow>,
+    file: &Path,
+    line: usize,
+    reason: String,
+) -> Result<()> {
+    if policy == BadRows::Fail {
+        bail!(
+            "{} line {line}: {reason}\n  fix: repair or restore the file (a session's files can be \
+             checked with `influence-sim replay SESSION_DIR`); or pass --skip-bad-rows to leave \
+             such rows out knowingly (the report lists each one)",
+            file.display()
+        );
+    }
+    bad.push(BadRow {
+        file: file.display().to_string(),
+        line,
+        reason,
+    });
+    Ok(())
 }
 
 /// Reads every `trials.csv` (and the `surveys.csv` beside it) under `dir`, or failing that every
 /// `interactions.csv`.
 pub fn load(dir: &Path) -> Result<Dataset> {
+    load_with(dir, BadRows::Fail)
+}
+
+/// [`load`], with a choice of what a bad row does.
+pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
     if !dir.is_dir() {
         bail!(
             "{} is not a folder: pass a session, participant or study folder, or a `simulate` \
@@ -118,15 +166,17 @@ pub fn load(dir: &Path) -> Result<Dataset> {
         likert: Vec::new(),
         demographics: Vec::new(),
         skipped_rows: 0,
+        bad_rows: Vec::new(),
     };
     for file in files {
-        let (obs, skipped) = read_observations(&file)?;
+        let (obs, skipped) = read_observations(&file, policy, &mut data.bad_rows)?;
         data.observations.extend(obs);
         data.skipped_rows += skipped;
         let surveys = file.with_file_name("surveys.csv");
         data.files.push(file);
         if kind == SourceKind::Study && surveys.is_file() {
-            let (likert, demographics, skipped) = read_surveys(&surveys)?;
+            let (likert, demographics, skipped) =
+                read_surveys(&surveys, policy, &mut data.bad_rows)?;
             data.likert.extend(likert);
             data.demographics.extend(demographics);
             data.skipped_rows += skipped;
@@ -191,6 +241,22 @@ fn reader(file: &Path) -> Result<csv::Reader<std::fs::File>> {
         .with_context(|| format!("cannot open {}", file.display()))
 }
 
+/// "nan" written as a value (a blank or NA cell is a missing value; NaN is a broken one).
+fn is_nan_text(cell: &str) -> bool {
+    cell.trim().eq_ignore_ascii_case("nan")
+}
+
+/// A cell for an error message: long values are cut (a 100 kB cell is not echoed whole).
+fn short(cell: &str) -> String {
+    const MAX: usize = 60;
+    if cell.chars().count() <= MAX {
+        cell.to_string()
+    } else {
+        let head: String = cell.chars().take(MAX).collect();
+        format!("{head}... ({} characters)", cell.chars().count())
+    }
+}
+
 /// Parses a numeric cell: numbers, `true`/`false`; blank or NA means missing.
 fn parse_value(cell: &str) -> Result<Option<f64>, ()> {
     match cell.to_ascii_lowercase().as_str() {
@@ -201,7 +267,11 @@ fn parse_value(cell: &str) -> Result<Option<f64>, ()> {
     }
 }
 
-fn read_observations(file: &Path) -> Result<(Vec<Observation>, usize)> {
+fn read_observations(
+    file: &Path,
+    policy: BadRows,
+    bad: &mut Vec<BadRow>,
+) -> Result<(Vec<Observation>, usize)> {
     let mut rdr = reader(file)?;
     let headers = rdr.headers()?.clone();
     let subject = require(&headers, &["participant", "human"], file)?;
@@ -222,38 +292,49 @@ fn read_observations(file: &Path) -> Result<(Vec<Observation>, usize)> {
     }
     let mut out = Vec::new();
     let mut skipped = 0;
-    for (row, record) in rdr.records().enumerate() {
+    'rows: for (row, record) in rdr.records().enumerate() {
         let line = row + 2;
-        let record = record.with_context(|| format!("{} line {line}", file.display()))?;
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                bad_row(policy, bad, file, line, format!("unreadable: {e}"))?;
+                continue;
+            }
+        };
         if record.len() != headers.len() {
-            tracing::warn!(
-                "{} line {line}: wrong number of fields, skipped",
-                file.display()
+            let reason = format!(
+                "{} fields where the header has {} (a line cut short or edited)",
+                record.len(),
+                headers.len()
             );
-            skipped += 1;
+            bad_row(policy, bad, file, line, reason)?;
             continue;
         }
         if status.is_some_and(|s| &record[s] != "completed") {
             skipped += 1;
             continue;
         }
-        let index_value: i64 = record[index].parse().with_context(|| {
-            format!(
-                "{} line {line}: `{}` is not an integer: {:?}",
-                file.display(),
+        let Ok(index_value) = record[index].parse::<i64>() else {
+            let reason = format!(
+                "`{}` is not an integer: {:?}",
                 &headers[index],
-                &record[index]
-            )
-        })?;
+                short(&record[index])
+            );
+            bad_row(policy, bad, file, line, reason)?;
+            continue;
+        };
         let mut values = BTreeMap::new();
         for (name, col) in &measures {
-            let v = parse_value(&record[*col]).map_err(|()| {
-                anyhow::anyhow!(
-                    "{} line {line}: `{name}` is not a number: {:?}",
-                    file.display(),
-                    &record[*col]
-                )
-            })?;
+            let cell = &record[*col];
+            // A blank cell is a measure this source does not have; NaN or inf is a bad value.
+            let v = match parse_value(cell) {
+                Ok(v) if !is_nan_text(cell) && v.is_none_or(f64::is_finite) => v,
+                _ => {
+                    let reason = format!("`{name}` is not a finite number: {:?}", short(cell));
+                    bad_row(policy, bad, file, line, reason)?;
+                    continue 'rows;
+                }
+            };
             if let Some(v) = v {
                 values.insert(name.clone(), v);
             }
@@ -271,7 +352,11 @@ fn read_observations(file: &Path) -> Result<(Vec<Observation>, usize)> {
 }
 
 /// The Likert responses and the demographics answers of a surveys.csv.
-fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, Vec<Demographic>, usize)> {
+fn read_surveys(
+    file: &Path,
+    policy: BadRows,
+    bad: &mut Vec<BadRow>,
+) -> Result<(Vec<LikertResponse>, Vec<Demographic>, usize)> {
     let mut rdr = reader(file)?;
     let headers = rdr.headers()?.clone();
     let subject = require(&headers, &["participant"], file)?;
@@ -284,9 +369,20 @@ fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, Vec<Demographic>, u
     let mut skipped = 0;
     for (row, record) in rdr.records().enumerate() {
         let line = row + 2;
-        let record = record.with_context(|| format!("{} line {line}", file.display()))?;
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                bad_row(policy, bad, file, line, format!("unreadable: {e}"))?;
+                continue;
+            }
+        };
         if record.len() != headers.len() {
-            skipped += 1;
+            let reason = format!(
+                "{} fields where the header has {} (a line cut short or edited)",
+                record.len(),
+                headers.len()
+            );
+            bad_row(policy, bad, file, line, reason)?;
             continue;
         }
         if block.is_some_and(|b| &record[b] == "demographics") {
@@ -297,13 +393,15 @@ fn read_surveys(file: &Path) -> Result<(Vec<LikertResponse>, Vec<Demographic>, u
             });
             continue;
         }
-        let value = parse_value(&record[response]).map_err(|()| {
-            anyhow::anyhow!(
-                "{} line {line}: response is not a number: {:?}",
-                file.display(),
-                &record[response]
-            )
-        })?;
+        let cell = &record[response];
+        let value = match parse_value(cell) {
+            Ok(v) if !is_nan_text(cell) && v.is_none_or(f64::is_finite) => v,
+            _ => {
+                let reason = format!("response is not a finite number: {:?}", short(cell));
+                bad_row(policy, bad, file, line, reason)?;
+                continue;
+            }
+        };
         match value {
             Some(v) => out.push(LikertResponse {
                 subject: record[subject].to_string(),

@@ -18,6 +18,10 @@ pub struct AnalyzeArgs {
     /// Omnibus test for the Likert items across conditions.
     #[arg(long, value_enum, default_value_t = LikertArg::Both)]
     pub likert_test: LikertArg,
+    /// Leave out rows that cannot be used (a line cut short, a measure that is NaN) instead of
+    /// failing on the first; the report lists each one.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
 }
 
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,6 +44,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             LikertArg::RmAnova => LikertTest::RmAnova,
             LikertArg::Both => LikertTest::Both,
         },
+        skip_bad_rows: args.skip_bad_rows,
     };
     let a = analyze::run(&args.data_dir, &options)?;
     // A machine-readable summary on stdout; the details are in the files.
@@ -53,6 +58,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         "subjects": a.subjects.len(),
         "observations": a.n_observations,
         "skipped_rows": a.skipped_rows,
+        "bad_rows": a.bad_rows.len(),
         "conditions": a.conditions,
         "environments": a.environments,
         "measures": a.measures,

@@ -168,6 +168,7 @@ fn simulation_output_gives_every_file_and_the_direct_numbers() {
         out: out.clone(),
         decay_k: 2,
         likert_test: LikertTest::Both,
+        skip_bad_rows: false,
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -383,6 +384,7 @@ fn study_folder_gives_rm_anova_bonferroni_and_likert() {
         out: out.clone(),
         decay_k: 1,
         likert_test: LikertTest::Both,
+        skip_bad_rows: false,
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -471,6 +473,7 @@ fn likert_test_option_selects_the_omnibus_test() {
         out: tmp.path().join("o"),
         decay_k: 1,
         likert_test: LikertTest::Friedman,
+        skip_bad_rows: false,
     };
     let a = analyze::run(tmp.path(), &options).unwrap();
     assert!(a.likert.iter().all(|i| i.comparison.friedman.is_some()));
@@ -527,6 +530,7 @@ fn a_missing_column_is_named_in_the_error() {
         out: tmp.path().join("o"),
         decay_k: 1,
         likert_test: LikertTest::Both,
+        skip_bad_rows: false,
     };
     let err = analyze::run(tmp.path(), &options).unwrap_err();
     assert!(
@@ -540,7 +544,7 @@ fn a_missing_column_is_named_in_the_error() {
     .unwrap();
     let err = analyze::run(tmp.path(), &options).unwrap_err();
     assert!(
-        format!("{err:#}").contains("line 2: `lane_progress` is not a number"),
+        format!("{err:#}").contains("line 2: `lane_progress` is not a finite number"),
         "{err:#}"
     );
 }

@@ -5,6 +5,7 @@
 
 mod replay_common;
 
+mod analysis_bad_rows;
 mod analysis_pipeline;
 mod analysis_report;
 mod analysis_stats;
