@@ -79,8 +79,17 @@ pub const DEFAULT_SIM2_SPEC: &str = include_str!("../../humans/rule_based.toml")
 
 fn load_spec(path: Option<&Path>, default: &str) -> Result<(HumanSpec, String)> {
     let text = match path {
-        Some(p) => std::fs::read_to_string(p)
-            .with_context(|| format!("cannot read the human spec {}", p.display()))?,
+        Some(p) => crate::study::protocol::read_text(p).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "check the path; the shipped specs are in humans/".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!(
+                "cannot read the human spec {}: {e}\n  fix: {fix}",
+                p.display()
+            )
+        })?,
         None => default.to_string(),
     };
     let spec = HumanSpec::parse(&text).with_context(|| match path {

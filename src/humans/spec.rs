@@ -30,14 +30,39 @@ impl HumanSpec {
 
     /// Reads and validates a spec file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read the human spec {}", path.display()))?;
+        let text = crate::study::protocol::read_text(path).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "check the path; the shipped specs are in humans/".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!(
+                "cannot read the human spec {}: {e}\n  fix: {fix}",
+                path.display()
+            )
+        })?;
         Self::parse(&text).with_context(|| format!("in the human spec {}", path.display()))
     }
 
     /// Parses and validates spec text.
+    /// Parses and validates a spec. Errors say where (`line N:`, when the problem is at a key
+    /// or a line) and end with a `fix:` line.
     pub fn parse(text: &str) -> Result<Self> {
-        let table: toml::Table = toml::from_str(text).context("not valid TOML")?;
+        Self::parse_inner(text).map_err(|e| locate(text, &e))
+    }
+
+    fn parse_inner(text: &str) -> Result<Self> {
+        let table: toml::Table = match toml::from_str(text) {
+            Ok(t) => t,
+            Err(e) => {
+                let line = e.span().map(|s| line_of(text, s.start));
+                bail!(
+                    "{}not valid TOML: {}",
+                    line.map_or(String::new(), |l| format!("line {l}: ")),
+                    crate::study::protocol::elide(e.message().trim())
+                )
+            }
+        };
         let kind = match table.get("kind") {
             Some(toml::Value::String(k)) => k.clone(),
             Some(other) => bail!("`kind` must be a string, got {other}"),
@@ -72,6 +97,100 @@ impl HumanSpec {
 }
 
 /// The Boltzmann driver's role in the Stackelberg game (the human's z in simulation 1).
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The line that sets `key`, inside `[section]` when given.
+fn key_line(text: &str, section: Option<&str>, key: &str) -> Option<usize> {
+    let mut current: Option<String> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.trim();
+        if let Some(h) = l.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            current = Some(h.trim_matches(['[', ']']).trim().to_string());
+            continue;
+        }
+        let k = l.split('=').next().unwrap_or("").trim();
+        if k == key && l.contains('=') && section.is_none_or(|s| current.as_deref() == Some(s)) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// A spec error with its line (found from the key it names) and a fix.
+fn locate(text: &str, e: &anyhow::Error) -> anyhow::Error {
+    let full = format!("{e:#}");
+    if full.contains("\n  fix: ") {
+        return anyhow::anyhow!(full);
+    }
+    let msg = full
+        .trim()
+        .replace("\nin `", " in `")
+        .trim_start_matches("in a role_switching spec: ")
+        .trim_start_matches("in a rule_based spec: ")
+        .trim_start_matches("in a static spec: ")
+        .to_string();
+    // "[circle] start: ...", "beta = -1 is invalid: ...", "unknown field `x`", "missing `kind`".
+    let (section, rest) = match msg.strip_prefix('[').and_then(|r| r.split_once("] ")) {
+        Some((sec, rest)) => (Some(sec.to_string()), rest.to_string()),
+        None => (None, msg.clone()),
+    };
+    let quoted = |r: &str| r.split('`').nth(1).map(str::to_string);
+    let key = if rest.starts_with("unknown field") {
+        quoted(&rest)
+    } else if let Some((_, r)) = rest.rsplit_once(" in `") {
+        r.split('`').next().map(str::to_string)
+    } else {
+        rest.split([' ', ':']).next().map(str::to_string)
+    };
+    let line = key
+        .as_deref()
+        .and_then(|k| key_line(text, section.as_deref(), k).or_else(|| key_line(text, None, k)))
+        .or_else(|| {
+            msg.strip_prefix("line ")
+                .and_then(|r| r.split(':').next())
+                .and_then(|n| n.parse().ok())
+        });
+    let (message, fix) = match msg.split_once(" is invalid: ") {
+        Some((what, fix)) => (format!("{what} is invalid"), fix.to_string()),
+        None if msg.contains("unknown field") => (
+            msg.clone(),
+            "remove or rename the field: the message lists the ones this kind accepts \
+             (docs/humans.md)"
+                .into(),
+        ),
+        None if msg.contains("invalid type") => (
+            msg.clone(),
+            "write numbers without quotes, names in \"quotes\", lists in [brackets] \
+             (docs/humans.md)"
+                .into(),
+        ),
+        None if msg.contains("unknown rule") => {
+            (msg.clone(), "use one of the rules the message lists".into())
+        }
+        None if msg.contains(": use ") => {
+            let (what, fix) = msg.split_once(": use ").expect("checked");
+            (what.to_string(), format!("use {fix}"))
+        }
+        None => (
+            msg.clone(),
+            "see docs/humans.md for the fields of each kind and their ranges".into(),
+        ),
+    };
+    let message = message
+        .trim_start_matches(&format!("line {}: ", line.unwrap_or(0)))
+        .to_string();
+    match line {
+        Some(l) => anyhow::anyhow!("line {l}: {message}\n  fix: {fix}"),
+        None => anyhow::anyhow!("{message}\n  fix: {fix}"),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
@@ -147,7 +266,7 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<()> {
 
 fn check_window(threshold: usize, window: usize, what: &str) -> Result<()> {
     check((1..=32).contains(&window), || {
-        format!("window = {window} is invalid: remember between 1 and 32 interactions")
+        format!("window = {window} is invalid: use 1 to 32 (the interactions the human remembers)")
     })?;
     check(threshold < window, || {
         format!(

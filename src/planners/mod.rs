@@ -83,10 +83,16 @@ pub mod thread;
 pub mod track;
 pub mod unified;
 
+/// A planner's name as the registry spells it: `one-step` and `one_step` (and `hold-lane`) are
+/// the same planner everywhere (protocols, `headless --planner`, `run --robot`).
+pub fn canonical_name(name: &str) -> String {
+    name.trim().replace('-', "_")
+}
+
 /// Builds a planner by its protocol / command-line name, with its parameters (a TOML table from
 /// the protocol; empty for defaults) and its seed.
 pub fn build(name: &str, params: &toml::Table, seed: u64) -> anyhow::Result<Box<dyn Planner>> {
-    match name {
+    match canonical_name(name).as_str() {
         "hold_lane" => {
             params::Params::new("hold_lane", params).finish()?;
             let _ = seed;

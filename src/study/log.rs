@@ -29,7 +29,7 @@ pub const TICKS: &str = "ticks";
 /// everything written before.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "could not write {}: {source}. The session has stopped; everything written before is kept \
+    "could not write {}: {io}. The session has stopped; everything written before is kept \
      in {}. Free disk space or fix permissions, then start again with the same participant to \
      resume.",
     path.display(), dir.display()
@@ -37,8 +37,9 @@ pub const TICKS: &str = "ticks";
 pub struct LogError {
     pub path: PathBuf,
     pub dir: PathBuf,
-    #[source]
-    pub source: std::io::Error,
+    /// The cause, in the message itself (not also as the error's source, which `{:#}` would
+    /// print a second time).
+    pub io: std::io::Error,
 }
 
 /// manifest.json: what the session is, written before its first trial.
@@ -453,11 +454,11 @@ impl SessionLog {
         Ok(())
     }
 
-    fn error(&self, path: &Path, source: std::io::Error) -> LogError {
+    fn error(&self, path: &Path, io: std::io::Error) -> LogError {
         LogError {
             path: path.to_path_buf(),
             dir: self.dir.clone(),
-            source,
+            io,
         }
     }
 

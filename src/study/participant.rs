@@ -114,19 +114,42 @@ impl SimulatedParticipant {
             return Ok(Self::lane_keeper(spec.into(), LaneKeeperSpec::default()));
         }
         let path = Path::new(spec);
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::study::protocol::read_text(path).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "give a spec file, or the built-in name lane_keeper".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!("cannot read human spec {spec}: {e}\n  fix: {fix}")
+        })?;
+        let at = |e: &toml::de::Error| {
+            e.span().map_or(String::new(), |s| {
+                format!(
+                    ":{}",
+                    text[..s.start.min(text.len())].matches('\n').count() + 1
+                )
+            })
+        };
+        let file: SpecFile = toml::from_str(&text).map_err(|e| {
             anyhow::anyhow!(
-                "cannot read human spec {spec}: {e}\n  fix: give a spec file, or the built-in \
-                 name lane_keeper"
+                "{spec}{}: {}\n  fix: check the TOML at that line (key = value, names in \
+                 \"quotes\"); docs/humans.md lists each kind's fields",
+                at(&e),
+                crate::study::protocol::elide(e.message().trim())
             )
         })?;
-        let file: SpecFile =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{spec}: {}", e.message()))?;
         let name = path.display().to_string();
         if file.kind == "lane_keeper" {
-            let lk: LaneKeeperSpec = toml::Value::Table(file.rest)
-                .try_into()
-                .map_err(|e: toml::de::Error| anyhow::anyhow!("{spec}: {}", e.message()))?;
+            let lk: LaneKeeperSpec =
+                toml::Value::Table(file.rest)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| {
+                        anyhow::anyhow!(
+                            "{spec}: {}\n  fix: a lane_keeper spec takes speed = [low, high], \
+                             adapt and answers (docs/humans.md)",
+                            crate::study::protocol::elide(e.message().trim())
+                        )
+                    })?;
             lk.validate().map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
             return Ok(Self::lane_keeper(name, lk));
         }

@@ -63,11 +63,12 @@ pub struct ProtocolError {
 
 impl fmt::Display for ProtocolError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = elide(&self.message);
         match self.line {
-            Some(line) => write!(f, "{}:{line}: {}", self.file.display(), self.message)?,
-            None => write!(f, "{}: {}", self.file.display(), self.message)?,
+            Some(line) => write!(f, "{}:{line}: {message}", self.file.display())?,
+            None => write!(f, "{}: {message}", self.file.display())?,
         }
-        write!(f, "\n  fix: {}", self.fix)
+        write!(f, "\n  fix: {}", elide(&self.fix))
     }
 }
 
@@ -407,6 +408,8 @@ impl Study {
 
     /// Replaces every block's planner (the `--planner` override); practice cars stay as written.
     pub fn override_planner(&mut self, name: &str) -> anyhow::Result<()> {
+        let name = planners::canonical_name(name);
+        let name = name.as_str();
         check_planner_name(name).map_err(|(msg, fix)| anyhow::anyhow!("{msg}\n  fix: {fix}"))?;
         for block in self.conditions.iter_mut().flat_map(|c| c.blocks.iter_mut()) {
             block.planner = Some(PlannerSpec {
@@ -425,13 +428,32 @@ pub fn world_for(block: &Block) -> World {
 
 /// Loads and validates a protocol file.
 pub fn load(path: &Path) -> Result<Study, ProtocolError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ProtocolError {
+    let text = read_text(path).map_err(|(message, fix)| ProtocolError {
         file: path.to_path_buf(),
         line: None,
-        message: format!("cannot read the protocol: {e}"),
-        fix: "check the path; shipped protocols are in study_protocols/".into(),
+        message: format!("cannot read the protocol: {message}"),
+        fix: if fix.is_empty() {
+            "check the path; shipped protocols are in study_protocols/".into()
+        } else {
+            fix
+        },
     })?;
     parse(&text, path)
+}
+
+/// A text file's contents, or (what went wrong, the fix when it is not the path): a file that
+/// is not UTF-8 is named as such, with the byte where it stops being text.
+pub fn read_text(path: &Path) -> Result<String, (String, String)> {
+    let bytes = std::fs::read(path).map_err(|e| (e.to_string(), String::new()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let text = String::from_utf8_lossy(&e.as_bytes()[..at]);
+        let line = text.matches('\n').count() + 1;
+        (
+            format!("it is not UTF-8 text (line {line}, byte {at})"),
+            "save the file as UTF-8 (plain text) in your editor".into(),
+        )
+    })
 }
 
 /// Validates protocol text; `file` is only used in error messages.
@@ -480,12 +502,63 @@ fn toml_error(e: &toml::de::Error, text: &str, file: &Path) -> ProtocolError {
          [[array]] headers"
             .into()
     };
+    let line = e.span().map(|s| line_of(text, s.start));
+    if message.contains("duplicate key")
+        && let Some(err) = single_bracket_header(text, line, file)
+    {
+        return err;
+    }
     ProtocolError {
         file: file.to_path_buf(),
-        line: e.span().map(|s| line_of(text, s.start)),
-        message,
+        line,
+        message: elide(&message),
         fix,
     }
+}
+
+/// A "duplicate key" at a table header, because one entry of a list of tables (`[[name]]`) was
+/// written `[name]`: toml blames the next `[[name]]`; the line to fix is the `[name]` one.
+fn single_bracket_header(text: &str, line: Option<usize>, file: &Path) -> Option<ProtocolError> {
+    let blamed = text.lines().nth(line? - 1)?.trim();
+    let name = blamed
+        .strip_prefix("[[")
+        .and_then(|r| r.strip_suffix("]]"))
+        .or_else(|| blamed.strip_prefix('[').and_then(|r| r.strip_suffix(']')))?
+        .trim();
+    let (at, _) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.trim() == format!("[{name}]"))?;
+    Some(ProtocolError {
+        file: file.to_path_buf(),
+        line: Some(at + 1),
+        message: format!(
+            "[{name}] is written as a single table, but [[{name}]] elsewhere makes {name} a list \
+             of tables"
+        ),
+        fix: format!("write [[{name}]] (double brackets) here, as for every entry of the list"),
+    })
+}
+
+/// Long words in a message (a 100 kB value) are cut, so an error stays readable.
+pub fn elide(message: &str) -> String {
+    const MAX: usize = 80;
+    if message.len() <= 4 * MAX {
+        return message.to_string();
+    }
+    message
+        .split(' ')
+        .map(|w| {
+            let n = w.chars().count();
+            if n > MAX {
+                let head: String = w.chars().take(MAX / 2).collect();
+                format!("{head}...({n} characters)")
+            } else {
+                w.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn check_planner_name(name: &str) -> Result<(), (String, String)> {
@@ -861,7 +934,7 @@ impl Validator<'_> {
     }
 
     fn planner(&self, name: &Spanned<String>, params: &toml::Table) -> V<PlannerSpec> {
-        let n = name.get_ref();
+        let n = &planners::canonical_name(name.get_ref());
         check_planner_name(n).map_err(|(m, f)| self.err(name.span(), m, f))?;
         if planners::NAMES.contains(&n.as_str()) {
             // Building catches bad parameters now rather than in the middle of a session.

@@ -117,9 +117,14 @@ fn rebuild_manifest(opts: &RepairOptions, report: &mut RepairReport) -> anyhow::
             dir.display()
         )
     })?;
-    let text = std::fs::read_to_string(protocol_path).map_err(|e| {
+    let text = protocol::read_text(protocol_path).map_err(|(e, fix)| {
+        let fix = if fix.is_empty() {
+            "check the path".to_string()
+        } else {
+            fix
+        };
         anyhow::anyhow!(
-            "cannot read protocol {}: {e}\n  fix: check the path",
+            "cannot read protocol {}: {e}\n  fix: {fix}",
             protocol_path.display()
         )
     })?;

@@ -85,6 +85,36 @@ impl Progress {
                 p.expected
             );
         }
+        // Every logged attempt's tick file is whole: a planner that learns across trials reads
+        // them back, and replay verifies them; a lost or cut one would only show up later.
+        for row in trials.iter().filter(|r| r.status != Status::Interrupted) {
+            let path = dir.join(&row.tick_file);
+            let why = match log::read_ticks(&path) {
+                Err(e) => Some(format!("{e:#}")),
+                Ok(t) if t.len() != row.ticks as usize + 1 => Some(format!(
+                    "{} has {} rows, but trials.csv says trial {} (attempt {}) ran {} ticks, so \
+                     it should have {}",
+                    path.display(),
+                    t.len(),
+                    row.trial_overall,
+                    row.attempt,
+                    row.ticks,
+                    row.ticks + 1
+                )),
+                Ok(_) => None,
+            };
+            if let Some(why) = why {
+                anyhow::bail!(
+                    "the tick file of trial {} (attempt {}) is missing or damaged: {why}\n  fix: \
+                     restore {} from a backup; without it this session cannot be resumed or \
+                     verified (move {} away to start a new session)",
+                    row.trial_overall,
+                    row.attempt,
+                    path.display(),
+                    dir.display()
+                );
+            }
+        }
         let mut finished_trials = BTreeSet::new();
         let mut attempts = BTreeMap::new();
         let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();

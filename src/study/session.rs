@@ -244,10 +244,7 @@ impl Session {
     /// participant and study is refused, naming the process that holds it.
     pub fn create(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
-        let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
-            anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
-        })?;
-        let study = protocol::parse(&text, &cfg.protocol_path)?;
+        let study = protocol::load(&cfg.protocol_path)?;
         let lock =
             ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
         Self::create_locked(cfg, factory, lock)
@@ -261,11 +258,24 @@ impl Session {
         lock: ParticipantLock,
     ) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
-        let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
-            anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
+        let text = protocol::read_text(&cfg.protocol_path).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "check the path".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!(
+                "cannot read protocol {}: {e}\n  fix: {fix}",
+                cfg.protocol_path.display()
+            )
         })?;
         let mut study = protocol::parse(&text, &cfg.protocol_path)?;
-        if let Some(p) = &cfg.planner_override {
+        // One spelling in the manifest (one-step and one_step are the same planner).
+        let planner_override = cfg
+            .planner_override
+            .as_deref()
+            .map(crate::planners::canonical_name);
+        if let Some(p) = &planner_override {
             study.override_planner(p)?;
         }
         super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
@@ -299,7 +309,7 @@ impl Session {
             latin_square_row: order.latin_square_row,
             condition_order,
             block_order,
-            planner_override: cfg.planner_override.clone(),
+            planner_override,
             simulated_human: cfg.simulated_human.clone(),
             resolved: study.clone(),
         };
@@ -350,8 +360,10 @@ impl Session {
         match super::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant) {
             Some(dir) => {
                 let m = log::read_manifest(&dir)?;
+                let canonical =
+                    |p: &Option<String>| p.as_deref().map(crate::planners::canonical_name);
                 if cfg.seed_override.is_some_and(|s| s != m.seed)
-                    || cfg.planner_override != m.planner_override
+                    || canonical(&cfg.planner_override) != canonical(&m.planner_override)
                 {
                     anyhow::bail!(
                         "{} is an unfinished session of {} with seed {} and planner override \

@@ -26,6 +26,7 @@ mod solver_search;
 mod solver_tiger;
 mod study_counterbalance;
 mod study_damage;
+mod study_errors;
 mod study_fuzz;
 mod study_headless;
 mod study_interrupted;
