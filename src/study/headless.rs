@@ -5,7 +5,7 @@
 use super::counterbalance::{Stream, derive_seed};
 use super::participant::SimulatedParticipant;
 use super::robot::SyncFactory;
-use super::session::{Input, NewSession, Screen, Session};
+use super::session::{Input, NewSession, Response, Screen, Session};
 use crate::humans::HumanDriver;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -75,6 +75,9 @@ pub fn drive_while(
     go_on: &mut dyn FnMut(&Session) -> bool,
 ) -> anyhow::Result<u64> {
     let mut now = 0.0;
+    // Inputs in a row that moved nothing: a session that never advances is a bug, reported
+    // rather than spun on at full CPU.
+    let mut idle = 0u32;
     let mut driver: Option<(String, u32, Box<dyn HumanDriver>)> = None;
     let mut ticks = 0u64;
     let (seed, participant) = (session.ids().seed, session.ids().participant.clone());
@@ -140,6 +143,16 @@ pub fn drive_while(
                 Input::Tick { human: u }
             }
         };
-        session.handle(now, input);
+        if session.handle(now, input) == Response::Accepted {
+            idle = 0;
+        } else {
+            idle += 1;
+            if idle > 10_000 {
+                anyhow::bail!(
+                    "the session does not advance on step {key} (10 000 inputs refused in a \
+                     row); this is a bug in influence-sim: please report it with the protocol"
+                );
+            }
+        }
     }
 }

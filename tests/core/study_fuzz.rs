@@ -157,7 +157,9 @@ fn try_protocol(dir: &Path, k: usize, text: &str, human: &SimulatedParticipant) 
             inputs <= 400
         });
         if let Err(e) = driven {
-            assert!(!e.to_string().is_empty());
+            let e = e.to_string();
+            assert!(!e.contains("does not advance"), "a session hung: {e}");
+            assert!(!e.is_empty());
         }
     }
     true
