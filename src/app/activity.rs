@@ -6,6 +6,7 @@ use super::drive::{Drive, Hold, Phase};
 use crate::input::Profile;
 use crate::input::hub::InputHub;
 use crate::input::wizard::{CalibrationWizard, Step};
+use crate::render::view::CarLights;
 use crate::ui::calibration::{WizardView, draw_wizard};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::{CarState, Scene};
@@ -26,13 +27,19 @@ pub struct Frame<'a> {
     /// Seconds since the last frame.
     pub dt: f64,
     pub input: &'a mut InputHub,
+    /// The window has the keyboard focus, or has never had it (a bare X server gives none).
     pub focused: bool,
+    /// The window has never had the keyboard focus: keys may go elsewhere. A study trial never
+    /// runs so (`app::study`); free practice does.
+    pub never_focused: bool,
     pub pressed: &'a [UiKey],
 }
 
 /// The scene to draw this frame, with interpolated cars.
 pub struct SceneFrame<'a> {
     pub scene: &'a Scene,
+    /// What the (human, robot) cars signal ([`super::lights`]); none by default.
+    pub lights: (CarLights, CarLights),
     pub human: CarState,
     pub robot: Option<CarState>,
 }
@@ -40,6 +47,8 @@ pub struct SceneFrame<'a> {
 pub trait Activity {
     fn update(&mut self, f: &mut Frame<'_>);
     fn ui(&mut self, ctx: &egui::Context);
+    /// Sees (and may drop) this frame's egui input before any widget does.
+    fn filter_input(&mut self, _raw: &mut egui::RawInput) {}
     fn scene(&self) -> Option<SceneFrame<'_>>;
     /// True when the window should close.
     fn done(&self) -> bool {
@@ -120,6 +129,7 @@ impl Activity for Practice {
                     "arrows / WASD"
                 }
             ),
+            ..Default::default()
         };
     }
 
@@ -131,6 +141,7 @@ impl Activity for Practice {
         let (human, robot) = self.drive.render_cars();
         Some(SceneFrame {
             scene: &self.drive.world.scene,
+            lights: Default::default(),
             human,
             robot,
         })
@@ -208,11 +219,20 @@ impl Activity for Calibrate {
             Step::Done => "Done",
         };
         let connected = f.input.wheel.is_connected();
+        // Without a wheel there is nothing to calibrate: say that first, and large.
+        let title = if connected || self.saved.is_some() {
+            step.to_string()
+        } else {
+            "No wheel found".to_string()
+        };
         self.view = WizardView {
-            title: step.to_string(),
+            title,
             instruction: match &self.saved {
                 Some(Ok(p)) => format!("Saved to {}. Press Enter to close.", p.display()),
                 Some(Err(e)) => format!("Could not save the profile: {e}"),
+                None if !connected => "Plug in the wheel and pedals: the calibration starts when \
+                                        the wheel is found."
+                    .to_string(),
                 None => self.wizard.instruction().to_string(),
             },
             live,
@@ -222,7 +242,7 @@ impl Activity for Calibrate {
             status: if connected {
                 "Wheel connected. Esc cancels without saving.".to_string()
             } else {
-                "No wheel detected: plug in the wheel and pedals. Esc cancels.".to_string()
+                "Esc cancels (nothing is saved).".to_string()
             },
         };
     }
@@ -241,5 +261,34 @@ impl Activity for Calibrate {
 
     fn label(&self) -> String {
         "calibrate".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::hub::{InputHub, InputMode};
+
+    /// Without a wheel the wizard says so first (its title), not "Step 1 of 4".
+    #[test]
+    fn the_wizard_without_a_wheel_says_no_wheel_found_first() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut c = Calibrate::new(Profile::default(), tmp.path().join("wheel.toml"));
+        let mut hub = InputHub::new(InputMode::Wheel, Profile::default());
+        hub.update(0.0, 0.05);
+        c.update(&mut Frame {
+            now: 0.0,
+            dt: 0.05,
+            input: &mut hub,
+            focused: true,
+            never_focused: false,
+            pressed: &[],
+        });
+        assert_eq!(c.view.title, "No wheel found");
+        assert!(
+            c.view.instruction.contains("Plug in"),
+            "{}",
+            c.view.instruction
+        );
     }
 }

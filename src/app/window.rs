@@ -339,6 +339,7 @@ impl App {
             dt,
             input: &mut self.input,
             focused: self.focused,
+            never_focused: !self.had_focus,
             pressed: &pressed,
         });
         if self.activity.done() {
@@ -429,8 +430,9 @@ impl App {
         };
         let size = (g.config.width, g.config.height);
         let view = tex.texture.create_view(&Default::default());
-        let raw = g.egui_state.take_egui_input(&g.window);
+        let mut raw = g.egui_state.take_egui_input(&g.window);
         let activity = &mut self.activity;
+        activity.filter_input(&mut raw);
         let out = self.egui_ctx.run_pass(raw, |ctx| activity.ui(ctx));
         let settled = out
             .viewport_output
@@ -453,7 +455,8 @@ impl App {
                 }
                 let r = &mut g.scene.as_mut().expect("just set").1;
                 let inset = (activity.scene_inset() * out.pixels_per_point).round() as u32;
-                let fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
+                let mut fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
+                fv.set_lights(sf.lights.0, sf.lights.1);
                 r.prepare(queue, &fv);
                 r.record(device, &mut enc, &view, size);
             }

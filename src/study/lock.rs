@@ -1,5 +1,6 @@
-//! One process per participant: an OS file lock on `<out>/<study>/<participant>/session.lock`,
-//! held while a session of that participant is started, resumed, run or repaired.
+//! One process per participant: an OS file lock on `<out>/<study>/.locks/<participant>.lock`,
+//! held while a session of that participant is started, resumed, run or repaired. (Beside the
+//! participants' folders rather than in one, so that a participant's folder holds only sessions.)
 //!
 //! The lock is the operating system's (`flock` on Unix, through [`std::fs::File::try_lock`]), so
 //! it is released when the process exits in any way, a SIGKILL included: a crash never leaves a
@@ -19,8 +20,21 @@ use std::sync::{Arc, Mutex, Weak};
 /// The locks this process holds, by canonical participant folder.
 static HELD: Mutex<Option<HashMap<PathBuf, Weak<File>>>> = Mutex::new(None);
 
-/// The lock file's name inside a participant's folder.
-pub const LOCK_FILE: &str = "session.lock";
+/// The folder of the lock files, inside a study's folder.
+pub const LOCK_DIR: &str = ".locks";
+
+/// The lock file of a participant's folder (`<out>/<study>/<participant>`).
+pub fn lock_path(participant_dir: &Path) -> PathBuf {
+    let name = participant_dir.file_name().map_or_else(
+        || "participant".into(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let study_dir = participant_dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    study_dir.join(LOCK_DIR).join(format!("{name}.lock"))
+}
 
 /// Held for as long as the value lives (dropping it, or the process ending, releases it).
 #[derive(Debug)]
@@ -42,7 +56,15 @@ impl ParticipantLock {
         let key = participant_dir
             .canonicalize()
             .unwrap_or_else(|_| participant_dir.to_path_buf());
-        let path = participant_dir.join(LOCK_FILE);
+        let path = lock_path(participant_dir);
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d).map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot create {}: {e}\n  fix: check that the data folder is writable",
+                    d.display()
+                )
+            })?;
+        }
         let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
         let held = held.get_or_insert_with(HashMap::new);
         held.retain(|_, w| w.strong_count() > 0);

@@ -6,6 +6,7 @@
 
 pub mod check;
 pub mod counterbalance;
+pub mod estimate;
 pub mod headless;
 pub mod interaction;
 pub mod lock;

@@ -16,7 +16,7 @@ use super::protocol::{self, Block, Study};
 use super::robot::{RobotController, RobotFactory};
 use super::survey::{Answer, DemographicsForm, SurveyError, SurveyForm};
 use crate::influence::history::InteractionEvents;
-use crate::world::{CarState, Control, State, TrialMeasures, World};
+use crate::world::{CarState, Control, State, TrialEnd, TrialMeasures, World};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -166,6 +166,8 @@ pub struct TrialRun {
     last_human: Control,
     overruns: u32,
     events: EventTracker,
+    /// Why the trial ended, once it has.
+    end: Option<TrialEnd>,
 }
 
 impl TrialRun {
@@ -499,6 +501,7 @@ impl Session {
             block_position: slot.block_position,
             attempt,
             abort_reason: String::new(),
+            end_reason: String::new(),
             dt: block.dt,
             steps: block.steps,
             tick_file: String::new(),
@@ -646,7 +649,8 @@ impl Session {
                 let Phase::Trial(run) = &mut self.phase else {
                     unreachable!("the phase is a trial");
                 };
-                if tick(run, human) {
+                if let Some(end) = tick(run, human) {
+                    run.end = Some(end);
                     self.finish_trial()?;
                 }
                 Ok(Response::Accepted)
@@ -943,6 +947,7 @@ impl Session {
             last_human: Control::ZERO,
             overruns: 0,
             events: EventTracker::new(&world, trial_in_block - 1),
+            end: None,
             world,
             block,
         })
@@ -989,6 +994,7 @@ impl Session {
             dt: run.block.dt,
             steps: run.block.steps,
             tick_file,
+            end_reason: run.end.map_or("", TrialEnd::as_str).into(),
         }
     }
 
@@ -1052,8 +1058,9 @@ impl Session {
     }
 }
 
-/// Steps the trial by one tick; true when it has reached its length.
-fn tick(run: &mut TrialRun, human: Control) -> bool {
+/// Steps the trial by one tick; `Some` when it is over: its length reached, or the human's car
+/// off the map or at its route's end ([`World::trial_end_at`]).
+fn tick(run: &mut TrialRun, human: Control) -> Option<TrialEnd> {
     let human = human.sanitized();
     let interaction = run.trial_in_block - 1;
     let r = run.robot.control(
@@ -1086,7 +1093,8 @@ fn tick(run: &mut TrialRun, human: Control) -> bool {
     ));
     run.state = next;
     run.last_human = human;
-    run.state.tick >= run.block.steps
+    run.world
+        .trial_end_at(&run.state.human, run.state.tick, run.block.steps)
 }
 
 fn answer(r: Result<(), SurveyError>) -> Response {
@@ -1141,6 +1149,12 @@ pub struct LauncherForm {
     pub error: Option<String>,
     /// The unfinished session found for this participant, if any (offer "resume").
     pub resumable: Option<PathBuf>,
+    /// A completed session of this participant and study, if any: a new one needs
+    /// `repeat_confirmed` (the operator's explicit "start a second session").
+    pub completed: Option<PathBuf>,
+    pub repeat_confirmed: bool,
+    /// The selected protocol's title and length, or why it cannot be loaded.
+    pub about: Option<Result<(String, super::estimate::Estimate), String>>,
 }
 
 impl LauncherForm {
@@ -1159,26 +1173,35 @@ impl LauncherForm {
             .iter()
             .position(|p| p.file_name().is_some_and(|n| n == default))
             .unwrap_or(0);
-        LauncherForm {
+        let mut form = LauncherForm {
             protocols,
             selected,
             protocol_dir: dir.to_path_buf(),
             out_root: out_root.to_path_buf(),
             ..Default::default()
-        }
+        };
+        form.set_participant("");
+        form
     }
 
     /// Updates the participant ID and looks for an unfinished session of theirs.
     pub fn set_participant(&mut self, id: &str) {
         self.participant = id.trim().to_string();
         self.resumable = None;
+        self.completed = None;
+        self.repeat_confirmed = false;
         self.error = validate_participant_id(&self.participant).err();
+        let study = self.protocols.get(self.selected).map(|p| protocol::load(p));
+        self.about = study.as_ref().map(|r| match r {
+            Ok(s) => Ok((s.title.clone(), super::estimate::estimate(s))),
+            Err(e) => Err(format!("{e:#}")),
+        });
         if self.error.is_none()
-            && let Some(p) = self.protocols.get(self.selected)
-            && let Ok(study) = protocol::load(p)
+            && let Some(Ok(study)) = study
         {
-            self.resumable =
-                super::resume::find_unfinished(&self.out_root, &study.name, &self.participant);
+            let (out, id) = (&self.out_root, &self.participant);
+            self.resumable = super::resume::find_unfinished(out, &study.name, id);
+            self.completed = super::resume::find_completed(out, &study.name, id);
         }
     }
 
@@ -1193,6 +1216,14 @@ impl LauncherForm {
             .get(self.selected)
             .ok_or("no protocol selected: put .toml protocols in study_protocols/")?;
         protocol::load(p).map_err(|e| e.to_string())?;
+        if let Some(done) = self.completed.as_ref().filter(|_| !self.repeat_confirmed) {
+            return Err(format!(
+                "participant {} has already completed this study ({}); confirm to start a second \
+                 session",
+                self.participant,
+                done.display()
+            ));
+        }
         Ok(NewSession {
             out_root: self.out_root.clone(),
             protocol_path: p.clone(),

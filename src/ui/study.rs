@@ -30,6 +30,10 @@ pub enum Action {
         value: String,
     },
     DemographicsSubmit,
+    /// The operator confirms a new session for a participant who has completed the study.
+    ConfirmRepeat,
+    /// The operator has the participant ready: a resumed trial counts down.
+    Ready,
     Operator(Operator),
     /// Close the window (launcher, end and quit screens only).
     Close,
@@ -47,7 +51,10 @@ mod tests {
 }
 
 const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
-const HINT: Color32 = Color32::from_gray(170);
+/// Key hints: small print (16 px), light enough to read on the dark panels.
+const HINT: Color32 = Color32::from_gray(205);
+/// A chosen Likert answer: filled, bright, outlined, so that it cannot be missed.
+const CHOSEN: Color32 = Color32::from_rgb(40, 120, 230);
 
 /// The keys a study screen reacts to this frame, besides Tab and Space (egui's focus handles
 /// those). Presses with Ctrl or Alt are left to the operator chords.
@@ -69,9 +76,8 @@ pub struct Keys {
 }
 
 impl Keys {
-    /// This frame's keys. `accept_enter` false drops Enter (a screen that has just appeared does
-    /// not take the press that closed the previous one).
-    pub fn read(ctx: &egui::Context, accept_enter: bool) -> Keys {
+    /// This frame's keys (after `app::key_gate`, which drops what a new screen must not see).
+    pub fn read(ctx: &egui::Context) -> Keys {
         ctx.input(|i| {
             let mut k = Keys::default();
             for e in &i.events {
@@ -90,7 +96,7 @@ impl Keys {
                 }
                 use egui::Key as K;
                 match key {
-                    K::Enter if !repeat && accept_enter => k.enter = true,
+                    K::Enter if !repeat => k.enter = true,
                     K::ArrowUp => k.up = true,
                     K::ArrowDown => k.down = true,
                     K::ArrowLeft => k.left = true,
@@ -202,6 +208,25 @@ pub fn draw_launcher(
                     }
                 }
             });
+        match &form.about {
+            Some(Ok((title, e))) => {
+                ui.label(RichText::new(title).size(20.0).strong());
+                ui.label(format!(
+                    "{} trials (and {} practice drives); about {:.0} minutes, {:.0} of them \
+                     driving",
+                    e.recorded_trials,
+                    e.practice_trials,
+                    (e.total_s / 60.0).ceil(),
+                    (e.driving_s / 60.0).ceil()
+                ));
+            }
+            Some(Err(e)) => {
+                ui.colored_label(ERROR, format!("This protocol cannot be used: {e}"));
+            }
+            None => {}
+        }
+        let data = std::path::absolute(&form.out_root).unwrap_or_else(|_| form.out_root.clone());
+        ui.label(format!("Data are saved in {}", data.display()));
         if form.protocols.is_empty() {
             ui.label(format!(
                 "No protocols (.toml) in {}: start influence-sim from its project folder, or \
@@ -251,6 +276,28 @@ pub fn draw_launcher(
             hint(
                 ui,
                 "Enter resumes it; Tab to \"Start a new session\" and Space starts anew.",
+            );
+        } else if let Some(done) = form.completed.as_ref().filter(|_| !form.repeat_confirmed) {
+            ui.colored_label(
+                ERROR,
+                RichText::new(format!(
+                    "Participant {} has already completed this study ({}).",
+                    form.participant,
+                    done.display()
+                ))
+                .size(16.0),
+            );
+            // Enter does not start it: a second session must be asked for on purpose.
+            if ui
+                .button(format!("Start a second session for {}", form.participant))
+                .clicked()
+            {
+                out.push(Action::ConfirmRepeat);
+                out.push(Action::Start);
+            }
+            hint(
+                ui,
+                "Check the ID. To run this participant again, Tab to the button and press Space.",
             );
         } else {
             let ready = form.error.is_none() && !form.participant.is_empty() && form.input_ok;
@@ -312,14 +359,15 @@ pub fn draw_demographics(
                 }
             }
             // A value the form refused is not kept: the field counts as unanswered until fixed.
-            if let Some((_, e)) = field_error.filter(|(f, _)| *f == i) {
-                ui.colored_label(ERROR, e);
-            }
-            ui.add_space(6.0);
+            // The line is there, empty, without an error, so that the card does not jump.
+            let e = field_error
+                .filter(|(f, _)| *f == i)
+                .map(|(_, e)| e.as_str());
+            ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ")).size(16.0));
+            ui.add_space(2.0);
         }
-        if let Some(e) = &form.error {
-            ui.colored_label(ERROR, e.to_string());
-        }
+        let e = form.error.as_ref().map(|e| e.to_string());
+        ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ".into())).size(16.0));
         // The first text field takes the keyboard on arrival; Tab moves on from there.
         if let Some(r) = first_input
             && ui.memory(|m| m.focused().is_none())
@@ -435,10 +483,7 @@ pub fn draw_survey(
                 ui.horizontal(|ui| {
                     ui.label(&item.left);
                     for v in 1..=scale {
-                        if ui
-                            .radio(form.answers[i] == Some(v), v.to_string())
-                            .clicked()
-                        {
+                        if likert_button(ui, v, form.answers[i] == Some(v)).clicked() {
                             out.push(Action::SurveySelect { item: i, value: v });
                         }
                     }
@@ -458,7 +503,7 @@ pub fn draw_survey(
             out.push(Action::SurveySubmit);
         }
         if !ready {
-            ui.label(RichText::new("Please answer every question.").small());
+            ui.label(RichText::new("Please answer every question.").size(16.0));
             if keys.enter
                 && let Some(first) = form.answers.iter().position(Option::is_none)
             {
@@ -478,6 +523,21 @@ pub fn draw_survey(
         *cursor += 1;
     }
     out
+}
+
+/// One answer of a Likert item: a numbered box, filled and outlined once chosen.
+fn likert_button(ui: &mut egui::Ui, value: u8, chosen: bool) -> egui::Response {
+    let text = RichText::new(value.to_string()).size(20.0).strong();
+    let b = if chosen {
+        egui::Button::new(text.color(Color32::WHITE))
+            .fill(CHOSEN)
+            .stroke(egui::Stroke::new(3.0, Color32::WHITE))
+    } else {
+        egui::Button::new(text.color(Color32::from_gray(225)))
+            .fill(Color32::from_gray(55))
+            .stroke(egui::Stroke::new(1.0, Color32::from_gray(120)))
+    };
+    ui.add(b.min_size(egui::vec2(44.0, 40.0)))
 }
 
 /// A break between conditions: the Continue button appears when it is over.
@@ -524,36 +584,76 @@ pub fn draw_paused(ctx: &egui::Context, view: &PauseView) {
             ui.add_space(6.0);
             ui.label(RichText::new(&view.reason).size(20.0));
             ui.add_space(6.0);
-            ui.label(RichText::new(&view.how).size(16.0).color(HINT));
+            ui.label(RichText::new(&view.how).size(18.0).color(HINT));
         });
 }
 
-/// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`].
-pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
-    egui::Window::new("Operator")
+/// After a resume: the scene dimmed behind a card that waits for the operator.
+pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
+    let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique("ready-dim"));
+    ctx.layer_painter(dim)
+        .rect_filled(ctx.content_rect(), 0.0, Color32::from_black_alpha(150));
+    let mut out = Vec::new();
+    egui::Window::new("Ready")
+        .title_bar(false)
         .collapsible(false)
         .resizable(false)
-        .anchor(egui::Align2::RIGHT_TOP, [-16.0, 16.0])
+        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .default_width(640.0)
         .show(ctx, |ui| {
-            ui.label(status);
-            egui::Grid::new("operator-keys").show(ui, |ui| {
-                // Pause and unpause share a chord: one row, "pause ...; again: continue ...".
-                let mut rows: Vec<(&str, String)> = Vec::new();
-                for (_, chord, what) in OPERATOR_KEYS {
-                    match rows.last_mut() {
-                        Some((c, w)) if c == chord => *w = format!("{w}; again: {what}"),
-                        _ => rows.push((chord, what.to_string())),
-                    }
+            ui.label(RichText::new("The session continues").size(32.0).strong());
+            ui.add_space(6.0);
+            ui.label(RichText::new(format!("Next: {next}.")).size(20.0));
+            ui.add_space(6.0);
+            if ui.button(RichText::new("Ready").size(18.0)).clicked() || keys.enter {
+                out.push(Action::Ready);
+            }
+            ui.label(
+                RichText::new("Operator: press Enter when the participant is ready to drive.")
+                    .size(16.0)
+                    .color(HINT),
+            );
+        });
+    out
+}
+
+/// The operator legend (toggled with Ctrl+Shift+H), from [`OPERATOR_KEYS`]: compact, top left
+/// under the score, where it covers neither the participant's car (the cameras keep it in the
+/// middle and lower part), nor "Trial k of n" (top right), nor the speed (bottom right).
+pub fn draw_operator_legend(ctx: &egui::Context, status: &str) {
+    egui::Window::new("Operator")
+        .title_bar(false)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::LEFT_TOP, [16.0, 112.0])
+        .frame(
+            egui::Frame::new()
+                .fill(Color32::from_black_alpha(200))
+                .corner_radius(6.0)
+                .inner_margin(egui::Margin::same(8)),
+        )
+        .show(ctx, |ui| {
+            ui.label(RichText::new(status).size(14.0).color(Color32::WHITE));
+            // Pause and unpause share a chord: one entry.
+            let mut rows: Vec<(&str, &str)> = Vec::new();
+            for (_, chord, what) in OPERATOR_KEYS {
+                if rows.last().is_none_or(|(c, _)| c != chord) {
+                    rows.push((chord, what));
                 }
-                for (chord, what) in rows {
-                    ui.label(RichText::new(chord).monospace());
-                    ui.label(what);
-                    ui.end_row();
-                }
-                ui.label(RichText::new("Ctrl+Shift+H").monospace());
-                ui.label("show or hide this panel");
-                ui.end_row();
-            });
+            }
+            for (chord, what) in rows {
+                let short = what.split([';', '(']).next().unwrap_or(what).trim();
+                ui.label(
+                    RichText::new(format!("{chord}  {short}"))
+                        .size(13.0)
+                        .color(Color32::from_gray(210)),
+                );
+            }
+            ui.label(
+                RichText::new("Ctrl+Shift+H  hide this panel")
+                    .size(13.0)
+                    .color(Color32::from_gray(210)),
+            );
         });
 }
 

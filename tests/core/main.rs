@@ -35,6 +35,7 @@ mod study_lock;
 mod study_protocols;
 mod study_session;
 mod study_threaded;
+mod study_trial_end;
 mod toys_dynamics;
 mod toys_fo_value;
 mod toys_optimum;

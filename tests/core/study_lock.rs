@@ -5,7 +5,7 @@
 //! logged exactly once and the session replays.
 
 use influence_sim::replay::replay_session;
-use influence_sim::study::lock::LOCK_FILE;
+use influence_sim::study::lock::lock_path;
 use influence_sim::study::log::{self, Status};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -49,7 +49,7 @@ fn trial_rows(out: &Path) -> usize {
 /// Spawns a run and stops it (SIGSTOP) once it holds the lock and has logged at least
 /// `min_rows` rows. None if it finished first.
 fn spawn_stopped(out: &Path, min_rows: usize) -> Option<Child> {
-    let lock = out.join("small/P07").join(LOCK_FILE);
+    let lock = lock_path(&out.join("small/P07"));
     let mut child = headless(out).spawn().unwrap();
     let pid_line = format!("pid {}", child.id());
     let t0 = Instant::now();
