@@ -67,7 +67,7 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// Physics step of practice driving (s), the protocol default (DESIGN.md, "Time").
+/// Physics step of practice driving (s), the protocol default.
 pub const PRACTICE_DT: f64 = 0.05;
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {

@@ -759,7 +759,7 @@ impl ActionDistribution {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HumanModel {
-    /// Boltzmann rationality beta (1/reward unit). facts.md: beta = 1 in the authors' code.
+    /// Boltzmann rationality beta (1/reward unit). The authors' code uses beta = 1.
     pub beta: f64,
     /// Look-ahead horizon (s).
     pub horizon: f64,

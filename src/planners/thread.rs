@@ -1,4 +1,4 @@
-//! The real-time planner thread (DESIGN.md "Time"): observation in, plan out.
+//! The real-time planner thread: observation in, plan out.
 //!
 //! The main loop calls [`PlannerThread::control`] once per physics tick; it never blocks. Every
 //! planning period it sends the planner a snapshot of the observation (unless the planner is still

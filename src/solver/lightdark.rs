@@ -1,4 +1,4 @@
-//! SimpleLightDark (facts.md section 9; the "Light Dark" of the POMCPOW paper, POMDPModels.jl's
+//! SimpleLightDark (the "Light Dark" of the POMCPOW paper, POMDPModels.jl's
 //! `SimpleLightDark`): find the origin on an integer line, where the observations are only
 //! precise near the light at 10, then stop there.
 
@@ -37,7 +37,7 @@ impl Default for SimpleLightDark {
 
 const ACTIONS: [i32; 5] = [-10, -1, 0, 1, 10];
 
-/// Episodes are cut after this many steps (facts.md).
+/// Episodes are cut after this many steps (as in POMDPModels.jl's benchmark).
 pub const LIGHTDARK_MAX_STEPS: usize = 100;
 
 impl SimpleLightDark {

@@ -1,4 +1,4 @@
-//! The Tiger problem (facts.md section 9): two doors, a tiger behind one.
+//! The Tiger problem: two doors, a tiger behind one.
 
 use rand::Rng;
 use serde::Serialize;

@@ -186,7 +186,7 @@ impl RobotFactory for SyncFactory {
     }
 }
 
-/// Something a threaded planner did that events.log records (DESIGN.md "Time": every overrun is
+/// Something a threaded planner did that events.log records (every overrun is
 /// counted and logged). `tick` is the trial tick it happened on.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PlannerNote {

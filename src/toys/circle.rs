@@ -1,4 +1,4 @@
-//! Circle: pursuit-evasion on the unit circle (facts.md section 2).
+//! Circle: pursuit-evasion on the unit circle (simulation 2).
 //!
 //! The robot (pursuer) starts each interaction at (0, 0.5) and adds an action in [-0.2, 0.2]^2
 //! per step; r_R = -100 * distance(robot, human) per step. The human (evader) sits on the unit

@@ -1,4 +1,4 @@
-//! Driving: the toy lanes of simulation 2 (facts.md section 2).
+//! Driving: the toy lanes of simulation 2.
 //!
 //! A road of length 11 with lanes at x in {-1.5, -0.5, 0.5, 1.5}. The human waits ahead at
 //! y = 10 in lane z; the robot starts at (0, 0) and moves (u, 1) per step, u in [-0.2, 0.2], so

@@ -1,7 +1,7 @@
 //! The simulation-2 environments: Circle, Driving (toy lanes), Robot (reaching).
 //!
 //! Each is a repeated interaction of T = 10 steps with continuous robot positions and actions
-//! (facts.md section 2). The human's short-term strategy z is where it is for the interaction
+//! (the paper's simulation 2). The human's short-term strategy z is where it is for the interaction
 //! (Circle: its angle on the unit circle; Driving: its lane; Robot: the goal it reaches for). The
 //! human picks its next z by its rule phi from what the robot did (eq. I3), at the end of the
 //! interaction (in Driving, as the robot passes, so the crash is judged on the new lane); phi
@@ -22,7 +22,7 @@ pub mod robot;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-/// Steps per interaction (facts.md section 2).
+/// Steps per interaction (the paper's simulation 2).
 pub const T: usize = 10;
 
 /// The three simulation-2 environments.

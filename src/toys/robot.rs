@@ -1,4 +1,4 @@
-//! Robot: 3-DoF reaching among three goals (facts.md section 2).
+//! Robot: 3-DoF reaching among three goals (the paper's simulation 2).
 //!
 //! The end effector starts each interaction at (0.4273, 0, 0.527) and adds a velocity in
 //! [-0.1, 0.1]^3 per step. The human reaches for goal z. r_R = -100 * distance to the human's

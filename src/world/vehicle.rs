@@ -1,4 +1,4 @@
-//! CARLO's two car models, integrated with the trapezoid rule for any dt (facts.md section 3).
+//! CARLO's two car models, integrated with the trapezoid rule for any dt.
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! `influence-sim --help` lists every subcommand of DESIGN.md, and each one has its own help.
+//! `influence-sim --help` lists every subcommand, and each one has its own help.
 
 use std::process::Command;
 

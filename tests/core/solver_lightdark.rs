@@ -55,7 +55,7 @@ fn value_iteration_matches_the_shortest_path_value() {
     assert_eq!(v.value(0), 100.0);
 }
 
-/// The paper's POMCPOW settings (facts.md section 9) with a query budget.
+/// The paper's POMCPOW settings with a query budget.
 fn paper_params(queries: usize) -> Params {
     Params {
         tree_queries: queries,

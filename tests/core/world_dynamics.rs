@@ -1,4 +1,4 @@
-//! Both CARLO car models against values worked out by hand (facts.md section 3), input
+//! Both CARLO car models against values worked out by hand, input
 //! validation, determinism over 10 000 steps, and a property test that finite inputs never make
 //! a NaN state.
 
