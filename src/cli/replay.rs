@@ -39,6 +39,10 @@ pub struct ReplayArgs {
     /// With --watch: present frames as fast as possible instead of at the display's rate.
     #[arg(long, requires = "watch")]
     pub no_vsync: bool,
+    /// Check the logged controls only through their effect on the state, without asking the
+    /// rebuilt planner and simulated human again (faster for a headless Unified session).
+    #[arg(long, conflicts_with = "watch")]
+    pub physics_only: bool,
 }
 
 /// Verifies the session; prints the JSON [`Report`] on stdout (also when a trial mismatches) and
@@ -47,7 +51,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     if let Some(trial) = args.watch {
         return watch(args, trial);
     }
-    let report = replay::replay_session(&args.session_dir)?;
+    let report = replay::replay_session_with(&args.session_dir, !args.physics_only)?;
     println!("{}", serde_json::to_string(&report)?);
     verdict(&report)
 }

@@ -36,6 +36,13 @@ use std::path::Path;
 /// first mismatch. An error means the session cannot be read (no manifest, an unreadable
 /// trials.csv or tick file); a readable log that disagrees is a [`Report`] with `ok == false`.
 pub fn replay_session(session_dir: &Path) -> Result<Report> {
+    replay_session_with(session_dir, true)
+}
+
+/// [`replay_session`]; with `recompute_controls = false` the logged controls are only checked
+/// through their effect (faster for a headless session whose planner is slow: recomputing
+/// re-plans every tick, as the session did).
+pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Result<Report> {
     if !session_dir.join(log::MANIFEST).is_file() {
         anyhow::bail!(
             "{} has no {}: give a session folder (data/<study>/<participant>/<session-start>/)",
@@ -61,7 +68,8 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         report.first_mismatch = Some(m);
         return Ok(report);
     }
-    let drivers = controls::Drivers::of(session_dir, &manifest)?;
+    let mut drivers = controls::Drivers::of(session_dir, &manifest)?;
+    drivers.robot &= recompute_controls;
     report.controls_recomputed = drivers.robot;
     // The block's completed trials so far: what its planner had seen (events and tick files).
     let mut histories: BTreeMap<&str, Vec<InteractionEvents>> = BTreeMap::new();

@@ -301,6 +301,9 @@ fn replay_recomputes_the_logged_controls_not_only_their_effect() {
             // only asking the simulated human again catches it.
             assert_eq!(m.field, column, "{m}");
             assert!(m.note.unwrap().contains("recomputed"));
+            // The physics alone (what replay checked before, and --physics-only) misses it.
+            let physics = influence_sim::replay::replay_session_with(&dir, false).unwrap();
+            assert!(physics.ok && !physics.controls_recomputed, "{physics:?}");
         }
     }
     std::fs::write(&file, &clean).unwrap();
