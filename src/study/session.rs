@@ -594,6 +594,13 @@ impl Session {
         }
     }
 
+    /// The session clock (seconds): the front end's clock plus where the clock stood when the
+    /// session was resumed, so one clock runs across resumes. Front ends that write their own
+    /// events.log lines should stamp them with this (or use [`Session::note`]).
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
     /// Writes a line to events.log at the session clock, for what only the front end knows (a
     /// simulated participant's true z and phi for a trial).
     pub fn note(&self, kind: &str, detail: &str) -> anyhow::Result<()> {

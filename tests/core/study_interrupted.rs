@@ -158,3 +158,23 @@ fn events_log_keeps_one_session_clock_across_resumes() {
         );
     }
 }
+
+#[test]
+fn a_resumed_session_clock_goes_on_from_the_log() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = crash_in(out.path(), 3, 10);
+    let last = log::read_events(&dir)
+        .unwrap()
+        .iter()
+        .map(|e| e.clock_s)
+        .fold(0.0, f64::max);
+    let mut s = Session::resume(&dir, Box::new(SyncFactory)).unwrap();
+    assert!(
+        s.now() >= last && s.now() < last + 0.01,
+        "{} vs {last}",
+        s.now()
+    );
+    // The front end's clock starts at 0 again; the session's goes on.
+    s.handle(0.5, influence_sim::study::session::Input::Time);
+    assert!(s.now() >= last + 0.5, "{} vs {last}", s.now());
+}
