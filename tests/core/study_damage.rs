@@ -436,3 +436,45 @@ fn a_form_cut_off_mid_write_is_asked_again_whole() {
     let events = log::read_events(&dir).unwrap();
     assert!(events.iter().any(|e| e.kind == "survey_incomplete"));
 }
+
+#[test]
+fn the_binary_refuses_option_like_ids_and_repair_says_what_it_needs() {
+    let out = tempfile::tempdir().unwrap();
+    for id in ["--participant=-P1", "--participant=--P1"] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_influence-sim"))
+            .arg("headless")
+            .arg("--protocol")
+            .arg(small())
+            .arg(id)
+            .args(["--human", "lane_keeper", "--out"])
+            .arg(out.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{id}: {err}");
+        assert!(
+            err.contains("must start with a letter or a digit"),
+            "{id}: {err}"
+        );
+    }
+    assert!(!out.path().join("small").exists());
+
+    let dir = partial(out.path(), "P11", 2);
+    std::fs::remove_file(dir.join(log::MANIFEST)).unwrap();
+    let repair = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_influence-sim"))
+            .arg("repair")
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = repair(&[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--protocol"));
+    let o = repair(&["--protocol", small().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["problems"].as_array().unwrap().len(), 0, "{report}");
+    assert!(dir.join(log::MANIFEST).is_file());
+}
