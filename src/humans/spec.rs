@@ -124,7 +124,7 @@ fn key_line(text: &str, section: Option<&str>, key: &str) -> Option<usize> {
 
 /// A spec error with its line (found from the key it names) and a fix.
 fn locate(text: &str, e: &anyhow::Error) -> anyhow::Error {
-    let full = format!("{e:#}");
+    let full = crate::study::protocol::elide(&format!("{e:#}"));
     if full.contains("\n  fix: ") {
         return anyhow::anyhow!(full);
     }

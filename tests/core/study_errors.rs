@@ -93,6 +93,13 @@ fn human_spec_errors_give_the_line_and_a_fix() {
         assert!(e.starts_with(&format!("line {line}: ")), "{text}: {e}");
         assert!(e.contains("\n  fix: "), "{text}: {e}");
     }
+    let long = format!("kind = \"{}\"\n", "y".repeat(100_000));
+    let e = format!("{:#}", HumanSpec::parse(&long).unwrap_err());
+    assert!(
+        e.len() < 1000 && e.contains("fix:"),
+        "{} characters",
+        e.len()
+    );
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("lk.toml");
     std::fs::write(&path, "kind = \"lane_keeper\"\nspeed = [30, 1e308]\n").unwrap();
