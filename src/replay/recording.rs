@@ -134,7 +134,7 @@ fn pick(rows: &[TrialRow], choice: &TrialChoice) -> Result<usize> {
             describe_trials(rows)
         );
     }
-    match choice.attempt {
+    let picked = match choice.attempt {
         Some(a) => of_trial
             .iter()
             .copied()
@@ -154,8 +154,25 @@ fn pick(rows: &[TrialRow], choice: &TrialChoice) -> Result<usize> {
             .iter()
             .copied()
             .find(|&i| rows[i].status == Status::Completed)
+            .or_else(|| {
+                of_trial
+                    .iter()
+                    .copied()
+                    .rev()
+                    .find(|&i| rows[i].status != Status::Interrupted)
+            })
             .unwrap_or(*of_trial.last().expect("not empty"))),
+    }?;
+    if rows[picked].status == Status::Interrupted {
+        anyhow::bail!(
+            "attempt {} of trial {} was cut off by a crash: its ticks were lost with the process, \
+             so there is nothing to play back; {}",
+            rows[picked].attempt,
+            choice.trial,
+            describe_trials(rows)
+        );
     }
+    Ok(picked)
 }
 
 /// "its trials are 1-4, 6 (trial 2 also has an aborted attempt)" style summary of trials.csv.
@@ -253,6 +270,22 @@ mod tests {
         assert_eq!(choose(1, None).unwrap(), 1);
         assert_eq!(choose(1, Some(1)).unwrap(), 0);
         assert_eq!(choose(5, None).unwrap(), 4);
+    }
+
+    #[test]
+    fn an_attempt_cut_off_by_a_crash_has_nothing_to_play() {
+        let rows = vec![
+            row(6, 1, Status::Aborted),
+            row(6, 2, Status::Interrupted),
+            row(7, 1, Status::Interrupted),
+        ];
+        let choose = |trial, attempt| pick(&rows, &TrialChoice { trial, attempt });
+        // The last attempt that has ticks is shown.
+        assert_eq!(choose(6, None).unwrap(), 0);
+        for (trial, attempt) in [(7, None), (6, Some(2))] {
+            let e = choose(trial, attempt).unwrap_err().to_string();
+            assert!(e.contains("cut off by a crash"), "{e}");
+        }
     }
 
     #[test]
