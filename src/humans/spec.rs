@@ -30,14 +30,39 @@ impl HumanSpec {
 
     /// Reads and validates a spec file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read the human spec {}", path.display()))?;
+        let text = crate::study::protocol::read_text(path).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "check the path; the shipped specs are in humans/".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!(
+                "cannot read the human spec {}: {e}\n  fix: {fix}",
+                path.display()
+            )
+        })?;
         Self::parse(&text).with_context(|| format!("in the human spec {}", path.display()))
     }
 
     /// Parses and validates spec text.
+    /// Parses and validates a spec. Errors say where (`line N:`, when the problem is at a key
+    /// or a line) and end with a `fix:` line.
     pub fn parse(text: &str) -> Result<Self> {
-        let table: toml::Table = toml::from_str(text).context("not valid TOML")?;
+        Self::parse_inner(text).map_err(|e| locate(text, &e))
+    }
+
+    fn parse_inner(text: &str) -> Result<Self> {
+        let table: toml::Table = match toml::from_str(text) {
+            Ok(t) => t,
+            Err(e) => {
+                let line = e.span().map(|s| line_of(text, s.start));
+                bail!(
+                    "{}not valid TOML: {}",
+                    line.map_or(String::new(), |l| format!("line {l}: ")),
+                    crate::study::protocol::elide(e.message().trim())
+                )
+            }
+        };
         let kind = match table.get("kind") {
             Some(toml::Value::String(k)) => k.clone(),
             Some(other) => bail!("`kind` must be a string, got {other}"),
@@ -72,6 +97,100 @@ impl HumanSpec {
 }
 
 /// The Boltzmann driver's role in the Stackelberg game (the human's z in simulation 1).
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The line that sets `key`, inside `[section]` when given.
+fn key_line(text: &str, section: Option<&str>, key: &str) -> Option<usize> {
+    let mut current: Option<String> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.trim();
+        if let Some(h) = l.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            current = Some(h.trim_matches(['[', ']']).trim().to_string());
+            continue;
+        }
+        let k = l.split('=').next().unwrap_or("").trim();
+        if k == key && l.contains('=') && section.is_none_or(|s| current.as_deref() == Some(s)) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// A spec error with its line (found from the key it names) and a fix.
+fn locate(text: &str, e: &anyhow::Error) -> anyhow::Error {
+    let full = crate::study::protocol::elide(&format!("{e:#}"));
+    if full.contains("\n  fix: ") {
+        return anyhow::anyhow!(full);
+    }
+    let msg = full
+        .trim()
+        .replace("\nin `", " in `")
+        .trim_start_matches("in a role_switching spec: ")
+        .trim_start_matches("in a rule_based spec: ")
+        .trim_start_matches("in a static spec: ")
+        .to_string();
+    // "[circle] start: ...", "beta = -1 is invalid: ...", "unknown field `x`", "missing `kind`".
+    let (section, rest) = match msg.strip_prefix('[').and_then(|r| r.split_once("] ")) {
+        Some((sec, rest)) => (Some(sec.to_string()), rest.to_string()),
+        None => (None, msg.clone()),
+    };
+    let quoted = |r: &str| r.split('`').nth(1).map(str::to_string);
+    let key = if rest.starts_with("unknown field") {
+        quoted(&rest)
+    } else if let Some((_, r)) = rest.rsplit_once(" in `") {
+        r.split('`').next().map(str::to_string)
+    } else {
+        rest.split([' ', ':']).next().map(str::to_string)
+    };
+    let line = key
+        .as_deref()
+        .and_then(|k| key_line(text, section.as_deref(), k).or_else(|| key_line(text, None, k)))
+        .or_else(|| {
+            msg.strip_prefix("line ")
+                .and_then(|r| r.split(':').next())
+                .and_then(|n| n.parse().ok())
+        });
+    let (message, fix) = match msg.split_once(" is invalid: ") {
+        Some((what, fix)) => (format!("{what} is invalid"), fix.to_string()),
+        None if msg.contains("unknown field") => (
+            msg.clone(),
+            "remove or rename the field: the message lists the ones this kind accepts \
+             (docs/humans.md)"
+                .into(),
+        ),
+        None if msg.contains("invalid type") => (
+            msg.clone(),
+            "write numbers without quotes, names in \"quotes\", lists in [brackets] \
+             (docs/humans.md)"
+                .into(),
+        ),
+        None if msg.contains("unknown rule") => {
+            (msg.clone(), "use one of the rules the message lists".into())
+        }
+        None if msg.contains(": use ") => {
+            let (what, fix) = msg.split_once(": use ").expect("checked");
+            (what.to_string(), format!("use {fix}"))
+        }
+        None => (
+            msg.clone(),
+            "see docs/humans.md for the fields of each kind and their ranges".into(),
+        ),
+    };
+    let message = message
+        .trim_start_matches(&format!("line {}: ", line.unwrap_or(0)))
+        .to_string();
+    match line {
+        Some(l) => anyhow::anyhow!("line {l}: {message}\n  fix: {fix}"),
+        None => anyhow::anyhow!("{message}\n  fix: {fix}"),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
@@ -98,7 +217,7 @@ pub enum MergeRule {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RoleSwitchingSpec {
-    /// Rationality of the Boltzmann driver (facts.md section 2: beta = 1).
+    /// Rationality of the Boltzmann driver (the authors' code uses beta = 1).
     pub beta: f64,
     pub start_role: Role,
     /// k: switch to leader when the robot merged in front in more than k ...
@@ -147,7 +266,7 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<()> {
 
 fn check_window(threshold: usize, window: usize, what: &str) -> Result<()> {
     check((1..=32).contains(&window), || {
-        format!("window = {window} is invalid: remember between 1 and 32 interactions")
+        format!("window = {window} is invalid: use 1 to 32 (the interactions the human remembers)")
     })?;
     check(threshold < window, || {
         format!(
@@ -157,27 +276,34 @@ fn check_window(threshold: usize, window: usize, what: &str) -> Result<()> {
     })
 }
 
-fn check_sd(name: &str, v: f64) -> Result<()> {
-    check(v.is_finite() && v >= 0.0, || {
-        format!("{name} = {v} is invalid: use a standard deviation >= 0")
+fn check_sd(name: &str, v: f64, max: f64) -> Result<()> {
+    check(v.is_finite() && (0.0..=max).contains(&v), || {
+        format!("{name} = {v} is invalid: use a standard deviation from 0 to {max}")
     })
 }
 
 impl RoleSwitchingSpec {
     pub fn validate(&self) -> Result<()> {
-        check(self.beta.is_finite() && self.beta > 0.0, || {
-            format!(
-                "beta = {} is invalid: use a rationality > 0 (1 is the paper's)",
-                self.beta
-            )
-        })?;
+        check(
+            self.beta.is_finite() && self.beta > 0.0 && self.beta <= 100.0,
+            || {
+                format!(
+                    "beta = {} is invalid: use a rationality above 0 and up to 100 (1 is the \
+                     paper's)",
+                    self.beta
+                )
+            },
+        )?;
         check_window(self.threshold, self.window, "the robot merged in front")?;
-        check(self.merge_gap.is_finite() && self.merge_gap > 0.0, || {
-            format!(
-                "merge_gap = {} is invalid: use a positive distance in metres",
-                self.merge_gap
-            )
-        })?;
+        check(
+            self.merge_gap.is_finite() && self.merge_gap > 0.0 && self.merge_gap <= 1000.0,
+            || {
+                format!(
+                    "merge_gap = {} is invalid: use a distance above 0 and up to 1000 metres",
+                    self.merge_gap
+                )
+            },
+        )?;
         check(self.reaction_delay <= 100, || {
             format!(
                 "reaction_delay = {} ticks is invalid: use 0 to 100 ticks",
@@ -193,8 +319,8 @@ impl RoleSwitchingSpec {
                 )
             },
         )?;
-        check_sd("steer_noise", self.steer_noise)?;
-        check_sd("pedal_noise", self.pedal_noise)
+        check_sd("steer_noise", self.steer_noise, 1.0)?;
+        check_sd("pedal_noise", self.pedal_noise, 10.0)
     }
 }
 
@@ -357,13 +483,20 @@ impl ToySpec {
                 kind.name()
             )
         })?;
+        let calm = a.calm.unwrap_or(DEFAULT_CALM);
+        check(calm <= 1000, || {
+            format!(
+                "[{}] calm = {calm} is invalid: use 0 to 1000 interactions",
+                kind.name()
+            )
+        })?;
         Ok(ToyHumanParams {
             start,
             adaptation: Adaptation {
                 window,
                 threshold,
                 on_exploited: OnExploited::Map(map),
-                calm: a.calm.unwrap_or(DEFAULT_CALM),
+                calm,
                 random_switch,
             },
         })

@@ -14,6 +14,7 @@
 //! belief rebuilt by [`belief`]) and [`playback`] is the cursor the window moves.
 
 pub mod belief;
+pub mod controls;
 pub mod fields;
 pub mod playback;
 pub mod recording;
@@ -23,15 +24,25 @@ pub mod trial;
 pub use fields::Value;
 pub use report::{Mismatch, Report};
 
+use crate::influence::history::InteractionEvents;
+use crate::study::check;
 use crate::study::log::{self, Status};
+use crate::study::plan::{self, Order};
 use anyhow::{Context, Result};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Replays every trial of trials.csv (completed and aborted, in file order) and stops at the
 /// first mismatch. An error means the session cannot be read (no manifest, an unreadable
 /// trials.csv or tick file); a readable log that disagrees is a [`Report`] with `ok == false`.
 pub fn replay_session(session_dir: &Path) -> Result<Report> {
+    replay_session_with(session_dir, true)
+}
+
+/// [`replay_session`]; with `recompute_controls = false` the logged controls are only checked
+/// through their effect (faster for a headless session whose planner is slow: recomputing
+/// re-plans every tick, as the session did).
+pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Result<Report> {
     if !session_dir.join(log::MANIFEST).is_file() {
         anyhow::bail!(
             "{} has no {}: give a session folder (data/<study>/<participant>/<session-start>/)",
@@ -46,22 +57,159 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
         ok: true,
         trials_checked: 0,
         aborted_trials_checked: 0,
+        interrupted_trials: 0,
+        controls_recomputed: false,
         ticks_checked: 0,
         unreferenced_tick_files: unreferenced_tick_files(session_dir, &rows)?,
         first_mismatch: None,
     };
+    if let Some(m) = check_plan(session_dir, &manifest, &rows)? {
+        report.ok = false;
+        report.first_mismatch = Some(m);
+        return Ok(report);
+    }
+    let mut drivers = controls::Drivers::of(session_dir, &manifest)?;
+    drivers.robot &= recompute_controls;
+    report.controls_recomputed = drivers.robot;
+    // The block's completed trials so far: what its planner had seen (events and tick files).
+    let mut histories: BTreeMap<&str, Vec<InteractionEvents>> = BTreeMap::new();
+    let mut earlier: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for row in &rows {
+        if row.status == Status::Interrupted {
+            // Its ticks were lost with the process that crashed; nothing to re-simulate.
+            report.interrupted_trials += 1;
+            continue;
+        }
         let check = trial::replay_trial(session_dir, &manifest, row)?;
         report.trials_checked += 1;
         report.aborted_trials_checked += (row.status == Status::Aborted) as usize;
         report.ticks_checked += check.ticks_checked;
-        if let Some(m) = check.mismatch {
+        let mut mismatch = check.mismatch;
+        if mismatch.is_none() && drivers.robot {
+            let block = manifest
+                .block(&row.block)
+                .context("the plan check found the block")?;
+            let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
+            mismatch = controls::check(
+                session_dir,
+                &manifest,
+                &drivers,
+                row,
+                block,
+                &crate::study::protocol::world_for(block),
+                &ticks,
+                histories.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+                earlier.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+            )?;
+        }
+        if let Some(m) = mismatch {
             report.ok = false;
             report.first_mismatch = Some(m);
             break;
         }
+        if row.status == Status::Completed {
+            histories
+                .entry(row.block.as_str())
+                .or_default()
+                .push(crate::study::session::events_of(row));
+            earlier
+                .entry(row.block.as_str())
+                .or_default()
+                .push(row.tick_file.clone());
+        }
     }
     Ok(report)
+}
+
+/// trials.csv against the manifest's plan: the rows are its first trials in order, with no gap,
+/// duplicate or moved row, and the columns the plan fixes are the plan's; a session that says it
+/// completed has every trial.
+fn check_plan(
+    session_dir: &Path,
+    manifest: &log::Manifest,
+    rows: &[log::TrialRow],
+) -> Result<Option<Mismatch>> {
+    let study = &manifest.resolved;
+    let order = Order::from_names(
+        study,
+        &manifest.condition_order,
+        &manifest.block_order,
+        manifest.latin_square_row,
+    )?;
+    let steps = plan::steps(study, &order);
+    if let Some(p) = check::check_rows(
+        study,
+        &steps,
+        manifest.seed,
+        &manifest.participant,
+        &manifest.session,
+        rows,
+    ) {
+        let row = &rows[p.line - 2];
+        return Ok(Some(Mismatch {
+            trial: p.row_trial,
+            attempt: p.row_attempt,
+            tick_file: row.tick_file.clone(),
+            tick: None,
+            field: p.field.clone(),
+            logged: p.logged.clone(),
+            replayed: p.expected.clone(),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "trials.csv line {} against the plan in manifest.json: {}",
+                p.line, p.message
+            )),
+        }));
+    }
+    let surveys = log::read_surveys(session_dir)?;
+    if let Some(p) = check::check_surveys(
+        study,
+        &manifest.condition_order,
+        &manifest.participant,
+        &manifest.session,
+        &surveys,
+    ) {
+        return Ok(Some(Mismatch {
+            trial: 0,
+            attempt: 0,
+            tick_file: log::SURVEYS.into(),
+            tick: None,
+            field: p.field.clone(),
+            logged: p.logged.clone(),
+            replayed: p.expected.clone(),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "surveys.csv line {} against the forms in manifest.json: {}",
+                p.line, p.message
+            )),
+        }));
+    }
+    let planned = study.total_trials();
+    let finished = check::finished_trials(rows);
+    let complete = log::read_events(session_dir)?
+        .iter()
+        .any(|e| e.kind == "session_complete");
+    if complete && finished < planned {
+        let missing = finished + 1;
+        return Ok(Some(Mismatch {
+            trial: missing,
+            attempt: 0,
+            tick_file: String::new(),
+            tick: None,
+            field: "trial_overall".into(),
+            logged: format!("{finished} trials"),
+            replayed: format!("{planned} trials"),
+            logged_bits: None,
+            replayed_bits: None,
+            note: Some(format!(
+                "events.log says the session completed, but trials.csv ends after trial \
+                 {finished}: trial {missing} and later are missing"
+            )),
+        }));
+    }
+    Ok(None)
 }
 
 /// Files under ticks/ that no trials.csv row names, sorted.

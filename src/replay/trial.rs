@@ -234,14 +234,14 @@ fn check_end(
         )
     };
     match row.status {
-        Status::Aborted if ticks > block.steps => fail(
+        Status::Aborted | Status::Interrupted if ticks > block.steps => fail(
             block.steps,
             format!(
                 "an aborted trial must have at most the block's {} steps",
                 block.steps
             ),
         ),
-        Status::Aborted => None,
+        Status::Aborted | Status::Interrupted => None,
         Status::Completed if row.end_reason.is_empty() => {
             if ticks == block.steps {
                 return None;

@@ -1,4 +1,4 @@
-//! The files a session writes (DESIGN.md, "Data a session writes"), written so that nothing
+//! The files a session writes (docs/protocols.md, "The files a session writes"), written so that nothing
 //! finished is ever lost:
 //!
 //! - `manifest.json` first, before any trial (written to a temporary file, fsynced, renamed);
@@ -29,7 +29,7 @@ pub const TICKS: &str = "ticks";
 /// everything written before.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "could not write {}: {source}. The session has stopped; everything written before is kept \
+    "could not write {}: {io}. The session has stopped; everything written before is kept \
      in {}. Free disk space or fix permissions, then start again with the same participant to \
      resume.",
     path.display(), dir.display()
@@ -37,8 +37,9 @@ pub const TICKS: &str = "ticks";
 pub struct LogError {
     pub path: PathBuf,
     pub dir: PathBuf,
-    #[source]
-    pub source: std::io::Error,
+    /// The cause, in the message itself (not also as the error's source, which `{:#}` would
+    /// print a second time).
+    pub io: std::io::Error,
 }
 
 /// manifest.json: what the session is, written before its first trial.
@@ -89,6 +90,9 @@ impl Manifest {
 pub enum Status {
     Completed,
     Aborted,
+    /// Cut off by a crash (or kill, or power cut): the participant drove part of it, but its
+    /// ticks were lost with the process. Logged on resume, from events.log's `trial_start`.
+    Interrupted,
 }
 
 /// One row of trials.csv. No wall-clock column: a resumed session writes the same bytes as an
@@ -332,6 +336,17 @@ pub fn read_manifest(session_dir: &Path) -> anyhow::Result<Manifest> {
         .map_err(|e| anyhow::anyhow!("{} is not a valid manifest: {e}", path.display()))
 }
 
+/// Writes manifest.json atomically (temporary file, fsync, rename), e.g. when `repair` rebuilds
+/// a lost one.
+pub fn write_manifest(session_dir: &Path, manifest: &Manifest) -> Result<(), LogError> {
+    let log = SessionLog {
+        dir: session_dir.to_path_buf(),
+    };
+    let json = serde_json::to_vec_pretty(manifest).map_err(|e| log.error(session_dir, e.into()))?;
+    log.write_atomic(&session_dir.join(MANIFEST), &json)?;
+    sync_dir(session_dir).map_err(|e| log.error(session_dir, e))
+}
+
 /// One parsed line of events.log.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EventLine {
@@ -444,11 +459,11 @@ impl SessionLog {
         Ok(())
     }
 
-    fn error(&self, path: &Path, source: std::io::Error) -> LogError {
+    fn error(&self, path: &Path, io: std::io::Error) -> LogError {
         LogError {
             path: path.to_path_buf(),
             dir: self.dir.clone(),
-            source,
+            io,
         }
     }
 

@@ -5,9 +5,9 @@
 //! other step when events.log says `step_done`. The session continues at the step after the last
 //! finished one, so nothing is run twice and nothing is skipped.
 
-use super::log::{self, Status};
+use super::check::{self, RowProblem};
+use super::log::{self, Manifest, Status};
 use super::plan::Step;
-use super::protocol::Study;
 use super::session::{answered_items, events_of};
 use crate::influence::history::InteractionEvents;
 use std::collections::{BTreeMap, BTreeSet};
@@ -24,17 +24,97 @@ pub struct Progress {
     pub tick_files: BTreeMap<String, Vec<String>>,
     /// Highest attempt logged per trial_overall (aborted attempts included).
     pub attempts: BTreeMap<usize, u32>,
+    /// The trial at the cursor and its attempt, when events.log says that attempt began
+    /// (`trial_start`) but trials.csv has no row of it: a crash cut it off.
+    pub interrupted: Option<(usize, u32)>,
+    /// The session clock where events.log ends (seconds), so that a resumed session's clock
+    /// goes on from there.
+    pub clock_s: f64,
 }
 
 impl Progress {
-    pub fn read(dir: &Path, study: &Study, steps: &[Step]) -> anyhow::Result<Progress> {
+    /// Reads what the session's files say is finished. Refuses trials.csv when its rows are not
+    /// the plan's first trials in order ([`check::check_rows`]): a row lost, duplicated, moved
+    /// or edited would make the session skip or repeat a trial.
+    pub fn read(dir: &Path, manifest: &Manifest, steps: &[Step]) -> anyhow::Result<Progress> {
+        let study = &manifest.resolved;
         let trials = log::read_trials(dir)?;
         let surveys = log::read_surveys(dir)?;
-        let done_keys: BTreeSet<String> = log::read_events(dir)?
+        let events = log::read_events(dir)?;
+        let clock_s = events
+            .iter()
+            .map(|e| e.clock_s)
+            .filter(|c| c.is_finite())
+            .fold(0.0, f64::max);
+        let started: Vec<(usize, u32)> = events
+            .iter()
+            .filter(|e| e.kind == "trial_start")
+            .filter_map(|e| parse_trial_start(&e.detail))
+            .collect();
+        let done_keys: BTreeSet<String> = events
             .into_iter()
             .filter(|e| e.kind == "step_done")
             .map(|e| e.detail)
             .collect();
+        if let Some(p) = check::check_rows(
+            study,
+            steps,
+            manifest.seed,
+            &manifest.participant,
+            &manifest.session,
+            &trials,
+        ) {
+            anyhow::bail!("{}", damaged_trials_message(dir, &p));
+        }
+        if let Some(p) = check::check_surveys(
+            study,
+            &manifest.condition_order,
+            &manifest.participant,
+            &manifest.session,
+            &surveys,
+        ) {
+            anyhow::bail!(
+                "{} line {}: {} ({} is {:?}, expected {})\n  fix: surveys.csv was edited or \
+                 damaged, so this session cannot resume without losing or repeating an answer; \
+                 restore it from a backup",
+                dir.join(log::SURVEYS).display(),
+                p.line,
+                p.message,
+                p.field,
+                p.logged,
+                p.expected
+            );
+        }
+        // Every logged attempt's tick file is whole: a planner that learns across trials reads
+        // them back, and replay verifies them; a lost or cut one would only show up later.
+        for row in trials.iter().filter(|r| r.status != Status::Interrupted) {
+            let path = dir.join(&row.tick_file);
+            let why = match log::read_ticks(&path) {
+                Err(e) => Some(format!("{e:#}")),
+                Ok(t) if t.len() != row.ticks as usize + 1 => Some(format!(
+                    "{} has {} rows, but trials.csv says trial {} (attempt {}) ran {} ticks, so \
+                     it should have {}",
+                    path.display(),
+                    t.len(),
+                    row.trial_overall,
+                    row.attempt,
+                    row.ticks,
+                    row.ticks + 1
+                )),
+                Ok(_) => None,
+            };
+            if let Some(why) = why {
+                anyhow::bail!(
+                    "the tick file of trial {} (attempt {}) is missing or damaged: {why}\n  fix: \
+                     restore {} from a backup; without it this session cannot be resumed or \
+                     verified (move {} away to start a new session)",
+                    row.trial_overall,
+                    row.attempt,
+                    path.display(),
+                    dir.display()
+                );
+            }
+        }
         let mut finished_trials = BTreeSet::new();
         let mut attempts = BTreeMap::new();
         let mut histories: BTreeMap<String, Vec<InteractionEvents>> = BTreeMap::new();
@@ -42,13 +122,8 @@ impl Progress {
         for row in &trials {
             let a = attempts.entry(row.trial_overall).or_insert(0);
             *a = (*a).max(row.attempt);
-            let finished = row.status == Status::Completed || row.abort_reason == "skip";
-            if finished && !finished_trials.insert(row.trial_overall) {
-                anyhow::bail!(
-                    "{} has trial {} twice; the file was edited by hand - restore it from a backup",
-                    dir.join(log::TRIALS).display(),
-                    row.trial_overall
-                );
+            if row.status == Status::Completed || row.abort_reason == "skip" {
+                finished_trials.insert(row.trial_overall);
             }
             if row.status == Status::Completed {
                 histories
@@ -81,13 +156,160 @@ impl Progress {
             other => done_keys.contains(&other.key(study)),
         };
         let cursor = steps.iter().rposition(is_done).map_or(0, |i| i + 1);
+        let interrupted = match steps.get(cursor) {
+            Some(Step::Trial(slot)) => {
+                let t = slot.trial_overall;
+                let logged = attempts.get(&t).copied().unwrap_or(0);
+                started
+                    .iter()
+                    .filter(|(st, a)| *st == t && *a > logged)
+                    .map(|&(_, a)| a)
+                    .max()
+                    .map(|a| (t, a))
+            }
+            _ => None,
+        };
         Ok(Progress {
             cursor,
             histories,
             tick_files,
             attempts,
+            interrupted,
+            clock_s,
         })
     }
+}
+
+/// A kill while a form's answers were appended leaves the form's first rows without the rest
+/// (its step was not marked done, so it is asked again). Removes those rows from the end of
+/// surveys.csv, so that the form is answered once, whole. Returns how many rows went.
+pub fn drop_incomplete_last_form(
+    dir: &Path,
+    study: &super::protocol::Study,
+) -> anyhow::Result<usize> {
+    let path = dir.join(log::SURVEYS);
+    let rows = match log::read_surveys(dir) {
+        Ok(r) => r,
+        Err(_) => return Ok(0), // reported by the checks that follow
+    };
+    let Some(last) = rows.last() else {
+        return Ok(0);
+    };
+    let tail = rows
+        .iter()
+        .rev()
+        .take_while(|r| r.block == last.block && r.condition == last.condition)
+        .count();
+    let expected = if last.block == "demographics" {
+        study.demographics.as_ref().map_or(0, |d| d.fields.len())
+    } else {
+        study
+            .surveys
+            .iter()
+            .find(|s| s.name == last.block)
+            .map_or(0, |s| s.items.len())
+    };
+    let key = if last.block == "demographics" {
+        "demographics".to_string()
+    } else {
+        format!("survey:{}:{}", last.block, last.condition)
+    };
+    let marked_done = log::read_events(dir)?
+        .iter()
+        .any(|e| e.kind == "step_done" && e.detail == key);
+    // A form whose step was finished lost its lines later: that is damage, refused (not cut).
+    if tail >= expected || marked_done {
+        return Ok(0);
+    }
+    let bytes = std::fs::read(&path)?;
+    // Line starts; rows have no line breaks inside (answers are one line).
+    let keep_lines = 1 + rows.len() - tail;
+    let cut = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b == b'\n')
+        .nth(keep_lines - 1)
+        .map_or(bytes.len(), |(i, _)| i + 1);
+    let f = std::fs::OpenOptions::new().write(true).open(&path)?;
+    f.set_len(cut as u64)?;
+    f.sync_all()?;
+    Ok(tail)
+}
+
+/// The detail of a `trial_start` event, "trial:N attempt A".
+pub fn trial_start_detail(trial_overall: usize, attempt: u32) -> String {
+    format!("trial:{trial_overall} attempt {attempt}")
+}
+
+fn parse_trial_start(detail: &str) -> Option<(usize, u32)> {
+    let rest = detail.strip_prefix("trial:")?;
+    let (t, a) = rest.split_once(" attempt ")?;
+    Some((t.parse().ok()?, a.trim().parse().ok()?))
+}
+
+/// What resume (and replay) say about a trials.csv that does not fit the plan.
+pub fn damaged_trials_message(dir: &Path, p: &RowProblem) -> String {
+    format!(
+        "{} line {}: {} ({} is {}, the plan says {})\n  fix: trials.csv was edited or damaged, \
+         so this session cannot resume without skipping or repeating trial {}; restore trials.csv \
+         from a backup, or run `influence-sim repair {}` to see what can be rebuilt",
+        dir.join(log::TRIALS).display(),
+        p.line,
+        p.message,
+        p.field,
+        p.logged,
+        p.expected,
+        p.trial,
+        dir.display()
+    )
+}
+
+/// A folder under the participant's that holds session data (logged trials, answers or events)
+/// but no manifest.json: a session whose manifest was lost. Without it the session cannot be
+/// resumed; starting a new one would orphan the trials already run.
+pub fn damaged_session_dirs(out_root: &Path, study: &str, participant: &str) -> Vec<PathBuf> {
+    let base = out_root.join(study).join(participant);
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&base)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_dir() && !p.join(log::MANIFEST).is_file() && has_data(p))
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.sort();
+    dirs
+}
+
+/// More than a session's creation writes before its manifest (the CSV headers, an empty
+/// events.log and ticks/ folder).
+fn has_data(dir: &Path) -> bool {
+    let lines = |name: &str| {
+        std::fs::read(dir.join(name)).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+    };
+    let ticks = std::fs::read_dir(dir.join(log::TICKS)).map_or(0, |d| d.count());
+    lines(log::TRIALS) > 1
+        || lines(log::SURVEYS) > 1
+        || std::fs::metadata(dir.join(log::EVENTS)).is_ok_and(|m| m.len() > 0)
+        || ticks > 0
+}
+
+/// Refuses to start or resume while the participant has a session folder without a manifest.
+pub fn refuse_damaged(out_root: &Path, study: &str, participant: &str) -> anyhow::Result<()> {
+    if let Some(dir) = damaged_session_dirs(out_root, study, participant).first() {
+        anyhow::bail!(
+            "{} holds session data of participant {participant} but no {}, so it cannot be \
+             resumed, and a new session would leave its trials behind\n  fix: run \
+             `influence-sim repair {} --protocol PROTOCOL` (with the --seed and --planner the \
+             session was started with, if any) to rebuild the manifest, then start again; or \
+             move the folder out of {} to start a new session",
+            dir.display(),
+            log::MANIFEST,
+            dir.display(),
+            out_root.join(study).join(participant).display()
+        );
+    }
+    Ok(())
 }
 
 fn is_complete(session_dir: &Path) -> bool {

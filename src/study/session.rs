@@ -9,6 +9,7 @@
 
 use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
 use super::interaction::EventTracker;
+use super::lock::ParticipantLock;
 use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow};
 use super::plan::{self, Order, Step, TrialSlot};
 use super::protocol::{self, Block, Study};
@@ -227,22 +228,59 @@ pub struct Session {
     /// Highest attempt logged per trial_overall.
     attempts: BTreeMap<usize, u32>,
     now: f64,
+    /// Added to the front end's clock: where the session clock stood when it was resumed (0
+    /// for a new session), so that events.log has one clock across resumes.
+    clock_offset: f64,
     resumed: bool,
     /// The next step entered is the first after a resume (it gets a countdown).
     countdown_pending: bool,
+    /// No other process runs a session of this participant while this one lives.
+    _lock: ParticipantLock,
 }
 
 impl Session {
     /// Starts a new session: validates the protocol, picks the order, writes the manifest.
+    ///
+    /// Holds the participant's lock ([`ParticipantLock`]) from before the order is chosen until
+    /// the session is dropped: a second process starting or resuming a session of the same
+    /// participant and study is refused, naming the process that holds it.
     pub fn create(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
-        let text = std::fs::read_to_string(&cfg.protocol_path).map_err(|e| {
-            anyhow::anyhow!("cannot read protocol {}: {e}", cfg.protocol_path.display())
+        let study = protocol::load(&cfg.protocol_path)?;
+        let lock =
+            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        Self::create_locked(cfg, factory, lock)
+    }
+
+    /// [`Session::create`] under a lock the caller already holds (taken before it looked for an
+    /// unfinished session, so that nothing can start one in between).
+    pub fn create_locked(
+        cfg: &NewSession,
+        factory: Box<dyn RobotFactory>,
+        lock: ParticipantLock,
+    ) -> anyhow::Result<Session> {
+        validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
+        let text = protocol::read_text(&cfg.protocol_path).map_err(|(e, fix)| {
+            let fix = if fix.is_empty() {
+                "check the path".into()
+            } else {
+                fix
+            };
+            anyhow::anyhow!(
+                "cannot read protocol {}: {e}\n  fix: {fix}",
+                cfg.protocol_path.display()
+            )
         })?;
         let mut study = protocol::parse(&text, &cfg.protocol_path)?;
-        if let Some(p) = &cfg.planner_override {
+        // One spelling in the manifest (one-step and one_step are the same planner).
+        let planner_override = cfg
+            .planner_override
+            .as_deref()
+            .map(crate::planners::canonical_name);
+        if let Some(p) = &planner_override {
             study.override_planner(p)?;
         }
+        super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
         let seed = cfg.seed_override.unwrap_or(study.seed);
         let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
         let completed = super::resume::completed_rows(&cfg.out_root, &study.name);
@@ -273,7 +311,7 @@ impl Session {
             latin_square_row: order.latin_square_row,
             condition_order,
             block_order,
-            planner_override: cfg.planner_override.clone(),
+            planner_override,
             simulated_human: cfg.simulated_human.clone(),
             resolved: study.clone(),
         };
@@ -301,17 +339,75 @@ impl Session {
             tick_files: BTreeMap::new(),
             attempts: BTreeMap::new(),
             now: 0.0,
+            clock_offset: 0.0,
             resumed: false,
             countdown_pending: false,
+            _lock: lock,
         };
         s.enter_step();
         Ok(s)
     }
 
+    /// Resumes the participant's unfinished session of the protocol's study, or starts one if
+    /// there is none: what `headless` does, and `run --protocol F --participant ID`. The lock is
+    /// taken before looking, so two processes can never both start (or both resume) a session of
+    /// one participant. An unfinished session started with another `--seed` or `--planner` is
+    /// refused rather than left behind.
+    pub fn open(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
+        let study = protocol::load(&cfg.protocol_path)?;
+        let lock =
+            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
+        match super::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant) {
+            Some(dir) => {
+                let m = log::read_manifest(&dir)?;
+                let canonical =
+                    |p: &Option<String>| p.as_deref().map(crate::planners::canonical_name);
+                if cfg.seed_override.is_some_and(|s| s != m.seed)
+                    || canonical(&cfg.planner_override) != canonical(&m.planner_override)
+                {
+                    anyhow::bail!(
+                        "{} is an unfinished session of {} with seed {} and planner override \
+                         {:?}\n  fix: resume it with the same --seed/--planner, or move it away \
+                         to start anew",
+                        dir.display(),
+                        cfg.participant,
+                        m.seed,
+                        m.planner_override
+                    );
+                }
+                Self::resume_locked(&dir, factory, lock)
+            }
+            None => Self::create_locked(cfg, factory, lock),
+        }
+    }
+
     /// Continues an unfinished session from its folder: same protocol (from the manifest), same
     /// order, same seeds, at the step after the last one finished.
+    ///
+    /// Holds the participant's lock, as [`Session::create`] does.
     pub fn resume(dir: &Path, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
+        let lock = ParticipantLock::for_session_dir(dir)?;
+        Self::resume_locked(dir, factory, lock)
+    }
+
+    /// [`Session::resume`] under a lock the caller already holds.
+    pub fn resume_locked(
+        dir: &Path,
+        factory: Box<dyn RobotFactory>,
+        lock: ParticipantLock,
+    ) -> anyhow::Result<Session> {
         let manifest = log::read_manifest(dir)?;
+        validate_participant_id(&manifest.participant).map_err(|e| {
+            anyhow::anyhow!(
+                "{} names participant {:?}: {e}\n  fix: the manifest was edited; restore it or \
+                 rebuild it with `influence-sim repair {}`",
+                dir.join(log::MANIFEST).display(),
+                manifest.participant,
+                dir.display()
+            )
+        })?;
         let study = manifest.resolved.clone();
         let order = Order::from_names(
             &study,
@@ -321,14 +417,30 @@ impl Session {
         )?;
         log::check_headers(dir)?;
         let log = SessionLog::reopen(dir)?;
+        let dropped = super::resume::drop_incomplete_last_form(dir, &study).map_err(|e| {
+            anyhow::anyhow!(
+                "cannot repair {}: {e}\n  fix: check the permissions of the session folder",
+                dir.join(log::SURVEYS).display()
+            )
+        })?;
         let steps = plan::steps(&study, &order);
-        let progress = super::resume::Progress::read(dir, &study, &steps)?;
+        let progress = super::resume::Progress::read(dir, &manifest, &steps)?;
         let ids = SessionIds {
             participant: manifest.participant.clone(),
             session: manifest.session.clone(),
             seed: manifest.seed,
         };
-        log.event(0.0, "resume", &format!("at step {}", progress.cursor))?;
+        // On the headless clock's 1/1024 s grid, so that clock differences (survey response
+        // times) stay exact and a resumed run writes what an uninterrupted one does.
+        let clock = (progress.clock_s * 1024.0).ceil() / 1024.0;
+        log.event(clock, "resume", &format!("at step {}", progress.cursor))?;
+        if dropped > 0 {
+            log.event(
+                clock,
+                "survey_incomplete",
+                &format!("{dropped} answers of a form cut off by a crash removed; asked again"),
+            )?;
+        }
         let mut s = Session {
             study,
             ids,
@@ -340,12 +452,68 @@ impl Session {
             histories: progress.histories,
             tick_files: progress.tick_files,
             attempts: progress.attempts,
-            now: 0.0,
+            now: clock,
+            clock_offset: clock,
             resumed: true,
             countdown_pending: true,
+            _lock: lock,
         };
+        if let Some((trial, attempt)) = progress.interrupted {
+            s.log_interrupted(trial, attempt)?;
+        }
         s.enter_step();
         Ok(s)
+    }
+
+    /// Logs the attempt a crash cut off (status interrupted; its ticks were lost), so that the
+    /// record shows the participant drove part of it and the next attempt is numbered after it.
+    fn log_interrupted(&mut self, trial: usize, attempt: u32) -> anyhow::Result<()> {
+        let Some(Step::Trial(slot)) = self.steps.get(self.cursor).cloned() else {
+            return Ok(());
+        };
+        debug_assert_eq!(slot.trial_overall, trial);
+        let block = plan::block_of(&self.study, &slot);
+        let row = TrialRow {
+            participant: self.ids.participant.clone(),
+            session: self.ids.session.clone(),
+            block: block.name.clone(),
+            condition: block.condition.clone(),
+            environment: block.scene.name().into(),
+            trial_in_block: slot.trial_in_block,
+            trial_overall: trial,
+            seed: trial_seed(self.ids.seed, &self.ids.participant, trial),
+            status: Status::Interrupted,
+            ticks: 0,
+            lane_progress: 0.0,
+            collisions: 0,
+            robot_reward: 0.0,
+            human_score: 0.0,
+            min_distance: 0.0,
+            off_road_ticks: 0,
+            planner_overruns: 0,
+            robot_first: false,
+            robot_ahead_at_end: Some(false),
+            planner: block
+                .planner
+                .as_ref()
+                .map_or("none".into(), |p| p.name.clone()),
+            condition_position: slot.condition_position,
+            block_position: slot.block_position,
+            attempt,
+            abort_reason: String::new(),
+            end_reason: String::new(),
+            dt: block.dt,
+            steps: block.steps,
+            tick_file: String::new(),
+        };
+        self.log.append_trial(&row)?;
+        self.log.event(
+            self.now,
+            "interrupted",
+            &super::resume::trial_start_detail(trial, attempt),
+        )?;
+        self.attempts.insert(trial, attempt);
+        Ok(())
     }
 
     pub fn study(&self) -> &Study {
@@ -426,6 +594,13 @@ impl Session {
         }
     }
 
+    /// The session clock (seconds): the front end's clock plus where the clock stood when the
+    /// session was resumed, so one clock runs across resumes. Front ends that write their own
+    /// events.log lines should stamp them with this (or use [`Session::note`]).
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
     /// Writes a line to events.log at the session clock, for what only the front end knows (a
     /// simulated participant's true z and phi for a trial).
     pub fn note(&self, kind: &str, detail: &str) -> anyhow::Result<()> {
@@ -434,6 +609,7 @@ impl Session {
 
     /// Feeds one input at session clock `now` (seconds, monotonic, from the front end).
     pub fn handle(&mut self, now: f64, input: Input) -> Response {
+        let now = self.clock_offset + now;
         if now.is_finite() {
             self.now = self.now.max(now);
         }
@@ -469,6 +645,17 @@ impl Session {
                     }
                     run.countdown_until = None;
                 }
+                if run.ticks.len() == 1
+                    && let Some(slot) = run.slot
+                {
+                    // Before the first tick of a recorded attempt: if a crash cuts it off, the
+                    // resume knows it was driven (and logs it as interrupted).
+                    let detail = super::resume::trial_start_detail(slot.trial_overall, run.attempt);
+                    self.log.event(now, "trial_start", &detail)?;
+                }
+                let Phase::Trial(run) = &mut self.phase else {
+                    unreachable!("the phase is a trial");
+                };
                 if let Some(end) = tick(run, human) {
                     run.end = Some(end);
                     self.finish_trial()?;

@@ -190,7 +190,7 @@ fn submit_answers(
     Ok(answers.collect())
 }
 
-fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
+pub(crate) fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
     // A long paste is not echoed in full.
     let shown: String = value.chars().take(40).collect();
     let bad = |why: String| SurveyError::Invalid {

@@ -5,6 +5,7 @@
 
 mod replay_common;
 
+mod analysis_bad_rows;
 mod analysis_pipeline;
 mod analysis_report;
 mod analysis_stats;
@@ -24,8 +25,13 @@ mod solver_lightdark;
 mod solver_search;
 mod solver_tiger;
 mod study_counterbalance;
+mod study_damage;
+mod study_errors;
+mod study_fuzz;
 mod study_headless;
+mod study_interrupted;
 mod study_kill;
+mod study_lock;
 mod study_protocols;
 mod study_session;
 mod study_threaded;
