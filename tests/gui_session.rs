@@ -639,3 +639,44 @@ fn gui_session_calibrate_without_a_wheel_cancels_non_zero() {
     );
     assert!(!profile.exists());
 }
+
+/// A second window on the participant whose session a first window runs exits 1, saying which
+/// process holds it, and writes nothing.
+#[test]
+fn gui_session_a_second_window_on_one_participant_is_refused() {
+    let test = "gui_session_a_second_window_on_one_participant_is_refused";
+    if !have_display(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("data");
+    let stderr = tmp.path().join("stderr.txt");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let args = [
+        "run",
+        "--protocol",
+        "study_protocols/demo.toml",
+        "--participant",
+        "L1",
+    ];
+    let (mut first, _) = open_window(spawner(root, &args, &out, &stderr), "influence-sim");
+    wait_for(&mut first, "the session folder", || {
+        sessions_of(&out, "demo", "L1").len() == 1
+    });
+    let second = Command::new(BIN)
+        .current_dir(root)
+        .args(args)
+        .args(["--input", "keyboard", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{err}");
+    assert!(err.contains("pid"), "says which process holds it: {err}");
+    assert_eq!(
+        sessions_of(&out, "demo", "L1").len(),
+        1,
+        "no second session"
+    );
+}

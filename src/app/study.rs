@@ -16,8 +16,6 @@ use super::key_gate::KeyGate;
 use super::lights::scene_lights;
 use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
-use crate::study::log::SessionLog;
-use crate::study::protocol;
 use crate::study::robot::{PlannerNote, RobotFactory, ThreadFactory};
 use crate::study::session::{Input, LauncherForm, NewSession, Operator, Response, Screen, Session};
 use crate::ui::study::{self as screens, Action, Keys};
@@ -137,23 +135,19 @@ impl StudyApp {
     }
 
     /// Starts a session straight away (`run --protocol F --participant ID`); if the participant
-    /// has an unfinished session of this study, it is resumed instead, as `headless` does.
+    /// has an unfinished session of this study, it is resumed instead, as `headless` does
+    /// ([`Session::open`], which takes the participant's lock before it looks).
     pub fn start(cfg: &NewSession) -> anyhow::Result<Self> {
-        let study = protocol::load(&cfg.protocol_path)?;
-        let plain = cfg.seed_override.is_none() && cfg.planner_override.is_none();
-        if plain
-            && let Some(dir) =
-                crate::study::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant)
-        {
-            tracing::info!(dir = %dir.display(), "resuming the participant's unfinished session");
-            return Self::resume(&dir);
-        }
         let (f, rx) = factory();
-        let session = Session::create(cfg, f)?;
-        Ok(Self::with_stage(
-            Stage::Session(Box::new(session)),
-            Some(rx),
-        ))
+        let session = Session::open(cfg, f)?;
+        let resumed = session.was_resumed().then(|| session.dir().to_path_buf());
+        let mut app = Self::with_stage(Stage::Session(Box::new(session)), Some(rx));
+        if let Some(dir) = resumed {
+            tracing::info!(dir = %dir.display(), "resumed the participant's unfinished session");
+            app.await_ready = true;
+            app.overruns = overruns_logged(&dir);
+        }
+        Ok(app)
     }
 
     /// Continues an unfinished session from its folder; a trial waits for the operator's
@@ -209,11 +203,9 @@ impl StudyApp {
     /// Appends a line to the session's events.log (pauses, planner overruns, devices). A write
     /// that fails is reported, not fatal: the session's own writes stop it if the disk is gone.
     fn event(&self, kind: &str, detail: &str) {
+        // At the session's clock, which goes on across resumes (the window's starts at 0).
         if let Some(s) = self.session()
-            && let Err(e) = (SessionLog {
-                dir: s.dir().to_path_buf(),
-            })
-            .event(self.now, kind, detail)
+            && let Err(e) = s.note(kind, detail)
         {
             tracing::error!("cannot write to events.log: {e}");
         }
