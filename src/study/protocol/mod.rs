@@ -1,0 +1,426 @@
+//! Study protocols: TOML files loaded in two stages, raw serde structs first (`raw`), then a
+//! validated [`Study`] (`validate`) in which every name is resolved, every default filled in and
+//! every number checked. This file holds the validated study's types and the loading entry
+//! points.
+//!
+//! Every error names the file, the line and the fix, because the person reading it is a researcher
+//! editing a protocol on study day, not a programmer. The format is documented field by field in
+//! `docs/protocols.md`.
+
+use crate::planners;
+use crate::world::{Model, RewardWeights, SceneKind, VehicleParams, World};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+mod raw;
+mod validate;
+
+use raw::RawProtocol;
+use validate::Validator;
+
+/// Ticks between planning calls when a protocol does not say (2 ticks = 0.1 s at dt 0.05).
+pub const DEFAULT_PLANNING_PERIOD: u32 = 2;
+
+/// Planners the paper names that a protocol may use even when this build has not
+/// registered them yet; running one that is missing fails at the block with a clear message.
+pub const PAPER_PLANNERS: &[&str] = &["stackelberg", "noise", "one_step", "latent", "unified"];
+
+/// The range of every number in a protocol: wide enough for any real study, narrow enough that
+/// no protocol can exhaust memory or run for days (docs/protocols.md, "Ranges").
+pub mod limits {
+    /// Physics step, seconds.
+    pub const DT: (f64, f64) = (0.001, 1.0);
+    /// Ticks per trial.
+    pub const STEPS: i64 = 100_000;
+    /// Longest trial, seconds (steps x dt).
+    pub const TRIAL_S: f64 = 3600.0;
+    /// Trials per block (practice or recorded).
+    pub const TRIALS: i64 = 1000;
+    /// Ticks between planning calls.
+    pub const PLANNING_PERIOD: i64 = 1000;
+    /// Practice block duration, seconds.
+    pub const PRACTICE_S: f64 = 3600.0;
+    /// Countdown before a trial, seconds.
+    pub const COUNTDOWN_S: f64 = 60.0;
+    /// Break between conditions, seconds.
+    pub const BREAK_S: f64 = 3600.0;
+    /// Driving time of a whole session (every trial at full length, practice included), seconds.
+    pub const SESSION_S: f64 = 12.0 * 3600.0;
+    /// Absolute value of a reward weight.
+    pub const REWARD_WEIGHT: f64 = 1.0e6;
+    /// Absolute value of a demographics number field's min and max.
+    pub const DEMOGRAPHIC_NUMBER: f64 = 1.0e9;
+    /// Conditions, blocks per condition, practice blocks, instructions screens, surveys, items
+    /// per survey, demographics fields, options per choice field.
+    pub const LIST: usize = 100;
+}
+
+/// A protocol that cannot be used, located in its file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProtocolError {
+    pub file: PathBuf,
+    /// 1-based line, when the problem is at a place in the file.
+    pub line: Option<usize>,
+    pub message: String,
+    pub fix: String,
+}
+
+impl fmt::Display for ProtocolError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = elide(&self.message);
+        match self.line {
+            Some(line) => write!(f, "{}:{line}: {message}", self.file.display())?,
+            None => write!(f, "{}: {message}", self.file.display())?,
+        }
+        write!(f, "\n  fix: {}", elide(&self.fix))
+    }
+}
+
+impl std::error::Error for ProtocolError {}
+
+// ---------------------------------------------------------------------------------------------
+// Stage 2: the validated study.
+
+/// How an ordered set (conditions, or the blocks of a condition) is ordered for a participant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ordering {
+    /// As written in the protocol.
+    Fixed,
+    /// A row of the balanced Latin square chosen by participant number.
+    LatinSquare,
+    /// A seeded shuffle per participant.
+    Random,
+}
+
+/// Which Latin-square row a participant gets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Assignment {
+    /// Row = participant number mod rows (P07 -> 7).
+    ParticipantNumber,
+    /// The least used row among completed sessions in the data folder (a slot counts as used
+    /// only when its session completes), ties to the lowest row.
+    NextFreeSlot,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Counterbalance {
+    pub conditions: Ordering,
+    pub blocks: Ordering,
+    pub assign: Assignment,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionSettings {
+    /// Countdown before the first trial of each block (and after a pause or redo).
+    pub countdown_s: f64,
+    /// Also count down before every trial (the paper started the next trial immediately).
+    pub countdown_every_trial: bool,
+    /// Minimum break between conditions; 0 = no break screen.
+    pub break_between_conditions_s: f64,
+    pub end_text: String,
+}
+
+/// A planner by registry name with its parameters (passed to `planners::build`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerSpec {
+    pub name: String,
+    pub params: toml::Table,
+}
+
+/// A block of trials: one scene, one robot, a number of trials of a fixed length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Block {
+    pub name: String,
+    /// The condition it belongs to ("" for practice).
+    pub condition: String,
+    pub scene: SceneKind,
+    pub trials: usize,
+    /// Ticks per trial.
+    pub steps: u32,
+    pub dt: f64,
+    /// None: no autonomous car (practice).
+    pub planner: Option<PlannerSpec>,
+    /// Ticks between planning calls; the robot executes the plan in between.
+    pub planning_period: u32,
+    pub reward: RewardWeights,
+    pub score_display: bool,
+    /// Jitter the start poses with the trial's seed.
+    pub jitter: bool,
+    /// The car model both cars drive (CARLO's point mass, as the paper's study did, or its
+    /// kinematic bicycle). Sessions of a version before the field drove the point mass.
+    #[serde(default = "point_mass")]
+    pub vehicle: Model,
+    /// Shown before the block's first trial (empty: nothing).
+    pub text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Condition {
+    pub name: String,
+    pub blocks: Vec<Block>,
+    /// Index into `Study::surveys`, asked after the condition's last block.
+    pub survey: Option<usize>,
+    pub text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyItem {
+    pub id: String,
+    pub text: String,
+    /// Labels of the two ends of the scale.
+    pub left: String,
+    pub right: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveySpec {
+    pub name: String,
+    pub title: String,
+    /// Points of the Likert scale (1..=scale).
+    pub scale: u8,
+    pub items: Vec<SurveyItem>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum FieldKind {
+    Number { min: f64, max: f64 },
+    Choice { options: Vec<String> },
+    Text,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DemographicField {
+    pub id: String,
+    pub text: String,
+    pub kind: FieldKind,
+    pub optional: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Demographics {
+    pub title: String,
+    pub fields: Vec<DemographicField>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Instructions {
+    pub title: String,
+    pub text: String,
+}
+
+/// A validated protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    pub name: String,
+    pub title: String,
+    pub seed: u64,
+    pub counterbalance: Counterbalance,
+    pub session: SessionSettings,
+    pub demographics: Option<Demographics>,
+    pub instructions: Vec<Instructions>,
+    /// Practice blocks (condition ""), run before the conditions, never logged as trials.
+    pub practice: Vec<Block>,
+    pub surveys: Vec<SurveySpec>,
+    pub conditions: Vec<Condition>,
+}
+
+impl Study {
+    /// Number of recorded (non-practice) trials in the whole protocol.
+    pub fn total_trials(&self) -> usize {
+        self.conditions
+            .iter()
+            .flat_map(|c| &c.blocks)
+            .map(|b| b.trials)
+            .sum()
+    }
+
+    /// Replaces every block's planner (the `--planner` override); practice cars stay as written.
+    pub fn override_planner(&mut self, name: &str) -> anyhow::Result<()> {
+        let name = planners::canonical_name(name);
+        let name = name.as_str();
+        check_planner_name(name).map_err(|(msg, fix)| anyhow::anyhow!("{msg}\n  fix: {fix}"))?;
+        for block in self.conditions.iter_mut().flat_map(|c| c.blocks.iter_mut()) {
+            block.planner = Some(PlannerSpec {
+                name: name.to_string(),
+                params: toml::Table::new(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The world a block's trials run in (scene, dt and reward weights); what `replay` rebuilds.
+pub fn world_for(block: &Block) -> World {
+    let mut scene = block.scene.build();
+    if block.vehicle == Model::Bicycle {
+        // The scene's speeds and pedals; CARLO's bicycle steering limit (front wheel, rad) and
+        // friction (a constant deceleration).
+        let bicycle = |car: VehicleParams| VehicleParams {
+            model: Model::Bicycle,
+            max_steer: VehicleParams::default().max_steer,
+            friction: VehicleParams::default().friction,
+            ..car
+        };
+        scene.human_car = bicycle(scene.human_car);
+        scene.robot_car = bicycle(scene.robot_car);
+    }
+    World::new(scene, block.dt, block.reward)
+}
+
+fn point_mass() -> Model {
+    Model::PointMass
+}
+
+/// Loads and validates a protocol file.
+pub fn load(path: &Path) -> Result<Study, ProtocolError> {
+    let text = read_text(path).map_err(|(message, fix)| ProtocolError {
+        file: path.to_path_buf(),
+        line: None,
+        message: format!("cannot read the protocol: {message}"),
+        fix: if fix.is_empty() {
+            "check the path; shipped protocols are in study_protocols/".into()
+        } else {
+            fix
+        },
+    })?;
+    parse(&text, path)
+}
+
+/// A text file's contents, or (what went wrong, the fix when it is not the path): a file that
+/// is not UTF-8 is named as such, with the byte where it stops being text.
+pub fn read_text(path: &Path) -> Result<String, (String, String)> {
+    let bytes = std::fs::read(path).map_err(|e| (e.to_string(), String::new()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let text = String::from_utf8_lossy(&e.as_bytes()[..at]);
+        let line = text.matches('\n').count() + 1;
+        (
+            format!("it is not UTF-8 text (line {line}, byte {at})"),
+            "save the file as UTF-8 (plain text) in your editor".into(),
+        )
+    })
+}
+
+/// Validates protocol text; `file` is only used in error messages.
+pub fn parse(text: &str, file: &Path) -> Result<Study, ProtocolError> {
+    let raw: RawProtocol = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
+    Validator { text, file }.study(raw)
+}
+
+/// The sha256 of protocol text, hex, as the manifest records it.
+pub fn hash(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(text.as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    // A span may start inside a multi-byte character only if toml is wrong; stay safe anyway.
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// A toml/serde error with the most helpful fix we can name for its kind.
+fn toml_error(e: &toml::de::Error, text: &str, file: &Path) -> ProtocolError {
+    let message = e.message().trim().to_string();
+    let fix = if message.starts_with("missing field") {
+        let field = message.split('`').nth(1).unwrap_or("the field");
+        format!(
+            "add `{field} = ...` to the table at this line (docs/protocols.md lists every field)"
+        )
+    } else if message.starts_with("unknown field") {
+        "remove or rename the field; the message lists the fields this table accepts".into()
+    } else if message.starts_with("invalid type") {
+        "write the value with the type the message expects (numbers without quotes, names in \
+         \"quotes\", lists in [brackets])"
+            .into()
+    } else if message.starts_with("unknown variant") {
+        "use one of the values the message lists".into()
+    } else if message.contains("duplicate key") {
+        "each key may appear once per table: delete one of them".into()
+    } else {
+        "check the TOML syntax at this line: key = value, strings in quotes, [table] and \
+         [[array]] headers"
+            .into()
+    };
+    let line = e.span().map(|s| line_of(text, s.start));
+    if message.contains("duplicate key")
+        && let Some(err) = single_bracket_header(text, line, file)
+    {
+        return err;
+    }
+    ProtocolError {
+        file: file.to_path_buf(),
+        line,
+        message: elide(&message),
+        fix,
+    }
+}
+
+/// A "duplicate key" at a table header, because one entry of a list of tables (`[[name]]`) was
+/// written `[name]`: toml blames the next `[[name]]`; the line to fix is the `[name]` one.
+fn single_bracket_header(text: &str, line: Option<usize>, file: &Path) -> Option<ProtocolError> {
+    let blamed = text.lines().nth(line? - 1)?.trim();
+    let name = blamed
+        .strip_prefix("[[")
+        .and_then(|r| r.strip_suffix("]]"))
+        .or_else(|| blamed.strip_prefix('[').and_then(|r| r.strip_suffix(']')))?
+        .trim();
+    let (at, _) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.trim() == format!("[{name}]"))?;
+    Some(ProtocolError {
+        file: file.to_path_buf(),
+        line: Some(at + 1),
+        message: format!(
+            "[{name}] is written as a single table, but [[{name}]] elsewhere makes {name} a list \
+             of tables"
+        ),
+        fix: format!("write [[{name}]] (double brackets) here, as for every entry of the list"),
+    })
+}
+
+/// Long words in a message (a 100 kB value) are cut, so an error stays readable.
+pub fn elide(message: &str) -> String {
+    const MAX: usize = 80;
+    if message.len() <= 4 * MAX {
+        return message.to_string();
+    }
+    message
+        .split(' ')
+        .map(|w| {
+            let n = w.chars().count();
+            if n > MAX {
+                let head: String = w.chars().take(MAX / 2).collect();
+                format!("{head}...({n} characters)")
+            } else {
+                w.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn check_planner_name(name: &str) -> Result<(), (String, String)> {
+    if planners::NAMES.contains(&name) || PAPER_PLANNERS.contains(&name) {
+        return Ok(());
+    }
+    let mut known: Vec<&str> = planners::NAMES.to_vec();
+    known.extend(
+        PAPER_PLANNERS
+            .iter()
+            .filter(|n| !planners::NAMES.contains(n)),
+    );
+    Err((
+        format!("unknown planner '{name}'"),
+        format!("use one of: {}", known.join(", ")),
+    ))
+}

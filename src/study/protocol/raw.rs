@@ -1,0 +1,185 @@
+//! Stage 1 of reading a protocol: the TOML file as written, every value with its place in the
+//! file (for errors that name the line). Nothing here is checked yet: that is `validate`'s job.
+
+use super::{Assignment, Ordering};
+use crate::world::{Model, RewardWeights};
+use serde::Deserialize;
+use toml::Spanned;
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawProtocol {
+    pub(super) study: RawStudy,
+    #[serde(default)]
+    pub(super) defaults: RawDefaults,
+    #[serde(default)]
+    pub(super) counterbalance: RawCounterbalance,
+    #[serde(default)]
+    pub(super) session: RawSession,
+    pub(super) demographics: Option<RawDemographics>,
+    #[serde(default)]
+    pub(super) instructions: Vec<RawInstructions>,
+    #[serde(default)]
+    pub(super) practice: Vec<RawPractice>,
+    #[serde(default)]
+    pub(super) surveys: Vec<RawSurvey>,
+    pub(super) conditions: Spanned<Vec<RawCondition>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStudy {
+    pub(super) name: Spanned<String>,
+    #[serde(default)]
+    pub(super) title: String,
+    pub(super) seed: u64,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDefaults {
+    pub(super) dt: Option<Spanned<f64>>,
+    pub(super) steps: Option<Spanned<i64>>,
+    pub(super) planning_period: Option<Spanned<i64>>,
+    pub(super) score_display: Option<bool>,
+    pub(super) jitter: Option<bool>,
+    pub(super) reward: Option<Spanned<RewardWeights>>,
+    pub(super) vehicle: Option<Model>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCounterbalance {
+    pub(super) conditions: Option<Ordering>,
+    pub(super) blocks: Option<Ordering>,
+    pub(super) assign: Option<Assignment>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSession {
+    pub(super) countdown_s: Option<Spanned<f64>>,
+    pub(super) countdown_every_trial: Option<bool>,
+    pub(super) break_between_conditions_s: Option<Spanned<f64>>,
+    pub(super) end_text: Option<String>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDemographics {
+    #[serde(default = "default_demographics_title")]
+    pub(super) title: String,
+    pub(super) fields: Spanned<Vec<RawField>>,
+}
+
+pub(super) fn default_demographics_title() -> String {
+    "About you".into()
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawField {
+    pub(super) id: Spanned<String>,
+    pub(super) text: String,
+    pub(super) kind: FieldKindName,
+    pub(super) min: Option<f64>,
+    pub(super) max: Option<f64>,
+    #[serde(default)]
+    pub(super) options: Vec<String>,
+    #[serde(default)]
+    pub(super) optional: bool,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum FieldKindName {
+    Number,
+    Choice,
+    Text,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawInstructions {
+    pub(super) title: String,
+    pub(super) text: String,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPractice {
+    pub(super) name: Spanned<String>,
+    pub(super) scene: Spanned<String>,
+    /// "none", or a planner name for a scripted car.
+    #[serde(default = "default_practice_robot")]
+    pub(super) robot: Spanned<String>,
+    #[serde(default)]
+    pub(super) robot_params: toml::Table,
+    pub(super) duration_s: Option<Spanned<f64>>,
+    pub(super) trials: Option<Spanned<i64>>,
+    pub(super) dt: Option<Spanned<f64>>,
+    pub(super) steps: Option<Spanned<i64>>,
+    pub(super) vehicle: Option<Model>,
+    #[serde(default)]
+    pub(super) text: String,
+}
+
+pub(super) fn default_practice_robot() -> Spanned<String> {
+    Spanned::new(0..0, "none".into())
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSurvey {
+    pub(super) name: Spanned<String>,
+    #[serde(default)]
+    pub(super) title: String,
+    #[serde(default = "default_scale")]
+    pub(super) scale: Spanned<i64>,
+    pub(super) items: Spanned<Vec<RawItem>>,
+}
+
+pub(super) fn default_scale() -> Spanned<i64> {
+    Spanned::new(0..0, 7)
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawItem {
+    pub(super) id: Spanned<String>,
+    pub(super) text: String,
+    pub(super) left: String,
+    pub(super) right: String,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCondition {
+    pub(super) name: Spanned<String>,
+    pub(super) planner: Option<Spanned<String>>,
+    #[serde(default)]
+    pub(super) planner_params: toml::Table,
+    pub(super) survey: Option<Spanned<String>>,
+    #[serde(default)]
+    pub(super) text: String,
+    pub(super) blocks: Spanned<Vec<RawBlock>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBlock {
+    pub(super) name: Spanned<String>,
+    pub(super) scene: Spanned<String>,
+    pub(super) trials: Spanned<i64>,
+    pub(super) planner: Option<Spanned<String>>,
+    pub(super) planner_params: Option<toml::Table>,
+    pub(super) dt: Option<Spanned<f64>>,
+    pub(super) steps: Option<Spanned<i64>>,
+    pub(super) planning_period: Option<Spanned<i64>>,
+    pub(super) score_display: Option<bool>,
+    pub(super) jitter: Option<bool>,
+    pub(super) reward: Option<Spanned<RewardWeights>>,
+    pub(super) vehicle: Option<Model>,
+    #[serde(default)]
+    pub(super) text: String,
+}
