@@ -292,6 +292,14 @@ fn spawner<'a>(
     }
 }
 
+/// A folder to run the program in, with `text` as its only protocol (study_protocols/`file`).
+fn project_with(file: &str, text: &str) -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
+    std::fs::write(tmp.path().join("study_protocols").join(file), text).unwrap();
+    tmp
+}
+
 /// The session folder's step_done lines, in order.
 fn steps_done(dir: &Path) -> Vec<String> {
     log::read_events(dir)
@@ -342,15 +350,8 @@ fn gui_session_keyboard_only_walkthrough() {
         return;
     }
     let _one = one_window();
-    let tmp = tempfile::tempdir().unwrap();
-    std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
-    std::fs::write(
-        tmp.path().join("study_protocols/keys.toml"),
-        KEYBOARD_PROTOCOL,
-    )
-    .unwrap();
-    let out = tmp.path().join("data");
-    let stderr = tmp.path().join("stderr.txt");
+    let tmp = project_with("keys.toml", KEYBOARD_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
     let spawn = spawner(tmp.path(), &["run"], &out, &stderr);
     let (mut w, wid) = open_window(spawn, "influence-sim - launcher");
     // Under a bare X server nothing gives the window the focus: do what a click would.
@@ -511,15 +512,8 @@ fn gui_session_focus_resume_and_a_finished_id() {
         return;
     }
     let _one = one_window();
-    let tmp = tempfile::tempdir().unwrap();
-    std::fs::create_dir(tmp.path().join("study_protocols")).unwrap();
-    std::fs::write(
-        tmp.path().join("study_protocols/focus.toml"),
-        FOCUS_PROTOCOL,
-    )
-    .unwrap();
-    let out = tmp.path().join("data");
-    let stderr = tmp.path().join("stderr.txt");
+    let tmp = project_with("focus.toml", FOCUS_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
     let spawn_with = |args: &'static [&'static str]| spawner(tmp.path(), args, &out, &stderr);
     let start = spawn_with(&[
         "run",

@@ -17,7 +17,9 @@ use super::lights::scene_lights;
 use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
 use crate::study::robot::{PlannerNote, RobotFactory, ThreadFactory};
-use crate::study::session::{Input, LauncherForm, NewSession, Operator, Response, Screen, Session};
+use crate::study::session::{
+    Input, LauncherForm, NewSession, Operator, Response, Screen, Session, TrialView,
+};
 use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::Control;
@@ -457,12 +459,7 @@ impl StudyApp {
             Screen::Trial(v) | Screen::Countdown { trial: v, .. } => HudInfo {
                 score: if v.block.score_display { v.score } else { 0.0 },
                 speed_kmh: v.state.human.speed * 3.6,
-                // Both indices are 1-based.
-                trial_label: if v.practice {
-                    format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
-                } else {
-                    format!("Trial {} of {}", v.trial_overall, v.total_trials)
-                },
+                trial_label: trial_label(&v),
                 countdown: match s.screen() {
                     Screen::Countdown { remaining_s, .. } if !v.paused => Some(remaining_s),
                     _ => None,
@@ -508,17 +505,23 @@ fn overruns_logged(dir: &Path) -> u32 {
         .count() as u32
 }
 
+/// "Practice 2 of 6" or "Trial 7 of 12", as the participant's HUD, the Ready card and the
+/// operator panel name a trial (both indices are 1-based).
+fn trial_label(v: &TrialView<'_>) -> String {
+    if v.practice {
+        format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
+    } else {
+        format!("Trial {} of {}", v.trial_overall, v.total_trials)
+    }
+}
+
 /// The screen as the operator reads it ("Trial 9 of 12"), not the session's step id.
 fn screen_name(screen: &Screen<'_>) -> String {
     match screen {
         Screen::Demographics(_) => "demographics form".into(),
         Screen::Text { title, .. } => format!("text screen \"{title}\""),
         Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
-            let what = if v.practice {
-                format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
-            } else {
-                format!("Trial {} of {}", v.trial_overall, v.total_trials)
-            };
+            let what = trial_label(v);
             let robot = v
                 .block
                 .planner
@@ -637,12 +640,7 @@ impl Activity for StudyApp {
                     Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
                         draw_hud(ctx, &self.hud);
                         if v.paused && self.await_ready {
-                            let next = if v.practice {
-                                format!("Practice {} of {}", v.trial_in_block, v.trials_in_block)
-                            } else {
-                                format!("Trial {} of {}", v.trial_overall, v.total_trials)
-                            };
-                            screens::draw_ready(ctx, &next, keys)
+                            screens::draw_ready(ctx, &trial_label(&v), keys)
                         } else {
                             if v.paused {
                                 let view = self

@@ -146,21 +146,16 @@ fn check_plan(
         rows,
     ) {
         let row = &rows[p.line - 2];
-        return Ok(Some(Mismatch {
-            trial: p.row_trial,
-            attempt: p.row_attempt,
-            tick_file: row.tick_file.clone(),
-            tick: None,
-            field: p.field.clone(),
-            logged: p.logged.clone(),
-            replayed: p.expected.clone(),
-            logged_bits: None,
-            replayed_bits: None,
-            note: Some(format!(
-                "trials.csv line {} against the plan in manifest.json: {}",
-                p.line, p.message
-            )),
-        }));
+        let what = format!(
+            "trials.csv line {} against the plan in manifest.json",
+            p.line
+        );
+        return Ok(Some(file_mismatch(
+            (p.row_trial, p.row_attempt, &row.tick_file),
+            (&p.field, &p.logged, &p.expected),
+            &what,
+            &p.message,
+        )));
     }
     let surveys = log::read_surveys(session_dir)?;
     if let Some(p) = check::check_surveys(
@@ -170,21 +165,16 @@ fn check_plan(
         &manifest.session,
         &surveys,
     ) {
-        return Ok(Some(Mismatch {
-            trial: 0,
-            attempt: 0,
-            tick_file: log::SURVEYS.into(),
-            tick: None,
-            field: p.field.clone(),
-            logged: p.logged.clone(),
-            replayed: p.expected.clone(),
-            logged_bits: None,
-            replayed_bits: None,
-            note: Some(format!(
-                "surveys.csv line {} against the forms in manifest.json: {}",
-                p.line, p.message
-            )),
-        }));
+        let what = format!(
+            "surveys.csv line {} against the forms in manifest.json",
+            p.line
+        );
+        return Ok(Some(file_mismatch(
+            (0, 0, log::SURVEYS),
+            (&p.field, &p.logged, &p.expected),
+            &what,
+            &p.message,
+        )));
     }
     let planned = study.total_trials();
     let finished = check::finished_trials(rows);
@@ -231,4 +221,26 @@ fn unreferenced_tick_files(session_dir: &Path, rows: &[log::TrialRow]) -> Result
     }
     extra.sort();
     Ok(extra)
+}
+
+/// A difference a whole-file check found (not a re-simulated tick): `at` is (trial, attempt,
+/// file), `values` (field, logged, expected), `what` the line it was read from.
+fn file_mismatch(
+    at: (usize, u32, &str),
+    values: (&str, &str, &str),
+    what: &str,
+    message: &str,
+) -> Mismatch {
+    Mismatch {
+        trial: at.0,
+        attempt: at.1,
+        tick_file: at.2.to_string(),
+        tick: None,
+        field: values.0.to_string(),
+        logged: values.1.to_string(),
+        replayed: values.2.to_string(),
+        logged_bits: None,
+        replayed_bits: None,
+        note: Some(format!("{what}: {message}")),
+    }
 }
