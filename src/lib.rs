@@ -17,6 +17,7 @@ pub mod sim;
 pub mod solver;
 pub mod study;
 pub mod toys;
+pub mod trial;
 pub mod world;
 
 #[cfg(feature = "gui")]

@@ -57,7 +57,7 @@ pub trait Activity {
     /// Short description for summaries (e.g. the scene's name).
     fn label(&self) -> String;
     /// The autonomous car's planner-thread counters, where it plans on one (for summaries).
-    fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
+    fn robot_stats(&self) -> Option<crate::trial::DriverStats> {
         None
     }
     /// Points at the right edge that a side panel covers: the scene is fitted left of them.
@@ -105,9 +105,9 @@ impl Activity for Practice {
         let d = &self.drive;
         let speed = d.state().human.speed;
         self.hud = HudInfo {
-            score: d.measures.human_score,
+            score: d.measures().human_score,
             speed_kmh: speed * 3.6,
-            trial_label: format!("Practice {}", d.trial),
+            trial_label: format!("Practice {}", d.trial_number),
             countdown: match d.phase {
                 Phase::Countdown { left } => Some(left),
                 _ => None,
@@ -155,7 +155,7 @@ impl Activity for Practice {
         self.drive.world.scene.kind.name().to_string()
     }
 
-    fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
+    fn robot_stats(&self) -> Option<crate::trial::DriverStats> {
         self.drive.robot_stats()
     }
 }

@@ -1,14 +1,16 @@
-//! One driving session in the window: trials with a countdown, physics at the world's fixed dt,
+//! Free practice driving in the window (`run --practice`): trials one after another, each a
+//! [`Trial`] of the core's trial runner with a countdown, physics at the world's fixed dt,
 //! pauses (focus lost, device unplugged, pedals silent) and the score r_H (eq. U2) as it changes.
-//! Free of winit and wgpu so that it is tested like the core.
+//! Nothing is logged to disk: it is for getting used to the wheel, not for data. Free of winit
+//! and wgpu so that it is tested like the core.
 
 use super::clock::FixedStep;
 use super::interpolate::lerp_car;
-use super::robot::RobotSource;
+use crate::influence::history::InteractionEvents;
 use crate::input::DriverInput;
 use crate::input::mapping::{SteeringFeel, to_control};
-use crate::world::{CarState, State, Tick, TrialMeasures, World};
-use glam::DVec2;
+use crate::trial::{DriverStats, RobotDriver, Trial, TrialSpec};
+use crate::world::{CarState, State, TrialMeasures, World};
 
 /// Seconds of countdown before a trial and after a pause.
 pub const COUNTDOWN: f64 = 3.0;
@@ -62,66 +64,83 @@ pub struct DriveEvent {
 
 pub struct Drive {
     pub world: World,
+    /// The state before the last tick, for drawing between the two.
     prev: State,
-    curr: State,
-    pub measures: TrialMeasures,
-    pub last_tick: Option<Tick>,
+    trial: Trial,
+    /// What `run --robot` called the robot.
+    robot_name: String,
     /// 1-based trial number.
-    pub trial: u32,
+    pub trial_number: u32,
     pub phase: Phase,
     clock: FixedStep,
-    robot: Box<dyn RobotSource>,
     pub feel: SteeringFeel,
-    trial_time: f64,
     session_time: f64,
     pub events: Vec<DriveEvent>,
     /// The last trial's final score, shown after it ends.
     pub last_score: Option<f64>,
+    /// The events of the drive's earlier trials (each practice trial is one interaction, so a
+    /// planner that learns across interactions, as Unified does, carries its belief over).
+    history: Vec<InteractionEvents>,
+}
+
+/// Ticks of a practice trial that does not end in the scene first.
+fn max_steps(world: &World) -> u32 {
+    (MAX_TRIAL_TIME / world.dt).round() as u32
 }
 
 impl Drive {
-    pub fn new(world: World, mut robot: Box<dyn RobotSource>) -> Drive {
-        let start = Drive::start_state(&world, robot.as_ref());
-        robot.new_trial(&world, &start);
+    pub fn new(world: World, robot: PracticeRobot) -> Drive {
+        let (start, spec) = Drive::trial_start(&world, 0);
+        let trial = Trial::start(world.clone(), start, spec, Vec::new(), robot.driver);
         Drive {
             clock: FixedStep::new(world.dt),
+            prev: *trial.state(),
+            trial,
+            robot_name: robot.name,
             world,
-            prev: start,
-            curr: start,
-            measures: TrialMeasures::default(),
-            last_tick: None,
-            trial: 1,
+            trial_number: 1,
             phase: Phase::Countdown { left: COUNTDOWN },
-            robot,
             feel: SteeringFeel::default(),
-            trial_time: 0.0,
             session_time: 0.0,
             events: Vec::new(),
             last_score: None,
+            history: Vec::new(),
         }
     }
 
-    fn start_state(world: &World, robot: &dyn RobotSource) -> State {
-        let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
-        if !robot.present() {
-            // Park the absent robot far outside the scene, at rest.
-            let (min, _) = world.scene.bounds;
-            s.robot = CarState::new(min - DVec2::splat(10_000.0), 0.0, 0.0);
-        }
-        s
+    /// A practice trial starts without jitter and may run until [`MAX_TRIAL_TIME`].
+    fn trial_start(world: &World, interaction: usize) -> (State, TrialSpec) {
+        let spec = TrialSpec {
+            steps: max_steps(world),
+            interaction,
+            ends_early: true,
+        };
+        (world.start::<rand_chacha::ChaCha8Rng>(None), spec)
     }
 
-    /// The robot's planner-thread counters, when it plans on one.
-    pub fn robot_stats(&self) -> Option<crate::planners::thread::ThreadStats> {
-        self.robot.stats()
+    /// The robot's planner counters, when it has a planner.
+    pub fn robot_stats(&self) -> Option<DriverStats> {
+        self.trial
+            .robot()
+            .present()
+            .then(|| self.trial.robot().stats())
     }
 
     pub fn robot_present(&self) -> bool {
-        self.robot.present()
+        self.trial.robot().present()
+    }
+
+    /// What `run --robot` called the robot (`none`, `hold-lane`, a planner).
+    pub fn robot_name(&self) -> &str {
+        &self.robot_name
     }
 
     pub fn state(&self) -> &State {
-        &self.curr
+        self.trial.state()
+    }
+
+    pub fn measures(&self) -> &TrialMeasures {
+        self.trial.measures()
     }
 
     fn log(&mut self, what: impl Into<String>) {
@@ -143,15 +162,14 @@ impl Drive {
         let old = std::mem::replace(&mut self.phase, Phase::Running);
         self.phase = match (old, reason) {
             (Phase::Running, None) => {
-                self.physics(elapsed, input);
-                if self.trial_over() {
+                if self.physics(elapsed, input) {
                     self.end_trial()
                 } else {
                     Phase::Running
                 }
             }
             (old @ (Phase::Running | Phase::Countdown { .. }), Some(r)) => {
-                if matches!(old, Phase::Running) || self.trial_time > 0.0 {
+                if matches!(old, Phase::Running) || self.trial_time() > 0.0 {
                     self.log(format!("pause: {r}"));
                     Phase::Paused { reason: r }
                 } else {
@@ -186,57 +204,36 @@ impl Drive {
         };
     }
 
-    fn physics(&mut self, elapsed: f64, input: DriverInput) {
-        let steps = self.clock.advance(elapsed);
-        for _ in 0..steps {
-            let uh = to_control(
-                input,
-                &self.world.scene.human_car,
-                self.curr.human.speed,
-                &self.feel,
-            );
-            let ur = self.robot.control(&self.world, &self.curr).sanitized();
-            match self.world.step(&self.curr, uh, ur) {
-                Ok((next, tick)) => {
-                    self.robot
-                        .observe(&self.world, &self.curr, (&next, &tick), [uh, ur]);
-                    self.prev = self.curr;
-                    self.curr = next;
-                    self.measures.add(&tick);
-                    self.last_tick = Some(tick);
-                    self.trial_time += self.world.dt;
-                }
-                Err(e) => self.log(format!("step refused: {e}")),
+    /// Runs the physics ticks `elapsed` seconds hold; true once the trial is over (the human
+    /// left the scene, finished its route, or ran out of time).
+    fn physics(&mut self, elapsed: f64, input: DriverInput) -> bool {
+        for _ in 0..self.clock.advance(elapsed) {
+            let car = &self.world.scene.human_car;
+            let uh = to_control(input, car, self.trial.state().human.speed, &self.feel);
+            self.prev = *self.trial.state();
+            if self.trial.tick(uh).is_some() {
+                return true;
             }
         }
-    }
-
-    /// The human left the scene, finished its route, or ran out of time.
-    fn trial_over(&self) -> bool {
-        self.world.trial_end(&self.curr.human).is_some() || self.trial_time >= MAX_TRIAL_TIME
+        false
     }
 
     fn end_trial(&mut self) -> Phase {
-        self.last_score = Some(self.measures.human_score);
+        let m = *self.trial.measures();
+        self.last_score = Some(m.human_score);
         self.log(format!(
             "trial {} end: score {:.1}, progress {:.1} m, collisions {}",
-            self.trial,
-            self.measures.human_score,
-            self.measures.lane_progress,
-            self.measures.collisions
+            self.trial_number, m.human_score, m.lane_progress, m.collisions
         ));
         Phase::Finished { left: RESULT_TIME }
     }
 
     fn next_trial(&mut self) {
-        self.trial += 1;
-        let s = Drive::start_state(&self.world, self.robot.as_ref());
-        self.robot.new_trial(&self.world, &s);
-        self.prev = s;
-        self.curr = s;
-        self.measures = TrialMeasures::default();
-        self.last_tick = None;
-        self.trial_time = 0.0;
+        self.trial_number += 1;
+        self.history.push(self.trial.events());
+        let (start, spec) = Drive::trial_start(&self.world, self.history.len());
+        self.trial.restart(start, spec, self.history.clone());
+        self.prev = *self.trial.state();
         self.clock.reset();
     }
 
@@ -247,12 +244,56 @@ impl Drive {
         } else {
             1.0
         };
-        let h = lerp_car(&self.prev.human, &self.curr.human, a);
-        let r = lerp_car(&self.prev.robot, &self.curr.robot, a);
-        (h, self.robot.present().then_some(r))
+        let curr = self.trial.state();
+        let h = lerp_car(&self.prev.human, &curr.human, a);
+        let r = lerp_car(&self.prev.robot, &curr.robot, a);
+        (h, self.robot_present().then_some(r))
     }
 
+    /// Seconds of the trial driven so far.
     pub fn trial_time(&self) -> f64 {
-        self.trial_time
+        self.trial.state().tick as f64 * self.world.dt
     }
+}
+
+/// The practice drive's autonomous car, as `run --robot` names it.
+pub struct PracticeRobot {
+    pub name: String,
+    pub driver: RobotDriver,
+}
+
+/// The robots the command line knows: `none`, `hold-lane` (the planners' HoldLane, cruising on
+/// its route, called inline), and the registry's planners (`stackelberg`, `noise`, `one-step`,
+/// `latent`, `unified`) with their default parameters, each on its own thread so a researcher
+/// can drive beside Unified or Stackelberg without a protocol.
+pub fn robot_by_name(name: &str, world: &World, period: u32) -> anyhow::Result<PracticeRobot> {
+    let shown = name.replace('_', "-");
+    let registry = shown.replace('-', "_");
+    let w = world.clone();
+    let driver = match registry.as_str() {
+        "none" => RobotDriver::absent(w),
+        "hold_lane" => RobotDriver::sync(
+            crate::planners::build("hold_lane", &toml::Table::new(), 1)?,
+            w,
+            period,
+        ),
+        other if crate::planners::NAMES.contains(&other) => {
+            let planner = crate::planners::build(other, &toml::Table::new(), 1)?;
+            RobotDriver::threaded(planner, w, period)
+        }
+        _ => {
+            let mut names = vec!["none".to_string(), "hold-lane".into()];
+            names.extend(
+                crate::planners::NAMES
+                    .iter()
+                    .filter(|n| **n != "hold_lane")
+                    .map(|n| n.replace('_', "-")),
+            );
+            anyhow::bail!("unknown planner '{name}': use one of {}", names.join(", "));
+        }
+    };
+    Ok(PracticeRobot {
+        name: shown,
+        driver,
+    })
 }

@@ -16,10 +16,11 @@ use super::key_gate::KeyGate;
 use super::lights::scene_lights;
 use super::pause::{AutoPause, Cause, Decision};
 use crate::input::mapping::{SteeringFeel, to_control};
-use crate::study::robot::{PlannerNote, RobotFactory, ThreadFactory};
+use crate::study::robot::{RobotFactory, ThreadFactory};
 use crate::study::session::{
     Input, LauncherForm, NewSession, Operator, Response, Screen, Session, TrialView,
 };
+use crate::trial::PlannerNote;
 use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::Control;
@@ -957,7 +958,7 @@ mod tests {
     }
 
     fn tick(app: &StudyApp) -> u32 {
-        app.session().unwrap().trial().unwrap().state.tick
+        app.session().unwrap().trial().unwrap().state().tick
     }
 
     fn new_session(tmp: &Path, id: &str) -> StudyApp {

@@ -87,7 +87,7 @@ pub struct Summary {
     /// The practice robot's planner thread: requests, plans, overruns, panics and ticks on the
     /// safe default (absent without a planner).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub robot: Option<crate::planners::thread::ThreadStats>,
+    pub robot: Option<crate::trial::DriverStats>,
 }
 
 /// No display to open a window on: say so and point at the headless mode.

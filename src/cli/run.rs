@@ -191,10 +191,11 @@ fn practice(_args: &RunArgs) -> anyhow::Result<()> {
 
 #[cfg(feature = "gui")]
 fn practice(args: &RunArgs) -> anyhow::Result<()> {
-    use crate::app::{self, Drive, Practice, robot};
+    use crate::app::drive::robot_by_name;
+    use crate::app::{self, Drive, Practice};
     use crate::world::World;
     let world = World::from_kind(args.scene, PRACTICE_DT);
-    let robot = robot::by_name(
+    let robot = robot_by_name(
         args.robot.as_deref().unwrap_or("none"),
         &world,
         crate::study::protocol::DEFAULT_PLANNING_PERIOD,

@@ -79,7 +79,6 @@ pub mod noise;
 pub mod one_step;
 pub mod params;
 pub mod stackelberg;
-pub mod thread;
 pub mod unified;
 
 /// A planner's name as the registry spells it: `one-step` and `one_step` (and `hold-lane`) are

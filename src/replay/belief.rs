@@ -12,10 +12,10 @@
 
 use crate::influence::history::InteractionEvents;
 use crate::planners::{self, Hypothesis, Planner};
-use crate::study::counterbalance::{Stream, derive_seed};
 use crate::study::log::{self, Manifest, Status, TickRow, TrialRow};
 use crate::study::protocol::Block;
-use crate::study::session::events_of;
+use crate::study::session::{self, events_of};
+use crate::trial::record::each_logged_tick;
 use crate::world::World;
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -33,15 +33,9 @@ pub struct BeliefTrack {
     pub frames: Vec<Vec<Hypothesis>>,
 }
 
-/// The seed the session gave the planner of the trial with trial seed `trial_seed`
-/// (`Session::start_run`).
+/// The seed the session gave the planner of the trial with trial seed `trial_seed`.
 pub fn planner_seed(manifest: &Manifest, trial_seed: u64) -> u64 {
-    derive_seed(
-        manifest.seed,
-        &manifest.participant,
-        Stream::Planner,
-        trial_seed,
-    )
+    session::planner_seed(manifest.seed, &manifest.participant, trial_seed)
 }
 
 /// The block's completed trials logged before `rows[index]`, in file order: what the session's
@@ -61,11 +55,10 @@ fn observe_ticks(
     ticks: &[TickRow],
     mut each: impl FnMut(&dyn Planner),
 ) {
-    for pair in ticks.windows(2) {
-        let (human, robot) = pair[1].controls();
-        planner.observe(world, &pair[0].state(), human, robot);
+    each_logged_tick(ticks, |prev, human, robot| {
+        planner.observe(world, prev, human, robot);
         each(planner);
-    }
+    });
 }
 
 /// The belief track of `rows[index]` (whose tick rows are `ticks`), or `None` when its block has

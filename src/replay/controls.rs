@@ -18,7 +18,9 @@ use crate::study::log::{self, Manifest, TickRow, TrialRow};
 use crate::study::participant::SimulatedParticipant;
 use crate::study::protocol::Block;
 use crate::study::robot::{RobotFactory, SyncFactory};
-use crate::world::{Control, World};
+use crate::study::session::planner_seed;
+use crate::trial::{self, Trial, TrialSpec};
+use crate::world::World;
 use anyhow::Result;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -79,22 +81,15 @@ pub fn check(
         return Ok(None);
     }
     let seed = row.seed;
-    let planner_seed = derive_seed(manifest.seed, &manifest.participant, Stream::Planner, seed);
-    let interaction = row.trial_in_block.saturating_sub(1);
-    let mut robot = SyncFactory.build(block, planner_seed)?;
+    let mut robot = SyncFactory.build(
+        block,
+        planner_seed(manifest.seed, &manifest.participant, seed),
+    )?;
     if robot.carries_belief() {
-        for (j, file) in earlier.iter().enumerate() {
-            let rows = log::read_ticks(&session_dir.join(file))?;
-            robot.begin_trial(world, &history[..j.min(history.len())]);
-            for pair in rows.windows(2) {
-                let (h, r) = pair[1].controls();
-                robot.observe(world, &pair[0].state(), h, r);
-            }
-        }
+        let read = |f: &String| log::read_ticks(&session_dir.join(f));
+        let earlier: Vec<Vec<TickRow>> = earlier.iter().map(read).collect::<Result<_>>()?;
+        trial::catch_up(&mut robot, history, &earlier);
     }
-    let start = ticks[0].state();
-    robot.begin_trial(world, history);
-    robot.prepare(world, &start, interaction);
     let mut human = match &drivers.human {
         Some(p) if drivers.driven.contains(&(row.trial_overall, row.attempt)) => {
             let hseed = derive_seed(manifest.seed, &manifest.participant, Stream::Human, seed);
@@ -104,64 +99,60 @@ pub fn check(
         }
         _ => None,
     };
-    let (mut last_human, mut last_robot) = (Control::ZERO, Control::ZERO);
-    let mut overruns = 0u32;
+    let spec = TrialSpec {
+        steps: block.steps,
+        interaction: row.trial_in_block.saturating_sub(1),
+        ends_early: true,
+    };
+    let mut trial = Trial::start(
+        world.clone(),
+        ticks[0].state(),
+        spec,
+        history.to_vec(),
+        robot,
+    );
     let note = "recomputed: the planner (or simulated human) rebuilt as the session built it \
                 gives another control, so the logged one was edited, or the planner changed since \
                 the session was recorded";
-    for (i, pair) in ticks.windows(2).enumerate() {
-        let tick = i as u32 + 1;
-        let state = pair[0].state();
-        let (logged_h, logged_r) = pair[1].controls();
+    for (i, logged) in ticks.iter().enumerate().skip(1) {
+        let tick = i as u32;
+        let (logged_h, logged_r) = logged.controls();
+        let mut u = logged_h;
         if let Some(d) = human.as_mut() {
-            let u = d.act(world, &state, last_robot).sanitized();
-            for (field, l, r) in [
-                ("human_ctrl_steer", logged_h.steer, u.steer),
-                ("human_ctrl_accel", logged_h.accel, u.accel),
-            ] {
-                if l.to_bits() != r.to_bits() {
-                    let m = Mismatch::new(row, Some(tick), field, Value::Float(l), Value::Float(r));
-                    return Ok(Some(m.with_note(note)));
-                }
-            }
+            u = d.act(world, trial.state(), trial.last_robot()).sanitized();
         }
-        let r = robot.control(world, &state, last_human, interaction, history);
-        let mut control = r.control;
-        if !(control.steer.is_finite() && control.accel.is_finite()) {
-            control = Control::ZERO;
-            overruns += 1;
-        }
-        overruns += r.overrun as u32;
-        for (field, l, x) in [
-            ("robot_ctrl_steer", logged_r.steer, control.steer),
-            ("robot_ctrl_accel", logged_r.accel, control.accel),
-        ] {
-            if l.to_bits() != x.to_bits() {
-                let m = Mismatch::new(row, Some(tick), field, Value::Float(l), Value::Float(x));
-                return Ok(Some(m.with_note(note)));
-            }
-        }
-        if pair[1].planned != r.planned {
-            let m = Mismatch::new(
-                row,
-                Some(tick),
-                "planned",
-                Value::Flag(pair[1].planned),
-                Value::Flag(r.planned),
-            );
+        let ended = trial.tick(u).is_some();
+        let got = trial.ticks().last().expect("a tick was recorded");
+        let (h, r) = got.controls();
+        let fields = [
+            ("human_ctrl_steer", logged_h.steer, h.steer),
+            ("human_ctrl_accel", logged_h.accel, h.accel),
+            ("robot_ctrl_steer", logged_r.steer, r.steer),
+            ("robot_ctrl_accel", logged_r.accel, r.accel),
+        ];
+        if let Some((field, l, x)) = fields
+            .into_iter()
+            .find(|(_, l, x)| l.to_bits() != x.to_bits())
+        {
+            let m = Mismatch::new(row, Some(tick), field, Value::Float(l), Value::Float(x));
             return Ok(Some(m.with_note(note)));
         }
-        robot.observe(world, &state, logged_h, logged_r);
-        last_human = logged_h;
-        last_robot = logged_r;
+        if logged.planned != got.planned {
+            let (l, x) = (Value::Flag(logged.planned), Value::Flag(got.planned));
+            let m = Mismatch::new(row, Some(tick), "planned", l, x);
+            return Ok(Some(m.with_note(note)));
+        }
+        if ended {
+            break; // where the trial had to end is the physics check's (check_end)
+        }
     }
-    if overruns != row.planner_overruns {
+    if trial.overruns() != row.planner_overruns {
         let m = Mismatch::new(
             row,
             None,
             "planner_overruns",
             Value::Count(row.planner_overruns as u64),
-            Value::Count(overruns as u64),
+            Value::Count(trial.overruns() as u64),
         );
         return Ok(Some(m.with_note(note)));
     }

@@ -7,7 +7,7 @@
 
 use super::fields::{Value, first_difference};
 use super::report::Mismatch;
-use crate::study::interaction::EventTracker;
+use crate::influence::history::EventRecorder;
 use crate::study::log::{Manifest, Status, TickRow, TrialRow, read_ticks};
 use crate::study::protocol::{Block, world_for};
 use crate::world::{TrialEnd, TrialMeasures, World};
@@ -33,7 +33,7 @@ impl TrialCheck {
 /// The ticks re-simulated: the sums so far, how many matched, and the first difference.
 struct TickReplay {
     measures: TrialMeasures,
-    events: EventTracker,
+    events: EventRecorder,
     checked: u64,
     mismatch: Option<Mismatch>,
     /// The first tick at which the trial should have ended, and why ([`World::trial_end_at`]).
@@ -45,7 +45,7 @@ impl TickReplay {
     fn new(world: &World, row: &TrialRow) -> Self {
         TickReplay {
             measures: TrialMeasures::default(),
-            events: EventTracker::new(world, row.trial_in_block.saturating_sub(1)),
+            events: EventRecorder::new(world, row.trial_in_block.saturating_sub(1)),
             checked: 0,
             mismatch: None,
             end: None,
@@ -142,7 +142,7 @@ fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay 
             return r.stop(Mismatch::new(row, Some(i as u32), field, l, rep));
         }
         r.measures.add(&tick);
-        r.events.observe(world, &next, &tick);
+        r.events.record(world, &next, &tick);
         r.checked += 1;
         state = next;
         if r.end.is_none()
@@ -172,8 +172,9 @@ fn refused(row: &TrialRow, tick: u32, logged: &TickRow, why: &str) -> Mismatch {
 }
 
 /// The trial's measures in trials.csv against the ones summed over the replayed ticks.
-fn check_measures(row: &TrialRow, m: &TrialMeasures, e: &EventTracker) -> Option<Mismatch> {
+fn check_measures(row: &TrialRow, m: &TrialMeasures, e: &EventRecorder) -> Option<Mismatch> {
     use Value::{Count, Flag, Float};
+    let events = e.events();
     let pairs = [
         ("ticks", Count(row.ticks as u64), Count(m.ticks as u64)),
         (
@@ -202,11 +203,15 @@ fn check_measures(row: &TrialRow, m: &TrialMeasures, e: &EventTracker) -> Option
             Count(row.off_road_ticks as u64),
             Count(m.off_road_ticks as u64),
         ),
-        ("robot_first", Flag(row.robot_first), Flag(e.robot_first())),
+        (
+            "robot_first",
+            Flag(row.robot_first),
+            Flag(events.robot_first),
+        ),
     ];
     // A session of a version before the column has no robot_ahead_at_end to check.
     let ahead = row.robot_ahead_at_end.map(|logged| {
-        let replayed = e.events().robot_ahead_at_end;
+        let replayed = events.robot_ahead_at_end;
         ("robot_ahead_at_end", Flag(logged), Flag(replayed))
     });
     if let Some((field, l, r)) = pairs.into_iter().chain(ahead).find(|(_, l, r)| !l.same(*r)) {

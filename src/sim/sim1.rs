@@ -7,9 +7,10 @@ use super::{Row, RunMeta, Shard, derive_seed, run_jobs};
 use crate::humans::HumanDriver;
 use crate::humans::RoleSwitchingDriver;
 use crate::humans::spec::RoleSwitchingSpec;
-use crate::influence::history::{EventRecorder, InteractionEvents};
-use crate::planners::{self, Observation, Planner};
-use crate::world::{Control, SceneKind, World};
+use crate::influence::history::InteractionEvents;
+use crate::planners::{self, Hypothesis};
+use crate::trial::{RobotDriver, Trial, TrialSpec};
+use crate::world::{SceneKind, World};
 use anyhow::{Result, bail};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -57,8 +58,7 @@ pub struct Sim1Config {
     pub serial: bool,
 }
 
-fn belief_in(planner: &dyn Planner, phi: &str) -> Option<f64> {
-    let b = planner.belief();
+fn belief_in(b: &[Hypothesis], phi: &str) -> Option<f64> {
     if b.is_empty() {
         return None;
     }
@@ -87,64 +87,46 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
             toml::Value::Float(st.ticks as f64 * st.dt),
         );
     }
-    let mut planner = planners::build(
+    let planner = planners::build(
         method,
         &params,
         derive_seed(cfg.seed, &[human as u64, 1000 + method_idx]),
     )?;
+    let mut robot = RobotDriver::sync(planner, world.clone(), st.plan_every as u32);
     let mut history: Vec<InteractionEvents> = Vec::with_capacity(cfg.interactions);
     let mut rows = Vec::with_capacity(cfg.interactions);
     for i in 0..cfg.interactions {
         driver.begin_interaction(&world, &history);
-        planner.begin_interaction(&world, &history);
         let (true_z, true_phi) = driver.truth();
-        let mut state = world.start(Some(&mut starts));
-        let mut rec = EventRecorder::new(&world, i);
-        let (mut robot_last, mut human_last) = (Control::default(), Control::default());
-        let mut plan: Vec<Control> = Vec::new();
-        let mut next = 0;
-        let (mut reward, mut collisions) = (0.0, 0u32);
-        for t in 0..st.ticks {
-            if t % st.plan_every == 0 || next >= plan.len() {
-                let p = planner.plan(
-                    &world,
-                    &Observation {
-                        state,
-                        last_human: human_last,
-                        interaction: i,
-                        history: &history,
-                    },
-                );
-                if p.controls.is_empty() {
-                    bail!("planner {method} returned an empty plan");
-                }
-                plan = p.controls;
-                next = 0;
+        let start = world.start(Some(&mut starts));
+        let spec = TrialSpec {
+            steps: st.ticks as u32,
+            interaction: i,
+            ends_early: false,
+        };
+        let mut trial = Trial::start(world.clone(), start, spec, history.clone(), robot);
+        loop {
+            let uh = driver.act(&trial.world, trial.state(), trial.last_robot());
+            if trial.tick(uh).is_some() {
+                break;
             }
-            let ur = plan[next].clamped(&world.scene.robot_car);
-            next += 1;
-            let uh = driver.act(&world, &state, robot_last);
-            let (s2, tick) = world.step_clamped(&state, uh, ur);
-            planner.observe(&world, &state, uh, ur);
-            rec.record(&world, &s2, &tick);
-            reward += tick.robot_reward;
-            collisions += tick.collision as u32;
-            state = s2;
-            robot_last = ur;
-            human_last = uh;
         }
-        let events = rec.events();
+        if trial.overruns() > 0 {
+            bail!("planner {method} failed in interaction {i} of human {human}");
+        }
+        let (events, m) = (trial.events(), *trial.measures());
+        robot = trial.into_robot();
         rows.push(Row {
             human,
             method: method.to_string(),
             environment: "highway".into(),
             interaction: i,
             lane_progress: Some(events.lane_progress),
-            collisions: Some(collisions),
-            robot_reward: reward,
+            collisions: Some(m.collisions),
+            robot_reward: m.robot_reward,
             success: events.robot_first as u8,
             true_z,
-            belief_true_phi: belief_in(planner.as_ref(), &true_phi),
+            belief_true_phi: belief_in(&robot.belief(), &true_phi),
             true_phi,
         });
         history.push(events);

@@ -137,7 +137,7 @@ pub fn drive_while(
                     session.note("simulated_human", &truth)?;
                 }
                 let d = &mut driver.as_mut().expect("driver built above").2;
-                let u = d.act(&run.world, &run.state, run.last_robot());
+                let u = d.act(&run.world, run.state(), run.last_robot());
                 ticks += 1;
                 advance(&mut now, run.block.dt);
                 Input::Tick { human: u }

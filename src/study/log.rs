@@ -12,8 +12,7 @@
 //! back to the same bits and a trial can be re-simulated exactly from its tick file.
 
 use super::protocol::{Block, Study};
-use crate::world::{CarState, Control, State, Tick};
-use glam::DVec2;
+pub use crate::trial::TickRow;
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
@@ -155,135 +154,6 @@ pub struct SurveyRow {
     pub item: String,
     pub response: String,
     pub response_time_s: f64,
-}
-
-/// One row of a tick file: the state after `tick` physics steps, the controls that produced it
-/// from the previous row's state (zero on row 0, the start state) and what the tick measured.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TickRow {
-    pub tick: u32,
-    pub t: f64,
-    pub human_x: f64,
-    pub human_y: f64,
-    pub human_heading: f64,
-    pub human_speed: f64,
-    pub human_yaw_rate: f64,
-    pub human_accel: f64,
-    pub robot_x: f64,
-    pub robot_y: f64,
-    pub robot_heading: f64,
-    pub robot_speed: f64,
-    pub robot_yaw_rate: f64,
-    pub robot_accel: f64,
-    /// The controls as given to `World::step` (it clamps them again on replay).
-    pub human_ctrl_steer: f64,
-    pub human_ctrl_accel: f64,
-    pub robot_ctrl_steer: f64,
-    pub robot_ctrl_accel: f64,
-    pub contact: bool,
-    pub collision: bool,
-    pub lane_progress: f64,
-    pub distance: f64,
-    pub human_on_road: bool,
-    pub robot_on_road: bool,
-    pub robot_reward: f64,
-    pub human_score: f64,
-    /// The robot planned on this tick (else it executed its earlier plan).
-    pub planned: bool,
-}
-
-fn car_cols(c: &CarState) -> [f64; 6] {
-    [c.pos.x, c.pos.y, c.heading, c.speed, c.yaw_rate, c.accel]
-}
-
-fn car_from(v: [f64; 6]) -> CarState {
-    CarState {
-        pos: DVec2::new(v[0], v[1]),
-        heading: v[2],
-        speed: v[3],
-        yaw_rate: v[4],
-        accel: v[5],
-    }
-}
-
-impl TickRow {
-    /// Row 0: the start state.
-    pub fn start(s: &State, dt: f64) -> Self {
-        Self::new(s, Control::ZERO, Control::ZERO, &Tick::default(), false, dt)
-    }
-
-    pub fn new(
-        s: &State,
-        human: Control,
-        robot: Control,
-        tick: &Tick,
-        planned: bool,
-        dt: f64,
-    ) -> Self {
-        let h = car_cols(&s.human);
-        let r = car_cols(&s.robot);
-        TickRow {
-            tick: s.tick,
-            t: s.tick as f64 * dt,
-            human_x: h[0],
-            human_y: h[1],
-            human_heading: h[2],
-            human_speed: h[3],
-            human_yaw_rate: h[4],
-            human_accel: h[5],
-            robot_x: r[0],
-            robot_y: r[1],
-            robot_heading: r[2],
-            robot_speed: r[3],
-            robot_yaw_rate: r[4],
-            robot_accel: r[5],
-            human_ctrl_steer: human.steer,
-            human_ctrl_accel: human.accel,
-            robot_ctrl_steer: robot.steer,
-            robot_ctrl_accel: robot.accel,
-            contact: s.in_contact,
-            collision: tick.collision,
-            lane_progress: tick.lane_progress,
-            distance: tick.distance,
-            human_on_road: tick.human_on_road,
-            robot_on_road: tick.robot_on_road,
-            robot_reward: tick.robot_reward,
-            human_score: tick.human_score,
-            planned,
-        }
-    }
-
-    /// The physical state recorded on this row.
-    pub fn state(&self) -> State {
-        State {
-            tick: self.tick,
-            human: car_from([
-                self.human_x,
-                self.human_y,
-                self.human_heading,
-                self.human_speed,
-                self.human_yaw_rate,
-                self.human_accel,
-            ]),
-            robot: car_from([
-                self.robot_x,
-                self.robot_y,
-                self.robot_heading,
-                self.robot_speed,
-                self.robot_yaw_rate,
-                self.robot_accel,
-            ]),
-            in_contact: self.contact,
-        }
-    }
-
-    /// The (human, robot) controls that led to this row's state.
-    pub fn controls(&self) -> (Control, Control) {
-        (
-            Control::new(self.human_ctrl_steer, self.human_ctrl_accel),
-            Control::new(self.robot_ctrl_steer, self.robot_ctrl_accel),
-        )
-    }
 }
 
 fn to_csv<T: Serialize>(rows: &[T], header: bool) -> csv::Result<Vec<u8>> {

@@ -8,7 +8,6 @@ pub mod check;
 pub mod counterbalance;
 pub mod estimate;
 pub mod headless;
-pub mod interaction;
 pub mod lock;
 pub mod log;
 pub mod participant;

@@ -8,16 +8,15 @@
 //! quit safely.
 
 use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
-use super::interaction::EventTracker;
 use super::lock::ParticipantLock;
 use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow};
 use super::plan::{self, Order, Step, TrialSlot};
 use super::protocol::{self, Block, Study};
-use super::robot::{RobotController, RobotFactory};
+use super::robot::RobotFactory;
 use super::survey::{Answer, DemographicsForm, SurveyError, SurveyForm};
 use crate::influence::history::InteractionEvents;
-use crate::world::{CarState, Control, State, TrialEnd, TrialMeasures, World};
-use glam::DVec2;
+use crate::trial::{self, Trial, TrialSpec};
+use crate::world::{Control, State, TrialEnd, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, BTreeSet};
@@ -146,39 +145,25 @@ pub enum Screen<'a> {
     },
 }
 
-/// A trial in progress.
+/// A trial in progress, where it sits in the session (the [`Trial`] itself is reached through
+/// `Deref`: its world, state, ticks and measures).
 pub struct TrialRun {
     pub block: Block,
-    pub world: World,
-    pub state: State,
     pub seed: u64,
     pub attempt: u32,
     pub practice: bool,
     pub slot: Option<TrialSlot>,
     pub trial_in_block: usize,
-    pub history: Vec<InteractionEvents>,
     pub robot_present: bool,
     pub paused: bool,
     pub countdown_until: Option<f64>,
-    measures: TrialMeasures,
-    ticks: Vec<TickRow>,
-    robot: Box<dyn RobotController>,
-    last_human: Control,
-    overruns: u32,
-    events: EventTracker,
-    /// Why the trial ended, once it has.
-    end: Option<TrialEnd>,
+    trial: Trial,
 }
 
-impl TrialRun {
-    /// The robot's control on the last tick (zero before the first).
-    pub fn last_robot(&self) -> Control {
-        self.ticks.last().map_or(Control::ZERO, |r| r.controls().1)
-    }
-
-    /// Ticks recorded so far (row 0 is the start state).
-    pub fn ticks(&self) -> &[TickRow] {
-        &self.ticks
+impl std::ops::Deref for TrialRun {
+    type Target = Trial;
+    fn deref(&self) -> &Trial {
+        &self.trial
     }
 }
 
@@ -564,13 +549,13 @@ impl Session {
                 let view = TrialView {
                     block: &run.block,
                     world: &run.world,
-                    state: &run.state,
+                    state: run.state(),
                     practice: run.practice,
                     trial_in_block: run.trial_in_block,
                     trials_in_block: run.block.trials,
                     trial_overall: run.slot.map_or(0, |s| s.trial_overall),
                     total_trials: self.study.total_trials(),
-                    score: run.measures.human_score,
+                    score: run.measures().human_score,
                     robot_present: run.robot_present,
                     paused: run.paused,
                 };
@@ -645,7 +630,7 @@ impl Session {
                     }
                     run.countdown_until = None;
                 }
-                if run.ticks.len() == 1
+                if run.ticks().len() == 1
                     && let Some(slot) = run.slot
                 {
                     // Before the first tick of a recorded attempt: if a crash cuts it off, the
@@ -656,8 +641,7 @@ impl Session {
                 let Phase::Trial(run) = &mut self.phase else {
                     unreachable!("the phase is a trial");
                 };
-                if let Some(end) = tick(run, human) {
-                    run.end = Some(end);
+                if run.trial.tick(human).is_some() {
                     self.finish_trial()?;
                 }
                 Ok(Response::Accepted)
@@ -889,25 +873,13 @@ impl Session {
         self.countdown_pending
     }
 
-    /// Feeds the block's completed trials, as logged, into a freshly built robot that learns
-    /// across trials, so that its belief is the one an uninterrupted session would have.
-    fn replay_earlier_trials(
-        &self,
-        robot: &mut dyn RobotController,
-        world: &World,
-        block: &str,
-        history: &[InteractionEvents],
-    ) -> anyhow::Result<()> {
+    /// The tick rows of the block's completed trials, in trial order: what a freshly built
+    /// robot that learns across trials is fed ([`trial::catch_up`]), so that its belief is the
+    /// one an uninterrupted session would have.
+    fn earlier_ticks(&self, block: &str) -> anyhow::Result<Vec<Vec<TickRow>>> {
         let files = self.tick_files.get(block).map_or(&[][..], Vec::as_slice);
-        for (j, file) in files.iter().enumerate() {
-            let rows = log::read_ticks(&self.log.dir.join(file))?;
-            robot.begin_trial(world, &history[..j.min(history.len())]);
-            for pair in rows.windows(2) {
-                let (human, robot_control) = pair[1].controls();
-                robot.observe(world, &pair[0].state(), human, robot_control);
-            }
-        }
-        Ok(())
+        let read = |f: &String| log::read_ticks(&self.log.dir.join(f));
+        files.iter().map(read).collect()
     }
 
     fn start_run(
@@ -921,41 +893,31 @@ impl Session {
     ) -> anyhow::Result<TrialRun> {
         let world = protocol::world_for(&block);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut state = world.start(block.jitter.then_some(&mut rng));
-        let robot_present = block.planner.is_some();
-        if !robot_present {
-            // No autonomous car: park it far outside the scene, where it never meets the human.
-            state.robot = CarState::new(DVec2::new(1.0e6, 1.0e6), 0.0, 0.0);
-        }
+        let start = world.start(block.jitter.then_some(&mut rng));
         let history = self.histories.get(&block.name).cloned().unwrap_or_default();
-        let planner_seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Planner, seed);
+        let planner_seed = planner_seed(self.ids.seed, &self.ids.participant, seed);
         let mut robot = self.factory.build(&block, planner_seed)?;
         if robot.carries_belief() {
-            self.replay_earlier_trials(robot.as_mut(), &world, &block.name, &history)?;
+            let earlier = self.earlier_ticks(&block.name)?;
+            trial::catch_up(&mut robot, &history, &earlier);
         }
-        robot.begin_trial(&world, &history);
-        robot.prepare(&world, &state, trial_in_block - 1);
+        let spec = TrialSpec {
+            steps: block.steps,
+            interaction: trial_in_block - 1,
+            ends_early: true,
+        };
         let countdown = (first_of_block || self.study.session.countdown_every_trial)
             && self.study.session.countdown_s > 0.0;
         Ok(TrialRun {
-            ticks: vec![TickRow::start(&state, block.dt)],
             countdown_until: countdown.then_some(self.now + self.study.session.countdown_s),
-            state,
             seed,
             attempt,
             practice: slot.is_none(),
             slot,
             trial_in_block,
-            history,
-            robot_present,
+            robot_present: robot.present(),
             paused: false,
-            measures: TrialMeasures::default(),
-            robot,
-            last_human: Control::ZERO,
-            overruns: 0,
-            events: EventTracker::new(&world, trial_in_block - 1),
-            end: None,
-            world,
+            trial: Trial::start(world, start, spec, history, robot),
             block,
         })
     }
@@ -968,7 +930,8 @@ impl Session {
         tick_file: String,
     ) -> TrialRow {
         let slot = run.slot.expect("recorded trial");
-        let m = &run.measures;
+        let m = run.measures();
+        let events = run.events();
         TrialRow {
             participant: self.ids.participant.clone(),
             session: self.ids.session.clone(),
@@ -986,9 +949,9 @@ impl Session {
             human_score: m.human_score,
             min_distance: m.min_distance,
             off_road_ticks: m.off_road_ticks,
-            planner_overruns: run.overruns,
-            robot_first: run.events.robot_first(),
-            robot_ahead_at_end: Some(run.events.events().robot_ahead_at_end),
+            planner_overruns: run.overruns(),
+            robot_first: events.robot_first,
+            robot_ahead_at_end: Some(events.robot_ahead_at_end),
             planner: run
                 .block
                 .planner
@@ -1001,7 +964,7 @@ impl Session {
             dt: run.block.dt,
             steps: run.block.steps,
             tick_file,
-            end_reason: run.end.map_or("", TrialEnd::as_str).into(),
+            end_reason: run.end().map_or("", TrialEnd::as_str).into(),
         }
     }
 
@@ -1015,21 +978,23 @@ impl Session {
                 "practice_done",
                 &format!(
                     "{} trial {} score {}",
-                    run.block.name, run.trial_in_block, run.measures.human_score
+                    run.block.name,
+                    run.trial_in_block,
+                    run.measures().human_score
                 ),
             )?;
             return self.finish_step();
         }
         let slot = run.slot.expect("recorded trial");
         let file = format!("{}/trial_{:03}.csv", log::TICKS, slot.trial_overall);
-        self.log.write_ticks(&file, &run.ticks)?;
+        self.log.write_ticks(&file, run.ticks())?;
         let row = self.trial_row(run, Status::Completed, "", file);
         self.log.append_trial(&row)?;
-        if run.overruns > 0 {
+        if run.overruns() > 0 {
             self.log.event(
                 self.now,
                 "planner_overruns",
-                &format!("trial {} count {}", slot.trial_overall, run.overruns),
+                &format!("trial {} count {}", slot.trial_overall, run.overruns()),
             )?;
         }
         self.histories
@@ -1057,51 +1022,12 @@ impl Session {
             slot.trial_overall,
             run.attempt
         );
-        self.log.write_ticks(&file, &run.ticks)?;
+        self.log.write_ticks(&file, run.ticks())?;
         let row = self.trial_row(run, Status::Aborted, reason, file);
         self.log.append_trial(&row)?;
         self.attempts.insert(slot.trial_overall, run.attempt);
         Ok(())
     }
-}
-
-/// Steps the trial by one tick; `Some` when it is over: its length reached, or the human's car
-/// off the map or at its route's end ([`World::trial_end_at`]).
-fn tick(run: &mut TrialRun, human: Control) -> Option<TrialEnd> {
-    let human = human.sanitized();
-    let interaction = run.trial_in_block - 1;
-    let r = run.robot.control(
-        &run.world,
-        &run.state,
-        run.last_human,
-        interaction,
-        &run.history,
-    );
-    let mut robot = r.control;
-    if !(robot.steer.is_finite() && robot.accel.is_finite()) {
-        robot = Control::ZERO;
-        run.overruns += 1;
-    }
-    run.overruns += r.overrun as u32;
-    let (next, t) = run
-        .world
-        .step(&run.state, human, robot)
-        .expect("sanitized controls are finite");
-    run.robot.observe(&run.world, &run.state, human, robot);
-    run.measures.add(&t);
-    run.events.observe(&run.world, &next, &t);
-    run.ticks.push(TickRow::new(
-        &next,
-        human,
-        robot,
-        &t,
-        r.planned,
-        run.block.dt,
-    ));
-    run.state = next;
-    run.last_human = human;
-    run.world
-        .trial_end_at(&run.state.human, run.state.tick, run.block.steps)
 }
 
 fn answer(r: Result<(), SurveyError>) -> Response {
@@ -1115,6 +1041,11 @@ fn answer(r: Result<(), SurveyError>) -> Response {
 /// planner's and the simulated human's seeds. A redo gets the same seed.
 pub fn trial_seed(study_seed: u64, participant: &str, trial_overall: usize) -> u64 {
     derive_seed(study_seed, participant, Stream::Trial, trial_overall as u64)
+}
+
+/// The seed of the planner of the trial with seed `trial_seed` (replay rebuilds it from this).
+pub fn planner_seed(study_seed: u64, participant: &str, trial_seed: u64) -> u64 {
+    derive_seed(study_seed, participant, Stream::Planner, trial_seed)
 }
 
 /// The InteractionEvents a completed trial leaves in the history, from its row, so that a resumed

@@ -15,7 +15,7 @@ mod humans_rules;
 mod humans_spec;
 mod planners_baselines;
 mod planners_human_model;
-mod planners_thread;
+
 mod replay_golden;
 mod replay_mismatch;
 mod sim2_planners;
@@ -39,6 +39,8 @@ mod study_trial_end;
 mod toys_dynamics;
 mod toys_fo_value;
 mod toys_optimum;
+mod trial_driver;
+mod trial_runner;
 mod unified_behaviour;
 mod unified_later_interactions;
 mod world_dynamics;

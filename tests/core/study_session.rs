@@ -225,7 +225,7 @@ fn abort_and_redo_logs_the_aborted_attempt_and_reruns_the_same_start() {
         s.handle(now, Input::Operator(Operator::Pause)),
         Response::Accepted
     );
-    let tick = s.trial().unwrap().state.tick;
+    let tick = s.trial().unwrap().state().tick;
     assert_eq!(
         s.handle(
             now,
@@ -235,7 +235,7 @@ fn abort_and_redo_logs_the_aborted_attempt_and_reruns_the_same_start() {
         ),
         Response::Ignored
     );
-    assert_eq!(s.trial().unwrap().state.tick, tick);
+    assert_eq!(s.trial().unwrap().state().tick, tick);
     s.handle(now, Input::Operator(Operator::Unpause));
     assert_eq!(kind(&s), "countdown");
     // Skip the rest of this trial: logged as aborted (skip), not redone.

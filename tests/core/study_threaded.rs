@@ -1,4 +1,4 @@
-//! Window sessions plan on the real-time planner thread ([`ThreadFactory`]): their logs have the
+//! Window sessions plan on a planner thread of their own ([`ThreadFactory`]): their logs have the
 //! headless structure and replay bit for bit from the logged controls, overruns reach both
 //! trials.csv and the notes for events.log, and the first plan is asked for before the first
 //! tick. The slow planner blocks on a gate the test controls: nothing depends on machine speed.
@@ -6,8 +6,9 @@
 use influence_sim::planners::{Observation, Plan, PlanStats, Planner};
 use influence_sim::replay::replay_session;
 use influence_sim::study::log;
-use influence_sim::study::robot::{PlannerNote, RobotController, ThreadFactory, ThreadedPlanner};
+use influence_sim::study::robot::ThreadFactory;
 use influence_sim::study::session::{Input, NewSession, Screen, Session};
+use influence_sim::trial::{PlannerNote, RobotDriver};
 use influence_sim::world::{Control, SceneKind, State, World};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -123,15 +124,10 @@ impl Planner for Gated {
 fn the_first_plan_is_requested_before_the_first_tick() {
     let world = World::from_kind(SceneKind::Highway, 0.05);
     let (asked, requests) = channel();
-    let mut robot = ThreadedPlanner::new(
-        Box::new(Gated { asked, gate: None }),
-        world.clone(),
-        2,
-        None,
-    );
+    let mut robot = RobotDriver::threaded(Box::new(Gated { asked, gate: None }), world.clone(), 2);
     let start: State = world.start::<ChaCha8Rng>(None);
-    robot.begin_trial(&world, &[]);
-    robot.prepare(&world, &start, 0);
+    robot.begin_trial(&[]);
+    robot.state_known(&start, Control::ZERO, 0);
     let tick = requests
         .recv_timeout(Duration::from_secs(30))
         .expect("prepare sends the planner a request");
@@ -144,26 +140,26 @@ fn a_late_planner_is_noted_as_fallback_and_overrun_then_recovers() {
     let (asked, _requests) = channel();
     let (open, gate) = channel();
     let (notes_tx, notes) = channel();
-    let mut robot = ThreadedPlanner::new(
+    let mut robot = RobotDriver::threaded(
         Box::new(Gated {
             asked,
             gate: Some(Arc::new(Mutex::new(gate))),
         }),
         world.clone(),
         2,
-        Some(notes_tx),
-    );
-    robot.begin_trial(&world, &[]);
+    )
+    .with_notes(notes_tx);
+    robot.begin_trial(&[]);
     let mut s: State = world.start::<ChaCha8Rng>(None);
-    robot.prepare(&world, &s, 0);
+    robot.state_known(&s, Control::ZERO, 0);
     let mut overruns = 0;
     // The gate is shut: the loop goes on with the safe default, never waiting.
     for _ in 0..6 {
-        let r = robot.control(&world, &s, Control::ZERO, 0, &[]);
+        let r = robot.control(&s, Control::ZERO, 0);
         assert!(!r.planned);
         assert_ne!(r.control, MARK);
         overruns += r.overrun as u32;
-        robot.observe(&world, &s, Control::ZERO, r.control);
+        robot.observe(&s, Control::ZERO, r.control);
         s = world.step(&s, Control::ZERO, r.control).unwrap().0;
     }
     assert_eq!(overruns, 1, "one request, one overrun");
@@ -173,7 +169,7 @@ fn a_late_planner_is_noted_as_fallback_and_overrun_then_recovers() {
     open.send(()).unwrap();
     let t0 = Instant::now();
     loop {
-        let r = robot.control(&world, &s, Control::ZERO, 0, &[]);
+        let r = robot.control(&s, Control::ZERO, 0);
         s = world.step(&s, Control::ZERO, r.control).unwrap().0;
         if r.planned {
             assert_eq!(r.control, MARK);

@@ -3,8 +3,8 @@
 
 #![cfg(feature = "gui")]
 
+use influence_sim::app::drive::robot_by_name;
 use influence_sim::app::drive::{Drive, Hold, Phase};
-use influence_sim::app::robot::Absent;
 use influence_sim::input::calibration::{PedalCalibration, Profile, WheelCalibration};
 use influence_sim::input::hub::{InputHub, InputMode};
 use influence_sim::input::keyboard::KeyboardInput;
@@ -195,7 +195,7 @@ fn gui_unplug_mid_trial_pauses_and_replug_resumes() {
     let mut hub = InputHub::new(InputMode::Auto, Profile::default());
     hub.add_source(Box::new(script));
     let world = World::from_kind(SceneKind::Highway, 0.05);
-    let mut drive = Drive::new(world, Box::new(Absent));
+    let mut drive = Drive::new(world.clone(), robot_by_name("none", &world, 1).unwrap());
     let dt = 1.0 / 60.0;
     let mut t = 0.0;
     let mut phases = vec![];
@@ -250,7 +250,7 @@ fn gui_unplug_mid_trial_pauses_and_replug_resumes() {
 #[test]
 fn gui_focus_loss_pauses_and_countdown_resumes() {
     let world = World::from_kind(SceneKind::Intersection, 0.05);
-    let mut drive = Drive::new(world, Box::new(Absent));
+    let mut drive = Drive::new(world.clone(), robot_by_name("none", &world, 1).unwrap());
     let go = DriverInput {
         throttle: 0.5,
         ..DriverInput::NEUTRAL
@@ -279,7 +279,7 @@ fn gui_focus_loss_pauses_and_countdown_resumes() {
 fn gui_physics_runs_at_fixed_dt_whatever_the_frame_rate() {
     let run = |fps: f64| {
         let world = World::from_kind(SceneKind::Highway, 0.05);
-        let mut d = Drive::new(world, Box::new(Absent));
+        let mut d = Drive::new(world.clone(), robot_by_name("none", &world, 1).unwrap());
         let input = DriverInput {
             throttle: 0.3,
             steer: 0.1,

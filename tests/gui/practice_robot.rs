@@ -4,8 +4,8 @@
 
 #![cfg(feature = "gui")]
 
+use influence_sim::app::drive::robot_by_name as by_name;
 use influence_sim::app::drive::{Drive, Hold};
-use influence_sim::app::robot::by_name;
 use influence_sim::input::DriverInput;
 use influence_sim::world::{SceneKind, World};
 use std::time::{Duration, Instant};
@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 fn practice_beside_stackelberg_drives_on_its_plans() {
     let world = World::from_kind(SceneKind::Highway, 0.05);
     let robot = by_name("stackelberg", &world, 2).unwrap();
-    assert_eq!(robot.name(), "stackelberg");
+    assert_eq!(robot.name, "stackelberg");
     let mut drive = Drive::new(world, robot);
     let input = DriverInput {
         throttle: 0.4,
@@ -57,7 +57,7 @@ fn every_planner_is_known_by_its_command_line_name() {
         ("unified", "unified"),
     ] {
         let r = by_name(name, &world, 2).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(r.name(), shown);
+        assert_eq!(r.name, shown);
     }
     let err = by_name("telepathy", &world, 2)
         .err()

@@ -8,8 +8,10 @@ use influence_sim::replay::recording::{Recording, TrialChoice};
 use influence_sim::study::headless;
 use influence_sim::study::participant::SimulatedParticipant;
 use influence_sim::study::protocol::Block;
-use influence_sim::study::robot::{NoRobot, RobotController, RobotFactory, SyncPlanner};
+use influence_sim::study::protocol::world_for;
+use influence_sim::study::robot::RobotFactory;
 use influence_sim::study::session::{NewSession, Session};
+use influence_sim::trial::RobotDriver;
 use influence_sim::world::{Control, State, World};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -107,9 +109,9 @@ impl Planner for Recorder {
 struct RecordingFactory(Live);
 
 impl RobotFactory for RecordingFactory {
-    fn build(&mut self, block: &Block, seed: u64) -> anyhow::Result<Box<dyn RobotController>> {
+    fn build(&mut self, block: &Block, seed: u64) -> anyhow::Result<RobotDriver> {
         let Some(spec) = &block.planner else {
-            return Ok(Box::new(NoRobot));
+            return Ok(RobotDriver::absent(world_for(block)));
         };
         let inner = planners::build(&spec.name, &spec.params, seed)?;
         let mut live = self.0.lock().unwrap();
@@ -120,10 +122,11 @@ impl RobotFactory for RecordingFactory {
             live: self.0.clone(),
             instance,
         };
-        Ok(Box::new(SyncPlanner::new(
+        Ok(RobotDriver::sync(
             Box::new(planner),
+            world_for(block),
             block.planning_period,
-        )))
+        ))
     }
 }
 

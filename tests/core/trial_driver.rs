@@ -1,10 +1,10 @@
-//! The planner thread: a late or panicking planner gives the fallback and the loop never waits.
+//! The robot driver with its planner on a thread: a late or panicking planner gives the fallback and the loop never waits.
 //! Time is counted in ticks and the slow planner blocks on a gate the test controls, so nothing
 //! here depends on how fast the machine is.
 
 use influence_sim::planners::hold_lane::HoldLane;
-use influence_sim::planners::thread::{PlannerThread, Source, ThreadConfig};
 use influence_sim::planners::{Observation, Plan, PlanStats, Planner};
+use influence_sim::trial::{RobotDriver, Source};
 use influence_sim::world::{Control, SceneKind, State, World};
 use rand_chacha::ChaCha8Rng;
 use std::sync::mpsc::{Receiver, channel};
@@ -50,18 +50,18 @@ const MARK: Control = Control {
 /// Runs `ticks` ticks of the main loop on another thread; fails the test instead of hanging if
 /// the loop ever waits for the planner.
 fn run_loop(
-    mut t: PlannerThread,
+    mut t: RobotDriver,
     world: World,
     ticks: u32,
-) -> (PlannerThread, Vec<(Control, Source, Control)>) {
+) -> (RobotDriver, Vec<(Control, Source, Control)>) {
     let (tx, rx) = channel();
     std::thread::spawn(move || {
         let mut s: State = world.start::<ChaCha8Rng>(None);
         let mut out = vec![];
         for _ in 0..ticks {
-            let u = t.control(&s, Control::ZERO, 0);
+            let u = t.control(&s, Control::ZERO, 0).control;
             let safe = t.safe_control(&s, Control::ZERO, 0);
-            out.push((u, t.last_source, safe));
+            out.push((u, t.last_source(), safe));
             s = world.step(&s, Control::ZERO, u).unwrap().0;
         }
         tx.send((t, out)).unwrap();
@@ -78,23 +78,17 @@ fn a_planner_past_its_deadline_gives_the_safe_default_and_the_loop_keeps_going()
         gate: Some(Arc::new(Mutex::new(gate))),
         control: MARK,
     };
-    let t = PlannerThread::spawn(
-        Box::new(planner),
-        world.clone(),
-        ThreadConfig {
-            period_ticks: 2,
-            deadline_ticks: 2,
-        },
-    );
+    let t = RobotDriver::threaded(Box::new(planner), world.clone(), 2).with_deadline(2);
     let (t, out) = run_loop(t, world.clone(), 40);
     // The planner is blocked: every tick was driven by the safe default.
     assert!(
         out.iter()
             .all(|(u, src, safe)| *src == Source::SafeDefault && u == safe)
     );
-    assert_eq!(t.stats.overruns, 1, "one request, overrun once");
+    assert_eq!(t.stats().overruns, 1, "one request, overrun once");
     assert_eq!(
-        t.stats.requests, 1,
+        t.stats().requests,
+        1,
         "no backlog of requests while the planner is busy"
     );
     // The safe default is what HoldLane::safe_default plans.
@@ -118,8 +112,8 @@ fn a_planner_past_its_deadline_gives_the_safe_default_and_the_loop_keeps_going()
     let mut s = s;
     let mut used = false;
     for _ in 0..2000 {
-        let u = t.control(&s, Control::ZERO, 0);
-        if t.last_source == Source::Plan {
+        let u = t.control(&s, Control::ZERO, 0).control;
+        if t.last_source() == Source::Plan {
             assert_eq!(u, MARK);
             used = true;
             break;
@@ -133,29 +127,21 @@ fn a_planner_past_its_deadline_gives_the_safe_default_and_the_loop_keeps_going()
 #[test]
 fn a_panicking_planner_is_caught_and_replaced_by_the_safe_default() {
     let world = World::from_kind(SceneKind::Intersection, 0.05);
-    let t = PlannerThread::spawn(
-        Box::new(Panicky),
-        world.clone(),
-        ThreadConfig {
-            period_ticks: 1,
-            deadline_ticks: 1,
-        },
-    );
-    let mut t = t;
+    let mut t = RobotDriver::threaded(Box::new(Panicky), world.clone(), 1).with_deadline(1);
     let mut s: State = world.start::<ChaCha8Rng>(None);
     // Drive until at least two panics came back; every tick uses the safe default.
     for _ in 0..5000 {
-        let u = t.control(&s, Control::ZERO, 0);
-        assert_eq!(t.last_source, Source::SafeDefault);
+        let u = t.control(&s, Control::ZERO, 0).control;
+        assert_eq!(t.last_source(), Source::SafeDefault);
         assert!(u.accel.is_finite());
-        if t.stats.panics >= 2 {
+        if t.stats().panics >= 2 {
             break;
         }
         std::thread::sleep(Duration::from_millis(1));
         s = world.step(&s, Control::ZERO, u).unwrap().0;
     }
     assert!(
-        t.stats.panics >= 2,
+        t.stats().panics >= 2,
         "panics are caught and counted, and the planner keeps being asked"
     );
 }
@@ -177,18 +163,12 @@ fn a_plan_is_followed_tick_by_tick_then_the_previous_plan_then_the_safe_default(
             }
         }
     }
-    let mut t = PlannerThread::spawn(
-        Box::new(Short),
-        world.clone(),
-        ThreadConfig {
-            period_ticks: 1000,
-            deadline_ticks: 1000,
-        },
-    );
+    let mut t = RobotDriver::threaded(Box::new(Short), world.clone(), 1000).with_deadline(1000);
     let mut s: State = world.start::<ChaCha8Rng>(None);
     // Wait (as a test, not as the loop) until the first plan is in use.
     let mut k = 0;
-    while t.control(&s, Control::ZERO, 0) != Control::new(0.0, 0.0) || t.last_source != Source::Plan
+    while t.control(&s, Control::ZERO, 0).control != Control::new(0.0, 0.0)
+        || t.last_source() != Source::Plan
     {
         std::thread::sleep(Duration::from_millis(1));
         k += 1;
@@ -197,11 +177,17 @@ fn a_plan_is_followed_tick_by_tick_then_the_previous_plan_then_the_safe_default(
     }
     // Ticks 1 and 2 use the plan's later controls, tick 3 falls back.
     s.tick = 1;
-    assert_eq!(t.control(&s, Control::ZERO, 0), Control::new(0.0, 1e-3));
+    assert_eq!(
+        t.control(&s, Control::ZERO, 0).control,
+        Control::new(0.0, 1e-3)
+    );
     s.tick = 2;
-    assert_eq!(t.control(&s, Control::ZERO, 0), Control::new(0.0, 2e-3));
+    assert_eq!(
+        t.control(&s, Control::ZERO, 0).control,
+        Control::new(0.0, 2e-3)
+    );
     s.tick = 3;
     t.control(&s, Control::ZERO, 0);
-    assert_eq!(t.last_source, Source::SafeDefault);
-    assert_eq!(t.stats.overruns, 0);
+    assert_eq!(t.last_source(), Source::SafeDefault);
+    assert_eq!(t.stats().overruns, 0);
 }
