@@ -13,6 +13,7 @@ pub mod humans;
 pub mod influence;
 pub mod planners;
 pub mod replay;
+pub mod seed;
 pub mod sim;
 pub mod solver;
 pub mod study;

@@ -32,6 +32,22 @@ use anyhow::{Context, Result};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
+/// The manifest and trials.csv of the session in `session_dir`; the error for a folder that is
+/// not a session's says what one is.
+pub fn open_session(session_dir: &Path) -> Result<(log::Manifest, Vec<log::TrialRow>)> {
+    if !session_dir.join(log::MANIFEST).is_file() {
+        anyhow::bail!(
+            "{} has no {}: give a session folder (data/<study>/<participant>/<session-start>/)",
+            session_dir.display(),
+            log::MANIFEST
+        );
+    }
+    Ok((
+        log::read_manifest(session_dir)?,
+        log::read_trials(session_dir)?,
+    ))
+}
+
 /// Replays every trial of trials.csv (completed and aborted, in file order) and stops at the
 /// first mismatch. An error means the session cannot be read (no manifest, an unreadable
 /// trials.csv or tick file); a readable log that disagrees is a [`Report`] with `ok == false`.
@@ -43,15 +59,7 @@ pub fn replay_session(session_dir: &Path) -> Result<Report> {
 /// through their effect (faster for a headless session whose planner is slow: recomputing
 /// re-plans every tick, as the session did).
 pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Result<Report> {
-    if !session_dir.join(log::MANIFEST).is_file() {
-        anyhow::bail!(
-            "{} has no {}: give a session folder (data/<study>/<participant>/<session-start>/)",
-            session_dir.display(),
-            log::MANIFEST
-        );
-    }
-    let manifest = log::read_manifest(session_dir)?;
-    let rows = log::read_trials(session_dir)?;
+    let (manifest, rows) = open_session(session_dir)?;
     let mut report = Report {
         session_dir: session_dir.to_path_buf(),
         ok: true,

@@ -162,7 +162,7 @@ mod tests {
     use super::super::belief::BeliefTrack;
     use super::super::recording::frames;
     use super::*;
-    use crate::study::log::{Status, TickRow, TrialRow};
+    use crate::study::log::{TickRow, TrialRow};
     use crate::world::{Control, SceneKind, World};
 
     /// A real 40-tick highway trial (dt 0.05 s), the human accelerating, with a made-up belief
@@ -195,33 +195,13 @@ mod tests {
             participant: "P1".into(),
             row: TrialRow {
                 participant: "P1".into(),
-                session: "s".into(),
-                block: "b".into(),
-                condition: "c".into(),
-                environment: "highway".into(),
                 trial_in_block: 1,
                 trial_overall: 1,
-                seed: 1,
-                status: Status::Completed,
                 ticks: 40,
-                lane_progress: 0.0,
-                collisions: 0,
-                robot_reward: 0.0,
-                human_score: 0.0,
-                min_distance: 0.0,
-                off_road_ticks: 0,
-                planner_overruns: 0,
-                robot_first: false,
-                robot_ahead_at_end: Some(false),
-                planner: "test".into(),
-                condition_position: 1,
-                block_position: 1,
                 attempt: 1,
-                abort_reason: String::new(),
-                dt: 0.05,
                 steps: 40,
                 tick_file: "ticks/trial_001.csv".into(),
-                end_reason: String::new(),
+                ..TrialRow::default()
             },
             world,
             robot_present: true,

@@ -47,15 +47,7 @@ pub struct Recording {
 impl Recording {
     /// Loads trial `choice` of the session in `session_dir`, rebuilding its planner's belief.
     pub fn load(session_dir: &Path, choice: &TrialChoice) -> Result<Recording> {
-        if !session_dir.join(log::MANIFEST).is_file() {
-            anyhow::bail!(
-                "{} has no {}: give a session folder (data/<study>/<participant>/<session-start>/)",
-                session_dir.display(),
-                log::MANIFEST
-            );
-        }
-        let manifest = log::read_manifest(session_dir)?;
-        let rows = log::read_trials(session_dir)?;
+        let (manifest, rows) = super::open_session(session_dir)?;
         let index = pick(&rows, choice)?;
         let row = &rows[index];
         let block = manifest.block(&row.block).with_context(|| {
@@ -221,33 +213,14 @@ mod tests {
     fn row(trial: usize, attempt: u32, status: Status) -> TrialRow {
         TrialRow {
             participant: "P1".into(),
-            session: "s".into(),
             block: "b".into(),
-            condition: "c".into(),
-            environment: "highway".into(),
             trial_in_block: trial,
             trial_overall: trial,
-            seed: 1,
             status,
-            ticks: 0,
-            lane_progress: 0.0,
-            collisions: 0,
-            robot_reward: 0.0,
-            human_score: 0.0,
-            min_distance: 0.0,
-            off_road_ticks: 0,
-            planner_overruns: 0,
-            robot_first: false,
-            robot_ahead_at_end: Some(false),
-            planner: "hold_lane".into(),
-            condition_position: 1,
-            block_position: 1,
             attempt,
-            abort_reason: String::new(),
-            dt: 0.05,
             steps: 10,
             tick_file: format!("ticks/trial_{trial:03}.csv"),
-            end_reason: String::new(),
+            ..TrialRow::default()
         }
     }
 

@@ -64,18 +64,9 @@ impl Shard {
     }
 }
 
-/// A seed for one part of a run, mixed from the run's seed and the part's indices (splitmix64),
-/// so that human 7 is the same person whatever else runs.
-pub fn derive_seed(seed: u64, parts: &[u64]) -> u64 {
-    let mut x = seed ^ 0x9E37_79B9_7F4A_7C15;
-    for &p in parts {
-        x = x.wrapping_add(p).wrapping_add(0x9E37_79B9_7F4A_7C15);
-        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        x ^= x >> 31;
-    }
-    x
-}
+/// A seed for one part of a run, mixed from the run's seed and the part's indices, so that
+/// human 7 is the same person whatever else runs ([`crate::seed::derive`]).
+pub use crate::seed::derive as derive_seed;
 
 /// What a run (or a shard) was: written to `run.json` beside the CSV so that `merge` can check
 /// that its inputs belong together.

@@ -6,6 +6,7 @@
 //! participant, stream, index).
 
 use super::protocol::{Assignment, Ordering};
+use crate::seed::mix;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -94,13 +95,6 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// SplitMix64's finaliser: spreads nearby inputs over the whole range.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
 /// What a derived seed is for; different streams of the same index never share a seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
@@ -115,7 +109,7 @@ pub enum Stream {
 
 /// The seed of item `index` of `stream` for this participant.
 pub fn derive_seed(study_seed: u64, participant: &str, stream: Stream, index: u64) -> u64 {
-    let mut h = mix(study_seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut h = mix(study_seed ^ crate::seed::GAMMA);
     h = mix(h ^ fnv1a(participant.as_bytes()));
     h = mix(h ^ (stream as u64).wrapping_mul(0xd6e8_feb8_6659_fd93));
     mix(h ^ index)

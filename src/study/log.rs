@@ -84,9 +84,10 @@ impl Manifest {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
+    #[default]
     Completed,
     Aborted,
     /// Cut off by a crash (or kill, or power cut): the participant drove part of it, but its
@@ -95,8 +96,9 @@ pub enum Status {
 }
 
 /// One row of trials.csv. No wall-clock column: a resumed session writes the same bytes as an
-/// uninterrupted one.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// uninterrupted one. The default is an empty row (zero measures, status completed): a start for
+/// building one field by field.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialRow {
     pub participant: String,
     pub session: String,
@@ -250,7 +252,7 @@ pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
 /// The session's appended CSVs with the header this version writes.
 fn csv_headers() -> [(&'static str, Vec<u8>); 2] {
     [
-        (TRIALS, header_of(&example_trial())),
+        (TRIALS, header_of(&TrialRow::default())),
         (SURVEYS, header_of(&example_survey())),
     ]
 }
@@ -404,39 +406,6 @@ impl SessionLog {
 
 fn sync_dir(dir: &Path) -> std::io::Result<()> {
     File::open(dir)?.sync_all()
-}
-
-fn example_trial() -> TrialRow {
-    TrialRow {
-        participant: String::new(),
-        session: String::new(),
-        block: String::new(),
-        condition: String::new(),
-        environment: String::new(),
-        trial_in_block: 0,
-        trial_overall: 0,
-        seed: 0,
-        status: Status::Completed,
-        ticks: 0,
-        lane_progress: 0.0,
-        collisions: 0,
-        robot_reward: 0.0,
-        human_score: 0.0,
-        min_distance: 0.0,
-        off_road_ticks: 0,
-        planner_overruns: 0,
-        robot_first: false,
-        robot_ahead_at_end: Some(false),
-        planner: String::new(),
-        condition_position: 0,
-        block_position: 0,
-        attempt: 0,
-        abort_reason: String::new(),
-        dt: 0.0,
-        steps: 0,
-        tick_file: String::new(),
-        end_reason: String::new(),
-    }
 }
 
 fn example_survey() -> SurveyRow {

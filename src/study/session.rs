@@ -457,40 +457,9 @@ impl Session {
             return Ok(());
         };
         debug_assert_eq!(slot.trial_overall, trial);
-        let block = plan::block_of(&self.study, &slot);
-        let row = TrialRow {
-            participant: self.ids.participant.clone(),
-            session: self.ids.session.clone(),
-            block: block.name.clone(),
-            condition: block.condition.clone(),
-            environment: block.scene.name().into(),
-            trial_in_block: slot.trial_in_block,
-            trial_overall: trial,
-            seed: trial_seed(self.ids.seed, &self.ids.participant, trial),
-            status: Status::Interrupted,
-            ticks: 0,
-            lane_progress: 0.0,
-            collisions: 0,
-            robot_reward: 0.0,
-            human_score: 0.0,
-            min_distance: 0.0,
-            off_road_ticks: 0,
-            planner_overruns: 0,
-            robot_first: false,
-            robot_ahead_at_end: Some(false),
-            planner: block
-                .planner
-                .as_ref()
-                .map_or("none".into(), |p| p.name.clone()),
-            condition_position: slot.condition_position,
-            block_position: slot.block_position,
-            attempt,
-            abort_reason: String::new(),
-            end_reason: String::new(),
-            dt: block.dt,
-            steps: block.steps,
-            tick_file: String::new(),
-        };
+        let block = plan::block_of(&self.study, &slot).clone();
+        let seed = trial_seed(self.ids.seed, &self.ids.participant, trial);
+        let row = self.slot_row(&block, &slot, seed, attempt, Status::Interrupted);
         self.log.append_trial(&row)?;
         self.log.event(
             self.now,
@@ -922,6 +891,40 @@ impl Session {
         })
     }
 
+    /// A trials.csv row that says which trial it is (measures zero).
+    fn slot_row(
+        &self,
+        block: &Block,
+        slot: &TrialSlot,
+        seed: u64,
+        attempt: u32,
+        status: Status,
+    ) -> TrialRow {
+        TrialRow {
+            participant: self.ids.participant.clone(),
+            session: self.ids.session.clone(),
+            block: block.name.clone(),
+            condition: block.condition.clone(),
+            environment: block.scene.name().into(),
+            trial_in_block: slot.trial_in_block,
+            trial_overall: slot.trial_overall,
+            seed,
+            status,
+            robot_ahead_at_end: Some(false),
+            planner: block
+                .planner
+                .as_ref()
+                .map_or("none".into(), |p| p.name.clone()),
+            condition_position: slot.condition_position,
+            block_position: slot.block_position,
+            attempt,
+            dt: block.dt,
+            steps: block.steps,
+            ..TrialRow::default()
+        }
+    }
+
+    /// The row of the trial `run` as it stands.
     fn trial_row(
         &self,
         run: &TrialRun,
@@ -933,15 +936,6 @@ impl Session {
         let m = run.measures();
         let events = run.events();
         TrialRow {
-            participant: self.ids.participant.clone(),
-            session: self.ids.session.clone(),
-            block: run.block.name.clone(),
-            condition: run.block.condition.clone(),
-            environment: run.block.scene.name().into(),
-            trial_in_block: slot.trial_in_block,
-            trial_overall: slot.trial_overall,
-            seed: run.seed,
-            status,
             ticks: m.ticks,
             lane_progress: m.lane_progress,
             collisions: m.collisions,
@@ -952,19 +946,10 @@ impl Session {
             planner_overruns: run.overruns(),
             robot_first: events.robot_first,
             robot_ahead_at_end: Some(events.robot_ahead_at_end),
-            planner: run
-                .block
-                .planner
-                .as_ref()
-                .map_or("none".into(), |p| p.name.clone()),
-            condition_position: slot.condition_position,
-            block_position: slot.block_position,
-            attempt: run.attempt,
             abort_reason: reason.into(),
-            dt: run.block.dt,
-            steps: run.block.steps,
             tick_file,
             end_reason: run.end().map_or("", TrialEnd::as_str).into(),
+            ..self.slot_row(&run.block, &slot, run.seed, run.attempt, status)
         }
     }
 
