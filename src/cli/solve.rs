@@ -7,65 +7,18 @@
 use anyhow::{Context as _, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use serde::Serialize;
 
 use crate::solver::belief::BeliefConfig;
-use crate::solver::episode::{EpisodeResult, EpisodeSetup, episode_rngs, run_episode};
-use crate::solver::lightdark::{LIGHTDARK_MAX_STEPS, SimpleLightDark};
-use crate::solver::pomdp::SimRng;
-use crate::solver::tiger::{TIGER_OPTIMAL_VALUE, Tiger};
-use crate::solver::{
-    ActionGenerator, Clock, FinalCriterion, LeafEstimate, Params, Pomcpow, RandomAction,
-    RandomRollout, ThreadCpuClock, ValueFunction, WallClock, ZeroValue,
-};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Problem {
-    Tiger,
-    Lightdark,
-}
+use crate::solver::episode::EpisodeSetup;
+use crate::solver::experiment::{self, Experiment};
+pub use crate::solver::experiment::{ClockKind, Leaf, Problem, Summary};
+use crate::solver::lightdark::LIGHTDARK_MAX_STEPS;
+use crate::solver::{FinalCriterion, Params};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Criterion {
     MaxQ,
     MaxVisits,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ClockKind {
-    Cpu,
-    Wall,
-}
-
-/// The clock chosen on the command line.
-#[derive(Clone, Copy, Debug)]
-enum CliClock {
-    Cpu(ThreadCpuClock),
-    Wall(WallClock),
-}
-
-impl Clock for CliClock {
-    fn now(&self) -> f64 {
-        match self {
-            CliClock::Cpu(c) => c.now(),
-            CliClock::Wall(c) => c.now(),
-        }
-    }
-}
-
-/// The leaf estimate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Leaf {
-    /// Random rollout to the depth limit.
-    Rollout,
-    /// The fully observable MDP's value (value iteration; lightdark only).
-    Value,
-    /// Zero.
-    Zero,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -140,35 +93,6 @@ pub struct SolveArgs {
     pub threads: Option<usize>,
 }
 
-/// The printed summary.
-#[derive(Debug, Serialize)]
-pub struct Summary {
-    pub problem: Problem,
-    pub episodes: usize,
-    pub mean_return: f64,
-    pub stderr: f64,
-    /// Mean tree queries per planning step.
-    pub queries_per_step: f64,
-    /// Tree queries per second of search time, per core.
-    pub sims_per_sec: f64,
-    pub seed: u64,
-    pub queries_budget: Option<usize>,
-    pub budget_ms: Option<f64>,
-    pub mean_steps: f64,
-    pub max_depth_reached: usize,
-    pub mean_tree_nodes_per_step: f64,
-    pub all_ruled_out_updates: usize,
-    pub min_ess: f64,
-    pub reference_value: Option<f64>,
-    pub leaf: Leaf,
-    pub clock: ClockKind,
-    pub particles: usize,
-    pub threads: usize,
-    pub wall_time_s: f64,
-    pub search_time_s: f64,
-    pub params: Params,
-}
-
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     let summary = solve(args, true)?;
     println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -177,9 +101,6 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
 
 /// Runs the episodes and summarises them (`progress` shows the bar on stderr).
 pub fn solve(args: &SolveArgs, progress: bool) -> anyhow::Result<Summary> {
-    if args.episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
     if args.particles == 0 {
         bail!("--particles must be at least 1");
     }
@@ -195,38 +116,35 @@ pub fn solve(args: &SolveArgs, progress: bool) -> anyhow::Result<Summary> {
     }
     let params = params_for(args);
     params.validate().context("invalid solver parameters")?;
-    let setup = EpisodeSetup {
-        max_steps: args.steps.unwrap_or(LIGHTDARK_MAX_STEPS),
-        particles: args.particles,
-        belief: BeliefConfig {
-            resample_below_ess: args.resample_ess,
-            reinvigorate_fraction: 0.0,
+    let e = Experiment {
+        problem: args.problem,
+        setup: EpisodeSetup {
+            max_steps: args.steps.unwrap_or(LIGHTDARK_MAX_STEPS),
+            particles: args.particles,
+            belief: BeliefConfig {
+                resample_below_ess: args.resample_ess,
+                reinvigorate_fraction: 0.0,
+            },
         },
-    };
-    let threads = args
-        .threads
-        .unwrap_or_else(rayon::current_num_threads)
-        .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("could not start the worker threads")?;
-    let bar = progress_bar(args.episodes, progress);
-    let start = std::time::Instant::now();
-    let (results, leaf, reference) = pool.install(|| match args.problem {
-        Problem::Tiger => solve_tiger(args, &params, &setup, &bar),
-        Problem::Lightdark => solve_lightdark(args, &params, &setup, &bar),
-    })?;
-    bar.finish_and_clear();
-    Ok(summarise(
-        args,
+        leaf: args.leaf,
+        discount: args.discount,
+        episodes: args.episodes,
+        seed: args.seed,
+        clock: args.clock,
+        threads: args
+            .threads
+            .unwrap_or_else(rayon::current_num_threads)
+            .max(1),
+        queries_budget: args
+            .queries
+            .or(args.budget_ms.is_none().then_some(params.tree_queries)),
+        budget_ms: args.budget_ms,
         params,
-        leaf,
-        reference,
-        threads,
-        start.elapsed().as_secs_f64(),
-        &results,
-    ))
+    };
+    let bar = progress_bar(args.episodes, progress);
+    let summary = experiment::run(&e, &|| bar.inc(1));
+    bar.finish_and_clear();
+    summary
 }
 
 fn params_for(args: &SolveArgs) -> Params {
@@ -263,89 +181,6 @@ fn params_for(args: &SolveArgs) -> Params {
     p
 }
 
-type Solved = (Vec<EpisodeResult>, Leaf, Option<f64>);
-
-fn solve_tiger(
-    args: &SolveArgs,
-    params: &Params,
-    setup: &EpisodeSetup,
-    bar: &ProgressBar,
-) -> anyhow::Result<Solved> {
-    let mut tiger = Tiger::default();
-    if let Some(g) = args.discount {
-        tiger.discount = g;
-    }
-    let leaf = args.leaf.unwrap_or(Leaf::Zero);
-    let prior = |rng: &mut SimRng| tiger.initial_state(rng);
-    let results = match leaf {
-        Leaf::Rollout => episodes(args, &tiger, params, setup, bar, prior, || RandomRollout)?,
-        Leaf::Zero => episodes(args, &tiger, params, setup, bar, prior, || ZeroValue)?,
-        Leaf::Value => bail!("--leaf value is only available for lightdark; use rollout or zero"),
-    };
-    let reference = (args.discount.is_none()).then_some(TIGER_OPTIMAL_VALUE);
-    Ok((results, leaf, reference))
-}
-
-fn solve_lightdark(
-    args: &SolveArgs,
-    params: &Params,
-    setup: &EpisodeSetup,
-    bar: &ProgressBar,
-) -> anyhow::Result<Solved> {
-    let mut ld = SimpleLightDark::default();
-    if let Some(g) = args.discount {
-        ld.discount = g;
-    }
-    let leaf = args.leaf.unwrap_or(Leaf::Value);
-    let prior = |rng: &mut SimRng| ld.initial_state(rng);
-    let results = match leaf {
-        Leaf::Rollout => episodes(args, &ld, params, setup, bar, prior, || RandomRollout)?,
-        Leaf::Zero => episodes(args, &ld, params, setup, bar, prior, || ZeroValue)?,
-        Leaf::Value => {
-            let values = ld.mdp_values();
-            let values = &values;
-            episodes(args, &ld, params, setup, bar, prior, || {
-                ValueFunction(move |_: &&SimpleLightDark, s: &i32, _| values.value(*s))
-            })?
-        }
-    };
-    Ok((results, leaf, None))
-}
-
-/// Every episode in parallel, collected in episode order.
-fn episodes<'p, P, E>(
-    args: &SolveArgs,
-    pomdp: &'p P,
-    params: &Params,
-    setup: &EpisodeSetup,
-    bar: &ProgressBar,
-    prior: impl Fn(&mut SimRng) -> P::State + Sync,
-    leaf: impl Fn() -> E + Sync,
-) -> anyhow::Result<Vec<EpisodeResult>>
-where
-    P: crate::solver::pomdp::FiniteActions + Sync,
-    E: LeafEstimate<&'p P>,
-    RandomAction: ActionGenerator<&'p P>,
-{
-    (0..args.episodes as u64)
-        .into_par_iter()
-        .map(|episode| {
-            let clock = match args.clock {
-                ClockKind::Cpu => CliClock::Cpu(ThreadCpuClock::default()),
-                ClockKind::Wall => CliClock::Wall(WallClock::default()),
-            };
-            let mut planner =
-                Pomcpow::new(pomdp, params.clone(), leaf(), RandomAction)?.with_clock(clock);
-            let mut rngs = episode_rngs(args.seed, episode);
-            let mut prior = |rng: &mut SimRng| prior(rng);
-            let result = run_episode(&mut planner, &mut prior, setup, &mut rngs)
-                .with_context(|| format!("episode {episode}"))?;
-            bar.inc(1);
-            Ok(result)
-        })
-        .collect()
-}
-
 fn progress_bar(n: usize, show: bool) -> ProgressBar {
     if !show {
         return ProgressBar::hidden();
@@ -357,62 +192,4 @@ fn progress_bar(n: usize, show: bool) -> ProgressBar {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
-}
-
-fn summarise(
-    args: &SolveArgs,
-    params: Params,
-    leaf: Leaf,
-    reference: Option<f64>,
-    threads: usize,
-    wall: f64,
-    results: &[EpisodeResult],
-) -> Summary {
-    let n = results.len() as f64;
-    let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
-    let d = crate::analysis::stats::describe::describe(&returns);
-    // One episode has no spread to report: 0, not NaN (which JSON cannot hold).
-    let (mean, stderr) = (d.mean, if d.n < 2 { 0.0 } else { d.se });
-    let steps: usize = results.iter().map(|r| r.steps).sum();
-    let queries: usize = results.iter().map(|r| r.queries).sum();
-    let search_time: f64 = results.iter().map(|r| r.search_time).sum();
-    let nodes: usize = results.iter().map(|r| r.tree_nodes).sum();
-    let per_step = |x: f64| if steps > 0 { x / steps as f64 } else { 0.0 };
-    Summary {
-        problem: args.problem,
-        episodes: results.len(),
-        mean_return: mean,
-        stderr,
-        queries_per_step: per_step(queries as f64),
-        sims_per_sec: if search_time > 0.0 {
-            queries as f64 / search_time
-        } else {
-            0.0
-        },
-        seed: args.seed,
-        queries_budget: args
-            .queries
-            .or(args.budget_ms.is_none().then_some(params.tree_queries)),
-        budget_ms: args.budget_ms,
-        mean_steps: steps as f64 / n,
-        max_depth_reached: results
-            .iter()
-            .map(|r| r.max_depth_reached)
-            .max()
-            .unwrap_or(0),
-        mean_tree_nodes_per_step: per_step(nodes as f64),
-        all_ruled_out_updates: results.iter().map(|r| r.all_ruled_out).sum(),
-        min_ess: results
-            .iter()
-            .map(|r| r.min_ess)
-            .fold(f64::INFINITY, f64::min),
-        reference_value: reference,
-        leaf,
-        clock: args.clock,
-        particles: args.particles,
-        threads,
-        wall_time_s: wall,
-        search_time_s: search_time,
-        params,
-    }
 }

@@ -8,6 +8,7 @@ pub mod check;
 pub mod counterbalance;
 pub mod estimate;
 pub mod headless;
+pub mod launcher;
 pub mod lock;
 pub mod log;
 pub mod participant;

@@ -6,9 +6,9 @@
 //! finished one, so nothing is run twice and nothing is skipped.
 
 use super::check::{self, RowProblem};
-use super::log::{self, Manifest, Status};
+use super::log::{self, Manifest, Status, SurveyRow};
 use super::plan::Step;
-use super::session::{answered_items, events_of};
+use super::session::events_of;
 use crate::influence::history::InteractionEvents;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -366,4 +366,15 @@ pub fn completed_rows(out_root: &Path, study: &str) -> Vec<usize> {
         .filter_map(|d| log::read_manifest(&d).ok()?.latin_square_row)
         .map(|r| r as usize)
         .collect()
+}
+
+/// Items already answered, by (survey block, condition), for resume.
+fn answered_items(rows: &[SurveyRow]) -> BTreeMap<(String, String), BTreeSet<String>> {
+    let mut out: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
+    for r in rows {
+        out.entry((r.block.clone(), r.condition.clone()))
+            .or_default()
+            .insert(r.item.clone());
+    }
+    out
 }

@@ -2,9 +2,9 @@
 //!
 //! A front end (the egui program, or the headless runner) shows [`Session::screen`] and feeds
 //! [`Input`]s to [`Session::handle`] with its clock; the session steps the world, drives the
-//! robot, logs everything the moment it happens and decides what comes next. Screens: launcher
-//! (see [`LauncherForm`]), demographics, instructions, practice, countdown, trial, surveys, breaks,
-//! end. Operator actions: pause, abort-and-redo (the aborted attempt is logged as aborted), skip,
+//! robot through the trial runner ([`crate::trial`]), logs everything the moment it happens and
+//! decides what comes next. Screens: demographics, instructions, practice, countdown, trial,
+//! surveys, breaks, end (the launcher before them is [`super::launcher`]). Operator actions: pause, abort-and-redo (the aborted attempt is logged as aborted), skip,
 //! quit safely.
 
 use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
@@ -19,11 +19,11 @@ use crate::trial::{self, Trial, TrialSpec};
 use crate::world::{Control, State, TrialEnd, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Operator actions, bound in the GUI to keys a participant will not press by accident
-/// ([`OPERATOR_KEYS`]).
+/// Operator actions, bound in the window to keys a participant will not press by accident
+/// (`ui::study::OPERATOR_KEYS`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Operator {
     Pause,
@@ -35,35 +35,6 @@ pub enum Operator {
     /// Stop now; the current trial is logged as aborted (reason quit) and redone on resume.
     Quit,
 }
-
-/// The operator overlay's legend: (action, suggested key chord, what it does).
-pub const OPERATOR_KEYS: &[(Operator, &str, &str)] = &[
-    (
-        Operator::Pause,
-        "Ctrl+Shift+P",
-        "pause the trial (the world stops)",
-    ),
-    (
-        Operator::Unpause,
-        "Ctrl+Shift+P",
-        "continue after a countdown",
-    ),
-    (
-        Operator::AbortRedo,
-        "Ctrl+Shift+R",
-        "abort the trial (logged as aborted) and run it again",
-    ),
-    (
-        Operator::Skip,
-        "Ctrl+Shift+S",
-        "skip this screen or trial (a trial is logged as aborted)",
-    ),
-    (
-        Operator::Quit,
-        "Ctrl+Shift+Q",
-        "save and quit; the session can be resumed",
-    ),
-];
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Input {
@@ -1055,114 +1026,4 @@ fn fresh_session_dir(base: &Path) -> (String, PathBuf) {
         candidate = format!("{name}-{k}");
     }
     (candidate.clone(), base.join(candidate))
-}
-
-/// The launcher screen as data: which protocol, which participant, whether the input device
-/// works, and whether there is an unfinished session to resume.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LauncherForm {
-    pub protocols: Vec<PathBuf>,
-    /// Where `protocols` were looked for (shown when none were found).
-    pub protocol_dir: PathBuf,
-    pub selected: usize,
-    pub participant: String,
-    pub out_root: PathBuf,
-    /// Set by the front end after its device check.
-    pub input_ok: bool,
-    pub error: Option<String>,
-    /// The unfinished session found for this participant, if any (offer "resume").
-    pub resumable: Option<PathBuf>,
-    /// A completed session of this participant and study, if any: a new one needs
-    /// `repeat_confirmed` (the operator's explicit "start a second session").
-    pub completed: Option<PathBuf>,
-    pub repeat_confirmed: bool,
-    /// The selected protocol's title and length, or why it cannot be loaded.
-    pub about: Option<Result<(String, super::estimate::Estimate), String>>,
-}
-
-impl LauncherForm {
-    /// Lists the protocols in `dir`, with `default` (e.g. demo.toml) selected if present.
-    pub fn new(dir: &Path, default: &str, out_root: &Path) -> Self {
-        let mut protocols: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map(|rd| {
-                rd.flatten()
-                    .map(|e| e.path())
-                    .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-                    .collect()
-            })
-            .unwrap_or_default();
-        protocols.sort();
-        let selected = protocols
-            .iter()
-            .position(|p| p.file_name().is_some_and(|n| n == default))
-            .unwrap_or(0);
-        let mut form = LauncherForm {
-            protocols,
-            selected,
-            protocol_dir: dir.to_path_buf(),
-            out_root: out_root.to_path_buf(),
-            ..Default::default()
-        };
-        form.set_participant("");
-        form
-    }
-
-    /// Updates the participant ID and looks for an unfinished session of theirs.
-    pub fn set_participant(&mut self, id: &str) {
-        self.participant = id.trim().to_string();
-        self.resumable = None;
-        self.completed = None;
-        self.repeat_confirmed = false;
-        self.error = validate_participant_id(&self.participant).err();
-        let study = self.protocols.get(self.selected).map(|p| protocol::load(p));
-        self.about = study.as_ref().map(|r| match r {
-            Ok(s) => Ok((s.title.clone(), super::estimate::estimate(s))),
-            Err(e) => Err(format!("{e:#}")),
-        });
-        if self.error.is_none()
-            && let Some(Ok(study)) = study
-        {
-            let (out, id) = (&self.out_root, &self.participant);
-            self.resumable = super::resume::find_unfinished(out, &study.name, id);
-            self.completed = super::resume::find_completed(out, &study.name, id);
-        }
-    }
-
-    /// The protocol to start, once everything is in order.
-    pub fn start(&mut self) -> Result<NewSession, String> {
-        validate_participant_id(&self.participant)?;
-        if !self.input_ok {
-            return Err("no working input device: connect the wheel or choose the keyboard".into());
-        }
-        let p = self
-            .protocols
-            .get(self.selected)
-            .ok_or("no protocol selected: put .toml protocols in study_protocols/")?;
-        protocol::load(p).map_err(|e| e.to_string())?;
-        if let Some(done) = self.completed.as_ref().filter(|_| !self.repeat_confirmed) {
-            return Err(format!(
-                "participant {} has already completed this study ({}); confirm to start a second \
-                 session",
-                self.participant,
-                done.display()
-            ));
-        }
-        Ok(NewSession {
-            out_root: self.out_root.clone(),
-            protocol_path: p.clone(),
-            participant: self.participant.clone(),
-            ..Default::default()
-        })
-    }
-}
-
-/// Items already answered, by (survey block, condition), for resume.
-pub(super) fn answered_items(rows: &[SurveyRow]) -> BTreeMap<(String, String), BTreeSet<String>> {
-    let mut out: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
-    for r in rows {
-        out.entry((r.block.clone(), r.condition.clone()))
-            .or_default()
-            .insert(r.item.clone());
-    }
-    out
 }

@@ -7,10 +7,40 @@
 //! widgets (egui's own focus), Enter is each screen's main button, digits answer Likert items.
 //! Keys come in as [`Keys`], read once per frame, so a screen never acts twice on one press.
 
+use crate::study::launcher::LauncherForm;
 use crate::study::protocol::FieldKind;
-use crate::study::session::{LauncherForm, OPERATOR_KEYS, Operator};
+use crate::study::session::Operator;
 use crate::study::survey::{DemographicsForm, SurveyForm};
 use egui::{Color32, RichText};
+
+/// The operator overlay's legend: (action, suggested key chord, what it does).
+pub const OPERATOR_KEYS: &[(Operator, &str, &str)] = &[
+    (
+        Operator::Pause,
+        "Ctrl+Shift+P",
+        "pause the trial (the world stops)",
+    ),
+    (
+        Operator::Unpause,
+        "Ctrl+Shift+P",
+        "continue after a countdown",
+    ),
+    (
+        Operator::AbortRedo,
+        "Ctrl+Shift+R",
+        "abort the trial (logged as aborted) and run it again",
+    ),
+    (
+        Operator::Skip,
+        "Ctrl+Shift+S",
+        "skip this screen or trial (a trial is logged as aborted)",
+    ),
+    (
+        Operator::Quit,
+        "Ctrl+Shift+Q",
+        "save and quit; the session can be resumed",
+    ),
+];
 
 /// What a click or key chord on a study screen asks for.
 #[derive(Clone, Debug, PartialEq)]
