@@ -30,7 +30,7 @@ impl HumanSpec {
 
     /// Reads and validates a spec file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = crate::study::protocol::read_text(path).map_err(|(e, fix)| {
+        let text = crate::text::read_text(path).map_err(|(e, fix)| {
             let fix = if fix.is_empty() {
                 "check the path; the shipped specs are in humans/".into()
             } else {
@@ -59,7 +59,7 @@ impl HumanSpec {
                 bail!(
                     "{}not valid TOML: {}",
                     line.map_or(String::new(), |l| format!("line {l}: ")),
-                    crate::study::protocol::elide(e.message().trim())
+                    crate::text::elide(e.message().trim())
                 )
             }
         };
@@ -124,7 +124,7 @@ fn key_line(text: &str, section: Option<&str>, key: &str) -> Option<usize> {
 
 /// A spec error with its line (found from the key it names) and a fix.
 fn locate(text: &str, e: &anyhow::Error) -> anyhow::Error {
-    let full = crate::study::protocol::elide(&format!("{e:#}"));
+    let full = crate::text::elide(&format!("{e:#}"));
     if full.contains("\n  fix: ") {
         return anyhow::anyhow!(full);
     }

@@ -8,6 +8,7 @@
 //! `docs/protocols.md`.
 
 use crate::planners;
+pub use crate::text::{elide, read_text};
 use crate::world::{Model, RewardWeights, SceneKind, VehicleParams, World};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -289,21 +290,6 @@ pub fn load(path: &Path) -> Result<Study, ProtocolError> {
     parse(&text, path)
 }
 
-/// A text file's contents, or (what went wrong, the fix when it is not the path): a file that
-/// is not UTF-8 is named as such, with the byte where it stops being text.
-pub fn read_text(path: &Path) -> Result<String, (String, String)> {
-    let bytes = std::fs::read(path).map_err(|e| (e.to_string(), String::new()))?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let text = String::from_utf8_lossy(&e.as_bytes()[..at]);
-        let line = text.matches('\n').count() + 1;
-        (
-            format!("it is not UTF-8 text (line {line}, byte {at})"),
-            "save the file as UTF-8 (plain text) in your editor".into(),
-        )
-    })
-}
-
 /// Validates protocol text; `file` is only used in error messages.
 pub fn parse(text: &str, file: &Path) -> Result<Study, ProtocolError> {
     let raw: RawProtocol = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
@@ -386,27 +372,6 @@ fn single_bracket_header(text: &str, line: Option<usize>, file: &Path) -> Option
         ),
         fix: format!("write [[{name}]] (double brackets) here, as for every entry of the list"),
     })
-}
-
-/// Long words in a message (a 100 kB value) are cut, so an error stays readable.
-pub fn elide(message: &str) -> String {
-    const MAX: usize = 80;
-    if message.len() <= 4 * MAX {
-        return message.to_string();
-    }
-    message
-        .split(' ')
-        .map(|w| {
-            let n = w.chars().count();
-            if n > MAX {
-                let head: String = w.chars().take(MAX / 2).collect();
-                format!("{head}...({n} characters)")
-            } else {
-                w.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 fn check_planner_name(name: &str) -> Result<(), (String, String)> {
