@@ -68,6 +68,14 @@ pub trait Planner: Send {
     fn belief(&self) -> Vec<Hypothesis> {
         Vec::new()
     }
+
+    /// Whether [`Planner::belief`] depends only on `begin_interaction` and `observe`, not on
+    /// `plan`: replay then rebuilds it from the log without planning (`replay::belief`), for
+    /// windowed sessions too. A planner whose belief moves when it plans says false, and its
+    /// logged belief is checked only where replay re-plans (headless sessions).
+    fn belief_from_observations(&self) -> bool {
+        true
+    }
 }
 
 pub mod candidates;

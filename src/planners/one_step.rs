@@ -190,6 +190,11 @@ impl Planner for OneStep {
             .commit(world, &obs.state, robot[best], nested.rollouts)
     }
 
+    /// The human's belief about the robot's style moves when a plan is committed to.
+    fn belief_from_observations(&self) -> bool {
+        false
+    }
+
     fn belief(&self) -> Vec<Hypothesis> {
         self.styles
             .iter()

@@ -30,6 +30,10 @@ pub struct BeliefTrack {
     pub carried: bool,
     /// How many earlier trials were replayed into it.
     pub earlier_trials: usize,
+    /// The planner's belief depends on its observations alone
+    /// ([`Planner::belief_from_observations`]), so the frames are what the session's planner
+    /// believed; otherwise they leave out what its planning changed.
+    pub from_observations: bool,
     pub frames: Vec<Vec<Hypothesis>>,
 }
 
@@ -114,6 +118,7 @@ pub fn reconstruct(
         planner: spec.name.clone(),
         carried,
         earlier_trials: earlier.len(),
+        from_observations: planner.belief_from_observations(),
         frames,
     }))
 }

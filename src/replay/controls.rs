@@ -13,6 +13,7 @@
 use super::fields::Value;
 use super::report::Mismatch;
 use crate::influence::history::InteractionEvents;
+use crate::planners::Hypothesis;
 use crate::study::counterbalance::{Stream, derive_seed};
 use crate::study::log::{self, Manifest, TickRow, TrialRow};
 use crate::study::participant::SimulatedParticipant;
@@ -63,7 +64,7 @@ impl Drivers {
 }
 
 /// Re-runs the trial's robot (and simulated human) over its logged ticks, which the physics
-/// check has already verified. `history` and `earlier` are the block's completed trials before
+/// check has already verified; with the re-run robot's belief at the end when all agreed. `history` and `earlier` are the block's completed trials before
 /// this one: their events and tick files.
 #[allow(clippy::too_many_arguments)]
 pub fn check(
@@ -76,9 +77,9 @@ pub fn check(
     ticks: &[TickRow],
     history: &[InteractionEvents],
     earlier: &[String],
-) -> Result<Option<Mismatch>> {
+) -> Result<(Option<Mismatch>, Option<Vec<Hypothesis>>)> {
     if !drivers.robot || ticks.is_empty() {
-        return Ok(None);
+        return Ok((None, None));
     }
     let seed = row.seed;
     let mut robot = SyncFactory.build(
@@ -135,12 +136,12 @@ pub fn check(
             .find(|(_, l, x)| l.to_bits() != x.to_bits())
         {
             let m = Mismatch::new(row, Some(tick), field, Value::Float(l), Value::Float(x));
-            return Ok(Some(m.with_note(note)));
+            return Ok((Some(m.with_note(note)), None));
         }
         if logged.planned != got.planned {
             let (l, x) = (Value::Flag(logged.planned), Value::Flag(got.planned));
             let m = Mismatch::new(row, Some(tick), "planned", l, x);
-            return Ok(Some(m.with_note(note)));
+            return Ok((Some(m.with_note(note)), None));
         }
         if ended {
             break; // where the trial had to end is the physics check's (check_end)
@@ -154,7 +155,7 @@ pub fn check(
             Value::Count(row.planner_overruns as u64),
             Value::Count(trial.overruns() as u64),
         );
-        return Ok(Some(m.with_note(note)));
+        return Ok((Some(m.with_note(note)), None));
     }
-    Ok(None)
+    Ok((None, trial.final_belief(std::time::Duration::ZERO)))
 }

@@ -14,6 +14,7 @@
 //! belief rebuilt by [`belief`]) and [`playback`] is the cursor the window moves.
 
 pub mod belief;
+pub mod beliefs;
 pub mod controls;
 pub mod fields;
 pub mod playback;
@@ -69,6 +70,9 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
         controls_recomputed: false,
         ticks_checked: 0,
         unreferenced_tick_files: unreferenced_tick_files(session_dir, &rows)?,
+        belief_rows_checked: 0,
+        belief_rows_unverified: 0,
+        unreferenced_belief_rows: 0,
         first_mismatch: None,
     };
     if let Some(m) = check_plan(session_dir, &manifest, &rows)? {
@@ -76,13 +80,18 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
         report.first_mismatch = Some(m);
         return Ok(report);
     }
+    // A session of a version before beliefs.csv has none to check.
+    let beliefs = log::read_beliefs(session_dir)?;
+    if let Some(b) = &beliefs {
+        report.unreferenced_belief_rows = beliefs::unreferenced(b, &rows);
+    }
     let mut drivers = controls::Drivers::of(session_dir, &manifest)?;
     drivers.robot &= recompute_controls;
     report.controls_recomputed = drivers.robot;
     // The block's completed trials so far: what its planner had seen (events and tick files).
     let mut histories: BTreeMap<&str, Vec<InteractionEvents>> = BTreeMap::new();
     let mut earlier: BTreeMap<&str, Vec<String>> = BTreeMap::new();
-    for row in &rows {
+    for (index, row) in rows.iter().enumerate() {
         if row.status == Status::Interrupted {
             // Its ticks were lost with the process that crashed; nothing to re-simulate.
             report.interrupted_trials += 1;
@@ -93,12 +102,13 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
         report.aborted_trials_checked += (row.status == Status::Aborted) as usize;
         report.ticks_checked += check.ticks_checked;
         let mut mismatch = check.mismatch;
+        let mut rerun_belief = None;
         if mismatch.is_none() && drivers.robot {
             let block = manifest
                 .block(&row.block)
                 .context("the plan check found the block")?;
             let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
-            mismatch = controls::check(
+            (mismatch, rerun_belief) = controls::check(
                 session_dir,
                 &manifest,
                 &drivers,
@@ -109,6 +119,26 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
                 histories.get(row.block.as_str()).map_or(&[], Vec::as_slice),
                 earlier.get(row.block.as_str()).map_or(&[], Vec::as_slice),
             )?;
+        }
+        if mismatch.is_none()
+            && let Some(logged) = &beliefs
+        {
+            let block = manifest
+                .block(&row.block)
+                .context("the plan check found the block")?;
+            let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
+            let world = crate::study::protocol::world_for(block);
+            let attempt = beliefs::Attempt {
+                rows: &rows,
+                index,
+                block,
+                world: &world,
+                ticks: &ticks,
+            };
+            let found = beliefs::check(session_dir, &manifest, logged, &attempt, rerun_belief)?;
+            mismatch = found.mismatch;
+            report.belief_rows_checked += found.checked;
+            report.belief_rows_unverified += found.unverified;
         }
         if let Some(m) = mismatch {
             report.ok = false;

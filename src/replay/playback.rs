@@ -178,6 +178,7 @@ mod tests {
             s = next;
         }
         let belief = BeliefTrack {
+            from_observations: true,
             planner: "test".into(),
             carried: false,
             earlier_trials: 0,

@@ -99,6 +99,17 @@ pub struct Report {
     /// Files in ticks/ that no trials.csv row names (e.g. a trial killed between writing its
     /// ticks and its row); not verified, listed so that nothing is silently skipped.
     pub unreferenced_tick_files: Vec<String>,
+    /// beliefs.csv rows checked against the rebuilt belief (none for a session recorded before
+    /// the file existed, or whose planners keep no belief).
+    pub belief_rows_checked: usize,
+    /// beliefs.csv rows whose probabilities could not be rebuilt: a planner whose belief moves
+    /// when it plans ([`crate::planners::Planner::belief_from_observations`]), in a session
+    /// whose planning replay does not repeat (windowed, or `--physics-only`). Their names and
+    /// number are checked.
+    pub belief_rows_unverified: usize,
+    /// beliefs.csv rows of an attempt that trials.csv has no completed or aborted row of (a trial
+    /// killed between writing its belief and its row); not verified, counted.
+    pub unreferenced_belief_rows: usize,
     /// The first value that differed, in trials.csv order; the replay stops there.
     pub first_mismatch: Option<Mismatch>,
 }

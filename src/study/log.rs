@@ -5,6 +5,8 @@
 //! - `trials.csv`, one row appended and fsynced the moment a trial ends;
 //! - `ticks/<trial>.csv`, every tick of a trial, written (atomically) just before its row;
 //! - `surveys.csv`, one row per answered item, a screen's rows in one append;
+//! - `beliefs.csv`, the robot's belief at the end of each trial attempt, one append just before
+//!   the attempt's trials.csv row;
 //! - `events.log`, tab-separated: wall clock, session clock, kind, detail.
 //!
 //! Each append opens the file, writes one buffer and syncs it, so a kill loses at most the trial
@@ -23,6 +25,7 @@ pub const TRIALS: &str = "trials.csv";
 pub const SURVEYS: &str = "surveys.csv";
 pub const EVENTS: &str = "events.log";
 pub const TICKS: &str = "ticks";
+pub const BELIEFS: &str = "beliefs.csv";
 
 /// A write that failed: which file, and what to do. The session stops on it and keeps
 /// everything written before.
@@ -158,6 +161,47 @@ pub struct SurveyRow {
     pub response_time_s: f64,
 }
 
+/// One row of beliefs.csv: the probability the robot's planner gave one value of one variable
+/// about the human (the paper's z, the short-term strategy, or phi, the adaptation rule) at the
+/// end of a trial attempt. Every value the planner holds is a row, so a trial's rows of one
+/// variable sum to 1. Tidy: one row per (trial, attempt, variable, value).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BeliefRow {
+    pub participant: String,
+    pub session: String,
+    pub trial_overall: usize,
+    pub attempt: u32,
+    pub planner: String,
+    /// `z`, `phi`, or the planner's own name for what it tracks.
+    pub variable: String,
+    /// E.g. `leader` for z, `switch:1:3` for phi (empty when the planner names no value).
+    pub value: String,
+    pub probability: f64,
+}
+
+impl BeliefRow {
+    /// The rows of one trial attempt's belief; a hypothesis `name=value` becomes variable
+    /// `name` and value `value`.
+    pub fn of(row: &TrialRow, belief: &[crate::planners::Hypothesis]) -> Vec<BeliefRow> {
+        belief
+            .iter()
+            .map(|h| {
+                let (variable, value) = h.name.split_once('=').unwrap_or((&h.name, ""));
+                BeliefRow {
+                    participant: row.participant.clone(),
+                    session: row.session.clone(),
+                    trial_overall: row.trial_overall,
+                    attempt: row.attempt,
+                    planner: row.planner.clone(),
+                    variable: variable.into(),
+                    value: value.into(),
+                    probability: h.probability,
+                }
+            })
+            .collect()
+    }
+}
+
 fn to_csv<T: Serialize>(rows: &[T], header: bool) -> csv::Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new()
         .has_headers(header)
@@ -198,6 +242,15 @@ pub fn read_trials(session_dir: &Path) -> anyhow::Result<Vec<TrialRow>> {
 
 pub fn read_surveys(session_dir: &Path) -> anyhow::Result<Vec<SurveyRow>> {
     read_csv(&session_dir.join(SURVEYS))
+}
+
+/// beliefs.csv's rows; `None` for a session recorded before the file existed.
+pub fn read_beliefs(session_dir: &Path) -> anyhow::Result<Option<Vec<BeliefRow>>> {
+    let path = session_dir.join(BELIEFS);
+    if !path.exists() {
+        return Ok(None);
+    }
+    read_csv(&path).map(Some)
 }
 
 pub fn read_manifest(session_dir: &Path) -> anyhow::Result<Manifest> {
@@ -250,10 +303,11 @@ pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
 }
 
 /// The session's appended CSVs with the header this version writes.
-fn csv_headers() -> [(&'static str, Vec<u8>); 2] {
+fn csv_headers() -> [(&'static str, Vec<u8>); 3] {
     [
         (TRIALS, header_of(&TrialRow::default())),
         (SURVEYS, header_of(&example_survey())),
+        (BELIEFS, header_of(&BeliefRow::default())),
     ]
 }
 
@@ -290,6 +344,7 @@ impl SessionLog {
             dir: dir.to_path_buf(),
         };
         fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        log.append(BELIEFS, b"")?;
         log.ensure_headers()?;
         log.append(EVENTS, b"")?;
         // The manifest lands last, in one rename: a folder without one is not a session (a kill
@@ -306,7 +361,7 @@ impl SessionLog {
         let log = SessionLog {
             dir: dir.to_path_buf(),
         };
-        for name in [TRIALS, SURVEYS, EVENTS] {
+        for name in [TRIALS, SURVEYS, EVENTS, BELIEFS] {
             log.truncate_partial_line(&dir.join(name))?;
         }
         log.ensure_headers()?;
@@ -320,9 +375,14 @@ impl SessionLog {
         Ok(log)
     }
 
-    /// Writes the CSV headers into files that are missing or empty.
+    /// Writes the CSV headers into files that are missing or empty; beliefs.csv only where it
+    /// exists (a session begun by a version without it keeps without it, so that its trials are
+    /// all alike).
     fn ensure_headers(&self) -> Result<(), LogError> {
         for (name, header) in csv_headers() {
+            if name == BELIEFS && !self.keeps_beliefs() {
+                continue;
+            }
             let empty = fs::metadata(self.dir.join(name)).map_or(true, |m| m.len() == 0);
             if empty {
                 self.append(name, &header)?;
@@ -381,6 +441,18 @@ impl SessionLog {
         let bytes = to_csv(std::slice::from_ref(row), false)
             .map_err(|e| self.error(&self.dir.join(TRIALS), std::io::Error::other(e)))?;
         self.append(TRIALS, &bytes)
+    }
+
+    /// Whether this session logs the robot's beliefs (beliefs.csv exists).
+    pub fn keeps_beliefs(&self) -> bool {
+        self.dir.join(BELIEFS).exists()
+    }
+
+    /// Appends one trial attempt's belief rows (one write, synced).
+    pub fn append_beliefs(&self, rows: &[BeliefRow]) -> Result<(), LogError> {
+        let bytes = to_csv(rows, false)
+            .map_err(|e| self.error(&self.dir.join(BELIEFS), std::io::Error::other(e)))?;
+        self.append(BELIEFS, &bytes)
     }
 
     pub fn append_surveys(&self, rows: &[SurveyRow]) -> Result<(), LogError> {

@@ -9,7 +9,9 @@
 
 use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
 use super::lock::ParticipantLock;
-use super::log::{self, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow};
+use super::log::{
+    self, BeliefRow, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow,
+};
 use super::plan::{self, Order, Step, TrialSlot};
 use super::protocol::{self, Block, Study};
 use super::robot::RobotFactory;
@@ -148,6 +150,10 @@ enum Phase {
     Quit,
     Stopped(String),
 }
+
+/// How long the end of a windowed trial waits for its planner thread's belief (it has only the
+/// last ticks to observe, and at most one plan to finish, before it answers).
+pub const BELIEF_WAIT: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// What identifies a session.
 #[derive(Clone, Debug, PartialEq)]
@@ -945,12 +951,16 @@ impl Session {
         let file = format!("{}/trial_{:03}.csv", log::TICKS, slot.trial_overall);
         self.log.write_ticks(&file, run.ticks())?;
         let row = self.trial_row(run, Status::Completed, "", file);
+        self.log_belief(&row)?;
         self.log.append_trial(&row)?;
-        if run.overruns() > 0 {
+        if row.planner_overruns > 0 {
             self.log.event(
                 self.now,
                 "planner_overruns",
-                &format!("trial {} count {}", slot.trial_overall, run.overruns()),
+                &format!(
+                    "trial {} count {}",
+                    slot.trial_overall, row.planner_overruns
+                ),
             )?;
         }
         self.histories
@@ -962,6 +972,33 @@ impl Session {
             .or_default()
             .push(row.tick_file.clone());
         self.finish_step()
+    }
+
+    /// Appends the robot's belief at the end of the attempt of `row` to beliefs.csv, before the
+    /// row itself (the row is what says the attempt was logged, as for its tick file). A
+    /// threaded planner that does not answer within [`BELIEF_WAIT`] leaves a `belief_missing`
+    /// event instead.
+    fn log_belief(&mut self, row: &TrialRow) -> Result<(), LogError> {
+        let Phase::Trial(run) = &mut self.phase else {
+            return Ok(());
+        };
+        if !self.log.keeps_beliefs() || !run.robot_present {
+            return Ok(());
+        }
+        match run.trial.final_belief(BELIEF_WAIT) {
+            Some(belief) if belief.is_empty() => Ok(()),
+            Some(belief) => self.log.append_beliefs(&BeliefRow::of(row, &belief)),
+            None => self.log.event(
+                self.now,
+                "belief_missing",
+                &format!(
+                    "trial {} attempt {}: the planner did not give its belief within {} s",
+                    row.trial_overall,
+                    row.attempt,
+                    BELIEF_WAIT.as_secs_f64()
+                ),
+            ),
+        }
     }
 
     /// Logs the trial in progress as aborted (its tick file and row).
@@ -980,8 +1017,9 @@ impl Session {
         );
         self.log.write_ticks(&file, run.ticks())?;
         let row = self.trial_row(run, Status::Aborted, reason, file);
+        self.log_belief(&row)?;
         self.log.append_trial(&row)?;
-        self.attempts.insert(slot.trial_overall, run.attempt);
+        self.attempts.insert(slot.trial_overall, row.attempt);
         Ok(())
     }
 }

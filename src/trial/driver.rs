@@ -270,6 +270,39 @@ impl RobotDriver {
         true
     }
 
+    /// The planner's belief after everything it has observed (a trial's end, for the log):
+    /// empty without a robot or for a planner that keeps none. A threaded planner is asked and
+    /// waited for, up to `timeout` (it has only the ticks it was sent to observe, and any plan
+    /// still being made, before it); `None` when it does not answer in time.
+    pub fn final_belief(&mut self, timeout: std::time::Duration) -> Option<Vec<Hypothesis>> {
+        let Some(backend) = self.backend.as_mut() else {
+            return Some(Vec::new());
+        };
+        if let Some(b) = backend.live_belief() {
+            return Some(b);
+        }
+        if matches!(backend, Backend::Gone) {
+            return None;
+        }
+        let asked = self.next_id;
+        self.next_id += 1;
+        backend.send(Request::Belief { id: asked });
+        let until = std::time::Instant::now() + timeout;
+        loop {
+            let left = until.saturating_duration_since(std::time::Instant::now());
+            match self.backend.as_mut()?.wait(left) {
+                Poll::Reply(Reply::Belief { id, belief }) if id == asked => return Some(belief),
+                Poll::Reply(r) => self.take(r),
+                Poll::Nothing if left.is_zero() => return None,
+                Poll::Nothing => {}
+                Poll::Gone => {
+                    self.gone();
+                    return None;
+                }
+            }
+        }
+    }
+
     /// The safe default's control at `state` (hold the lane, brake gently).
     pub fn safe_control(
         &mut self,
@@ -343,6 +376,7 @@ impl RobotDriver {
     fn take(&mut self, reply: Reply) {
         let id = match &reply {
             Reply::Plan { id, .. } | Reply::Failed { id, .. } => *id,
+            Reply::Belief { .. } => return, // asked for by final_belief, which has given up on it
         };
         if self.outstanding.is_some_and(|o| o.id == id) {
             self.outstanding = None;
@@ -363,6 +397,7 @@ impl RobotDriver {
                 tracing::error!("planner failed, driving the safe default: {message}");
                 self.current = None;
             }
+            Reply::Belief { .. } => {}
         }
     }
 

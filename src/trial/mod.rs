@@ -17,6 +17,7 @@ pub use driver::{DriverStats, PlannerNote, RobotDriver, RobotTick, Source};
 pub use record::TickRow;
 
 use crate::influence::history::{EventRecorder, InteractionEvents};
+use crate::planners::Hypothesis;
 use crate::world::{CarState, Control, State, TrialEnd, TrialMeasures, World};
 use glam::DVec2;
 
@@ -175,6 +176,11 @@ impl Trial {
     /// for checks that need a threaded planner's every plan on time. True when it came.
     pub fn wait_for_plan(&mut self, timeout: std::time::Duration) -> bool {
         self.robot.wait_for_plan(timeout)
+    }
+
+    /// The robot's belief at the end of the trial ([`RobotDriver::final_belief`]).
+    pub fn final_belief(&mut self, timeout: std::time::Duration) -> Option<Vec<Hypothesis>> {
+        self.robot.final_belief(timeout)
     }
 
     /// The robot, for the next trial of a run that keeps one planner across trials.

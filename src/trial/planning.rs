@@ -22,6 +22,8 @@ pub(super) enum Request {
         human: Control,
         robot: Control,
     },
+    /// The planner's belief now, after everything it has been told (the end of a trial).
+    Belief { id: u64 },
     /// A plan for the tick from `state`.
     Plan {
         id: u64,
@@ -42,6 +44,8 @@ pub(super) enum Reply {
     },
     /// The planner panicked or returned an empty plan.
     Failed { id: u64, message: String },
+    /// The answer to a [`Request::Belief`] (empty if `belief` panicked).
+    Belief { id: u64, belief: Vec<Hypothesis> },
 }
 
 /// What [`Backend::poll`] found.
@@ -79,6 +83,14 @@ fn serve(s: &mut Served, req: Request) -> Option<Reply> {
                 tracing::error!(planner = name, "observe panicked: {m}");
             }
             None
+        }
+        Request::Belief { id } => {
+            let planner = &s.planner;
+            let belief = guarded(|| planner.belief()).unwrap_or_else(|m| {
+                tracing::error!(planner = name, "belief panicked: {m}");
+                Vec::new()
+            });
+            Some(Reply::Belief { id, belief })
         }
         Request::Plan {
             id,

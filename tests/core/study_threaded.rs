@@ -186,3 +186,35 @@ fn a_late_planner_is_noted_as_fallback_and_overrun_then_recovers() {
     let kinds: Vec<&str> = notes.try_iter().map(|n| n.kind).collect();
     assert!(kinds.contains(&"planner_recovered"), "{kinds:?}");
 }
+
+#[test]
+fn a_threaded_unified_session_logs_the_belief_replay_rebuilds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (factory, _notes) = ThreadFactory::new();
+    let mut s = Session::create(
+        &NewSession {
+            out_root: tmp.path().to_path_buf(),
+            protocol_path: protocol(),
+            participant: "TH2".into(),
+            planner_override: Some("unified".into()),
+            ..Default::default()
+        },
+        Box::new(factory),
+    )
+    .unwrap();
+    drive_to_end(&mut s);
+    let dir = s.dir().to_path_buf();
+    let beliefs = log::read_beliefs(&dir).unwrap().unwrap();
+    let trials = log::read_trials(&dir).unwrap();
+    assert_eq!(
+        beliefs.len() % trials.len(),
+        0,
+        "every trial logs the same hypotheses"
+    );
+    assert!(beliefs.len() >= trials.len() * 4, "{} rows", beliefs.len());
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
+    assert_eq!(report.belief_rows_checked, beliefs.len());
+    let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
+    assert!(!events.contains("belief_missing"), "{events}");
+}
