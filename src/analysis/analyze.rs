@@ -59,6 +59,9 @@ pub struct Analysis {
     pub likert: Vec<LikertItemResult>,
     /// The demographics form's answers, per field (study sessions with a form).
     pub demographics: Vec<super::demographics::DemographicItem>,
+    /// The entropy of the robot's belief over the trials of each condition's blocks (study
+    /// sessions whose planners logged a belief, beliefs.csv).
+    pub belief_entropy: Vec<super::beliefs::EntropyPoint>,
     /// PNG file names written beside stats.json.
     pub plots: Vec<String>,
 }
@@ -159,9 +162,16 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
     };
     let data = table::load_with(data_dir, policy)?;
     let mut analysis = compute(data_dir, &data, options);
+    let beliefs = match data.kind {
+        SourceKind::Study => super::beliefs::load(data_dir)?,
+        SourceKind::Simulation => Vec::new(),
+    };
+    analysis.belief_entropy = super::beliefs::entropy(&beliefs);
     std::fs::create_dir_all(&options.out)
         .with_context(|| format!("cannot create the output folder {}", options.out.display()))?;
     analysis.plots = plots::write_all(&analysis, &options.out)?;
+    let belief_plots = plots::beliefs(&analysis, &beliefs, &options.out)?;
+    analysis.plots.extend(belief_plots);
     write_json(&analysis, &options.out.join("stats.json"))?;
     csv_out::write(&analysis, &options.out.join("stats.csv"))?;
     let md = report::markdown(&analysis);
@@ -229,6 +239,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         results,
         likert: analyse_likert(data, options.likert_test),
         demographics: super::demographics::summarise(&data.demographics),
+        belief_entropy: Vec::new(),
         plots: Vec::new(),
     }
 }

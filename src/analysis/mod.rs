@@ -7,6 +7,7 @@
 //! figures.
 
 pub mod analyze;
+pub mod beliefs;
 pub mod csv_out;
 pub mod demographics;
 pub mod plots;

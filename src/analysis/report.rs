@@ -158,6 +158,9 @@ pub fn markdown(a: &Analysis) -> String {
     if !a.likert.is_empty() {
         likert_section(&mut s, a);
     }
+    if !a.belief_entropy.is_empty() {
+        belief_section(&mut s, a);
+    }
     if !a.plots.is_empty() {
         let _ = writeln!(s, "## Figures\n");
         for p in &a.plots {
@@ -165,6 +168,39 @@ pub fn markdown(a: &Analysis) -> String {
         }
     }
     s
+}
+
+/// The robot's belief: its entropy after the first and the last trial of each condition's
+/// blocks (the plots show every trial, and each participant's P(phi)).
+fn belief_section(s: &mut String, a: &Analysis) {
+    let _ = writeln!(
+        s,
+        "## The robot's belief\n\nEntropy of the belief at the end of a trial, in bits (0: \
+         certain; log2 of the number of values: uniform), mean ± s.e. over participants, from \
+         beliefs.csv.\n\n| condition | variable | after trial | n | entropy (bits) |\n|---|---|---|---|---|"
+    );
+    let mut keys: Vec<(&str, &str)> = a
+        .belief_entropy
+        .iter()
+        .map(|e| (e.condition.as_str(), e.variable.as_str()))
+        .collect();
+    keys.dedup();
+    for (c, v) in keys {
+        let of: Vec<_> = a
+            .belief_entropy
+            .iter()
+            .filter(|e| e.condition == c && e.variable == v)
+            .collect();
+        let ends = [of.first(), of.last()];
+        for e in ends.iter().flatten().take(if of.len() > 1 { 2 } else { 1 }) {
+            let _ = writeln!(
+                s,
+                "| {c} | {v} | {} | {} | {:.3} ± {:.3} |",
+                e.trial_in_block, e.n, e.mean_bits, e.se_bits
+            );
+        }
+    }
+    let _ = writeln!(s);
 }
 
 /// The demographics form: numbers as mean ± s.d., choices as counts.

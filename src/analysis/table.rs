@@ -194,7 +194,7 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
 
 /// Every file called `name` under `dir` (including `dir` itself), sorted, skipping our own
 /// `analysis` output folders.
-fn find_files(dir: &Path, name: &str) -> Result<Vec<PathBuf>> {
+pub(super) fn find_files(dir: &Path, name: &str) -> Result<Vec<PathBuf>> {
     let mut found = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {

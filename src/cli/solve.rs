@@ -8,10 +8,10 @@ use anyhow::{Context as _, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::sim::solve::{self as experiment, Experiment};
+pub use crate::sim::solve::{ClockKind, Leaf, Problem, Summary};
 use crate::solver::belief::BeliefConfig;
 use crate::solver::episode::EpisodeSetup;
-use crate::solver::experiment::{self, Experiment};
-pub use crate::solver::experiment::{ClockKind, Leaf, Problem, Summary};
 use crate::solver::lightdark::LIGHTDARK_MAX_STEPS;
 use crate::solver::{FinalCriterion, Params};
 

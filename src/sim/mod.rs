@@ -10,6 +10,7 @@ pub mod output;
 pub mod plots;
 pub mod sim1;
 pub mod sim2;
+pub mod solve;
 pub mod stats;
 
 use anyhow::{Result, bail};

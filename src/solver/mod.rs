@@ -23,7 +23,6 @@ pub mod actions;
 pub mod belief;
 pub mod clock;
 pub mod episode;
-pub mod experiment;
 pub mod leaf;
 pub mod lightdark;
 pub mod params;

@@ -116,3 +116,48 @@ fn a_planner_whose_belief_moves_when_it_plans_is_checked_where_replay_plans() {
     assert!(physics.ok, "{:?}", physics.first_mismatch);
     assert_eq!(physics.belief_rows_unverified, beliefs.len());
 }
+
+#[test]
+fn analyze_reports_and_plots_the_belief_of_a_unified_session() {
+    use influence_sim::analysis::analyze::{self, LikertTest, Options};
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = headless_session(tmp.path(), None);
+    let out = tmp.path().join("analysis");
+    let a = analyze::run(
+        &dir,
+        &Options {
+            out: out.clone(),
+            decay_k: 1,
+            likert_test: LikertTest::Friedman,
+            skip_bad_rows: false,
+        },
+    )
+    .unwrap();
+    let beliefs = log::read_beliefs(&dir).unwrap().unwrap();
+    let phi_values = beliefs
+        .iter()
+        .filter(|b| b.trial_overall == beliefs[0].trial_overall && b.variable == "phi")
+        .count() as f64;
+    assert!(!a.belief_entropy.is_empty());
+    for e in &a.belief_entropy {
+        assert_eq!((e.condition.as_str(), e.n), ("unified", 1), "{e:?}");
+        let most = if e.variable == "phi" {
+            phi_values.log2()
+        } else {
+            1.0
+        };
+        assert!(e.mean_bits >= 0.0 && e.mean_bits <= most + 1e-9, "{e:?}");
+    }
+    // After trial 1 of a block, for both variables, and for every trial of the blocks.
+    let trials: Vec<usize> = a.belief_entropy.iter().map(|e| e.trial_in_block).collect();
+    assert!(trials.contains(&1) && trials.contains(&3), "{trials:?}");
+    for png in ["belief_entropy.png", "belief_phi_P03.png"] {
+        assert!(a.plots.iter().any(|p| p == png), "{:?}", a.plots);
+        assert!(
+            std::fs::metadata(out.join(png)).unwrap().len() > 10_000,
+            "{png}"
+        );
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## The robot's belief"), "{report}");
+}

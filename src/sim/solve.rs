@@ -1,5 +1,6 @@
 //! Many closed-loop episodes of POMCPOW on a benchmark problem (Tiger, SimpleLightDark), run in
-//! parallel over episodes and summarised: what `influence-sim solve` prints and what the
+//! parallel over episodes and summarised (with the analysis's statistics, which is why this
+//! lives beside the simulations and not in the solver): what `influence-sim solve` prints and what the
 //! solver's reproduction of the POMCPOW paper's numbers is checked against. Each episode has its
 //! own random streams ([`episode_rngs`]), so the numbers are the same with any thread count.
 
@@ -8,11 +9,11 @@ use clap::ValueEnum;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::episode::{EpisodeResult, EpisodeSetup, episode_rngs, run_episode};
-use super::lightdark::SimpleLightDark;
-use super::pomdp::SimRng;
-use super::tiger::{TIGER_OPTIMAL_VALUE, Tiger};
-use super::{
+use crate::solver::episode::{EpisodeResult, EpisodeSetup, episode_rngs, run_episode};
+use crate::solver::lightdark::SimpleLightDark;
+use crate::solver::pomdp::SimRng;
+use crate::solver::tiger::{TIGER_OPTIMAL_VALUE, Tiger};
+use crate::solver::{
     ActionGenerator, Clock, LeafEstimate, Params, Pomcpow, RandomAction, RandomRollout,
     ThreadCpuClock, ValueFunction, WallClock, ZeroValue,
 };
