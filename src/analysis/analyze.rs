@@ -373,6 +373,19 @@ fn analyse_decay(condition: &str, values: &[Vec<f64>], k: usize) -> Decay {
     };
     let first: Vec<f64> = long_enough.iter().map(|s| ends(s, true)).collect();
     let last: Vec<f64> = long_enough.iter().map(|s| ends(s, false)).collect();
+    if let Some(why) = too_few(long_enough.len()) {
+        notes.push(why);
+        return Decay {
+            condition: condition.to_string(),
+            k,
+            n_subjects: long_enough.len(),
+            first_mean: super::stats::mean(&first),
+            last_mean: super::stats::mean(&last),
+            t: None,
+            wilcoxon: None,
+            notes,
+        };
+    }
     let t = first_vs_last(&long_enough, k)
         .map(|d| d.test)
         .map_err(|e| notes.push(format!("paired t: {e}")))
@@ -392,6 +405,16 @@ fn analyse_decay(condition: &str, values: &[Vec<f64>], k: usize) -> Decay {
     }
 }
 
+/// The fewest subjects a test of this pipeline is computed for: with one, a t-test has no
+/// degrees of freedom and a signed-rank test can only say p = 1, which reads as a result.
+pub const MIN_SUBJECTS: usize = 2;
+
+/// Why no test is computed for `n` subjects, if it is not.
+fn too_few(n: usize) -> Option<String> {
+    (n < MIN_SUBJECTS)
+        .then(|| format!("not computed (n = {n}): a test needs at least {MIN_SUBJECTS} subjects"))
+}
+
 /// Tests between the columns of `matrix[subject][condition]`: paired t and Wilcoxon for two
 /// conditions; RM-ANOVA (if `rm`) and Bonferroni pairs for three or more; Friedman if asked.
 fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) -> Comparison {
@@ -404,6 +427,10 @@ fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) ->
     if k < 2 {
         c.notes
             .push("only one condition: nothing to compare".to_string());
+        return c;
+    }
+    if let Some(why) = too_few(matrix.len()) {
+        c.notes.push(why);
         return c;
     }
     let col = |j: usize| matrix.iter().map(|r| r[j]).collect::<Vec<f64>>();

@@ -27,14 +27,20 @@ pub fn format_t(t: &TTest) -> String {
     format!("t({}) = {:.2}, {}", format_df(t.df), t.t, format_p(t.p))
 }
 
-/// "V = 258, p = .036" (V is an integer or ends in .5 with ties).
+/// "V = 258, p = .036" (V is an integer or ends in .5 with ties), with the zero differences
+/// the test dropped, if any: "V = 12, p = .250 (3 zero differences dropped)".
 pub fn format_wilcoxon(w: &Wilcoxon) -> String {
     let v = if w.v.fract() == 0.0 {
         format!("{}", w.v as i64)
     } else {
         format!("{:.1}", w.v)
     };
-    format!("V = {v}, {}", format_p(w.p))
+    let dropped = match w.zeros {
+        0 => String::new(),
+        1 => " (1 zero difference dropped)".to_string(),
+        z => format!(" ({z} zero differences dropped)"),
+    };
+    format!("V = {v}, {}{dropped}", format_p(w.p))
 }
 
 /// "F(2, 38) = 12.30, p < .001" with the uncorrected degrees of freedom.
@@ -292,12 +298,23 @@ fn environment_section(s: &mut String, env: &EnvironmentResult, k: usize) {
                 d.condition,
                 format_stat(d.first_mean),
                 format_stat(d.last_mean),
-                d.t.as_ref().map_or("–".to_string(), format_t),
-                d.wilcoxon.as_ref().map_or("–".to_string(), format_wilcoxon),
+                d.t.as_ref().map_or_else(|| missing(d.n_subjects), format_t),
+                d.wilcoxon
+                    .as_ref()
+                    .map_or_else(|| missing(d.n_subjects), format_wilcoxon),
             );
         }
     }
     let _ = writeln!(s);
+}
+
+/// What a decay cell says without its test: too few subjects, or (the notes say) no variance.
+fn missing(n: usize) -> String {
+    if n < super::analyze::MIN_SUBJECTS {
+        format!("not computed (n = {n})")
+    } else {
+        "–".to_string()
+    }
 }
 
 fn comparison_rows(s: &mut String, label: &str, c: &Comparison) {

@@ -41,6 +41,11 @@ fn t_f_and_v_match_the_paper_style() {
         method: WilcoxonMethod::NormalApprox,
         z: Some(2.1),
     };
+    assert_eq!(
+        format_wilcoxon(&w),
+        "V = 258, p = .036 (4 zero differences dropped)"
+    );
+    let w = Wilcoxon { zeros: 0, ..w };
     assert_eq!(format_wilcoxon(&w), "V = 258, p = .036");
     let w = Wilcoxon { v: 71.5, ..w };
     assert!(format_wilcoxon(&w).starts_with("V = 71.5,"));
@@ -55,4 +60,47 @@ fn numbers_keep_three_significant_figures() {
     assert_eq!(format_stat(f64::NAN), "NA");
     assert_eq!(format_mean_se(12.345, 0.4567), "12.3 ± 0.457");
     assert_eq!(format_mean_se(3.0, f64::NAN), "3.00");
+}
+
+#[test]
+fn a_test_with_one_subject_is_not_computed_and_says_why() {
+    use influence_sim::analysis::analyze::{self, LikertTest, Options};
+    use influence_sim::humans::spec::RoleSwitchingSpec;
+    use influence_sim::sim::{NoProgress, Shard, output, sim1};
+    let cfg = sim1::Sim1Config {
+        methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
+        humans: 1,
+        interactions: 3,
+        seed: 2,
+        shard: Shard::WHOLE,
+        spec: RoleSwitchingSpec::default(),
+        spec_text: String::new(),
+        settings: sim1::Sim1Settings::default(),
+        serial: true,
+    };
+    let (rows, meta) = sim1::run(&cfg, &NoProgress).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    output::write_run(tmp.path(), &rows, &meta).unwrap();
+    let out = tmp.path().join("analysis");
+    let options = Options {
+        out: out.clone(),
+        decay_k: 1,
+        likert_test: LikertTest::Both,
+        skip_bad_rows: false,
+    };
+    let a = analyze::run(tmp.path(), &options).unwrap();
+    let m = &a.results[0].measures[0];
+    assert!(m.comparison.paired_t.is_none() && m.comparison.wilcoxon.is_none());
+    assert_eq!(
+        m.comparison.notes,
+        ["not computed (n = 1): a test needs at least 2 subjects"]
+    );
+    assert!(
+        m.decay
+            .iter()
+            .all(|d| d.t.is_none() && d.wilcoxon.is_none())
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("not computed (n = 1)"), "{report}");
+    assert!(!report.contains("p = 1.000"), "{report}");
 }
