@@ -12,6 +12,7 @@ pub mod launcher;
 pub mod lock;
 pub mod log;
 pub mod participant;
+pub mod pilot;
 pub mod plan;
 pub mod protocol;
 pub mod repair;

@@ -248,3 +248,88 @@ fn specs_that_cannot_drive_a_study_are_refused_with_a_fix() {
     );
     assert!(ok.is_ok(), "{:?}", ok.err());
 }
+
+/// Every file of the session under `out/<study>/<id>/`, by path relative to the session folder,
+/// with the session's name (its start time) replaced, so two runs' files compare byte for byte.
+fn session_files(out: &std::path::Path, study: &str, id: &str) -> Vec<(String, Vec<u8>)> {
+    let base = out.join(study).join(id);
+    let sessions: Vec<_> = std::fs::read_dir(&base).unwrap().flatten().collect();
+    assert_eq!(sessions.len(), 1, "{}", base.display());
+    let dir = sessions[0].path();
+    let name = dir.file_name().unwrap().to_str().unwrap().to_string();
+    let mut files = Vec::new();
+    let mut stack = vec![dir.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "csv") {
+                let text = std::fs::read_to_string(&p)
+                    .unwrap()
+                    .replace(&name, "SESSION");
+                let rel = p.strip_prefix(&dir).unwrap().display().to_string();
+                files.push((rel, text.into_bytes()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn many_participants_in_one_command_write_what_their_own_runs_write() {
+    let bin = env!("CARGO_BIN_EXE_influence-sim");
+    let protocol =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/two_planners/protocol.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let (many, one) = (tmp.path().join("many"), tmp.path().join("one"));
+    let run = |out: &std::path::Path, who: &[&str]| {
+        let o = std::process::Command::new(bin)
+            .args(["headless", "--protocol"])
+            .arg(&protocol)
+            .args(who)
+            .args(["--human", "lane_keeper", "--quiet", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let printed = run(&many, &["--participants", "P01-P03", "--jobs", "2"]);
+    assert_eq!(printed.lines().count(), 3, "{printed}");
+    for id in ["P01", "P02", "P03"] {
+        run(&one, &["--participant", id]);
+        let (a, b) = (
+            session_files(&many, "golden_two_planners", id),
+            session_files(&one, "golden_two_planners", id),
+        );
+        assert!(a.len() >= 5, "{id}: {} files", a.len());
+        assert_eq!(a, b, "{id}: the files differ");
+    }
+    // Run again: every session is complete, so nothing new is started.
+    let o = std::process::Command::new(bin)
+        .args(["headless", "--protocol"])
+        .arg(&protocol)
+        .args([
+            "--participants",
+            "P01-P03",
+            "--human",
+            "lane_keeper",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&many)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("P01, P02, P03 already completed"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // session_files asserts that each participant still has exactly one session.
+    for id in ["P01", "P02", "P03"] {
+        session_files(&many, "golden_two_planners", id);
+    }
+}
