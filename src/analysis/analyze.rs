@@ -49,6 +49,8 @@ pub struct Analysis {
     pub skipped_rows: usize,
     /// Bad rows left out with --skip-bad-rows, each with its file, line and reason.
     pub bad_rows: Vec<table::BadRow>,
+    /// Blank cells of a measure in completed rows, per measure ([`table::Dataset::missing_values`]).
+    pub missing_values: BTreeMap<String, usize>,
     pub subjects: Vec<String>,
     pub conditions: Vec<String>,
     pub environments: Vec<String>,
@@ -230,6 +232,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         n_observations: data.observations.len(),
         skipped_rows: data.skipped_rows,
         bad_rows: data.bad_rows.clone(),
+        missing_values: data.missing_values.clone(),
         subjects,
         conditions,
         environments,

@@ -135,6 +135,19 @@ pub fn markdown(a: &Analysis) -> String {
         a.conditions.join(", "),
         a.environments.join(", ")
     );
+    if !a.missing_values.is_empty() {
+        let list: Vec<String> = a
+            .missing_values
+            .iter()
+            .map(|(m, n)| format!("{} {n}", super::table::measure_label(m)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "**Missing values** (a blank cell in a completed row, left out of that measure's \
+             means and tests): {}.\n",
+            list.join(", ")
+        );
+    }
     if !a.bad_rows.is_empty() {
         let _ = writeln!(
             s,

@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The measures `analyze` knows, with the labels plots and reports use. A file may carry any
@@ -89,6 +89,10 @@ pub struct Dataset {
     /// Bad rows (a truncated line, a measure that is not a finite number) left out because the
     /// researcher asked to (`--skip-bad-rows`); without it the first one is an error.
     pub bad_rows: Vec<BadRow>,
+    /// Per measure, the completed rows whose cell was blank in a file where other rows have a
+    /// value (a missing value, left out of that measure's averages and tests; a measure blank in
+    /// every row of a file is one its source does not have, e.g. lane progress in simulation 2).
+    pub missing_values: BTreeMap<String, usize>,
 }
 
 /// A row `analyze` could not use, and why.
@@ -167,9 +171,11 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         demographics: Vec::new(),
         skipped_rows: 0,
         bad_rows: Vec::new(),
+        missing_values: BTreeMap::new(),
     };
     for file in files {
         let (obs, skipped) = read_observations(&file, policy, &mut data.bad_rows)?;
+        count_missing(&obs, &mut data.missing_values);
         data.observations.extend(obs);
         data.skipped_rows += skipped;
         let surveys = file.with_file_name("surveys.csv");
@@ -190,6 +196,22 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         );
     }
     Ok(data)
+}
+
+/// Adds the blank cells of `obs` (one file's rows) to `missing`, per measure: a blank where the
+/// same environment's other rows of the file have a value (simulation 2's Circle rows have no
+/// collisions to count, its Driving rows do).
+fn count_missing(obs: &[Observation], missing: &mut BTreeMap<String, usize>) {
+    let envs: BTreeSet<&str> = obs.iter().map(|o| o.environment.as_str()).collect();
+    for env in envs {
+        let rows: Vec<&Observation> = obs.iter().filter(|o| o.environment == env).collect();
+        for (m, _) in MEASURES {
+            let blank = rows.iter().filter(|o| !o.measures.contains_key(*m)).count();
+            if blank > 0 && blank < rows.len() {
+                *missing.entry(m.to_string()).or_default() += blank;
+            }
+        }
+    }
 }
 
 /// Every file called `name` under `dir` (including `dir` itself), sorted, skipping our own

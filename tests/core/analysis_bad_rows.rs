@@ -71,3 +71,43 @@ fn a_nan_measure_or_a_cut_line_is_an_error_unless_skipped_knowingly() {
     let stats = std::fs::read_to_string(tmp.path().join("analysis/stats.json")).unwrap();
     assert!(stats.contains("\"bad_rows\""), "{stats}");
 }
+
+#[test]
+fn a_blank_measure_is_a_missing_value_counted_and_reported_not_averaged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = session(tmp.path());
+    let clean_out = tmp.path().join("clean");
+    let clean = analyze::run(
+        &dir,
+        &Options {
+            out: clean_out,
+            ..options(tmp.path(), false)
+        },
+    )
+    .unwrap();
+    assert!(
+        clean.missing_values.is_empty(),
+        "{:?}",
+        clean.missing_values
+    );
+    let trials = dir.join(log::TRIALS);
+    let text = std::fs::read_to_string(&trials).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "lane_progress").unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    cells[col] = String::new();
+    lines[2] = cells.join(",");
+    std::fs::write(&trials, lines.join("\n") + "\n").unwrap();
+    let a = analyze::run(&dir, &options(tmp.path(), false)).unwrap();
+    assert_eq!(
+        a.missing_values.get("lane_progress"),
+        Some(&1),
+        "{:?}",
+        a.missing_values
+    );
+    assert_eq!(a.missing_values.len(), 1, "only the blanked measure");
+    let report = std::fs::read_to_string(tmp.path().join("analysis/report.md")).unwrap();
+    assert!(report.contains("**Missing values**"), "{report}");
+    assert!(report.contains("Lane progress 1"), "{report}");
+}
