@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod beliefs;
 pub mod csv_out;
 pub mod demographics;
+pub mod glyphs;
 pub mod plots;
 pub mod report;
 pub mod stats;

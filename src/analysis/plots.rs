@@ -6,6 +6,7 @@
 //! in `assets/fonts` (embedded, crate::assets), so no system fonts are needed.
 
 use super::analyze::{Analysis, POOLED};
+pub use super::glyphs::Canvas;
 use super::table::{SourceKind, measure_label};
 use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
@@ -48,11 +49,11 @@ pub(crate) fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
 pub fn draw_png(
     path: &Path,
     (width, height): (u32, u32),
-    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+    draw: impl FnOnce(&DrawingArea<Canvas<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
     let mut pixels = vec![0u8; width as usize * height as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        let root = Canvas::new(&mut pixels, (width, height))?.into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         draw(&root)?;
         root.present().map_err(plot_err)?;
@@ -405,7 +406,7 @@ pub fn grouped_bars(
 }
 
 fn draw_bars(
-    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    root: &DrawingArea<Canvas<'_>, Shift>,
     title: &str,
     x_label: &str,
     y_label: &str,

@@ -4,7 +4,7 @@
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
 use crate::analysis::plots::{
-    FONT, TickedAxis, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
+    Canvas, FONT, TickedAxis, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
 };
 use anyhow::Result;
 use plotters::prelude::*;
@@ -58,7 +58,7 @@ struct Axis<'a> {
 }
 
 fn line_panel(
-    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    area: &DrawingArea<Canvas<'_>, plotters::coord::Shift>,
     rows: &[Row],
     meta: &RunMeta,
     env: &str,
@@ -128,7 +128,7 @@ fn line_panel(
 
 /// The methods' legend, one row above the panels (outside them, so it hides no data).
 fn legend(
-    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    area: &DrawingArea<Canvas<'_>, plotters::coord::Shift>,
     meta: &RunMeta,
     boxes: bool,
 ) -> Result<()> {

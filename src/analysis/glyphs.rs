@@ -1,0 +1,220 @@
+//! Text in the plots with the glyphs where the font puts them. plotters 0.3.7's ab_glyph text
+//! drawing places each glyph's bitmap at the pen position without the glyph's left side bearing,
+//! so narrow letters drift ("Lane pr og ress", "with in"). [`Canvas`] is the bitmap backend with
+//! its own `draw_text` that adds the bearing (and the font's kerning), the rest unchanged.
+
+use ab_glyph::{Font, FontRef, ScaleFont};
+use plotters::backend::BitMapBackend;
+use plotters_backend::text_anchor::{HPos, VPos};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
+};
+
+/// The bitmap backend, drawing text with [`draw_glyphs`].
+pub struct Canvas<'a> {
+    inner: BitMapBackend<'a>,
+    font: FontRef<'static>,
+}
+
+impl<'a> Canvas<'a> {
+    /// Draws into `pixels` (RGB, `size` pixels) with the embedded plot font.
+    pub fn new(pixels: &'a mut [u8], size: (u32, u32)) -> anyhow::Result<Self> {
+        let font = FontRef::try_from_slice(crate::assets::UBUNTU_LIGHT)
+            .map_err(|e| anyhow::anyhow!("the embedded plot font could not be loaded: {e}"))?;
+        Ok(Canvas {
+            inner: BitMapBackend::with_buffer(pixels, size),
+            font,
+        })
+    }
+}
+
+type Error<'a> = DrawingErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>;
+
+impl<'a> DrawingBackend for Canvas<'a> {
+    type ErrorType = <BitMapBackend<'a> as DrawingBackend>::ErrorType;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.inner.get_size()
+    }
+    fn ensure_prepared(&mut self) -> Result<(), Error<'a>> {
+        self.inner.ensure_prepared()
+    }
+    fn present(&mut self) -> Result<(), Error<'a>> {
+        self.inner.present()
+    }
+    fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> Result<(), Error<'a>> {
+        self.inner.draw_pixel(p, c)
+    }
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        from: BackendCoord,
+        to: BackendCoord,
+        style: &S,
+    ) -> Result<(), Error<'a>> {
+        self.inner.draw_line(from, to, style)
+    }
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        upper_left: BackendCoord,
+        bottom_right: BackendCoord,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), Error<'a>> {
+        self.inner.draw_rect(upper_left, bottom_right, style, fill)
+    }
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        style: &S,
+    ) -> Result<(), Error<'a>> {
+        self.inner.draw_path(path, style)
+    }
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        center: BackendCoord,
+        radius: u32,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), Error<'a>> {
+        self.inner.draw_circle(center, radius, style, fill)
+    }
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        vert: I,
+        style: &S,
+    ) -> Result<(), Error<'a>> {
+        self.inner.fill_polygon(vert, style)
+    }
+    fn blit_bitmap(
+        &mut self,
+        pos: BackendCoord,
+        size: (u32, u32),
+        src: &[u8],
+    ) -> Result<(), Error<'a>> {
+        self.inner.blit_bitmap(pos, size, src)
+    }
+
+    /// plotters' own anchoring and rotation, with the glyphs from [`draw_glyphs`].
+    fn draw_text<T: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &T,
+        pos: BackendCoord,
+    ) -> Result<(), Error<'a>> {
+        let color = style.color();
+        if color.alpha == 0.0 {
+            return Ok(());
+        }
+        let ((min_x, min_y), (max_x, max_y)) = style
+            .layout_box(text)
+            .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
+        let (width, height) = (max_x - min_x, max_y - min_y);
+        let dx = match style.anchor().h_pos {
+            HPos::Left => 0,
+            HPos::Right => -width,
+            HPos::Center => -width / 2,
+        };
+        let dy = match style.anchor().v_pos {
+            VPos::Top => 0,
+            VPos::Center => -height / 2,
+            VPos::Bottom => -height,
+        };
+        let trans = style.transform();
+        let (w, h) = self.get_size();
+        let font = self.font.clone();
+        let mut result = Ok(());
+        draw_glyphs(&font, style.size() as f32, text, |x, y, coverage| {
+            let (x, y) = trans.transform(x + dx - min_x, y + dy - min_y);
+            let (x, y) = (pos.0 + x, pos.1 + y);
+            if result.is_ok() && x >= 0 && x < w as i32 && y >= 0 && y < h as i32 {
+                let c = BackendColor {
+                    alpha: color.alpha * coverage as f64,
+                    rgb: color.rgb,
+                };
+                result = self.inner.draw_pixel((x, y), c);
+            }
+        });
+        result
+    }
+}
+
+/// Calls `pixel(x, y, coverage)` for every pixel of `text` set at `size` px from (0, 0): each
+/// glyph's outline at the pen position plus its bearing, the pen moved by the advance and the
+/// kerning; the same vertical placement as plotters' (so layout boxes still fit).
+pub fn draw_glyphs(
+    font: &FontRef<'_>,
+    size: f32,
+    text: &str,
+    mut pixel: impl FnMut(i32, i32, f32),
+) {
+    let scaled = font.as_scaled(size);
+    let mut pen = 0f32;
+    let mut prev = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = prev {
+            pen += scaled.kern(p, id);
+        }
+        prev = Some(id);
+        let glyph = id.with_scale_and_position(size, ab_glyph::point(pen, 0.0));
+        if let Some(outline) = scaled.outline_glyph(glyph) {
+            let b = outline.px_bounds();
+            let (x0, y0) = (b.min.x as i32, (size / 2.0 + b.min.y) as i32);
+            outline.draw(|x, y, coverage| pixel(x0 + x as i32, y0 + y as i32, coverage));
+        }
+        pen += scaled.h_advance(id);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The leftmost inked column of each glyph of `text`, as drawn.
+    fn ink_starts(text: &str) -> Vec<i32> {
+        let font = FontRef::try_from_slice(crate::assets::UBUNTU_LIGHT).unwrap();
+        let scaled = font.as_scaled(20.0);
+        let mut starts = Vec::new();
+        let mut pen = 0f32;
+        for c in text.chars() {
+            let id = scaled.glyph_id(c);
+            let mut first = i32::MAX;
+            let one = c.to_string();
+            draw_glyphs(&font, 20.0, &one, |x, _, cov| {
+                if cov > 0.3 {
+                    first = first.min(x);
+                }
+            });
+            starts.push(pen.round() as i32 + first);
+            pen += scaled.h_advance(id);
+        }
+        starts
+    }
+
+    #[test]
+    fn a_narrow_letter_keeps_its_bearing() {
+        // In "with", 'i' has a wide left side bearing: its ink starts after the pen position, so
+        // the gap between 'h' and 'i' is the font's, not a missing bearing's.
+        let font = FontRef::try_from_slice(crate::assets::UBUNTU_LIGHT).unwrap();
+        let scaled = font.as_scaled(60.0);
+        let bearing = scaled.h_side_bearing(scaled.glyph_id('i'));
+        assert!(
+            bearing > 3.0,
+            "Ubuntu's i has a left side bearing ({bearing})"
+        );
+        let mut xs = Vec::new();
+        draw_glyphs(&font, 60.0, "i", |x, _, cov| {
+            if cov > 0.3 {
+                xs.push(x);
+            }
+        });
+        let first = *xs.iter().min().unwrap();
+        assert!(
+            (first as f32 - bearing).abs() <= 1.0,
+            "ink starts at {first}, the bearing is {bearing}"
+        );
+        // And a word's letters come in order, never overlapping their predecessor's start.
+        let s = ink_starts("within");
+        assert!(s.windows(2).all(|w| w[1] > w[0]), "{s:?}");
+    }
+}
