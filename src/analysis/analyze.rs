@@ -64,8 +64,52 @@ pub struct Analysis {
     /// The entropy of the robot's belief over the trials of each condition's blocks (study
     /// sessions whose planners logged a belief, beliefs.csv).
     pub belief_entropy: Vec<super::beliefs::EntropyPoint>,
+    /// What figures and report.md call conditions and Likert items: the protocol's condition
+    /// `label` and item `short`, from the sessions' manifests (the name or id where absent).
+    pub display: DisplayNames,
     /// PNG file names written beside stats.json.
     pub plots: Vec<String>,
+}
+
+/// Display names of conditions and Likert items; see [`Analysis::display`].
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct DisplayNames {
+    pub conditions: BTreeMap<String, String>,
+    pub items: BTreeMap<String, String>,
+}
+
+impl DisplayNames {
+    /// From the manifest.json beside each trials.csv read (the first session's wins).
+    pub fn of(files: &[PathBuf]) -> DisplayNames {
+        let mut names = DisplayNames::default();
+        let dirs = files
+            .iter()
+            .filter(|f| f.ends_with(crate::study::log::TRIALS));
+        for dir in dirs.filter_map(|f| f.parent()) {
+            let Ok(m) = crate::study::log::read_manifest(dir) else {
+                continue;
+            };
+            for c in &m.resolved.conditions {
+                if let Some(l) = &c.label {
+                    names.conditions.entry(c.name.clone()).or_insert(l.clone());
+                }
+            }
+            for item in m.resolved.surveys.iter().flat_map(|s| &s.items) {
+                if let Some(short) = &item.short {
+                    names.items.entry(item.id.clone()).or_insert(short.clone());
+                }
+            }
+        }
+        names
+    }
+
+    pub fn condition<'a>(&'a self, name: &'a str) -> &'a str {
+        self.conditions.get(name).map_or(name, String::as_str)
+    }
+
+    pub fn item<'a>(&'a self, id: &'a str) -> &'a str {
+        self.items.get(id).map_or(id, String::as_str)
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -243,6 +287,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         likert: analyse_likert(data, options.likert_test),
         demographics: super::demographics::summarise(&data.demographics),
         belief_entropy: Vec::new(),
+        display: DisplayNames::of(&data.files),
         plots: Vec::new(),
     }
 }

@@ -505,7 +505,7 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
                     .conditions
                     .iter()
                     .map(|c| Band {
-                        label: c.clone(),
+                        label: a.display.condition(c).to_string(),
                         colour: colour_of(c),
                         points: m
                             .per_interaction
@@ -534,12 +534,16 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
         written.push(name);
     }
     if !a.likert.is_empty() {
-        let items: Vec<String> = a.likert.iter().map(|i| i.item.clone()).collect();
+        let items: Vec<String> = a
+            .likert
+            .iter()
+            .map(|i| a.display.item(&i.item).to_string())
+            .collect();
         let conditions: Vec<&String> = a.conditions.iter().collect();
         let series: Vec<BarSeries> = conditions
             .iter()
             .map(|c| BarSeries {
-                label: c.to_string(),
+                label: a.display.condition(c).to_string(),
                 colour: colour_of(c),
                 values: a
                     .likert
@@ -588,7 +592,7 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             .conditions
             .iter()
             .map(|c| BarSeries {
-                label: c.clone(),
+                label: a.display.condition(c).to_string(),
                 colour: colour_of(c),
                 values: envs.iter().map(|e| cell(e, c)).collect(),
             })
@@ -640,7 +644,7 @@ pub fn beliefs(
                 .conditions
                 .iter()
                 .map(|c| Band {
-                    label: c.clone(),
+                    label: a.display.condition(c).to_string(),
                     colour: colour_of(c),
                     points: a
                         .belief_entropy

@@ -132,7 +132,11 @@ pub fn markdown(a: &Analysis) -> String {
         a.n_observations,
         a.skipped_rows,
         a.files.len(),
-        a.conditions.join(", "),
+        a.conditions
+            .iter()
+            .map(|c| a.display.condition(c))
+            .collect::<Vec<_>>()
+            .join(", "),
         a.environments.join(", ")
     );
     if !a.missing_values.is_empty() {
@@ -401,7 +405,8 @@ fn likert_section(s: &mut String, a: &Analysis) {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let _ = writeln!(s, "| Item | {} |", conditions.join(" | "));
+    let shown: Vec<&str> = conditions.iter().map(|c| a.display.condition(c)).collect();
+    let _ = writeln!(s, "| Item | {} |", shown.join(" | "));
     let _ = writeln!(s, "|---|{}", "---|".repeat(conditions.len()));
     for item in &a.likert {
         let cells: Vec<String> = conditions
@@ -413,7 +418,12 @@ fn likert_section(s: &mut String, a: &Analysis) {
                     .map_or("–".to_string(), |o| format_mean_se(o.mean, o.se))
             })
             .collect();
-        let _ = writeln!(s, "| {} | {} |", item.item, cells.join(" | "));
+        let _ = writeln!(
+            s,
+            "| {} | {} |",
+            a.display.item(&item.item),
+            cells.join(" | ")
+        );
     }
     let _ = writeln!(s, "\n| Item | Test | Result |\n|---|---|---|");
     for item in &a.likert {

@@ -548,3 +548,54 @@ fn a_missing_column_is_named_in_the_error() {
         "{err:#}"
     );
 }
+
+#[test]
+fn figures_and_the_report_use_the_protocols_display_names() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("tests/fixtures/protocols/small.toml"))
+        .unwrap()
+        .replace(
+            "name = \"cruise\"\n",
+            "name = \"cruise\"\nlabel = \"Cruising car\"\n",
+        )
+        .replace(
+            "id = \"predictable\"\n",
+            "id = \"predictable\"\nshort = \"Predictable\"\n",
+        );
+    assert!(text.contains("Cruising car") && text.contains("short ="));
+    let tmp = tempfile::tempdir().unwrap();
+    let protocol = tmp.path().join("labelled.toml");
+    std::fs::write(&protocol, text).unwrap();
+    for id in ["P01", "P02"] {
+        influence_sim::study::headless::run(&influence_sim::study::headless::HeadlessOptions {
+            protocol: protocol.clone(),
+            participant: id.into(),
+            human: "lane_keeper".into(),
+            out: tmp.path().join("data"),
+            seed: None,
+            planner: None,
+        })
+        .unwrap();
+    }
+    let out = tmp.path().join("analysis");
+    let a = analyze::run(
+        &tmp.path().join("data"),
+        &Options {
+            out: out.clone(),
+            decay_k: 1,
+            likert_test: LikertTest::Both,
+            skip_bad_rows: false,
+        },
+    )
+    .unwrap();
+    assert_eq!(a.display.condition("cruise"), "Cruising car");
+    assert_eq!(a.display.item("predictable"), "Predictable");
+    assert_eq!(a.display.item("change"), "change", "no short: the id");
+    assert!(
+        a.conditions.contains(&"cruise".to_string()),
+        "the data keep the name"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Cruising car"), "{report}");
+    assert!(report.contains("| Predictable |"), "{report}");
+}

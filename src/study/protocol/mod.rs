@@ -161,6 +161,9 @@ pub struct Block {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Condition {
     pub name: String,
+    /// What figures and reports call it (e.g. "Unified (ours)"); the name when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
     pub blocks: Vec<Block>,
     /// Index into `Study::surveys`, asked after the condition's last block.
     pub survey: Option<usize>,
@@ -170,6 +173,9 @@ pub struct Condition {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SurveyItem {
     pub id: String,
+    /// A few words for figures and reports (e.g. "Predictable"); the id when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub short: Option<String>,
     pub text: String,
     /// Labels of the two ends of the scale.
     pub left: String,

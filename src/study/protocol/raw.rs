@@ -148,6 +148,7 @@ pub(super) fn default_scale() -> Spanned<i64> {
 pub(super) struct RawItem {
     pub(super) id: Spanned<String>,
     pub(super) text: String,
+    pub(super) short: Option<String>,
     pub(super) left: String,
     pub(super) right: String,
 }
@@ -156,6 +157,7 @@ pub(super) struct RawItem {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCondition {
     pub(super) name: Spanned<String>,
+    pub(super) label: Option<String>,
     pub(super) planner: Option<Spanned<String>>,
     #[serde(default)]
     pub(super) planner_params: toml::Table,

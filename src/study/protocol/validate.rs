@@ -249,6 +249,7 @@ impl Validator<'_> {
                         )?;
                         Ok(SurveyItem {
                             id,
+                            short: i.short.clone().filter(|s| !s.trim().is_empty()),
                             text: i.text.clone(),
                             left: i.left.clone(),
                             right: i.right.clone(),
@@ -616,6 +617,7 @@ impl Validator<'_> {
             .map(|b| self.block(b, c, &cname, d, names))
             .collect::<V<Vec<_>>>()?;
         Ok(Condition {
+            label: c.label.clone().filter(|l| !l.trim().is_empty()),
             name: cname,
             blocks,
             survey,
