@@ -67,6 +67,9 @@ pub struct Analysis {
     /// What figures and report.md call conditions and Likert items: the protocol's condition
     /// `label` and item `short`, from the sessions' manifests (the name or id where absent).
     pub display: DisplayNames,
+    /// Likert responses outside their item's scale (1..=scale): counted, reported and drawn
+    /// clipped, never silently.
+    pub likert_off_scale: usize,
     /// PNG file names written beside stats.json.
     pub plots: Vec<String>,
 }
@@ -76,6 +79,8 @@ pub struct Analysis {
 pub struct DisplayNames {
     pub conditions: BTreeMap<String, String>,
     pub items: BTreeMap<String, String>,
+    /// Each Likert item's scale (points, 1..=scale), from its survey.
+    pub scales: BTreeMap<String, u8>,
 }
 
 impl DisplayNames {
@@ -94,9 +99,12 @@ impl DisplayNames {
                     names.conditions.entry(c.name.clone()).or_insert(l.clone());
                 }
             }
-            for item in m.resolved.surveys.iter().flat_map(|s| &s.items) {
-                if let Some(short) = &item.short {
-                    names.items.entry(item.id.clone()).or_insert(short.clone());
+            for survey in &m.resolved.surveys {
+                for item in &survey.items {
+                    if let Some(short) = &item.short {
+                        names.items.entry(item.id.clone()).or_insert(short.clone());
+                    }
+                    names.scales.entry(item.id.clone()).or_insert(survey.scale);
                 }
             }
         }
@@ -109,6 +117,11 @@ impl DisplayNames {
 
     pub fn item<'a>(&'a self, id: &'a str) -> &'a str {
         self.items.get(id).map_or(id, String::as_str)
+    }
+
+    /// The item's scale; 7 points (the protocol default) when no manifest names it.
+    pub fn scale(&self, id: &str) -> u8 {
+        self.scales.get(id).copied().unwrap_or(7)
     }
 }
 
@@ -269,6 +282,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
             }
         })
         .collect();
+    let display = DisplayNames::of(&data.files);
     Analysis {
         data_dir: data_dir.display().to_string(),
         kind: data.kind,
@@ -287,7 +301,12 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         likert: analyse_likert(data, options.likert_test),
         demographics: super::demographics::summarise(&data.demographics),
         belief_entropy: Vec::new(),
-        display: DisplayNames::of(&data.files),
+        likert_off_scale: data
+            .likert
+            .iter()
+            .filter(|r| !(r.response >= 1.0 && r.response <= display.scale(&r.item) as f64))
+            .count(),
+        display,
         plots: Vec::new(),
     }
 }

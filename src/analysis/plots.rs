@@ -558,14 +558,20 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             })
             .filter(|s| s.values.iter().any(Option::is_some))
             .collect();
+        let likert_top = a
+            .likert
+            .iter()
+            .map(|i| a.display.scale(&i.item))
+            .max()
+            .unwrap_or(7) as f64;
         grouped_bars(
             &out.join("likert.png"),
             "Likert ratings (mean ± s.e.)",
             "Survey item",
-            "Rating (Likert points, 1 = disagree, 7 = agree)",
+            &format!("Rating (Likert points, 1 = disagree, {likert_top} = agree)"),
             &items,
             &series,
-            (1.0, 7.0),
+            (1.0, likert_top),
         )?;
         written.push("likert.png".to_string());
     }

@@ -394,10 +394,29 @@ fn likert_section(s: &mut String, a: &Analysis) {
         LikertTest::RmAnova => "repeated-measures ANOVAs",
         LikertTest::Both => "Friedman tests and repeated-measures ANOVAs",
     };
+    let top = a
+        .likert
+        .iter()
+        .map(|i| a.display.scale(&i.item))
+        .max()
+        .unwrap_or(7);
     let _ = writeln!(
         s,
-        "## Likert items (1-7)\n\nMean ± s.e. across participants; {test} across conditions.\n"
+        "## Likert items (1-{top})\n\nMean ± s.e. across participants; {test} across conditions.\n"
     );
+    if a.likert_off_scale > 0 {
+        let n = a.likert_off_scale;
+        let what = if n == 1 {
+            "response lies"
+        } else {
+            "responses lie"
+        };
+        let _ = writeln!(
+            s,
+            "**{n} {what} outside its item's scale** and is drawn clipped at the axis (the means \
+             and tests include it): check surveys.csv.\n"
+        );
+    }
     let conditions: Vec<String> = a
         .likert
         .iter()

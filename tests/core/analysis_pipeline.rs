@@ -599,3 +599,57 @@ fn figures_and_the_report_use_the_protocols_display_names() {
     assert!(report.contains("Cruising car"), "{report}");
     assert!(report.contains("| Predictable |"), "{report}");
 }
+
+#[test]
+fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("tests/fixtures/protocols/small.toml"))
+        .unwrap()
+        .replace("name = \"after\"\n", "name = \"after\"\nscale = 5\n");
+    assert!(text.contains("scale = 5"));
+    let tmp = tempfile::tempdir().unwrap();
+    let protocol = tmp.path().join("five.toml");
+    std::fs::write(&protocol, text).unwrap();
+    let mut dirs = Vec::new();
+    for id in ["P01", "P02"] {
+        let r =
+            influence_sim::study::headless::run(&influence_sim::study::headless::HeadlessOptions {
+                protocol: protocol.clone(),
+                participant: id.into(),
+                human: "lane_keeper".into(),
+                out: tmp.path().join("data"),
+                seed: None,
+                planner: None,
+            })
+            .unwrap();
+        dirs.push(r.session_dir);
+    }
+    // One answer edited to 9, outside the 5-point scale.
+    let surveys = dirs[0].join("surveys.csv");
+    let csv = std::fs::read_to_string(&surveys).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    let row = lines
+        .iter()
+        .position(|l| l.contains(",predictable,"))
+        .expect("a predictable answer");
+    let mut cells: Vec<String> = lines[row].split(',').map(str::to_string).collect();
+    cells[6] = "9".into();
+    lines[row] = cells.join(",");
+    std::fs::write(&surveys, lines.join("\n") + "\n").unwrap();
+    let out = tmp.path().join("analysis");
+    let a = analyze::run(
+        &tmp.path().join("data"),
+        &Options {
+            out: out.clone(),
+            decay_k: 1,
+            likert_test: LikertTest::Both,
+            skip_bad_rows: false,
+        },
+    )
+    .unwrap();
+    assert_eq!(a.display.scale("predictable"), 5);
+    assert_eq!(a.likert_off_scale, 1);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Likert items (1-5)"), "{report}");
+    assert!(report.contains("**1 response lies outside"), "{report}");
+}
