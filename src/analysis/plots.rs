@@ -501,21 +501,12 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             .iter()
             .filter_map(|env| {
                 let m = env.measures.iter().find(|m| &m.measure == measure)?;
-                let bands = a
-                    .conditions
+                let points: Vec<_> = m
+                    .per_interaction
                     .iter()
-                    .map(|c| Band {
-                        label: a.display.condition(c).to_string(),
-                        colour: colour_of(c),
-                        points: m
-                            .per_interaction
-                            .iter()
-                            .filter(|s| &s.condition == c)
-                            .map(|s| (s.index as f64, s.mean, s.se))
-                            .collect(),
-                    })
-                    .filter(|b| !b.points.is_empty())
+                    .map(|s| (s.condition.as_str(), s.index as f64, s.mean, s.se))
                     .collect();
+                let bands = condition_bands(a, &points);
                 Some(Panel {
                     title: panel_title(&env.environment),
                     bands,
@@ -634,7 +625,6 @@ pub fn beliefs(
     if a.belief_entropy.is_empty() {
         return Ok(written);
     }
-    let colour_of = |c: &str| a.conditions.iter().position(|x| x == c).unwrap_or(0);
     let mut variables: Vec<&str> = a
         .belief_entropy
         .iter()
@@ -644,23 +634,20 @@ pub fn beliefs(
     variables.dedup();
     let panels: Vec<Panel> = variables
         .iter()
-        .map(|v| Panel {
-            title: format!("P({v})"),
-            bands: a
-                .conditions
+        .map(|v| {
+            let points: Vec<_> = a
+                .belief_entropy
                 .iter()
-                .map(|c| Band {
-                    label: a.display.condition(c).to_string(),
-                    colour: colour_of(c),
-                    points: a
-                        .belief_entropy
-                        .iter()
-                        .filter(|e| &e.variable == v && &e.condition == c)
-                        .map(|e| (e.trial_in_block as f64, e.mean_bits, e.se_bits))
-                        .collect(),
+                .filter(|e| &e.variable == v)
+                .map(|e| {
+                    let x = e.trial_in_block as f64;
+                    (e.condition.as_str(), x, e.mean_bits, e.se_bits)
                 })
-                .filter(|b| !b.points.is_empty())
-                .collect(),
+                .collect();
+            Panel {
+                title: format!("P({v})"),
+                bands: condition_bands(a, &points),
+            }
         })
         .collect();
     lines_with_bands(
@@ -733,6 +720,25 @@ pub fn beliefs(
         written.push(name);
     }
     Ok(written)
+}
+
+/// One band per condition (in the analysis's order, coloured and named as in every figure),
+/// from (condition, x, mean, s.e.) points; a condition without points gets no band.
+fn condition_bands(a: &Analysis, points: &[(&str, f64, f64, f64)]) -> Vec<Band> {
+    a.conditions
+        .iter()
+        .enumerate()
+        .map(|(k, c)| Band {
+            label: a.display.condition(c).to_string(),
+            colour: k,
+            points: points
+                .iter()
+                .filter(|p| p.0 == c)
+                .map(|&(_, x, m, se)| (x, m, se))
+                .collect(),
+        })
+        .filter(|b| !b.points.is_empty())
+        .collect()
 }
 
 fn panel_title(environment: &str) -> String {

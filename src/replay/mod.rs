@@ -102,43 +102,42 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
         report.aborted_trials_checked += (row.status == Status::Aborted) as usize;
         report.ticks_checked += check.ticks_checked;
         let mut mismatch = check.mismatch;
-        let mut rerun_belief = None;
-        if mismatch.is_none() && drivers.robot {
-            let block = manifest
-                .block(&row.block)
-                .context("the plan check found the block")?;
-            let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
-            (mismatch, rerun_belief) = controls::check(
-                session_dir,
-                &manifest,
-                &drivers,
-                row,
-                block,
-                &crate::study::protocol::world_for(block),
-                &ticks,
-                histories.get(row.block.as_str()).map_or(&[], Vec::as_slice),
-                earlier.get(row.block.as_str()).map_or(&[], Vec::as_slice),
-            )?;
-        }
-        if mismatch.is_none()
-            && let Some(logged) = &beliefs
-        {
+        if mismatch.is_none() && (drivers.robot || beliefs.is_some()) {
+            // The checks that re-run the robot read the trial once.
             let block = manifest
                 .block(&row.block)
                 .context("the plan check found the block")?;
             let ticks = log::read_ticks(&session_dir.join(&row.tick_file))?;
             let world = crate::study::protocol::world_for(block);
-            let attempt = beliefs::Attempt {
-                rows: &rows,
-                index,
-                block,
-                world: &world,
-                ticks: &ticks,
-            };
-            let found = beliefs::check(session_dir, &manifest, logged, &attempt, rerun_belief)?;
-            mismatch = found.mismatch;
-            report.belief_rows_checked += found.checked;
-            report.belief_rows_unverified += found.unverified;
+            let mut rerun_belief = None;
+            if drivers.robot {
+                (mismatch, rerun_belief) = controls::check(
+                    session_dir,
+                    &manifest,
+                    &drivers,
+                    row,
+                    block,
+                    &world,
+                    &ticks,
+                    histories.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+                    earlier.get(row.block.as_str()).map_or(&[], Vec::as_slice),
+                )?;
+            }
+            if mismatch.is_none()
+                && let Some(logged) = &beliefs
+            {
+                let attempt = beliefs::Attempt {
+                    rows: &rows,
+                    index,
+                    block,
+                    world: &world,
+                    ticks: &ticks,
+                };
+                let found = beliefs::check(session_dir, &manifest, logged, &attempt, rerun_belief)?;
+                mismatch = found.mismatch;
+                report.belief_rows_checked += found.checked;
+                report.belief_rows_unverified += found.unverified;
+            }
         }
         if let Some(m) = mismatch {
             report.ok = false;

@@ -48,8 +48,6 @@ pub struct Trial {
     measures: TrialMeasures,
     events: EventRecorder,
     ticks: Vec<TickRow>,
-    last_human: Control,
-    last_robot: Control,
     overruns: u32,
     end: Option<TrialEnd>,
 }
@@ -79,8 +77,6 @@ impl Trial {
             state: start,
             robot,
             measures: TrialMeasures::default(),
-            last_human: Control::ZERO,
-            last_robot: Control::ZERO,
             overruns: 0,
             end: None,
         }
@@ -94,7 +90,7 @@ impl Trial {
         let human = human.sanitized();
         let r = self
             .robot
-            .control(&self.state, self.last_human, self.spec.interaction);
+            .control(&self.state, self.last_human(), self.spec.interaction);
         let mut robot = r.control;
         if !(robot.steer.is_finite() && robot.accel.is_finite()) {
             robot = Control::ZERO;
@@ -111,8 +107,6 @@ impl Trial {
         let row = TickRow::new(&next, human, robot, &t, r.planned, self.world.dt);
         self.ticks.push(row);
         self.state = next;
-        self.last_human = human;
-        self.last_robot = robot;
         self.end = self.end_now();
         if self.end.is_none() {
             self.robot
@@ -158,14 +152,21 @@ impl Trial {
         self.overruns
     }
 
+    /// (human, robot) controls of the last tick: row 0, the start, has zero controls.
+    fn last_controls(&self) -> (Control, Control) {
+        self.ticks
+            .last()
+            .map_or((Control::ZERO, Control::ZERO), TickRow::controls)
+    }
+
     /// The human's control on the last tick (zero before the first).
     pub fn last_human(&self) -> Control {
-        self.last_human
+        self.last_controls().0
     }
 
     /// The robot's control on the last tick (zero before the first).
     pub fn last_robot(&self) -> Control {
-        self.last_robot
+        self.last_controls().1
     }
 
     pub fn robot(&self) -> &RobotDriver {
