@@ -41,6 +41,34 @@ fn tiger(c: &mut Criterion) {
     group.finish();
 }
 
+/// Queries per second against queries per step (issue 24): one search from the uniform prior at
+/// each budget, so the tree, and each query's path through it, grows with the budget. The 1M
+/// budget takes several seconds a search; criterion's minimum of 10 samples is used throughout.
+fn tiger_scaling(c: &mut Criterion) {
+    let tiger = Tiger::default();
+    let mut rng = SimRng::seed_from_u64(3);
+    let mut prior = |rng: &mut SimRng| tiger.initial_state(rng);
+    let belief =
+        ParticleBelief::from_prior(10_000, &mut prior, BeliefConfig::default(), &mut rng).unwrap();
+    let mut group = c.benchmark_group("tiger_scaling");
+    group.sample_size(10);
+    for queries in [1_000, 10_000, 100_000, 1_000_000] {
+        let params = Params {
+            tree_queries: queries,
+            max_depth: Some(10),
+            ucb: 100.0,
+            action_widening: false,
+            ..Params::default()
+        };
+        let mut planner = Pomcpow::new(&tiger, params, ZeroValue, RandomAction).unwrap();
+        group.throughput(Throughput::Elements(queries as u64));
+        group.bench_function(format!("depth10_zero_leaf_{queries}_queries"), |b| {
+            b.iter(|| black_box(planner.search(&belief, &mut rng).unwrap().action))
+        });
+    }
+    group.finish();
+}
+
 fn lightdark(c: &mut Criterion) {
     let ld = SimpleLightDark::default();
     let values = ld.mdp_values();
@@ -83,5 +111,11 @@ fn driving_value_table(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, tiger, lightdark, driving_value_table);
+criterion_group!(
+    benches,
+    tiger,
+    tiger_scaling,
+    lightdark,
+    driving_value_table
+);
 criterion_main!(benches);

@@ -91,6 +91,10 @@ pub struct Summary {
     pub queries_per_step: f64,
     /// Tree queries per second of search time, per core.
     pub sims_per_sec: f64,
+    /// Steps inside the tree per query: deeper trees make each query longer (docs/solver.md).
+    pub tree_steps_per_query: f64,
+    /// Steps inside the tree per second of search time, per core.
+    pub tree_steps_per_sec: f64,
     pub seed: u64,
     pub queries_budget: Option<usize>,
     pub budget_ms: Option<f64>,
@@ -219,6 +223,14 @@ fn summarise(
     let steps: usize = results.iter().map(|r| r.steps).sum();
     let queries: usize = results.iter().map(|r| r.queries).sum();
     let search_time: f64 = results.iter().map(|r| r.search_time).sum();
+    let tree_steps: usize = results.iter().map(|r| r.tree_steps).sum();
+    let rate = |count: usize| {
+        if search_time > 0.0 {
+            count as f64 / search_time
+        } else {
+            0.0
+        }
+    };
     let nodes: usize = results.iter().map(|r| r.tree_nodes).sum();
     let per_step = |x: f64| if steps > 0 { x / steps as f64 } else { 0.0 };
     Summary {
@@ -227,11 +239,13 @@ fn summarise(
         mean_return: mean,
         stderr,
         queries_per_step: per_step(queries as f64),
-        sims_per_sec: if search_time > 0.0 {
-            queries as f64 / search_time
+        sims_per_sec: rate(queries),
+        tree_steps_per_query: if queries > 0 {
+            tree_steps as f64 / queries as f64
         } else {
             0.0
         },
+        tree_steps_per_sec: rate(tree_steps),
         seed: e.seed,
         queries_budget: e.queries_budget,
         budget_ms: e.budget_ms,

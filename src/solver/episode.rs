@@ -30,6 +30,8 @@ pub struct EpisodeResult {
     /// Search seconds summed over the steps.
     pub search_time: f64,
     pub max_depth_reached: usize,
+    /// Steps inside the tree, summed over the steps' searches.
+    pub tree_steps: usize,
     /// Belief plus action nodes, summed over the steps.
     pub tree_nodes: usize,
     /// Updates in which every particle was ruled out.
@@ -89,6 +91,7 @@ where
         out.queries += st.queries;
         out.search_time += st.search_time;
         out.max_depth_reached = out.max_depth_reached.max(st.max_depth_reached);
+        out.tree_steps += st.tree_steps;
         out.tree_nodes += st.belief_nodes + st.action_nodes;
 
         let step = planner.pomdp.generate(&s, &result.action, env_rng);

@@ -30,6 +30,10 @@ pub struct SearchStats {
     pub max_depth_reached: usize,
     /// The depth limit used: `min(max_depth, ceil(ln eps / ln gamma))`.
     pub depth_limit: usize,
+    /// Steps the queries took inside the tree (belief nodes passed through, the root included;
+    /// rollouts and leaf estimates not counted). Per query it grows with the budget, as the
+    /// tree deepens: a fair cost figure is per tree step, not only per query.
+    pub tree_steps: usize,
     /// Seconds of search by the planner's clock.
     pub search_time: f64,
     pub belief_nodes: usize,
@@ -145,6 +149,7 @@ where
             root_belief: belief,
             gamma: self.pomdp.discount(),
             max_level: 0,
+            tree_steps: 0,
             no_actions: false,
         };
         let t0 = self.clock.now();
@@ -176,7 +181,7 @@ where
         if all_terminal {
             return Err(SearchError::AllTerminal);
         }
-        let max_level = sim.max_level;
+        let (max_level, tree_steps) = (sim.max_level, sim.tree_steps);
         let best =
             select_final(&self.tree, self.params.final_criterion).ok_or(SearchError::NoActions)?;
         let root = self
@@ -195,6 +200,7 @@ where
                 queries,
                 max_depth_reached: max_level,
                 depth_limit: self.depth_limit,
+                tree_steps,
                 search_time,
                 belief_nodes: self.tree.n_belief_nodes(),
                 action_nodes: self.tree.n_action_nodes(),
@@ -214,6 +220,7 @@ struct Sim<'a, P: Pomdp, E, G> {
     root_belief: &'a dyn BeliefSampler<P::State>,
     gamma: f64,
     max_level: usize,
+    tree_steps: usize,
     no_actions: bool,
 }
 
@@ -243,6 +250,7 @@ where
             };
         }
         self.max_level = self.max_level.max(level);
+        self.tree_steps += 1;
         self.expand(h, level, rng);
         if self.tree.tried[h as usize].is_empty() {
             self.no_actions = true;

@@ -14,12 +14,25 @@ pub type BeliefNode = u32;
 /// Index of an action node.
 pub type ActionNode = u32;
 
+/// Particles per block of [`NodeBelief`]'s two-level search: one block's cumulative weights are
+/// eight cache lines, scanned without a branch.
+const BLOCK: usize = 64;
+
 /// A belief node's weighted `(state, reward)` collection with running cumulative weights (kept
-/// in their own dense array), so that a draw is a binary search: O(log n).
+/// in their own dense array), so that a draw is a search: O(log n).
+///
+/// Every visit of a node adds a particle, so the beliefs near the root hold tens of thousands,
+/// and a plain binary search over them was two thirds of a 100 000-query Tiger search (a cache
+/// miss per halving). The search is in two levels instead: a binary search over the last
+/// cumulative weight of each full block of [`BLOCK`] particles (small enough to stay in cache),
+/// then a count within the one block. It finds the same index as a binary search of the whole
+/// array (the weights are monotone), so results are bit for bit those of the plain search.
 #[derive(Clone, Debug)]
 pub struct NodeBelief<S> {
     items: Vec<(S, f64)>,
     cumulative: Vec<f64>,
+    /// `cumulative[k * BLOCK + BLOCK - 1]` for every full block `k`.
+    block_ends: Vec<f64>,
 }
 
 impl<S> Default for NodeBelief<S> {
@@ -27,6 +40,7 @@ impl<S> Default for NodeBelief<S> {
         Self {
             items: Vec::new(),
             cumulative: Vec::new(),
+            block_ends: Vec::new(),
         }
     }
 }
@@ -38,6 +52,9 @@ impl<S> NodeBelief<S> {
         let cumulative = self.total_weight() + w;
         self.items.push((state, reward));
         self.cumulative.push(cumulative);
+        if self.cumulative.len() % BLOCK == 0 {
+            self.block_ends.push(cumulative);
+        }
     }
 
     pub fn total_weight(&self) -> f64 {
@@ -55,6 +72,7 @@ impl<S> NodeBelief<S> {
     fn clear(&mut self) {
         self.items.clear();
         self.cumulative.clear();
+        self.block_ends.clear();
     }
 
     /// `(state, reward, weight)` of every particle.
@@ -76,7 +94,7 @@ impl<S> NodeBelief<S> {
         let total = self.total_weight();
         let i = if total > 0.0 {
             let u = rng.random::<f64>() * total;
-            self.cumulative.partition_point(|&c| c <= u)
+            self.first_above(u)
         } else if self.items.is_empty() {
             return None;
         } else {
@@ -85,7 +103,25 @@ impl<S> NodeBelief<S> {
         let (s, r) = &self.items[i.min(self.items.len() - 1)];
         Some((s, *r))
     }
+
+    /// The first index whose cumulative weight exceeds `u` (`len` if none): the same as
+    /// `cumulative.partition_point(|&c| c <= u)`, in two levels.
+    fn first_above(&self, u: f64) -> usize {
+        let start = self.block_ends.partition_point(|&c| c <= u) * BLOCK;
+        let end = (start + BLOCK).min(self.cumulative.len());
+        let below: usize = self.cumulative[start..end]
+            .iter()
+            .map(|&c| usize::from(c <= u))
+            .sum();
+        start + below
+    }
 }
+
+/// The most elements an emptied inner array may keep allocated in the pools. A pooled array goes
+/// to whichever node asks next, so without a cap every pooled array ratchets up to the largest
+/// node it ever served: a 100 000-query Tiger search, whose tree holds about 25 MB, grew the
+/// process to 2 GB and spent a sixth of its time in page faults.
+const POOL_MAX_CAPACITY: usize = 64;
 
 /// Emptied inner arrays kept from earlier searches, so that a search allocates little.
 #[derive(Clone, Debug)]
@@ -100,10 +136,25 @@ impl<S> Pools<S> {
     }
 
     fn keep_ids(&mut self, v: &mut Vec<Vec<u32>>) {
-        self.ids.extend(v.drain(..).map(|mut x| {
-            x.clear();
-            x
-        }));
+        self.ids.extend(
+            v.drain(..)
+                .filter(|x| x.capacity() <= POOL_MAX_CAPACITY)
+                .map(|mut x| {
+                    x.clear();
+                    x
+                }),
+        );
+    }
+
+    fn keep_beliefs(&mut self, v: &mut Vec<NodeBelief<S>>) {
+        self.beliefs.extend(
+            v.drain(..)
+                .filter(|b| b.items.capacity() <= POOL_MAX_CAPACITY)
+                .map(|mut b| {
+                    b.clear();
+                    b
+                }),
+        );
     }
 }
 
@@ -159,12 +210,7 @@ impl<S, A, O> Tree<S, A, O> {
         self.pools.keep_ids(&mut self.tried);
         self.pools.keep_ids(&mut self.obs_children);
         self.pools.keep_ids(&mut self.generated);
-        self.pools
-            .beliefs
-            .extend(self.beliefs.drain(..).map(|mut b| {
-                b.clear();
-                b
-            }));
+        self.pools.keep_beliefs(&mut self.beliefs);
         self.push_belief_node(None, NodeBelief::default());
     }
 
@@ -244,5 +290,74 @@ impl<S, A, O> Tree<S, A, O> {
     /// The distinct observation children of action node `ha`.
     pub fn obs_children(&self, ha: ActionNode) -> &[BeliefNode] {
         &self.obs_children[ha as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A node that grew large in one search does not keep its memory for the next: the pools only
+    /// keep small arrays (issue 24: without the cap a Tiger run grew to 2 GB).
+    #[test]
+    fn clearing_the_tree_frees_large_node_arrays() {
+        let mut tree: Tree<u8, u8, u8> = Tree::default();
+        let mut small = tree.new_belief();
+        small.push(1, 0.0, 1.0);
+        let mut big = tree.new_belief();
+        for _ in 0..10 * POOL_MAX_CAPACITY {
+            big.push(2, 0.0, 1.0);
+        }
+        let (hs, hb) = (
+            tree.push_belief_node(Some(1), small),
+            tree.push_belief_node(Some(2), big),
+        );
+        let ha = tree.push_action_node(hs, 0, 0, 0.0);
+        tree.generated[ha as usize].extend(std::iter::repeat_n(hb, 10 * POOL_MAX_CAPACITY));
+        tree.clear();
+        assert_eq!(
+            tree.pools.beliefs.len(),
+            2,
+            "the root's and the small belief are kept"
+        );
+        assert!(
+            tree.pools
+                .beliefs
+                .iter()
+                .all(|b| b.items.capacity() <= POOL_MAX_CAPACITY)
+        );
+        assert!(
+            tree.pools
+                .ids
+                .iter()
+                .all(|v| v.capacity() <= POOL_MAX_CAPACITY)
+        );
+        assert_eq!(tree.n_belief_nodes(), 1, "a fresh root");
+    }
+
+    proptest! {
+        /// The two-level search finds what a binary search of the whole array finds, for any
+        /// weights (zeros make runs of equal cumulative weights) and any draw, including draws at
+        /// and past the total.
+        #[test]
+        fn two_level_search_is_the_plain_binary_search(
+            weights in prop::collection::vec(prop_oneof![Just(0.0), 0.0..10.0f64], 1..400),
+            fractions in prop::collection::vec(0.0..1.2f64, 1..50),
+        ) {
+            let mut b = NodeBelief::default();
+            for (i, &w) in weights.iter().enumerate() {
+                b.push(i, 0.0, w);
+            }
+            let total = b.total_weight();
+            let exact: Vec<f64> = b.cumulative.iter().copied().collect();
+            for f in fractions {
+                let u = f * total;
+                prop_assert_eq!(b.first_above(u), exact.partition_point(|&c| c <= u));
+            }
+            for &c in &exact {
+                prop_assert_eq!(b.first_above(c), exact.partition_point(|&x| x <= c));
+            }
+        }
     }
 }
