@@ -34,6 +34,9 @@ pub struct Options {
     pub likert_test: LikertTest,
     /// Leave bad rows out (each listed in the report) instead of failing on the first.
     pub skip_bad_rows: bool,
+    /// Effect sizes and the participants needed for 80% / 90% power (`--power`): stats.json
+    /// `power`, power.csv and a report section.
+    pub power: bool,
 }
 
 /// The label the pooled environment gets when the data hold more than one.
@@ -70,6 +73,9 @@ pub struct Analysis {
     /// Likert responses outside their item's scale (1..=scale): counted, reported and drawn
     /// clipped, never silently.
     pub likert_off_scale: usize,
+    /// With `--power`: every comparison's effect and the n it needs (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub power: Option<Vec<super::power::PowerRow>>,
     /// PNG file names written beside stats.json.
     pub plots: Vec<String>,
 }
@@ -226,8 +232,14 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
         SourceKind::Simulation => Vec::new(),
     };
     analysis.belief_entropy = super::beliefs::entropy(&beliefs);
+    if options.power {
+        analysis.power = Some(super::power::plans(&analysis));
+    }
     std::fs::create_dir_all(&options.out)
         .with_context(|| format!("cannot create the output folder {}", options.out.display()))?;
+    if let Some(rows) = &analysis.power {
+        super::power::write_csv(rows, &options.out.join("power.csv"))?;
+    }
     analysis.plots = plots::write_all(&analysis, &options.out)?;
     let belief_plots = plots::beliefs(&analysis, &beliefs, &options.out)?;
     analysis.plots.extend(belief_plots);
@@ -307,6 +319,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
             .filter(|r| !(r.response >= 1.0 && r.response <= display.scale(&r.item) as f64))
             .count(),
         display,
+        power: None,
         plots: Vec::new(),
     }
 }

@@ -12,6 +12,7 @@ pub mod csv_out;
 pub mod demographics;
 pub mod glyphs;
 pub mod plots;
+pub mod power;
 pub mod report;
 pub mod stats;
 pub mod table;

@@ -184,6 +184,9 @@ pub fn markdown(a: &Analysis) -> String {
     if !a.belief_entropy.is_empty() {
         belief_section(&mut s, a);
     }
+    if let Some(rows) = &a.power {
+        super::power::markdown(&mut s, rows, a);
+    }
     if !a.plots.is_empty() {
         let _ = writeln!(s, "## Figures\n");
         for p in &a.plots {

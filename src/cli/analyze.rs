@@ -22,6 +22,11 @@ pub struct AnalyzeArgs {
     /// failing on the first; the report lists each one.
     #[arg(long)]
     pub skip_bad_rows: bool,
+    /// Also report each comparison's effect size (Cohen's d_z or f) and the participants needed
+    /// for 80% and 90% power at alpha = .05, two-sided (power.csv, stats.json, report.md): for
+    /// planning a study from a pilot.
+    #[arg(long)]
+    pub power: bool,
 }
 
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,12 +50,14 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             LikertArg::Both => LikertTest::Both,
         },
         skip_bad_rows: args.skip_bad_rows,
+        power: args.power,
     };
     let a = analyze::run(&args.data_dir, &options)?;
     // A machine-readable summary on stdout; the details are in the files.
     let files: Vec<String> = ["stats.json", "stats.csv", "report.md"]
         .iter()
         .map(|s| s.to_string())
+        .chain(a.power.is_some().then(|| "power.csv".to_string()))
         .chain(a.plots.iter().cloned())
         .collect();
     let summary = serde_json::json!({

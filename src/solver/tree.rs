@@ -52,7 +52,7 @@ impl<S> NodeBelief<S> {
         let cumulative = self.total_weight() + w;
         self.items.push((state, reward));
         self.cumulative.push(cumulative);
-        if self.cumulative.len() % BLOCK == 0 {
+        if self.cumulative.len().is_multiple_of(BLOCK) {
             self.block_ends.push(cumulative);
         }
     }
@@ -350,7 +350,7 @@ mod tests {
                 b.push(i, 0.0, w);
             }
             let total = b.total_weight();
-            let exact: Vec<f64> = b.cumulative.iter().copied().collect();
+            let exact: Vec<f64> = b.cumulative.to_vec();
             for f in fractions {
                 let u = f * total;
                 prop_assert_eq!(b.first_above(u), exact.partition_point(|&c| c <= u));

@@ -29,6 +29,7 @@ fn options(out: &Path, skip: bool) -> Options {
         decay_k: 1,
         likert_test: LikertTest::Both,
         skip_bad_rows: skip,
+        power: false,
     }
 }
 

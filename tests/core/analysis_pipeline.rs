@@ -169,6 +169,7 @@ fn simulation_output_gives_every_file_and_the_direct_numbers() {
         decay_k: 2,
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
+        power: false,
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -385,6 +386,7 @@ fn study_folder_gives_rm_anova_bonferroni_and_likert() {
         decay_k: 1,
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
+        power: false,
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -474,6 +476,7 @@ fn likert_test_option_selects_the_omnibus_test() {
         decay_k: 1,
         likert_test: LikertTest::Friedman,
         skip_bad_rows: false,
+        power: false,
     };
     let a = analyze::run(tmp.path(), &options).unwrap();
     assert!(a.likert.iter().all(|i| i.comparison.friedman.is_some()));
@@ -531,6 +534,7 @@ fn a_missing_column_is_named_in_the_error() {
         decay_k: 1,
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
+        power: false,
     };
     let err = analyze::run(tmp.path(), &options).unwrap_err();
     assert!(
@@ -585,6 +589,7 @@ fn figures_and_the_report_use_the_protocols_display_names() {
             decay_k: 1,
             likert_test: LikertTest::Both,
             skip_bad_rows: false,
+            power: false,
         },
     )
     .unwrap();
@@ -644,6 +649,7 @@ fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported(
             decay_k: 1,
             likert_test: LikertTest::Both,
             skip_bad_rows: false,
+            power: false,
         },
     )
     .unwrap();
@@ -652,4 +658,91 @@ fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported(
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Likert items (1-5)"), "{report}");
     assert!(report.contains("**1 response lies outside"), "{report}");
+}
+
+/// `--power` on a pilot: every comparison gets a row in power.csv, stats.json and report.md; a
+/// paired test's d_z is its t over sqrt(n), and its sample sizes are those of the power formula
+/// (itself checked against statsmodels in analysis_power.rs); the ANOVA gets an f; the pairs are
+/// planned at the Bonferroni alpha.
+#[test]
+fn power_from_a_pilot_is_written_for_every_comparison() {
+    use influence_sim::analysis::stats::power::{paired_t_power, plan};
+    let tmp = tempfile::tempdir().unwrap();
+    write_simulation(tmp.path());
+    let out = tmp.path().join("out");
+    let options = Options {
+        out: out.clone(),
+        decay_k: 2,
+        likert_test: LikertTest::Both,
+        skip_bad_rows: false,
+        power: true,
+    };
+    analyze::run(tmp.path(), &options).unwrap();
+    let stats = read_json(&out.join("stats.json"));
+    let rows = stats["power"].as_array().expect("stats.json has power");
+    let env = ENVS[0];
+    let row = rows
+        .iter()
+        .find(|r| r["environment"] == env && r["measure"] == "lane_progress")
+        .expect("a lane-progress row");
+    assert_eq!(row["test"], "paired t");
+    let (t, _, _) = paired(&sim_subject_means(1, 0), &sim_subject_means(0, 0));
+    let d_z = row["effect_size"].as_f64().unwrap();
+    assert!(
+        (d_z.abs() - t.abs() / (HUMANS as f64).sqrt()).abs() < 1e-9,
+        "{d_z} vs t {t}"
+    );
+    let want = plan(d_z, HUMANS, 0.05, |n| paired_t_power(d_z, n, 0.05));
+    assert_eq!(row["n_pilot"], HUMANS);
+    assert_eq!(row["n_for_80"].as_u64().map(|n| n as usize), want.n_for_80);
+    assert_eq!(row["n_for_90"].as_u64().map(|n| n as usize), want.n_for_90);
+
+    let csv = std::fs::read_to_string(out.join("power.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        rows.len() + 1,
+        "a header and one line a row"
+    );
+    assert!(csv.starts_with("environment,measure,test,comparison,effect,effect_size,alpha,"));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Power from this pilot"));
+
+    // Three conditions: an RM-ANOVA f and Bonferroni pairs at .05 / 3.
+    let tmp = tempfile::tempdir().unwrap();
+    write_study(tmp.path());
+    let out = tmp.path().join("out");
+    analyze::run(
+        tmp.path(),
+        &Options {
+            out: out.clone(),
+            ..options
+        },
+    )
+    .unwrap();
+    let stats = read_json(&out.join("stats.json"));
+    let rows = stats["power"].as_array().unwrap();
+    let lp: Vec<&Value> = rows
+        .iter()
+        .filter(|r| r["measure"] == "lane_progress")
+        .collect();
+    let anova = lp
+        .iter()
+        .find(|r| r["test"] == "RM-ANOVA")
+        .expect("an ANOVA row");
+    assert_eq!(anova["effect"], "f");
+    assert!(anova["effect_size"].as_f64().unwrap() > 0.0);
+    let pairs: Vec<_> = lp
+        .iter()
+        .filter(|r| r["test"] == "pairwise t (Bonferroni)")
+        .collect();
+    assert_eq!(pairs.len(), 3);
+    assert!(
+        pairs
+            .iter()
+            .all(|r| (r["alpha"].as_f64().unwrap() - 0.05 / 3.0).abs() < 1e-12)
+    );
+    assert!(
+        rows.iter()
+            .any(|r| r["measure"].as_str().unwrap().starts_with("likert:"))
+    );
 }

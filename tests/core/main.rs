@@ -7,6 +7,7 @@ mod replay_common;
 
 mod analysis_bad_rows;
 mod analysis_pipeline;
+mod analysis_power;
 mod analysis_report;
 mod analysis_stats;
 mod analyze_end_to_end;

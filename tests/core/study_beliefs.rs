@@ -130,6 +130,7 @@ fn analyze_reports_and_plots_the_belief_of_a_unified_session() {
             decay_k: 1,
             likert_test: LikertTest::Friedman,
             skip_bad_rows: false,
+            power: false,
         },
     )
     .unwrap();
