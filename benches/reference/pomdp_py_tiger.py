@@ -11,6 +11,7 @@ tree between steps, as pomdp-py's own Tiger example does) and reports the total 
 the total planning time that POMCP itself measures (wall clock, one thread).
 """
 
+import contextlib
 import json
 import random
 import sys
@@ -50,7 +51,9 @@ def rate(num_sims, steps, seed):
 
 def main():
     only = {int(a) for a in sys.argv[1:]}
-    rows = [rate(q, n, seed=3) for q, n in BUDGETS if not only or q in only]
+    # pomdp-py prints its particle reinvigorations on stdout: keep stdout for the JSON.
+    with contextlib.redirect_stdout(sys.stderr):
+        rows = [rate(q, n, seed=3) for q, n in BUDGETS if not only or q in only]
     json.dump({"planner": "pomdp-py POMCP", "version": "1.3.5.1", "problem": "tiger",
                "max_depth": 10, "rows": rows}, sys.stdout, indent=2)
     print()
