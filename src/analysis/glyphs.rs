@@ -5,27 +5,67 @@
 
 use ab_glyph::{Font, FontRef, ScaleFont};
 use plotters::backend::BitMapBackend;
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use super::vector::{Paint, Recording, Segment};
 use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
 };
 
-/// The bitmap backend, drawing text with [`draw_glyphs`].
+/// The bitmap backend, drawing text with [`draw_glyphs`], and keeping every shape in a
+/// [`Recording`] for the figure's SVG and PDF copies.
 pub struct Canvas<'a> {
     inner: BitMapBackend<'a>,
     font: FontRef<'static>,
+    /// Shared with the caller, who writes it out once plotters is done with the canvas.
+    recording: Rc<RefCell<Recording>>,
 }
 
 impl<'a> Canvas<'a> {
-    /// Draws into `pixels` (RGB, `size` pixels) with the embedded plot font.
-    pub fn new(pixels: &'a mut [u8], size: (u32, u32)) -> anyhow::Result<Self> {
+    /// Draws into `pixels` (RGB, `size` pixels) with the embedded plot font, recording every
+    /// shape into `recording` as well.
+    pub fn new(
+        pixels: &'a mut [u8],
+        size: (u32, u32),
+        recording: Rc<RefCell<Recording>>,
+    ) -> anyhow::Result<Self> {
         let font = FontRef::try_from_slice(crate::assets::UBUNTU_LIGHT)
             .map_err(|e| anyhow::anyhow!("the embedded plot font could not be loaded: {e}"))?;
         Ok(Canvas {
             inner: BitMapBackend::with_buffer(pixels, size),
             font,
+            recording,
         })
     }
+}
+
+fn paint(c: BackendColor) -> Paint {
+    Paint {
+        rgb: c.rgb,
+        alpha: c.alpha,
+    }
+}
+
+fn point(p: BackendCoord) -> (f64, f64) {
+    (p.0 as f64, p.1 as f64)
+}
+
+/// The outline of a circle as four cubic arcs.
+fn circle(c: BackendCoord, r: f64) -> Vec<Segment> {
+    const K: f64 = 0.552_284_749_8;
+    let (x, y) = point(c);
+    let k = K * r;
+    vec![
+        Segment::Move(x + r, y),
+        Segment::Cubic(x + r, y + k, x + k, y + r, x, y + r),
+        Segment::Cubic(x - k, y + r, x - r, y + k, x - r, y),
+        Segment::Cubic(x - r, y - k, x - k, y - r, x, y - r),
+        Segment::Cubic(x + k, y - r, x + r, y - k, x + r, y),
+        Segment::Close,
+    ]
 }
 
 type Error<'a> = DrawingErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>;
@@ -43,6 +83,9 @@ impl<'a> DrawingBackend for Canvas<'a> {
         self.inner.present()
     }
     fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> Result<(), Error<'a>> {
+        let (x, y) = point(p);
+        let square = [(x, y), (x + 1.0, y), (x + 1.0, y + 1.0), (x, y + 1.0)];
+        self.recording.borrow_mut().fill_polygon(&square, paint(c));
         self.inner.draw_pixel(p, c)
     }
     fn draw_line<S: BackendStyle>(
@@ -51,6 +94,12 @@ impl<'a> DrawingBackend for Canvas<'a> {
         to: BackendCoord,
         style: &S,
     ) -> Result<(), Error<'a>> {
+        let width = style.stroke_width() as f64;
+        self.recording.borrow_mut().stroke(
+            vec![point(from), point(to)],
+            paint(style.color()),
+            width,
+        );
         self.inner.draw_line(from, to, style)
     }
     fn draw_rect<S: BackendStyle>(
@@ -60,6 +109,25 @@ impl<'a> DrawingBackend for Canvas<'a> {
         style: &S,
         fill: bool,
     ) -> Result<(), Error<'a>> {
+        let ((x0, y0), (x1, y1)) = (point(upper_left), point(bottom_right));
+        if fill {
+            // The bitmap fills both corner pixels.
+            let r = [
+                (x0, y0),
+                (x1 + 1.0, y0),
+                (x1 + 1.0, y1 + 1.0),
+                (x0, y1 + 1.0),
+            ];
+            self.recording
+                .borrow_mut()
+                .fill_polygon(&r, paint(style.color()));
+        } else {
+            let r = vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)];
+            let width = style.stroke_width() as f64;
+            self.recording
+                .borrow_mut()
+                .stroke(r, paint(style.color()), width);
+        }
         self.inner.draw_rect(upper_left, bottom_right, style, fill)
     }
     fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
@@ -67,6 +135,12 @@ impl<'a> DrawingBackend for Canvas<'a> {
         path: I,
         style: &S,
     ) -> Result<(), Error<'a>> {
+        let path: Vec<BackendCoord> = path.into_iter().collect();
+        let width = style.stroke_width() as f64;
+        let points = path.iter().copied().map(point).collect();
+        self.recording
+            .borrow_mut()
+            .stroke(points, paint(style.color()), width);
         self.inner.draw_path(path, style)
     }
     fn draw_circle<S: BackendStyle>(
@@ -76,6 +150,23 @@ impl<'a> DrawingBackend for Canvas<'a> {
         style: &S,
         fill: bool,
     ) -> Result<(), Error<'a>> {
+        if fill {
+            let outline = circle(center, radius as f64);
+            self.recording
+                .borrow_mut()
+                .fill(outline, paint(style.color()));
+        } else {
+            let (x, y) = point(center);
+            let r = radius as f64;
+            let ring = (0..=32)
+                .map(|i| std::f64::consts::TAU * i as f64 / 32.0)
+                .map(|a| (x + r * a.cos(), y + r * a.sin()))
+                .collect();
+            let width = style.stroke_width() as f64;
+            self.recording
+                .borrow_mut()
+                .stroke(ring, paint(style.color()), width);
+        }
         self.inner.draw_circle(center, radius, style, fill)
     }
     fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
@@ -83,6 +174,11 @@ impl<'a> DrawingBackend for Canvas<'a> {
         vert: I,
         style: &S,
     ) -> Result<(), Error<'a>> {
+        let vert: Vec<BackendCoord> = vert.into_iter().collect();
+        let points: Vec<(f64, f64)> = vert.iter().copied().map(point).collect();
+        self.recording
+            .borrow_mut()
+            .fill_polygon(&points, paint(style.color()));
         self.inner.fill_polygon(vert, style)
     }
     fn blit_bitmap(
@@ -122,6 +218,18 @@ impl<'a> DrawingBackend for Canvas<'a> {
         let trans = style.transform();
         let (w, h) = self.get_size();
         let font = self.font.clone();
+        // The vector copy: the same glyphs as outlines, placed as the pixels are (the transform
+        // is a quarter-turn rotation, applied at 1/64 px to keep the outline's precision).
+        let place = |x: f64, y: f64| {
+            let (ox, oy) = ((dx - min_x) as f64, (dy - min_y) as f64);
+            let (tx, ty) = trans.transform(((x + ox) * 64.0) as i32, ((y + oy) * 64.0) as i32);
+            (
+                pos.0 as f64 + tx as f64 / 64.0,
+                pos.1 as f64 + ty as f64 / 64.0,
+            )
+        };
+        let outline = glyph_outlines(&font, style.size() as f32, text, place);
+        self.recording.borrow_mut().fill(outline, paint(color));
         let mut result = Ok(());
         draw_glyphs(&font, style.size() as f32, text, |x, y, coverage| {
             let (x, y) = trans.transform(x + dx - min_x, y + dy - min_y);
@@ -164,6 +272,77 @@ pub fn draw_glyphs(
         }
         pen += scaled.h_advance(id);
     }
+}
+
+/// The outlines of `text` set at `size` px from (0, 0), as [`draw_glyphs`] places their pixels
+/// (baseline at `size / 2`), each point mapped through `place`.
+pub fn glyph_outlines(
+    font: &FontRef<'_>,
+    size: f32,
+    text: &str,
+    place: impl Fn(f64, f64) -> (f64, f64),
+) -> Vec<Segment> {
+    use ab_glyph::OutlineCurve;
+    let scaled = font.as_scaled(size);
+    let (sx, sy) = (
+        scaled.h_scale_factor() as f64,
+        scaled.v_scale_factor() as f64,
+    );
+    let baseline = size as f64 / 2.0;
+    let mut out = Vec::new();
+    let mut pen = 0f32;
+    let mut prev = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = prev {
+            pen += scaled.kern(p, id);
+        }
+        prev = Some(id);
+        let at =
+            |p: ab_glyph::Point| place(pen as f64 + p.x as f64 * sx, baseline - p.y as f64 * sy);
+        let mut last: Option<ab_glyph::Point> = None;
+        for curve in font.outline(id).map(|o| o.curves).unwrap_or_default() {
+            let (start, end) = match curve {
+                OutlineCurve::Line(a, b) => (a, b),
+                OutlineCurve::Quad(a, _, b) => (a, b),
+                OutlineCurve::Cubic(a, _, _, b) => (a, b),
+            };
+            if last != Some(start) {
+                if last.is_some() {
+                    out.push(Segment::Close);
+                }
+                let (x, y) = at(start);
+                out.push(Segment::Move(x, y));
+            }
+            out.push(match curve {
+                OutlineCurve::Line(_, b) => {
+                    let (x, y) = at(b);
+                    Segment::Line(x, y)
+                }
+                OutlineCurve::Quad(a, q, b) => {
+                    // The cubic with the quadratic's shape: control points 2/3 of the way to q.
+                    let lerp = |p: ab_glyph::Point| {
+                        ab_glyph::point(
+                            p.x + (q.x - p.x) * 2.0 / 3.0,
+                            p.y + (q.y - p.y) * 2.0 / 3.0,
+                        )
+                    };
+                    let ((x1, y1), (x2, y2), (x, y)) = (at(lerp(a)), at(lerp(b)), at(b));
+                    Segment::Cubic(x1, y1, x2, y2, x, y)
+                }
+                OutlineCurve::Cubic(_, c1, c2, b) => {
+                    let ((x1, y1), (x2, y2), (x, y)) = (at(c1), at(c2), at(b));
+                    Segment::Cubic(x1, y1, x2, y2, x, y)
+                }
+            });
+            last = Some(end);
+        }
+        if last.is_some() {
+            out.push(Segment::Close);
+        }
+        pen += scaled.h_advance(id);
+    }
+    out
 }
 
 #[cfg(test)]

@@ -16,3 +16,4 @@ pub mod power;
 pub mod report;
 pub mod stats;
 pub mod table;
+pub mod vector;

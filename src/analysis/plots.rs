@@ -44,7 +44,7 @@ pub(crate) fn plot_err(e: impl std::fmt::Display) -> anyhow::Error {
 }
 
 /// Draws a figure on a white background into an RGB buffer and writes it as a PNG with the
-/// `image` crate. plotters' own file encoder would compile a second, older `image` and PNG stack
+/// `image` crate, with vector copies beside it (`.svg`, `.pdf`: [`super::vector`]). plotters' own file encoder would compile a second, older `image` and PNG stack
 /// only for this.
 pub fn draw_png(
     path: &Path,
@@ -52,12 +52,21 @@ pub fn draw_png(
     draw: impl FnOnce(&DrawingArea<Canvas<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
     let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    let recording = std::rc::Rc::new(std::cell::RefCell::new(Default::default()));
     {
-        let root = Canvas::new(&mut pixels, (width, height))?.into_drawing_area();
+        let root =
+            Canvas::new(&mut pixels, (width, height), recording.clone())?.into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         draw(&root)?;
         root.present().map_err(plot_err)?;
     }
+    let recording: super::vector::Recording = recording.take();
+    let svg = path.with_extension("svg");
+    std::fs::write(&svg, recording.svg((width, height)))
+        .with_context(|| format!("writing the plot {}", svg.display()))?;
+    let pdf = path.with_extension("pdf");
+    std::fs::write(&pdf, recording.pdf((width, height)))
+        .with_context(|| format!("writing the plot {}", pdf.display()))?;
     image::save_buffer_with_format(
         path,
         &pixels,

@@ -58,7 +58,11 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.to_string())
         .chain(a.power.is_some().then(|| "power.csv".to_string()))
-        .chain(a.plots.iter().cloned())
+        .chain(a.plots.iter().flat_map(|png| {
+            // Each figure's vector copies sit beside its PNG.
+            let stem = png.strip_suffix(".png").unwrap_or(png);
+            [png.clone(), format!("{stem}.svg"), format!("{stem}.pdf")]
+        }))
         .collect();
     let summary = serde_json::json!({
         "out": out.display().to_string(),

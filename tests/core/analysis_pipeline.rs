@@ -89,6 +89,33 @@ fn assert_png_readable(path: &Path) {
     );
 }
 
+/// A figure's SVG and PDF beside its PNG: an SVG of the PNG's size holding filled glyph outlines
+/// (the text) and lines, and a PDF whose page is the same figure at 150 px per inch.
+#[track_caller]
+fn assert_vector_copies(png: &Path) {
+    let svg = std::fs::read_to_string(png.with_extension("svg")).expect("an SVG beside the PNG");
+    let (w, h) = image::image_dimensions(png).unwrap();
+    assert!(
+        svg.contains(&format!("width=\"{w}\" height=\"{h}\"")),
+        "{}",
+        png.display()
+    );
+    assert!(
+        svg.contains("<polyline") && svg.contains("<path d=\"M"),
+        "lines and text"
+    );
+    assert!(svg.trim_end().ends_with("</svg>"));
+    let pdf = std::fs::read(png.with_extension("pdf")).expect("a PDF beside the PNG");
+    assert!(pdf.starts_with(b"%PDF-1.4") && pdf.ends_with(b"%%EOF\n"));
+    let text = String::from_utf8_lossy(&pdf);
+    let media = text.split("/MediaBox [0 0 ").nth(1).expect("a page size");
+    let width: f64 = media.split(' ').next().unwrap().parse().unwrap();
+    assert!(
+        (width - w as f64 * 72.0 / 150.0).abs() < 0.01,
+        "{width} pt for {w} px"
+    );
+}
+
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -183,6 +210,9 @@ fn simulation_output_gives_every_file_and_the_direct_numbers() {
         "success_counts.png",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
+        if f.ends_with(".png") {
+            assert_vector_copies(&out.join(f));
+        }
     }
     assert!(
         !out.join("likert.png").exists(),
