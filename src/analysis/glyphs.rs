@@ -256,22 +256,35 @@ pub fn draw_glyphs(
     mut pixel: impl FnMut(i32, i32, f32),
 ) {
     let scaled = font.as_scaled(size);
-    let mut pen = 0f32;
-    let mut prev = None;
-    for c in text.chars() {
-        let id = scaled.glyph_id(c);
-        if let Some(p) = prev {
-            pen += scaled.kern(p, id);
-        }
-        prev = Some(id);
+    for (id, pen) in pen_positions(font, size, text) {
         let glyph = id.with_scale_and_position(size, ab_glyph::point(pen, 0.0));
         if let Some(outline) = scaled.outline_glyph(glyph) {
             let b = outline.px_bounds();
             let (x0, y0) = (b.min.x as i32, (size / 2.0 + b.min.y) as i32);
             outline.draw(|x, y, coverage| pixel(x0 + x as i32, y0 + y as i32, coverage));
         }
-        pen += scaled.h_advance(id);
     }
+}
+
+/// Each glyph of `text` at `size` px with its pen position: the advances plus the kerning.
+fn pen_positions<'f>(
+    font: &'f FontRef<'_>,
+    size: f32,
+    text: &'f str,
+) -> impl Iterator<Item = (ab_glyph::GlyphId, f32)> + 'f {
+    let scaled = font.as_scaled(size);
+    let mut pen = 0f32;
+    let mut prev: Option<ab_glyph::GlyphId> = None;
+    text.chars().map(move |c| {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = prev {
+            pen += scaled.kern(p, id);
+        }
+        prev = Some(id);
+        let at = pen;
+        pen += scaled.h_advance(id);
+        (id, at)
+    })
 }
 
 /// The outlines of `text` set at `size` px from (0, 0), as [`draw_glyphs`] places their pixels
@@ -290,14 +303,7 @@ pub fn glyph_outlines(
     );
     let baseline = size as f64 / 2.0;
     let mut out = Vec::new();
-    let mut pen = 0f32;
-    let mut prev = None;
-    for c in text.chars() {
-        let id = scaled.glyph_id(c);
-        if let Some(p) = prev {
-            pen += scaled.kern(p, id);
-        }
-        prev = Some(id);
+    for (id, pen) in pen_positions(font, size, text) {
         let at =
             |p: ab_glyph::Point| place(pen as f64 + p.x as f64 * sx, baseline - p.y as f64 * sy);
         let mut last: Option<ab_glyph::Point> = None;
@@ -340,7 +346,6 @@ pub fn glyph_outlines(
         if last.is_some() {
             out.push(Segment::Close);
         }
-        pen += scaled.h_advance(id);
     }
     out
 }
