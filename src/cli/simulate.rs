@@ -46,6 +46,11 @@ pub struct SimulateArgs {
     /// sim2: the environments to run (default: all three).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub envs: Vec<ToyKind>,
+    /// sim2: the methods to run (default: unified,latent,unified_known_gl). The second is the
+    /// baseline that each other is tested against; unified_known_gl is the paper's setting, in
+    /// which the robot knows the human's long-term dynamics g_l.
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Vec<String>,
     /// POMCPOW tree queries per decision (sim2: per interaction).
     #[arg(long)]
     pub queries: Option<usize>,
@@ -161,7 +166,7 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     };
     let cfg = sim2::Sim2Config {
         environments,
-        methods: methods::METHODS.iter().map(|m| m.to_string()).collect(),
+        methods: sim2_methods(&args.methods)?,
         humans,
         interactions: args.interactions,
         seed: args.seed,
@@ -172,6 +177,25 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
         serial: args.serial,
     };
     Ok((cfg, planner))
+}
+
+/// `--methods` checked against simulation 2's (all of them when empty).
+fn sim2_methods(asked: &[String]) -> Result<Vec<String>> {
+    if asked.is_empty() {
+        return Ok(methods::METHODS.iter().map(|m| m.to_string()).collect());
+    }
+    for (i, m) in asked.iter().enumerate() {
+        if !methods::METHODS.contains(&m.as_str()) {
+            bail!(
+                "unknown simulation-2 method '{m}' in --methods\n  fix: choose from {}",
+                methods::METHODS.join(", ")
+            );
+        }
+        if asked[..i].contains(m) {
+            bail!("--methods lists '{m}' twice");
+        }
+    }
+    Ok(asked.to_vec())
 }
 
 /// `--humans` (default `default_humans`) and `--shard`, checked, with `--interactions`.
@@ -200,6 +224,9 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
             spec.kind()
         );
     };
+    if !args.methods.is_empty() {
+        bail!("--methods is for simulation 2; simulation 1 always runs unified and stackelberg");
+    }
     let (humans, shard) = humans_and_shard(args, 10)?;
     Ok(sim1::Sim1Config {
         methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
@@ -227,8 +254,10 @@ fn run_sim1(args: &SimulateArgs) -> Result<()> {
 fn run_sim2(args: &SimulateArgs) -> Result<()> {
     let (cfg, planner) = sim2_config(args)?;
     let pb = progress_bar(args.quiet);
-    let factory =
-        |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
+    let factory = |kind: ToyKind, method: &str, seed: u64| {
+        let true_gl = crate::humans::toy_params(&cfg.spec, kind)?.adaptation;
+        methods::build(kind, method, &planner, &true_gl, seed)
+    };
     let (rows, meta) = sim2::run(&cfg, &factory, &Bar(pb.clone()))?;
     pb.finish_and_clear();
     let summary = output::write_run(&args.out, &rows, &meta)?;
@@ -252,41 +281,40 @@ fn fmt_p(p: Option<f64>) -> String {
     }
 }
 
-/// The headline table printed at the end of a run (the README shows it).
+/// The headline table printed at the end of a run (the README shows it): per environment and
+/// measure, each method against the baseline with the paired t-test over humans. With more than
+/// one method tested against the baseline, a column says which.
 pub fn headline(summary: &Summary) -> String {
-    let mut out = String::new();
-    out.push_str("| environment | measure | ");
-    let methods: Vec<String> = summary
-        .environments
-        .values()
-        .next()
-        .map(|e| {
-            e.tests
-                .first()
-                .map(|t| vec![t.a.clone(), t.b.clone()])
-                .unwrap_or_default()
-        })
-        .unwrap_or_default();
-    for m in &methods {
-        out.push_str(&format!("{m} (mean ± s.e.) | "));
-    }
-    out.push_str("paired t | df | p |\n|---|---|");
-    for _ in &methods {
-        out.push_str("---|");
-    }
-    out.push_str("---|---|---|\n");
+    let tests = || summary.environments.values().flat_map(|e| &e.tests);
+    let Some(first) = tests().next() else {
+        return String::new();
+    };
+    let several = tests().any(|t| t.a != first.a);
+    let (a_head, b_head) = if several {
+        ("method | mean ± s.e.".to_string(), &first.b)
+    } else {
+        (format!("{} (mean ± s.e.)", first.a), &first.b)
+    };
+    let mut out = format!(
+        "| environment | measure | {a_head} | {b_head} (mean ± s.e.) | paired t | df | p |\n|---|---|{}---|---|---|---|---|\n",
+        if several { "---|" } else { "" }
+    );
     for (env, e) in &summary.environments {
         for t in &e.tests {
-            out.push_str(&format!("| {env} | {} | ", t.measure));
-            for m in &methods {
-                let ms = e.methods.get(m).and_then(|x| x.get(&t.measure));
-                out.push_str(&match ms {
-                    Some(v) => format!("{:.3} ± {:.3} | ", v.mean, v.se),
-                    None => "- | ".into(),
-                });
-            }
+            let cell = |m: &str| match e.methods.get(m).and_then(|x| x.get(&t.measure)) {
+                Some(v) => format!("{:.3} ± {:.3}", v.mean, v.se),
+                None => "-".into(),
+            };
+            let method = if several {
+                format!("{} | ", t.a)
+            } else {
+                String::new()
+            };
             out.push_str(&format!(
-                "{} | {} | {} |\n",
+                "| {env} | {} | {method}{} | {} | {} | {} | {} |\n",
+                t.measure,
+                cell(&t.a),
+                cell(&t.b),
                 fmt_opt(t.t, 2),
                 t.df,
                 fmt_p(t.p)

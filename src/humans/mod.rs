@@ -34,6 +34,19 @@ pub fn toy_human(
     seed: u64,
 ) -> anyhow::Result<ToyHuman> {
     use rand::{Rng, SeedableRng};
+    let params = toy_params(spec, kind)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let phi = params.start[rng.random_range(0..params.start.len())];
+    let z = kind.env().random_z(&mut rng);
+    Ok(ToyHuman::new(kind, params.adaptation, phi, z, rng.random()))
+}
+
+/// A simulation-2 spec's start rules and long-term dynamics g_l in one environment (a static
+/// spec's g_l never switches).
+pub fn toy_params(
+    spec: &HumanSpec,
+    kind: crate::toys::ToyKind,
+) -> anyhow::Result<spec::ToyHumanParams> {
     let (toy, adaptive) = match spec {
         HumanSpec::RuleBased(s) => (s, true),
         HumanSpec::Static(s) => (s, false),
@@ -42,9 +55,5 @@ pub fn toy_human(
              rule_based or static spec"
         ),
     };
-    let params = toy.resolve(kind, adaptive)?;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let phi = params.start[rng.random_range(0..params.start.len())];
-    let z = kind.env().random_z(&mut rng);
-    Ok(ToyHuman::new(kind, params.adaptation, phi, z, rng.random()))
+    toy.resolve(kind, adaptive)
 }

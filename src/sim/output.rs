@@ -119,6 +119,28 @@ fn paired(a: &BTreeMap<usize, f64>, b: &BTreeMap<usize, f64>) -> (Vec<f64>, Vec<
         .unzip()
 }
 
+/// Paired t-tests of method `a` against `b` on every measure both have.
+fn paired_tests(ra: &[&Row], rb: &[&Row], a: &str, b: &str) -> Vec<Test> {
+    let mut tests = Vec::new();
+    for m in MEASURES {
+        let (x, y) = paired(&per_human(ra, m, |_| true), &per_human(rb, m, |_| true));
+        if x.is_empty() {
+            continue;
+        }
+        let t = paired_t(&x, &y);
+        tests.push(Test {
+            measure: m.to_string(),
+            a: a.to_string(),
+            b: b.to_string(),
+            t: t.t,
+            df: t.df,
+            p: t.p,
+            mean_diff: t.mean_diff,
+        });
+    }
+    tests
+}
+
 pub fn summarize(rows: &[Row], meta: &RunMeta) -> Summary {
     let mut environments = BTreeMap::new();
     let n = meta.interactions;
@@ -168,24 +190,11 @@ pub fn summarize(rows: &[Row], meta: &RunMeta) -> Summary {
             methods.insert(method.clone(), ms);
             first_last.insert(method.clone(), fl);
         }
+        // The second method is the baseline; every other is tested against it.
         let mut tests = Vec::new();
-        if let [a, b, ..] = meta.methods.as_slice() {
-            let (ra, rb) = (of(a), of(b));
-            for m in MEASURES {
-                let (x, y) = paired(&per_human(&ra, m, |_| true), &per_human(&rb, m, |_| true));
-                if x.is_empty() {
-                    continue;
-                }
-                let t = paired_t(&x, &y);
-                tests.push(Test {
-                    measure: m.to_string(),
-                    a: a.clone(),
-                    b: b.clone(),
-                    t: t.t,
-                    df: t.df,
-                    p: t.p,
-                    mean_diff: t.mean_diff,
-                });
+        if let Some(b) = meta.methods.get(1) {
+            for a in meta.methods.iter().filter(|a| *a != b) {
+                tests.extend(paired_tests(&of(a), &of(b), a, b));
             }
         }
         environments.insert(

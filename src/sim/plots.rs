@@ -43,7 +43,11 @@ fn per_interaction(
     by.into_iter().map(|(i, v)| (i, mean(&v), se(&v))).collect()
 }
 
+/// A method's or environment's name as the plots show it.
 fn label(method: &str) -> String {
+    if method == crate::toys::methods::UNIFIED_KNOWN_GL {
+        return "Unified, g_l known".into();
+    }
     let mut c = method.chars();
     c.next()
         .map(|f| f.to_uppercase().collect::<String>() + c.as_str())

@@ -35,7 +35,13 @@ pub fn run_human(
 ) -> Result<Vec<Row>> {
     let env = kind.env();
     let env_idx = ToyKind::ALL.iter().position(|k| *k == kind).unwrap_or(0) as u64;
-    let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
+    // By the method's place in the full list, so that a run of some methods meets the same
+    // robots as a run of all.
+    let method_idx = crate::toys::methods::METHODS
+        .iter()
+        .position(|m| *m == method)
+        .or_else(|| cfg.methods.iter().position(|m| m == method))
+        .unwrap_or(0) as u64;
     // The human's seed does not depend on the method: both robots meet the same person.
     let mut person = toy_human(
         &cfg.spec,

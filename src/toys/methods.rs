@@ -226,6 +226,7 @@ fn search(
 /// uniform prior, updated from every observed z, and POMCPOW over the MOMDP whose transitions
 /// include g_l, so that the plan accounts for how this interaction changes phi later.
 pub struct Unified {
+    name: &'static str,
     pomdp: InteractionPomdp,
     cfg: ToyPlannerConfig,
     belief: ParticleBelief<Hypothesis>,
@@ -233,8 +234,31 @@ pub struct Unified {
 }
 
 impl Unified {
+    /// Our setting: g_l unknown, one of [`ToyModel::unified_rules`].
     pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> anyhow::Result<Self> {
         let rules = ToyModel::unified_rules(cfg.model_random_switch);
+        Self::with_rules("unified", kind, cfg, rules, seed)
+    }
+
+    /// The paper's setting: the robot knows the human's g_l (`known`, exactly the simulated
+    /// human's, random switches included) and is uncertain only about phi and its adaptation
+    /// state, which start from the same prior as in [`Self::new`].
+    pub fn known_gl(
+        kind: ToyKind,
+        cfg: ToyPlannerConfig,
+        known: Adaptation,
+        seed: u64,
+    ) -> anyhow::Result<Self> {
+        Self::with_rules(UNIFIED_KNOWN_GL, kind, cfg, vec![known], seed)
+    }
+
+    fn with_rules(
+        name: &'static str,
+        kind: ToyKind,
+        cfg: ToyPlannerConfig,
+        rules: Vec<Adaptation>,
+        seed: u64,
+    ) -> anyhow::Result<Self> {
         let model = cfg.model(kind, rules);
         let mut rng = SimRng::seed_from_u64(seed);
         let m = model.clone();
@@ -248,6 +272,7 @@ impl Unified {
             &mut rng,
         )?;
         Ok(Unified {
+            name,
             pomdp: InteractionPomdp(model),
             cfg,
             belief,
@@ -262,7 +287,7 @@ impl Unified {
 
 impl ToyPlanner for Unified {
     fn name(&self) -> &'static str {
-        "unified"
+        self.name
     }
 
     fn plan(&mut self, obs: &ToyObservation) -> [DVec3; T] {
@@ -367,21 +392,34 @@ impl ToyPlanner for Latent {
     }
 }
 
-/// The simulation-2 methods by name.
-pub const METHODS: &[&str] = &["unified", "latent"];
+/// Unified in the paper's setting (g_l known), by name.
+pub const UNIFIED_KNOWN_GL: &str = "unified_known_gl";
 
+/// The simulation-2 methods by name. Latent, second, is the baseline each other method is
+/// tested against.
+pub const METHODS: &[&str] = &["unified", "latent", UNIFIED_KNOWN_GL];
+
+/// The planner `method` for environment `kind`; `true_gl` is the simulated human's long-term
+/// dynamics in `kind` ([`crate::humans::toy_params`]), which only the paper's setting knows.
 pub fn build(
     kind: ToyKind,
     method: &str,
     cfg: &ToyPlannerConfig,
+    true_gl: &Adaptation,
     seed: u64,
 ) -> anyhow::Result<Box<dyn ToyPlanner>> {
     match method {
         "unified" => Ok(Box::new(Unified::new(kind, cfg.clone(), seed)?)),
         "latent" => Ok(Box::new(Latent::new(kind, cfg.clone(), seed))),
+        UNIFIED_KNOWN_GL => Ok(Box::new(Unified::known_gl(
+            kind,
+            cfg.clone(),
+            true_gl.clone(),
+            seed,
+        )?)),
         other => anyhow::bail!(
-            "unknown simulation-2 method '{other}': expected {}",
-            METHODS.join(" or ")
+            "unknown simulation-2 method '{other}': expected one of {}",
+            METHODS.join(", ")
         ),
     }
 }

@@ -17,7 +17,7 @@ fn small_run() -> (Vec<Row>, Summary) {
     let text = include_str!("../../humans/rule_based.toml");
     let cfg = Sim2Config {
         environments: vec![ToyKind::Driving, ToyKind::Robot],
-        methods: vec!["unified".into(), "latent".into()],
+        methods: vec!["unified".into(), "latent".into(), "unified_known_gl".into()],
         humans: 10,
         interactions: 50,
         seed: 1,
@@ -32,8 +32,10 @@ fn small_run() -> (Vec<Row>, Summary) {
         particles: 500,
         ..ToyPlannerConfig::default()
     };
-    let factory =
-        |kind: ToyKind, method: &str, seed: u64| methods::build(kind, method, &planner, seed);
+    let factory = |kind: ToyKind, method: &str, seed: u64| {
+        let true_gl = influence_sim::humans::toy_params(&cfg.spec, kind)?.adaptation;
+        methods::build(kind, method, &planner, &true_gl, seed)
+    };
     let (rows, meta) = run(&cfg, &factory, &influence_sim::sim::NoProgress).unwrap();
     let summary = summarize(&rows, &meta);
     (rows, summary)
@@ -41,16 +43,25 @@ fn small_run() -> (Vec<Row>, Summary) {
 
 /// (Unified's mean, Latent's mean, p of the paired t-test) of a measure.
 fn compare(s: &Summary, env: &str, measure: &str) -> (f64, f64, f64) {
+    compare_with(s, "unified", env, measure)
+}
+
+/// (`method`'s mean, Latent's mean, p of their paired t-test) of a measure.
+fn compare_with(s: &Summary, method: &str, env: &str, measure: &str) -> (f64, f64, f64) {
     let e = &s.environments[env];
     let mean = |m: &str| e.methods[m][measure].mean;
-    let test = e.tests.iter().find(|t| t.measure == measure).unwrap();
-    (mean("unified"), mean("latent"), test.p.unwrap())
+    let test = e
+        .tests
+        .iter()
+        .find(|t| t.measure == measure && t.a == method && t.b == "latent")
+        .unwrap();
+    (mean(method), mean("latent"), test.p.unwrap())
 }
 
 #[test]
 fn unified_influences_more_in_robot_crashes_less_in_driving_and_learns_phi() {
     let (rows, s) = small_run();
-    assert_eq!(rows.len(), 2 * 2 * 10 * 50);
+    assert_eq!(rows.len(), 2 * 3 * 10 * 50);
 
     let (u, l, p) = compare(&s, "robot", "success");
     assert!(
@@ -82,4 +93,19 @@ fn unified_influences_more_in_robot_crashes_less_in_driving_and_learns_phi() {
             "{env}: Unified's belief in the true phi at the end {mean:.2}"
         );
     }
+
+    // The paper's setting knows the human's g_l: in Robot it must beat both our setting and
+    // Latent (seeds 1-5 at this size: 0.73-0.75 against Latent's 0.44-0.46), and in Driving
+    // never crash. A wrong "known" rule (or our grid by mistake) would lose the first margin.
+    let (k, l, p) = compare_with(&s, "unified_known_gl", "robot", "success");
+    let (u, _, _) = compare(&s, "robot", "success");
+    assert!(
+        k > u + 0.05 && k > l + 0.2 && p < 0.001,
+        "Robot success, g_l known: {k:.3} vs ours {u:.3} vs Latent {l:.3}, p = {p:.4}"
+    );
+    let (k, l, p) = compare_with(&s, "unified_known_gl", "driving", "collisions");
+    assert!(
+        k < 0.01 && p < 0.01,
+        "Driving collisions, g_l known: {k:.3} vs Latent {l:.3}, p = {p:.3}"
+    );
 }

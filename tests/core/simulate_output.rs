@@ -180,3 +180,52 @@ fn shard_strings_parse_and_cover_every_human_once() {
     }
     assert_ne!(derive_seed(1, &[0, 1]), derive_seed(1, &[1, 0]));
 }
+
+/// A run of some of simulation 2's methods meets the same robots as a run of all of them, so
+/// `--methods latent` reproduces the full run's Latent rows.
+#[test]
+fn a_run_of_some_methods_equals_those_rows_of_a_run_of_all() {
+    let rows_of = |methods: &[&str]| {
+        let cfg = Sim2Config {
+            methods: methods.iter().map(|m| m.to_string()).collect(),
+            ..config(Shard::WHOLE, false, 3)
+        };
+        let (rows, _) = run(&cfg, &factory, &influence_sim::sim::NoProgress).unwrap();
+        rows.into_iter()
+            .filter(|r| r.method == "latent")
+            .collect::<Vec<_>>()
+    };
+    let all = rows_of(&["unified", "latent", "unified_known_gl"]);
+    assert_eq!(all.len(), 3 * 5 * 24);
+    assert_eq!(all, rows_of(&["latent"]));
+    assert_eq!(all, rows_of(&["latent", "unified"]));
+}
+
+/// `--methods` names only simulation 2's methods, each once, and not for simulation 1.
+#[test]
+fn bad_methods_are_clear_errors() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_influence-sim"))
+            .arg("simulate")
+            .args(args)
+            .args(["--humans", "1", "--interactions", "1", "--quiet"])
+            .arg("--out")
+            .arg(tempfile::tempdir().unwrap().path())
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (code, err) = run(&["sim2", "--methods", "unified,chess"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("unknown simulation-2 method 'chess'"), "{err}");
+    assert!(err.contains("unified_known_gl"), "{err}");
+    let (code, err) = run(&["sim2", "--methods", "latent,latent"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("twice"), "{err}");
+    let (code, err) = run(&["sim1", "--methods", "unified"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("--methods is for simulation 2"), "{err}");
+}
