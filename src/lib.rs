@@ -17,6 +17,7 @@ pub mod seed;
 pub mod sim;
 pub mod solver;
 pub mod study;
+pub mod sweep;
 pub mod text;
 pub mod toys;
 pub mod trial;

@@ -1,7 +1,9 @@
 //! The `influence-sim` command line: parses, then calls into the library.
 
 use clap::{Parser, Subcommand};
-use influence_sim::cli::{analyze, calibrate, headless, repair, replay, run, simulate, solve};
+use influence_sim::cli::{
+    analyze, calibrate, headless, repair, replay, run, simulate, solve, sweep,
+};
 
 /// A driving simulator for studies of robots that influence humans over long-term interaction.
 ///
@@ -21,6 +23,8 @@ enum Command {
     Headless(headless::HeadlessArgs),
     /// Reproduce the paper's simulations (sim1, sim2) headless; merge sharded runs.
     Simulate(simulate::SimulateArgs),
+    /// Sweep options over a grid: plan the cells, run each (Slurm arrays too), collect a table.
+    Sweep(sweep::SweepArgs),
     /// Re-simulate a logged session and verify every tick bit for bit.
     Replay(replay::ReplayArgs),
     /// Rebuild what a damaged session folder lost (its manifest.json) and report the rest.
@@ -44,6 +48,7 @@ fn main() {
         Some(Command::Run(a)) => run::run(a),
         Some(Command::Headless(a)) => headless::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
+        Some(Command::Sweep(a)) => sweep::run(a),
         Some(Command::Replay(a)) => replay::run(a),
         Some(Command::Repair(a)) => repair::run(a),
         Some(Command::Analyze(a)) => analyze::run(a),

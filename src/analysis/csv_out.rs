@@ -8,7 +8,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// One statistic. Blank cells do not apply (e.g. `index` outside per-interaction rows).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct StatRow {
     /// per_interaction, overall, per_subject_total, paired_t, wilcoxon, rm_anova,
     /// bonferroni_t, friedman, first_vs_last, likert.

@@ -10,3 +10,4 @@ pub mod replay;
 pub mod run;
 pub mod simulate;
 pub mod solve;
+pub mod sweep;

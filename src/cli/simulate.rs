@@ -68,6 +68,11 @@ pub struct SimulateArgs {
     /// per hypothesis, rollouts elsewhere; rollout: myopic rollouts everywhere).
     #[arg(long, value_enum)]
     pub leaf: Option<methods::ToyLeaf>,
+    /// A planner parameter, KEY=VALUE (repeatable): sim1, Unified's (as in a protocol's
+    /// `[planner.params]`: temper, queries, depth, particles, ...); sim2, the settings Unified
+    /// and Latent share (queries, depth, particles, discount, ucb, ...). Written to run.json.
+    #[arg(long = "param", value_name = "KEY=VALUE")]
+    pub params: Vec<String>,
     /// Run the humans one after the other instead of in parallel (same results, for checks).
     #[arg(long)]
     pub serial: bool,
@@ -151,6 +156,7 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     if let Some(leaf) = args.leaf {
         planner.leaf = leaf;
     }
+    planner = with_params(planner, &args.params)?;
     if planner.queries == 0
         || planner.particles == 0
         || planner.depth == 0
@@ -177,6 +183,43 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
         serial: args.serial,
     };
     Ok((cfg, planner))
+}
+
+/// `--param KEY=VALUE` pairs, with each value read as TOML would (integer, float, boolean),
+/// else as a string.
+fn parse_params(pairs: &[String]) -> Result<toml::Table> {
+    let mut table = toml::Table::new();
+    for pair in pairs {
+        let Some((key, value)) = pair.split_once('=') else {
+            bail!("--param {pair}: expected KEY=VALUE, e.g. --param temper=0.1");
+        };
+        let key = key.trim();
+        if key.is_empty() || table.contains_key(key) {
+            bail!("--param {pair}: the key is empty or given twice");
+        }
+        let value = value.trim();
+        let parsed = value
+            .parse::<i64>()
+            .map(toml::Value::Integer)
+            .or_else(|_| value.parse::<f64>().map(toml::Value::Float))
+            .or_else(|_| value.parse::<bool>().map(toml::Value::Boolean))
+            .unwrap_or_else(|_| toml::Value::String(value.to_string()));
+        table.insert(key.to_string(), parsed);
+    }
+    Ok(table)
+}
+
+/// Simulation 2's planner settings with `--param` overrides (an unknown key is an error).
+fn with_params(planner: ToyPlannerConfig, pairs: &[String]) -> Result<ToyPlannerConfig> {
+    let params = parse_params(pairs)?;
+    if params.is_empty() {
+        return Ok(planner);
+    }
+    let mut value = serde_json::to_value(&planner)?;
+    for (k, v) in params {
+        value[k.as_str()] = serde_json::to_value(v)?;
+    }
+    serde_json::from_value(value).map_err(|e| anyhow::anyhow!("--param: {e}"))
 }
 
 /// `--methods` checked against simulation 2's (all of them when empty).
@@ -228,6 +271,14 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
         bail!("--methods is for simulation 2; simulation 1 always runs unified and stackelberg");
     }
     let (humans, shard) = humans_and_shard(args, 10)?;
+    let settings = sim1::Sim1Settings {
+        unified_params: parse_params(&args.params)?,
+        ..Default::default()
+    };
+    // An unknown or out-of-range parameter is an error now, not after the first human.
+    let check = crate::planners::params::Params::new("unified", &settings.unified_params);
+    crate::planners::unified::UnifiedConfig::from_params(&check)?;
+    check.finish()?;
     Ok(sim1::Sim1Config {
         methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
         humans,
@@ -236,7 +287,7 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
         shard,
         spec,
         spec_text,
-        settings: sim1::Sim1Settings::default(),
+        settings,
         serial: args.serial,
     })
 }

@@ -246,7 +246,7 @@ pub fn write_run(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<Option<Summ
     Ok(Some(summary))
 }
 
-fn read_meta(dir: &Path) -> Result<RunMeta> {
+pub fn read_meta(dir: &Path) -> Result<RunMeta> {
     let path = dir.join(META_NAME);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(

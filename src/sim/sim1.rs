@@ -31,6 +31,9 @@ pub struct Sim1Settings {
     /// How far (m) the robot starts ahead of the human (before jitter): the paper's robot
     /// starts in front; 25 m leaves it room to merge in front of a human who starts faster.
     pub robot_lead: f64,
+    /// Unified's planner parameters beyond the defaults (`simulate --param`).
+    #[serde(skip_serializing_if = "toml::Table::is_empty")]
+    pub unified_params: toml::Table,
 }
 
 impl Default for Sim1Settings {
@@ -40,6 +43,7 @@ impl Default for Sim1Settings {
             ticks: 120,
             plan_every: 5,
             robot_lead: 25.0,
+            unified_params: toml::Table::new(),
         }
     }
 }
@@ -82,6 +86,7 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
     // Unified plans whole interactions: tell it how long one is.
     let mut params = toml::Table::new();
     if method == "unified" {
+        params = st.unified_params.clone();
         params.insert(
             "interaction_seconds".into(),
             toml::Value::Float(st.ticks as f64 * st.dt),
