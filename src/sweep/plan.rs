@@ -181,6 +181,25 @@ pub fn parse(argv: &[String], out: &Path) -> Result<Parsed> {
     }
 }
 
+/// Checks what the subcommand checks before it runs (human specs, planner parameters), so
+/// that a bad cell fails at planning, not on the cluster.
+fn check(parsed: &Parsed) -> Result<()> {
+    use crate::cli::simulate::{Simulation, sim1_config, sim2_config};
+    match parsed {
+        Parsed::Simulate(a) => match a.which {
+            Simulation::Sim1 => sim1_config(a).map(|_| ()),
+            Simulation::Sim2 => sim2_config(a).map(|_| ()),
+            Simulation::Merge => bail!("a sweep cannot run `simulate merge`; collect merges"),
+        },
+        Parsed::Headless(a) => {
+            if !a.protocol.is_file() {
+                bail!("the protocol {} does not exist", a.protocol.display());
+            }
+            Ok(())
+        }
+    }
+}
+
 /// A command line as a shell would take it back.
 pub fn shell_line(words: &[String]) -> String {
     words
@@ -268,7 +287,9 @@ fn expand(sweep: &SweepFile, file: &Path, dir: &Path) -> Result<(Vec<Cell>, Plan
                 a.extend(["--shard".into(), sh.clone()]);
             }
             let out = cell_dir(&abs_dir, n).join("out");
-            parse(&a, &out).with_context(|| format!("cell {n} ({})", shell_line(&a)))?;
+            parse(&a, &out)
+                .and_then(|p| check(&p))
+                .with_context(|| format!("cell {n} ({})", shell_line(&a)))?;
             let mut line = vec!["influence-sim".to_string()];
             line.extend(a.iter().cloned());
             line.extend(["--out".into(), out.display().to_string()]);

@@ -38,6 +38,8 @@ mod study_protocols;
 mod study_session;
 mod study_threaded;
 mod study_trial_end;
+mod sweep;
+mod sweep_slurm;
 mod toys_dynamics;
 mod toys_fo_value;
 mod toys_optimum;
