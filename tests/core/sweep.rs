@@ -265,3 +265,46 @@ fn bad_sweep_files_are_clear_errors_before_anything_runs() {
     let out = run(&["sweep", "plan", s(&sweep_file()), "--out", s(&dir)]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not empty"));
 }
+
+/// A headless pilot sweep (sweeps/headless_pilot.toml): each cell runs its simulated
+/// participants' sessions, then `analyze`; the table has each condition's mean per measure.
+#[test]
+fn a_headless_pilot_sweep_tabulates_each_condition() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("pilot");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/headless_pilot.toml");
+    ok(&["sweep", "plan", s(&file), "--out", s(&dir)]);
+    ok(&["sweep", "run", s(&dir), "--missing"]);
+    ok(&["sweep", "collect", s(&dir)]);
+    let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // Every point has both conditions' lane progress on the highway, over 4 participants.
+    for point in 0..4 {
+        for condition in ["stackelberg", "unified"] {
+            let row = rows
+                .iter()
+                .find(|r| {
+                    r[0] == point.to_string()
+                        && r[3] == "highway"
+                        && r[4] == condition
+                        && r[5] == "lane_progress"
+                })
+                .unwrap_or_else(|| panic!("point {point} {condition}: {table}"));
+            assert_eq!(row[6], "4", "participants");
+            assert!(row[7].parse::<f64>().unwrap() > 50.0, "{row:?}");
+        }
+    }
+    // The simulated humans drive differently (the role-switching driver makes more progress).
+    let highway = |human: &str| -> f64 {
+        rows.iter()
+            .find(|r| r[1].contains(human) && r[3] == "highway" && r[5] == "lane_progress")
+            .unwrap()[7]
+            .parse()
+            .unwrap()
+    };
+    assert!(highway("role_switching") > highway("lane_keeper") + 20.0);
+}
