@@ -22,7 +22,8 @@ use std::sync::OnceLock;
 /// The family the embedded font is registered under (shared with `sim::plots`).
 pub(crate) const FONT: &str = "sans-serif";
 
-/// Categorical colours (Tableau 10), by condition index so a condition keeps its colour.
+/// Categorical colours (Tableau 10), by condition index so a condition keeps its colour
+/// (shared with the sweep plots).
 const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -34,7 +35,7 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 

@@ -364,10 +364,14 @@ fn comparison_rows(s: &mut String, label: &str, c: &Comparison) {
         if let Some(sp) = &a.sphericity {
             let _ = writeln!(
                 s,
-                "| {label} | Mauchly's test; GG ε, HF ε | {}; ε = {:.3}, {:.3} (GG: {}) |",
+                "| {label} | Mauchly's test; GG ε, HF ε | {}; ε = {:.3}, {} (GG: {}) |",
                 format_mauchly(sp.w, sp.p),
                 a.eps_gg,
-                a.eps_hf,
+                if a.eps_hf.is_finite() {
+                    format!("{:.3}", a.eps_hf)
+                } else {
+                    "not computed (too few subjects)".into()
+                },
                 format_f(a.f, a.df1_gg, a.df2_gg, a.p_gg)
             );
         }

@@ -67,20 +67,26 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                     "columns": plan.columns,
                 })
             );
+            let d = sweep::plan::shell_line(&[out.display().to_string()]);
             eprintln!(
-                "planned {} cells in {}; run one with `influence-sim sweep run {} --cell N`, all \
-                 with `--missing`, or on Slurm with `influence-sim sweep slurm {}`",
-                plan.cells,
-                out.display(),
-                out.display(),
-                out.display()
+                "planned {} cells in {d}; run one with `influence-sim sweep run {d} --cell N`, \
+                 all with `--missing`, or on Slurm with `influence-sim sweep slurm {d}`",
+                plan.cells
             );
             Ok(())
         }
         Action::Run { dir, cell, missing } => {
             let cells = match cell {
                 Some(n) => vec![*n],
-                None if *missing => sweep::run::unfinished(dir)?,
+                None if *missing => {
+                    let (running, idle): (Vec<usize>, Vec<usize>) = sweep::run::unfinished(dir)?
+                        .into_iter()
+                        .partition(|&n| sweep::run::is_running(dir, n));
+                    if !running.is_empty() {
+                        eprintln!("skipping cell(s) {running:?}: running in another process");
+                    }
+                    idle
+                }
                 None => unreachable!("clap requires --cell or --missing"),
             };
             let mut failed = Vec::new();

@@ -36,17 +36,18 @@ pub struct Collected {
 
 /// The cells that have not finished well, each with why and the commands that rerun it.
 fn missing_report(dir: &Path, plan: &Plan) -> Result<Option<String>> {
+    let d = super::plan::shell_line(&[dir.display().to_string()]);
     let mut lines = Vec::new();
     for n in 0..plan.cells {
         let why = match read_status(dir, n) {
             Some(s) if s.ok => continue,
             Some(s) => format!("failed: {}", s.error.unwrap_or_default()),
-            None => "not finished (never ran, still running, or killed)".to_string(),
+            None if super::run::is_running(dir, n) => "still running".to_string(),
+            None => "not finished (never ran, or killed)".to_string(),
         };
         let cell = read_cell(dir, n)?;
         lines.push(format!(
-            "  cell {n}: {why}\n    rerun: influence-sim sweep run {} --cell {n}\n    which runs: {}",
-            dir.display(),
+            "  cell {n}: {why}\n    rerun: influence-sim sweep run {d} --cell {n}\n    which runs: {}",
             cell.command
         ));
     }
@@ -54,20 +55,30 @@ fn missing_report(dir: &Path, plan: &Plan) -> Result<Option<String>> {
         return Ok(None);
     }
     Ok(Some(format!(
-        "{} of {} cells of {} have not finished:\n{}\n  fix: rerun them (all at once: `influence-sim sweep run {} --missing`; \
-         on Slurm: `influence-sim sweep slurm {} --missing > rerun.sh && sbatch rerun.sh`), then collect again",
+        "{} of {} cells of {d} have not finished:\n{}\n  fix: wait for running cells; rerun the others (all at once: \
+         `influence-sim sweep run {d} --missing`; on Slurm: `influence-sim sweep slurm {d} --missing > rerun.sh && \
+         sbatch rerun.sh`), then collect again",
         lines.len(),
         plan.cells,
-        dir.display(),
         lines.join("\n"),
-        dir.display(),
-        dir.display()
     )))
 }
 
 /// Checks, merges and tabulates the sweep in `dir`.
 pub fn collect(dir: &Path) -> Result<Collected> {
     let plan = read_plan(dir)?;
+    // A table or plots from an earlier collect must not outlive a failed one.
+    let table = dir.join(TABLE_NAME);
+    match std::fs::remove_file(&table) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(e).with_context(|| format!("cannot remove {}", table.display()));
+        }
+        _ => {}
+    }
+    if dir.join("plots").is_dir() {
+        std::fs::remove_dir_all(dir.join("plots"))
+            .with_context(|| format!("cannot remove {}", dir.join("plots").display()))?;
+    }
     if let Some(report) = missing_report(dir, &plan)? {
         bail!("{report}");
     }
@@ -85,7 +96,6 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             r
         }));
     }
-    let table = dir.join(TABLE_NAME);
     write_table(&table, &plan, &rows)?;
     let plots = super::plots::write(&dir.join("plots"), &plan, &rows)?;
     Ok(Collected {

@@ -57,6 +57,7 @@ pub const PLAN_NAME: &str = "plan.json";
 pub const CELL_NAME: &str = "run.json";
 pub const STATUS_NAME: &str = "status.json";
 pub const TABLE_NAME: &str = "sweep.csv";
+pub const LOCK_NAME: &str = "lock";
 
 /// The folder of cell `n`.
 pub fn cell_dir(dir: &Path, n: usize) -> PathBuf {

@@ -39,7 +39,7 @@ fn one() -> usize {
 const COMMANDS: &[&str] = &["simulate sim1", "simulate sim2", "headless"];
 
 /// Options the sweep sets itself.
-const RESERVED: &[&str] = &["out", "shard", "inputs"];
+const RESERVED: &[&str] = &["out", "shard", "inputs", "quiet"];
 
 /// Options whose values are files, resolved against the sweep file's folder when they exist
 /// there, so that a plan runs from any working directory.
@@ -85,10 +85,12 @@ fn options(table: &toml::Table, grid: bool, section: &str) -> Result<Vec<(Key, V
             }
             continue;
         }
+        // One spelling per option, as the command line has it: value_depth is value-depth.
+        let k = k.replace('_', "-");
         if RESERVED.contains(&k.as_str()) {
             bail!("[{section}] {k}: the sweep sets --{k} itself; remove it");
         }
-        out.push((Key::Flag(k.clone()), values(k, v, grid, section)?));
+        out.push((Key::Flag(k.clone()), values(&k, v, grid, section)?));
     }
     Ok(out)
 }
@@ -108,22 +110,28 @@ fn words(key: &Key, value: &str, base: &Path) -> Vec<String> {
     match key {
         Key::Param(k) => vec!["--param".into(), format!("{k}={value}")],
         Key::Flag(k) => {
-            let flag = format!("--{}", k.replace('_', "-"));
+            let flag = format!("--{k}");
             match value {
                 "true" => vec![flag],
                 "false" => vec![],
-                _ if PATH_OPTIONS.contains(&k.as_str()) => {
-                    let p = base.join(value);
-                    let v = match p.canonicalize() {
-                        Ok(abs) if Path::new(value).is_relative() => abs.display().to_string(),
-                        _ => value.to_string(),
-                    };
-                    vec![flag, v]
-                }
+                _ if PATH_OPTIONS.contains(&k.as_str()) => vec![flag, resolve(value, base)],
                 _ => vec![flag, value.to_string()],
             }
         }
     }
+}
+
+/// A file option's value made absolute: beside the sweep file if it is there, else from the
+/// current folder if it is there, else as written (a built-in name such as `lane_keeper`, or a
+/// missing file that the cell's check reports).
+fn resolve(value: &str, base: &Path) -> String {
+    if Path::new(value).is_absolute() {
+        return value.to_string();
+    }
+    [base.join(value), PathBuf::from(value)]
+        .iter()
+        .find_map(|p| p.canonicalize().ok())
+        .map_or_else(|| value.to_string(), |abs| abs.display().to_string())
 }
 
 /// Every combination of the grid's values, the last column varying fastest.
@@ -259,6 +267,15 @@ fn expand(sweep: &SweepFile, file: &Path, dir: &Path) -> Result<(Vec<Cell>, Plan
     let grid = options(&sweep.grid, true, "grid")?;
     if grid.is_empty() {
         bail!("[grid] is empty: give at least one option with a list of values");
+    }
+    for (k, vals) in &grid {
+        if let Some(v) = vals
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| vals[..i].contains(v).then_some(v))
+        {
+            bail!("[grid] {}: the value {v} is listed twice", k.column());
+        }
     }
     if let Some((k, _)) = grid.iter().find(|(k, _)| fixed.iter().any(|(f, _)| f == k)) {
         bail!("{} is both fixed and swept", k.column());

@@ -5,20 +5,11 @@
 use super::Plan;
 use super::collect::TableRow;
 use crate::analysis::plots::{
-    FONT, TickedAxis, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
+    FONT, TickedAxis, colour, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
 };
 use anyhow::Result;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(217, 72, 15),
-    RGBColor(33, 102, 172),
-    RGBColor(90, 160, 60),
-    RGBColor(120, 80, 170),
-    RGBColor(200, 150, 20),
-    RGBColor(90, 90, 90),
-];
 
 /// Distinct values in order of first appearance.
 fn distinct<'a>(items: impl Iterator<Item = &'a String>) -> Vec<String> {
@@ -85,7 +76,7 @@ pub fn write(dir: &Path, plan: &Plan, rows: &[TableRow]) -> Result<Vec<PathBuf>>
                 let items: Vec<(String, RGBColor)> = methods
                     .iter()
                     .enumerate()
-                    .map(|(i, m)| (m.clone(), PALETTE[i % PALETTE.len()]))
+                    .map(|(i, m)| (m.clone(), colour(i)))
                     .collect();
                 legend_strip(&top, &items, false)?;
                 for (area, (env, measure)) in rest.split_evenly((lines, cols)).iter().zip(&panels) {
@@ -143,12 +134,12 @@ fn panel(
         .draw()
         .map_err(plot_err)?;
     for (i, m) in methods.iter().enumerate() {
-        let colour = PALETTE[i % PALETTE.len()];
+        let c = colour(i);
         let mine: Vec<&&TableRow> = rows.iter().copied().filter(|r| &r.method == m).collect();
         chart
             .draw_series(
                 mine.iter()
-                    .map(|r| Circle::new((x_of(r), r.mean), 4, colour.mix(0.6).filled())),
+                    .map(|r| Circle::new((x_of(r), r.mean), 4, c.mix(0.6).filled())),
             )
             .map_err(plot_err)?;
         let line: Vec<(f64, f64)> = (0..xs.len())
@@ -162,7 +153,7 @@ fn panel(
             })
             .collect();
         chart
-            .draw_series(LineSeries::new(line, colour.stroke_width(2)))
+            .draw_series(LineSeries::new(line, c.stroke_width(2)))
             .map_err(plot_err)?;
     }
     Ok(())

@@ -3,7 +3,9 @@
 //! rename), so a cell counts as done only once all its files are.
 
 use super::plan::{Parsed, parse};
-use super::{STATUS_NAME, Status, cell_dir, read_cell, read_plan, read_status, write_json_atomic};
+use super::{
+    LOCK_NAME, STATUS_NAME, Status, cell_dir, read_cell, read_plan, read_status, write_json_atomic,
+};
 use anyhow::{Context, Result, bail};
 use std::path::Path;
 
@@ -19,6 +21,17 @@ pub fn run_cell(dir: &Path, n: usize) -> Result<Status> {
     }
     let cell = read_cell(dir, n)?;
     let cd = cell_dir(dir, n);
+    // Held while the cell runs (released by the OS if the process dies), so that a second run
+    // of the same cell cannot delete or mix into this one's files.
+    let lock = std::fs::File::create(cd.join(LOCK_NAME))
+        .with_context(|| format!("cannot create the lock of cell {n} in {}", cd.display()))?;
+    if lock.try_lock().is_err() {
+        bail!(
+            "cell {n} of {} is running in another process (its lock is held): wait for it \
+             (on Slurm, until squeue no longer lists it)",
+            dir.display()
+        );
+    }
     for stale in [STATUS_NAME, "out", "analysis"] {
         let p = cd.join(stale);
         let removed = if p.is_dir() {
@@ -80,4 +93,12 @@ pub fn unfinished(dir: &Path) -> Result<Vec<usize>> {
     Ok((0..plan.cells)
         .filter(|&n| !read_status(dir, n).is_some_and(|s| s.ok))
         .collect())
+}
+
+/// Whether another process is running cell `n` now (it holds the cell's lock).
+pub fn is_running(dir: &Path, n: usize) -> bool {
+    let Ok(file) = std::fs::File::open(cell_dir(dir, n).join(LOCK_NAME)) else {
+        return false;
+    };
+    file.try_lock_shared().is_err()
 }

@@ -19,25 +19,6 @@ pub struct Resources {
     pub missing: bool,
 }
 
-/// `0-5,7,9-11` from sorted cell numbers.
-fn ranges(cells: &[usize]) -> String {
-    let mut parts = Vec::new();
-    let mut i = 0;
-    while i < cells.len() {
-        let mut j = i;
-        while j + 1 < cells.len() && cells[j + 1] == cells[j] + 1 {
-            j += 1;
-        }
-        parts.push(if i == j {
-            cells[i].to_string()
-        } else {
-            format!("{}-{}", cells[i], cells[j])
-        });
-        i = j + 1;
-    }
-    parts.join(",")
-}
-
 /// The script for the sweep in `dir`, run by the binary `exe`.
 pub fn script(dir: &Path, exe: &Path, res: &Resources) -> Result<String> {
     let plan = read_plan(dir)?;
@@ -58,7 +39,26 @@ pub fn script(dir: &Path, exe: &Path, res: &Resources) -> Result<String> {
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("cannot create {}", logs.display()))?;
     let q = |p: &Path| super::plan::shell_line(&[p.display().to_string()]);
-    let mut array = ranges(&cells);
+    for (name, v) in [
+        ("--partition", &res.partition),
+        ("--time", &res.time),
+        ("--mem", &res.mem),
+    ] {
+        if let Some(v) = v
+            && (v.is_empty() || v.chars().any(|c| c.is_whitespace() || c == '%'))
+        {
+            bail!("{name} '{v}': give one word, e.g. --time 01:00:00 or --mem 4G");
+        }
+    }
+    if res.max_parallel == Some(0) || logs.display().to_string().contains(char::is_whitespace) {
+        bail!(
+            "--max-parallel must be at least 1, and the sweep folder's path must have no spaces \
+             (Slurm's #SBATCH lines cannot quote them)"
+        );
+    }
+    // Array task i runs the i-th listed cell, so a rerun of a few cells of a large sweep stays
+    // within Slurm's array size limit (MaxArraySize, 1001 by default).
+    let mut array = format!("0-{}", cells.len() - 1);
     if let Some(max) = res.max_parallel {
         array.push_str(&format!("%{max}"));
     }
@@ -88,19 +88,12 @@ pub fn script(dir: &Path, exe: &Path, res: &Resources) -> Result<String> {
         "\n# One cell per task, on the cores Slurm gave it; the exit status is the cell's.\n",
     );
     s.push_str("export RAYON_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n");
+    let list: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+    s.push_str(&format!("cells=({})\n", list.join(" ")));
     s.push_str(&format!(
-        "exec {} sweep run {} --cell \"$SLURM_ARRAY_TASK_ID\"\n",
+        "exec {} sweep run {} --cell \"${{cells[$SLURM_ARRAY_TASK_ID]}}\"\n",
         q(exe),
         q(&dir)
     ));
     Ok(s)
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn ranges_compress_runs() {
-        assert_eq!(super::ranges(&[0, 1, 2, 5, 7, 8]), "0-2,5,7-8");
-        assert_eq!(super::ranges(&[3]), "3");
-    }
 }

@@ -374,3 +374,21 @@ fn first_vs_last_matches_scipy_on_two_datasets() {
         Err(StatsError::TooFew { .. })
     ));
 }
+
+/// Two subjects and three conditions (a pilot of two, three planners): the ANOVA and its
+/// Greenhouse-Geisser correction are defined, the Huynh-Feldt epsilon is not (its denominator
+/// n - 1 - d * GG is negative), and that is a NaN, not a panic. Found when `analyze` panicked on
+/// a two-human `simulate sim2` run with three methods.
+#[test]
+fn rm_anova_with_two_subjects_and_three_conditions_leaves_hf_undefined() {
+    let a = rm_anova(&[vec![1.0, 2.0, 4.0], vec![2.0, 2.5, 3.0]]).unwrap();
+    assert!(
+        a.f.is_finite() && a.p.is_finite() && a.p > 0.0 && a.p < 1.0,
+        "{a:?}"
+    );
+    assert!(
+        a.eps_gg >= 0.5 && a.eps_gg <= 1.0 && a.p_gg.is_finite(),
+        "{a:?}"
+    );
+    assert!(a.eps_hf.is_nan() && a.p_hf.is_nan(), "{a:?}");
+}

@@ -311,8 +311,13 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
 }
 
 /// Runs `simulate ARGS --out <dir>/<name>` and `analyze` on its output; checks the report of a
-/// two-method comparison over two humans. Returns the analyze summary.
-fn simulate_and_analyze(dir: &Path, name: &str, args: &[&str]) -> serde_json::Value {
+/// comparison of `methods` methods over two humans. Returns the analyze summary.
+fn simulate_and_analyze(
+    dir: &Path,
+    name: &str,
+    args: &[&str],
+    methods: usize,
+) -> serde_json::Value {
     let sim_out = dir.join(name);
     let out = run(args, &[Path::new("--out"), &sim_out]);
     assert!(
@@ -325,7 +330,7 @@ fn simulate_and_analyze(dir: &Path, name: &str, args: &[&str]) -> serde_json::Va
     let summary = analyze(&sim_out, &analysis);
     assert_eq!(summary["subjects"], 2);
     let conditions = summary["conditions"].as_array().unwrap();
-    assert_eq!(conditions.len(), 2, "{conditions:?}");
+    assert_eq!(conditions.len(), methods, "{conditions:?}");
     let report = std::fs::read_to_string(analysis.join("report.md")).unwrap();
     assert!(report.contains("t(1) = "), "{report}");
     assert!(report.contains("Influence decay"), "{report}");
@@ -342,7 +347,7 @@ fn a_simulate_sim1_output_analyzes_into_a_report() {
         .into_iter()
         .chain(TINY)
         .collect();
-    let summary = simulate_and_analyze(&tmp, "sim1", &args);
+    let summary = simulate_and_analyze(&tmp, "sim1", &args, 2);
     let files = summary["files"].to_string();
     assert!(files.contains("lane_progress.png"), "{files}");
 }
@@ -366,10 +371,17 @@ fn a_simulate_sim2_output_analyzes_into_a_report() {
         .chain(TINY)
         .chain(budgets)
         .collect();
-    let summary = simulate_and_analyze(&tmp, "sim2", &args);
+    let summary = simulate_and_analyze(&tmp, "sim2", &args, 3);
     assert_eq!(
         summary["conditions"],
-        serde_json::json!(["latent", "unified"])
+        serde_json::json!(["latent", "unified", "unified_known_gl"])
+    );
+    // Three conditions over two humans: the RM-ANOVA runs, its Huynh-Feldt epsilon cannot.
+    let report = std::fs::read_to_string(tmp.join("analysis_sim2").join("report.md")).unwrap();
+    assert!(report.contains("RM-ANOVA"), "{report}");
+    assert!(
+        report.contains("not computed (too few subjects)"),
+        "{report}"
     );
     let envs = summary["environments"].to_string();
     for env in ["circle", "driving", "robot", "all environments"] {

@@ -185,7 +185,8 @@ fn a_failed_or_killed_cell_is_listed_with_its_command_and_rerun_alone() {
         "--mem",
         "2G",
     ]);
-    assert!(script.contains("#SBATCH --array=2,5\n"), "{script}");
+    assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
+    assert!(script.contains("cells=(2 5)\n"), "{script}");
     assert!(script.contains("#SBATCH --cpus-per-task=2\n"), "{script}");
     assert!(script.contains("#SBATCH --mem=2G\n"), "{script}");
     assert!(script.contains("sweep run"), "{script}");
@@ -262,8 +263,14 @@ fn bad_sweep_files_are_clear_errors_before_anything_runs() {
     // A plan never writes over another.
     let dir = tmp.path().join("taken");
     plan(&dir);
+    let before = std::fs::read_to_string(dir.join("plan.json")).unwrap();
     let out = run(&["sweep", "plan", s(&sweep_file()), "--out", s(&dir)]);
+    assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not empty"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("plan.json")).unwrap(),
+        before
+    );
 }
 
 /// A headless pilot sweep (sweeps/headless_pilot.toml): each cell runs its simulated
@@ -307,4 +314,37 @@ fn a_headless_pilot_sweep_tabulates_each_condition() {
             .unwrap()
     };
     assert!(highway("role_switching") > highway("lane_keeper") + 20.0);
+}
+
+/// A cell another process is running (it holds the cell's lock) is neither run twice nor
+/// collected: `run --cell` refuses it, `--missing` skips it, `collect` lists it as running.
+#[test]
+fn a_running_cell_is_not_run_twice() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("pilot");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/headless_pilot.toml");
+    ok(&["sweep", "plan", s(&file), "--out", s(&dir)]);
+    let lock = std::fs::File::create(dir.join("cells/0001/lock")).unwrap();
+    lock.try_lock().unwrap();
+
+    let out = run(&["sweep", "run", s(&dir), "--cell", "1"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("running in another process"), "{err}");
+    let out = run(&["sweep", "run", s(&dir), "--missing"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("skipping cell(s) [1]"), "{err}");
+    assert!(!dir.join("cells/0001/status.json").exists());
+    let out = run(&["sweep", "collect", s(&dir)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("1 of 4 cells") && err.contains("cell 1: still running"),
+        "{err}"
+    );
+
+    drop(lock);
+    ok(&["sweep", "run", s(&dir), "--missing"]);
+    ok(&["sweep", "collect", s(&dir)]);
 }

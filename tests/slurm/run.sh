@@ -155,7 +155,8 @@ cell["argv"] = json.load(open(good))["argv"]
 json.dump(cell, open(broken, "w"))
 PY
 "$bin" sweep slurm "$work/slurm" --partition local --missing > "$work/rerun.sh"
-grep -q '^#SBATCH --array=3$' "$work/rerun.sh"
+grep -q '^#SBATCH --array=0-0$' "$work/rerun.sh"
+grep -q '^cells=(3)$' "$work/rerun.sh"
 job=$(sbatch --parsable "$work/rerun.sh")
 wait_job "$job"
 "$bin" sweep collect "$work/slurm" >/dev/null

@@ -95,10 +95,10 @@ pub fn rm_anova(data: &[Vec<f64>]) -> Result<RmAnova, StatsError> {
     })
 }
 
+/// The F test's p; NaN where the degrees of freedom are not positive (an epsilon that could
+/// not be computed), never a panic.
 fn f_sf(f: f64, df1: f64, df2: f64) -> f64 {
-    FisherSnedecor::new(df1, df2)
-        .expect("positive degrees of freedom")
-        .sf(f)
+    FisherSnedecor::new(df1, df2).map_or(f64::NAN, |d| d.sf(f))
 }
 
 /// M = C' S C: the sample covariance S of the conditions projected on k - 1 orthonormal
@@ -150,9 +150,16 @@ fn gg_epsilon(m: &[Vec<f64>]) -> f64 {
 }
 
 /// Huynh-Feldt epsilon (the original 1976 formula, as pingouin), capped at 1.
+/// NaN where the formula is undefined: with few subjects (n - 1 <= d * GG, e.g. 2 subjects and
+/// 3 conditions) its denominator is not positive and it gives a negative or infinite epsilon.
 fn hf_epsilon(gg: f64, n: usize, d: usize) -> f64 {
     let (n, d) = (n as f64, d as f64);
-    ((n * d * gg - 2.0) / (d * (n - 1.0 - d * gg))).min(1.0)
+    let denominator = d * (n - 1.0 - d * gg);
+    let eps = (n * d * gg - 2.0) / denominator;
+    if denominator <= 0.0 || !eps.is_finite() || eps <= 0.0 {
+        return f64::NAN;
+    }
+    eps.min(1.0)
 }
 
 /// Mauchly's test with R's second-order chi-square approximation (`mauchly.test`).
