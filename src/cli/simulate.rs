@@ -1,6 +1,7 @@
 //! `influence-sim simulate`: the paper's simulations, headless.
 
 use crate::humans::HumanSpec;
+use crate::humans::population::Population;
 use crate::sim::output::{self, Summary};
 use crate::sim::{Shard, sim1, sim2};
 use crate::toys::ToyKind;
@@ -40,6 +41,11 @@ pub struct SimulateArgs {
     /// Simulated human spec (TOML) instead of the default (see humans/ and docs/humans.md).
     #[arg(long)]
     pub human: Option<PathBuf>,
+    /// Draw every human from a population (TOML: a spec whose values may be distributions;
+    /// humans/population_sim1.toml, humans/population_sim2.toml) instead of one spec; the drawn
+    /// parameters go to humans.csv.
+    #[arg(long, conflicts_with = "human")]
+    pub population: Option<PathBuf>,
     /// For `merge`: the shard output folders.
     #[arg(long, num_args = 1..)]
     pub inputs: Vec<PathBuf>,
@@ -170,6 +176,7 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
     } else {
         args.envs.clone()
     };
+    let (population, spec_text) = population_or(args, spec_text)?;
     let cfg = sim2::Sim2Config {
         environments,
         methods: sim2_methods(&args.methods)?,
@@ -181,7 +188,10 @@ pub fn sim2_config(args: &SimulateArgs) -> Result<(sim2::Sim2Config, ToyPlannerC
         spec_text,
         settings: serde_json::to_value(&planner)?,
         serial: args.serial,
+        population,
     };
+    // A population of the wrong kind is an error now, not after the first human.
+    crate::humans::toy_params(&cfg.spec_of(0)?, ToyKind::Circle)?;
     Ok((cfg, planner))
 }
 
@@ -220,6 +230,45 @@ fn with_params(planner: ToyPlannerConfig, pairs: &[String]) -> Result<ToyPlanner
         value[k.as_str()] = serde_json::to_value(v)?;
     }
     serde_json::from_value(value).map_err(|e| anyhow::anyhow!("--param: {e}"))
+}
+
+/// `--population` loaded, with its text in place of the spec's (run.json keeps it, and merge
+/// refuses shards of other populations).
+fn population_or(args: &SimulateArgs, spec_text: String) -> Result<(Option<Population>, String)> {
+    match &args.population {
+        Some(path) => {
+            let p = Population::load(path)?;
+            let text = p.text.clone();
+            Ok((Some(p), text))
+        }
+        None => Ok((None, spec_text)),
+    }
+}
+
+/// humans.csv: every drawn human's parameters (all humans, in every shard), one row each.
+fn write_humans(
+    out: &Path,
+    population: Option<&Population>,
+    seed: u64,
+    humans: usize,
+) -> Result<()> {
+    let Some(p) = population else {
+        return Ok(());
+    };
+    std::fs::create_dir_all(out)?;
+    let path = out.join(output::HUMANS_CSV);
+    let mut w = csv::Writer::from_path(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut header = vec!["human".to_string()];
+    header.extend(p.columns.iter().cloned());
+    w.write_record(&header)?;
+    for h in 0..humans {
+        let mut row = vec![h.to_string()];
+        row.extend(p.draw(seed, h)?.values);
+        w.write_record(&row)?;
+    }
+    w.flush()
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// `--methods` checked against simulation 2's (all of them when empty).
@@ -271,6 +320,7 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
         bail!("--methods is for simulation 2; simulation 1 always runs unified and stackelberg");
     }
     let (humans, shard) = humans_and_shard(args, 10)?;
+    let (population, spec_text) = population_or(args, spec_text)?;
     let settings = sim1::Sim1Settings {
         unified_params: parse_params(&args.params)?,
         ..Default::default()
@@ -279,7 +329,7 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
     let check = crate::planners::params::Params::new("unified", &settings.unified_params);
     crate::planners::unified::UnifiedConfig::from_params(&check)?;
     check.finish()?;
-    Ok(sim1::Sim1Config {
+    let cfg = sim1::Sim1Config {
         methods: sim1::METHODS.iter().map(|m| m.to_string()).collect(),
         humans,
         interactions: args.interactions,
@@ -289,7 +339,10 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
         spec_text,
         settings,
         serial: args.serial,
-    })
+        population,
+    };
+    cfg.spec_of(0)?;
+    Ok(cfg)
 }
 
 fn run_sim1(args: &SimulateArgs) -> Result<()> {
@@ -298,6 +351,10 @@ fn run_sim1(args: &SimulateArgs) -> Result<()> {
     let (rows, meta) = sim1::run(&cfg, &Bar(pb.clone()))?;
     pb.finish_and_clear();
     let summary = output::write_run(&args.out, &rows, &meta)?;
+    write_humans(&args.out, cfg.population.as_ref(), cfg.seed, cfg.humans)?;
+    if cfg.population.is_some() && summary.is_some() {
+        output::write_population_plots(&args.out, &rows, &meta)?;
+    }
     report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);
     Ok(())
 }
@@ -305,13 +362,17 @@ fn run_sim1(args: &SimulateArgs) -> Result<()> {
 fn run_sim2(args: &SimulateArgs) -> Result<()> {
     let (cfg, planner) = sim2_config(args)?;
     let pb = progress_bar(args.quiet);
-    let factory = |kind: ToyKind, method: &str, seed: u64| {
-        let true_gl = crate::humans::toy_params(&cfg.spec, kind)?.adaptation;
+    let factory = |kind: ToyKind, method: &str, spec: &HumanSpec, seed: u64| {
+        let true_gl = crate::humans::toy_params(spec, kind)?.adaptation;
         methods::build(kind, method, &planner, &true_gl, seed)
     };
     let (rows, meta) = sim2::run(&cfg, &factory, &Bar(pb.clone()))?;
     pb.finish_and_clear();
     let summary = output::write_run(&args.out, &rows, &meta)?;
+    write_humans(&args.out, cfg.population.as_ref(), cfg.seed, cfg.humans)?;
+    if cfg.population.is_some() && summary.is_some() {
+        output::write_population_plots(&args.out, &rows, &meta)?;
+    }
     report(&args.out, summary.as_ref(), meta.elapsed_s, meta.shard);
     Ok(())
 }

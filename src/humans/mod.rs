@@ -1,6 +1,7 @@
 //! Simulated humans: the role-switching Stackelberg driver (simulation 1), the rule-based humans
 //! of simulation 2, and static humans (controls that never adapt), each from a spec file.
 
+pub mod population;
 pub mod role_switching;
 pub mod rule_based;
 pub mod spec;

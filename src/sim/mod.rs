@@ -7,6 +7,7 @@
 //! so a parallel run, a serial run and a sharded-then-merged run write the same CSV.
 
 pub mod output;
+pub mod param_plots;
 pub mod plots;
 pub mod sim1;
 pub mod sim2;

@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 pub const CSV_NAME: &str = "interactions.csv";
 pub const META_NAME: &str = "run.json";
 pub const SUMMARY_NAME: &str = "summary.json";
+/// A `--population` run's drawn humans, one row per human with each drawn parameter.
+pub const HUMANS_CSV: &str = "humans.csv";
 
 /// The measures of the summary, in order.
 pub const MEASURES: [&str; 4] = ["lane_progress", "collisions", "robot_reward", "success"];
@@ -311,5 +313,75 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<(Summary, RunMeta)> {
     meta.elapsed_s = elapsed;
     sort_rows(&mut rows, &meta);
     let summary = write_run(out, &rows, &meta)?.expect("a whole run has a summary");
+    // A population run's drawn humans: every shard lists them all, the same.
+    let humans = inputs[0].join(HUMANS_CSV);
+    if humans.is_file() {
+        let text = std::fs::read_to_string(&humans)?;
+        for dir in &inputs[1..] {
+            if std::fs::read_to_string(dir.join(HUMANS_CSV)).ok().as_ref() != Some(&text) {
+                bail!(
+                    "{} has other drawn humans than {}",
+                    dir.display(),
+                    inputs[0].display()
+                );
+            }
+        }
+        std::fs::write(out.join(HUMANS_CSV), text)?;
+        write_population_plots(out, &rows, &meta)?;
+    }
     Ok((summary, meta))
+}
+
+/// The folder of a population run's plots: each comparison's per-human advantage against each
+/// drawn parameter.
+pub const POPULATION_PLOTS: &str = "population";
+
+/// Each drawn human's advantage (its mean under method A minus under the baseline B, per
+/// measure and environment) against each drawn parameter of humans.csv, in `out/population/`.
+pub fn write_population_plots(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<Vec<PathBuf>> {
+    use super::param_plots::{Parameters, Value, write};
+    let path = out.join(HUMANS_CSV);
+    let mut reader =
+        csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let columns: Vec<String> = reader.headers()?.iter().skip(1).map(String::from).collect();
+    let mut points = Vec::new();
+    for rec in reader.records() {
+        points.push(rec?.iter().skip(1).map(String::from).collect::<Vec<_>>());
+    }
+    let Some(baseline) = meta.methods.get(1) else {
+        return Ok(Vec::new());
+    };
+    let mut values = Vec::new();
+    for env in &meta.environments {
+        let of = |method: &str| -> Vec<&Row> {
+            rows.iter()
+                .filter(|r| &r.environment == env && r.method == method)
+                .collect()
+        };
+        let rb = of(baseline);
+        for a in meta.methods.iter().filter(|a| *a != baseline) {
+            let ra = of(a);
+            for m in MEASURES {
+                let (pa, pb) = (per_human(&ra, m, |_| true), per_human(&rb, m, |_| true));
+                for (h, x) in &pa {
+                    let Some(y) = pb.get(h) else { continue };
+                    values.push(Value {
+                        point: *h,
+                        environment: env.clone(),
+                        series: format!("{a} - {baseline}"),
+                        measure: m.to_string(),
+                        y: x - y,
+                    });
+                }
+            }
+        }
+    }
+    values.retain(|v| v.point < points.len());
+    let params = Parameters {
+        columns: &columns,
+        points: &points,
+        y_desc: "advantage per human (A - B)",
+        zero_line: true,
+    };
+    write(&out.join(POPULATION_PLOTS), &params, &values)
 }

@@ -60,6 +60,24 @@ pub struct Sim1Config {
     pub settings: Sim1Settings,
     /// Run the humans one after the other (for checking that parallel runs agree).
     pub serial: bool,
+    /// Draw each human from this population instead of using `spec`.
+    pub population: Option<crate::humans::population::Population>,
+}
+
+impl Sim1Config {
+    /// Human `h`'s spec: `spec`, or its draw from the population.
+    pub fn spec_of(&self, h: usize) -> Result<RoleSwitchingSpec> {
+        let Some(p) = &self.population else {
+            return Ok(self.spec.clone());
+        };
+        match p.draw(self.seed, h)?.spec {
+            crate::humans::HumanSpec::RoleSwitching(s) => Ok(s),
+            other => anyhow::bail!(
+                "simulation 1 needs a role_switching population; this one draws {} humans",
+                other.kind()
+            ),
+        }
+    }
 }
 
 fn belief_in(b: &[Hypothesis], phi: &str) -> Option<f64> {
@@ -81,7 +99,8 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
     world.scene.robot_start.along = world.scene.human_start.along + st.robot_lead;
     let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
     // The human (and the starts) do not depend on the method: both robots meet the same person.
-    let mut driver = RoleSwitchingDriver::new(&cfg.spec, derive_seed(cfg.seed, &[human as u64]));
+    let spec = cfg.spec_of(human)?;
+    let mut driver = RoleSwitchingDriver::new(&spec, derive_seed(cfg.seed, &[human as u64]));
     let mut starts = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, &[human as u64, 1]));
     // Unified plans whole interactions: tell it how long one is.
     let mut params = toml::Table::new();
@@ -179,6 +198,7 @@ mod tests {
             spec_text: String::new(),
             settings: Sim1Settings::default(),
             serial,
+            population: None,
         }
     }
 

@@ -7,8 +7,10 @@ use crate::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
 use crate::toys::{RobotMemory, ToyKind, run_actions};
 use anyhow::Result;
 
-/// Builds a planner for one (environment, method, seed).
-pub type PlannerFactory<'a> = dyn Fn(ToyKind, &str, u64) -> Result<Box<dyn ToyPlanner>> + Sync + 'a;
+/// Builds a planner for one (environment, method, the human's spec, seed): only the paper's
+/// setting reads the spec (for the human's g_l).
+pub type PlannerFactory<'a> =
+    dyn Fn(ToyKind, &str, &HumanSpec, u64) -> Result<Box<dyn ToyPlanner>> + Sync + 'a;
 
 #[derive(Clone, Debug)]
 pub struct Sim2Config {
@@ -23,6 +25,18 @@ pub struct Sim2Config {
     pub settings: serde_json::Value,
     /// Run the humans one after the other (for checking that parallel runs agree).
     pub serial: bool,
+    /// Draw each human from this population instead of using `spec`.
+    pub population: Option<crate::humans::population::Population>,
+}
+
+impl Sim2Config {
+    /// Human `h`'s spec: `spec`, or its draw from the population.
+    pub fn spec_of(&self, h: usize) -> Result<HumanSpec> {
+        match &self.population {
+            Some(p) => Ok(p.draw(self.seed, h)?.spec),
+            None => Ok(self.spec.clone()),
+        }
+    }
 }
 
 /// One human's interactions with one method.
@@ -43,14 +57,12 @@ pub fn run_human(
         .or_else(|| cfg.methods.iter().position(|m| m == method))
         .unwrap_or(0) as u64;
     // The human's seed does not depend on the method: both robots meet the same person.
-    let mut person = toy_human(
-        &cfg.spec,
-        kind,
-        derive_seed(cfg.seed, &[env_idx, human as u64]),
-    )?;
+    let spec = cfg.spec_of(human)?;
+    let mut person = toy_human(&spec, kind, derive_seed(cfg.seed, &[env_idx, human as u64]))?;
     let mut planner = factory(
         kind,
         method,
+        &spec,
         derive_seed(cfg.seed, &[env_idx, human as u64, 1000 + method_idx]),
     )?;
     let mut memory = RobotMemory::default();

@@ -97,13 +97,37 @@ pub fn collect(dir: &Path) -> Result<Collected> {
         }));
     }
     write_table(&table, &plan, &rows)?;
-    let plots = super::plots::write(&dir.join("plots"), &plan, &rows)?;
+    let plots = plot(dir, &plan, &rows)?;
     Ok(Collected {
         plan,
         rows,
         table,
         plots,
     })
+}
+
+/// Each method's (or condition's) mean against each swept option (not the comparisons' rows,
+/// which are differences).
+fn plot(dir: &Path, plan: &Plan, rows: &[TableRow]) -> Result<Vec<PathBuf>> {
+    use crate::sim::param_plots::{Parameters, Value, write};
+    let values: Vec<Value> = rows
+        .iter()
+        .filter(|r| !r.method.contains(" - "))
+        .map(|r| Value {
+            point: r.point,
+            environment: r.environment.clone(),
+            series: r.method.clone(),
+            measure: r.measure.clone(),
+            y: r.mean,
+        })
+        .collect();
+    let params = Parameters {
+        columns: &plan.columns,
+        points: &plan.points,
+        y_desc: "mean per grid point",
+        zero_line: false,
+    };
+    write(&dir.join("plots"), &params, &values)
 }
 
 /// A simulate point's summary: its one cell's, or its shards merged into `points/NNNN`.

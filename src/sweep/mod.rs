@@ -8,7 +8,6 @@
 
 pub mod collect;
 pub mod plan;
-pub mod plots;
 pub mod run;
 pub mod slurm;
 

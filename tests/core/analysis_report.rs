@@ -77,6 +77,7 @@ fn a_test_with_one_subject_is_not_computed_and_says_why() {
         spec_text: String::new(),
         settings: sim1::Sim1Settings::default(),
         serial: true,
+        population: None,
     };
     let (rows, meta) = sim1::run(&cfg, &NoProgress).unwrap();
     let tmp = tempfile::tempdir().unwrap();

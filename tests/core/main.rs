@@ -12,6 +12,7 @@ mod analysis_report;
 mod analysis_stats;
 mod analyze_end_to_end;
 mod cli_help;
+mod humans_population;
 mod humans_rules;
 mod humans_spec;
 mod planners_baselines;

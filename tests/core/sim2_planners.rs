@@ -26,14 +26,15 @@ fn small_run() -> (Vec<Row>, Summary) {
         spec_text: text.into(),
         settings: serde_json::json!({}),
         serial: false,
+        population: None,
     };
     let planner = ToyPlannerConfig {
         queries: 300,
         particles: 500,
         ..ToyPlannerConfig::default()
     };
-    let factory = |kind: ToyKind, method: &str, seed: u64| {
-        let true_gl = influence_sim::humans::toy_params(&cfg.spec, kind)?.adaptation;
+    let factory = |kind: ToyKind, method: &str, spec: &HumanSpec, seed: u64| {
+        let true_gl = influence_sim::humans::toy_params(spec, kind)?.adaptation;
         methods::build(kind, method, &planner, &true_gl, seed)
     };
     let (rows, meta) = run(&cfg, &factory, &influence_sim::sim::NoProgress).unwrap();

@@ -33,7 +33,12 @@ impl ToyPlanner for Scripted {
     }
 }
 
-fn factory(kind: ToyKind, method: &str, seed: u64) -> anyhow::Result<Box<dyn ToyPlanner>> {
+fn factory(
+    kind: ToyKind,
+    method: &str,
+    _spec: &HumanSpec,
+    seed: u64,
+) -> anyhow::Result<Box<dyn ToyPlanner>> {
     let name = if method == "a" { "a" } else { "b" };
     Ok(Box::new(Scripted {
         kind,
@@ -55,6 +60,7 @@ fn config(shard: Shard, serial: bool, seed: u64) -> Sim2Config {
         spec_text: text.into(),
         settings: serde_json::json!({"scripted": true}),
         serial,
+        population: None,
     }
 }
 
