@@ -92,6 +92,23 @@ impl XAxis {
     }
 }
 
+/// Ticks at round numbers (a step of 1, 2 or 5 times a power of ten), about five in [lo, hi].
+fn round_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let raw = (hi - lo) / 5.0;
+    if !(raw.is_finite() && raw > 0.0) {
+        return vec![lo];
+    }
+    let power = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * power);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
 /// Writes one figure per parameter with more than one value; returns their PNG paths.
 pub fn write(dir: &Path, params: &Parameters<'_>, values: &[Value]) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
@@ -166,10 +183,7 @@ fn panel(
             -0.5..c.len() as f64 - 0.5,
             (0..c.len()).map(|i| i as f64).collect::<Vec<_>>(),
         ),
-        XAxis::Numbers(lo, hi) => {
-            let step = (hi - lo) / 5.0;
-            (*lo..*hi, (0..=5).map(|i| lo + step * i as f64).collect())
-        }
+        XAxis::Numbers(lo, hi) => (*lo..*hi, round_ticks(*lo, *hi)),
     };
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 22))
@@ -232,4 +246,17 @@ fn panel(
             .map_err(plot_err)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn round_ticks_fall_on_round_numbers() {
+        assert_eq!(super::round_ticks(0.475, 2.082), vec![0.5, 1.0, 1.5, 2.0]);
+        assert_eq!(
+            super::round_ticks(10.0, 30.0),
+            vec![10.0, 15.0, 20.0, 25.0, 30.0]
+        );
+        assert_eq!(super::round_ticks(-0.004, 0.013), vec![0.0, 0.005, 0.01]);
+    }
 }
