@@ -109,6 +109,17 @@ fn load_spec(path: Option<&Path>, default: &str) -> Result<(HumanSpec, String)> 
         None => default.to_string(),
     };
     let spec = HumanSpec::parse(&text).with_context(|| match path {
+        Some(p)
+            if ["{ uniform", "{ int", "{ choice"]
+                .iter()
+                .any(|d| text.contains(d)) =>
+        {
+            format!(
+                "in the human spec {} (it draws values from distributions: pass a population with \
+             --population, not --human)",
+                p.display()
+            )
+        }
         Some(p) => format!("in the human spec {}", p.display()),
         None => "in the built-in human spec".to_string(),
     })?;

@@ -17,7 +17,13 @@ fn every_shipped_spec_parses() {
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
+        let population = path
+            .file_name()
+            .is_some_and(|f| f.to_string_lossy().starts_with("population_"));
+        if population {
+            influence_sim::humans::population::Population::load(&path)
+                .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        } else if path.extension().is_some_and(|e| e == "toml") {
             HumanSpec::load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             n += 1;
         }
