@@ -84,6 +84,8 @@ pub struct Summary {
     pub adapter: String,
     pub size: (u32, u32),
     pub screenshot: Option<PathBuf>,
+    /// Intervals between presented frames: percentiles, worst, frames over 33 ms.
+    pub frame_times: super::frame_times::FrameTimeSummary,
     /// The practice robot's planner thread: requests, plans, overruns, panics and ticks on the
     /// safe default (absent without a planner).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -147,6 +149,7 @@ struct App {
     frames: u64,
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
+    frame_times: super::frame_times::FrameTimes,
     screenshot_written: Option<PathBuf>,
     shot_gate: ShotGate,
     error: Option<anyhow::Error>,
@@ -181,6 +184,7 @@ impl App {
             frames: 0,
             first_frame: None,
             last_frame: None,
+            frame_times: Default::default(),
             screenshot_written: None,
             shot_gate: ShotGate::default(),
             error: None,
@@ -213,6 +217,7 @@ impl App {
                 .map(|g| (g.config.width, g.config.height))
                 .unwrap_or_default(),
             screenshot: self.screenshot_written.clone(),
+            frame_times: self.frame_times.summary(),
         }
     }
 
@@ -375,8 +380,13 @@ impl App {
         match self.draw(shot.as_deref(), overdue) {
             Ok(Some(d)) => {
                 self.frames += 1;
-                self.first_frame.get_or_insert(now);
-                self.last_frame = Some(Instant::now());
+                let first = *self.first_frame.get_or_insert(now);
+                let end = Instant::now();
+                if let Some(previous) = self.last_frame {
+                    self.frame_times
+                        .record((end - first).as_secs_f64(), (end - previous).as_secs_f64());
+                }
+                self.last_frame = Some(end);
                 self.shot_gate.presented(d.settled);
                 if d.shot {
                     tracing::info!(

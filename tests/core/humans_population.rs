@@ -178,7 +178,9 @@ fn a_population_run_logs_every_drawn_human_and_shards_merge_to_it() {
 #[test]
 fn the_held_out_populations_parse() {
     for f in ["population_sim1.toml", "population_sim2.toml"] {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("humans/heldout").join(f);
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("humans/heldout")
+            .join(f);
         Population::load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
     }
 }

@@ -32,6 +32,21 @@ fn screenshot_after(scene: &str, robot: Option<&str>, seconds: u32) -> serde_jso
     let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("fps summary JSON");
     assert!(summary["frames"].as_u64().unwrap() >= 1, "{summary}");
     eprintln!("{scene}: {summary}");
+    // Frame-time percentiles are ordered and bounded by the worst frame.
+    let ft = &summary["frame_times"];
+    let ms = |k: &str| ft[k].as_f64().unwrap_or_else(|| panic!("{k} in {summary}"));
+    assert!(
+        0.0 < ms("p50_ms") && ms("p50_ms") <= ms("p95_ms") && ms("p95_ms") <= ms("p99_ms"),
+        "{summary}"
+    );
+    assert!(
+        ms("p99_ms") <= ms("worst_ms") && ms("mean_ms") <= ms("worst_ms"),
+        "{summary}"
+    );
+    assert!(
+        ft["over_33ms_after_1s"].as_u64() <= ft["over_33ms"].as_u64(),
+        "{summary}"
+    );
     let img = window_common::screenshot(&png, 50, scene);
     assert!(
         count_close(&img, palette::ASPHALT, 6) > 5_000,
