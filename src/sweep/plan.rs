@@ -43,7 +43,7 @@ const RESERVED: &[&str] = &["out", "shard", "inputs", "quiet"];
 
 /// Options whose values are files, resolved against the sweep file's folder when they exist
 /// there, so that a plan runs from any working directory.
-const PATH_OPTIONS: &[&str] = &["human", "protocol"];
+const PATH_OPTIONS: &[&str] = &["human", "protocol", "population"];
 
 /// One option: a command-line flag or a planner parameter (`--param KEY=VALUE`).
 #[derive(Clone, Debug, PartialEq)]
