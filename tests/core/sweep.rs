@@ -348,3 +348,30 @@ fn a_running_cell_is_not_run_twice() {
     ok(&["sweep", "run", s(&dir), "--missing"]);
     ok(&["sweep", "collect", s(&dir)]);
 }
+
+/// Every shipped sweep file plans (its cells pass the subcommands' checks), from any folder.
+#[test]
+fn every_shipped_sweep_plans() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let tmp = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = tmp.path().join(path.file_stem().unwrap());
+            let o = bin()
+                .current_dir(tmp.path())
+                .args(["sweep", "plan", s(&path), "--out", s(&out)])
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "only {n} sweep files in sweeps/");
+}
