@@ -36,6 +36,8 @@ enum Dist {
 #[derive(Clone, Debug)]
 pub struct Population {
     template: toml::Table,
+    /// Each distribution with its dotted path, found once when parsing.
+    dists: Vec<(String, Dist)>,
     /// Dotted paths of the drawn fields (`adaptation.window`), in alphabetical order: the
     /// columns of humans.csv.
     pub columns: Vec<String>,
@@ -185,6 +187,7 @@ impl Population {
         collect_paths("", &template, &mut dists)?;
         let p = Population {
             columns: dists.iter().map(|(c, _)| c.clone()).collect(),
+            dists,
             template,
             text: text.to_string(),
         };
@@ -198,22 +201,15 @@ impl Population {
         Self::parse(&text).with_context(|| format!("in the population {}", path.display()))
     }
 
-    fn dists(&self) -> Vec<(String, Dist)> {
-        let mut d = Vec::new();
-        collect_paths("", &self.template, &mut d).expect("checked by parse");
-        d
-    }
-
     /// Human `human` of a run with seed `run_seed`.
     pub fn draw(&self, run_seed: u64, human: usize) -> Result<Drawn> {
         let seed = crate::seed::derive(run_seed, &[STREAM, human as u64]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let dists = self.dists();
         let mut last = None;
         for _ in 0..MAX_TRIES {
             let mut t = self.template.clone();
-            let mut values = Vec::with_capacity(dists.len());
-            for (path, d) in &dists {
+            let mut values = Vec::with_capacity(self.dists.len());
+            for (path, d) in &self.dists {
                 let v = draw_value(d, &mut rng);
                 values.push(cell(&v));
                 set(&mut t, path, v);

@@ -3,7 +3,7 @@
 //! measures (`sweep.csv`, the grid's columns first), with a plot of each measure against each
 //! swept option.
 
-use super::{Plan, TABLE_NAME, cell_dir, read_cell, read_plan, read_status};
+use super::{Plan, TABLE_NAME, cell_dir, read_cell, read_plan, read_status, remove_if_present};
 use crate::sim::output::{self, Summary};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -24,6 +24,25 @@ pub struct TableRow {
     pub t: Option<f64>,
     pub df: Option<f64>,
     pub p: Option<f64>,
+}
+
+impl TableRow {
+    /// A row of no value yet; `collect` fills in the point and its values.
+    fn blank(environment: &str, method: String, measure: &str, n: usize) -> Self {
+        TableRow {
+            point: 0,
+            values: Vec::new(),
+            environment: environment.to_string(),
+            method,
+            measure: measure.to_string(),
+            n,
+            mean: f64::NAN,
+            se: None,
+            t: None,
+            df: None,
+            p: None,
+        }
+    }
 }
 
 /// What a collect wrote.
@@ -69,16 +88,8 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     let plan = read_plan(dir)?;
     // A table or plots from an earlier collect must not outlive a failed one.
     let table = dir.join(TABLE_NAME);
-    match std::fs::remove_file(&table) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(e).with_context(|| format!("cannot remove {}", table.display()));
-        }
-        _ => {}
-    }
-    if dir.join("plots").is_dir() {
-        std::fs::remove_dir_all(dir.join("plots"))
-            .with_context(|| format!("cannot remove {}", dir.join("plots").display()))?;
-    }
+    remove_if_present(&table)?;
+    remove_if_present(&dir.join("plots"))?;
     if let Some(report) = missing_report(dir, &plan)? {
         bail!("{report}");
     }
@@ -148,19 +159,8 @@ fn point_summary(dir: &Path, point: usize, cells: &[usize]) -> Result<Summary> {
 }
 
 fn simulate_rows(s: &Summary) -> Vec<TableRow> {
-    let row = |env: &str, method: String, measure: &str| TableRow {
-        point: 0,
-        values: Vec::new(),
-        environment: env.to_string(),
-        method,
-        measure: measure.to_string(),
-        n: s.humans,
-        mean: f64::NAN,
-        se: None,
-        t: None,
-        df: None,
-        p: None,
-    };
+    let row =
+        |env: &str, method: String, measure: &str| TableRow::blank(env, method, measure, s.humans);
     let mut rows = Vec::new();
     for (env, e) in &s.environments {
         for (method, measures) in &e.methods {
@@ -199,19 +199,12 @@ fn headless_rows(stats: &Path) -> Result<Vec<TableRow>> {
             x.environment == r.environment && x.method == r.condition && x.measure == r.measure
         });
         let i = pos.unwrap_or_else(|| {
-            rows.push(TableRow {
-                point: 0,
-                values: Vec::new(),
-                environment: r.environment.clone(),
-                method: r.condition.clone(),
-                measure: r.measure.clone(),
-                n: 0,
-                mean: f64::NAN,
-                se: None,
-                t: None,
-                df: None,
-                p: None,
-            });
+            rows.push(TableRow::blank(
+                &r.environment,
+                r.condition.clone(),
+                &r.measure,
+                0,
+            ));
             rows.len() - 1
         });
         match r.statistic.as_str() {

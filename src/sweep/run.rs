@@ -4,7 +4,8 @@
 
 use super::plan::{Parsed, parse};
 use super::{
-    LOCK_NAME, STATUS_NAME, Status, cell_dir, read_cell, read_plan, read_status, write_json_atomic,
+    LOCK_NAME, STATUS_NAME, Status, cell_dir, read_cell, read_plan, read_status, remove_if_present,
+    write_json_atomic,
 };
 use anyhow::{Context, Result, bail};
 use std::path::Path;
@@ -33,18 +34,7 @@ pub fn run_cell(dir: &Path, n: usize) -> Result<Status> {
         );
     }
     for stale in [STATUS_NAME, "out", "analysis"] {
-        let p = cd.join(stale);
-        let removed = if p.is_dir() {
-            std::fs::remove_dir_all(&p)
-        } else {
-            std::fs::remove_file(&p)
-        };
-        match removed {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(e).with_context(|| format!("cannot clear {}", p.display()));
-            }
-            _ => {}
-        }
+        remove_if_present(&cd.join(stale))?;
     }
     let start = std::time::Instant::now();
     let outcome =
