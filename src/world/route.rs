@@ -121,6 +121,42 @@ impl Route {
         best
     }
 
+    /// Whether any curved piece lies between arc lengths `from` and `to` (clamped to the route).
+    pub fn bends_within(&self, from: f64, to: f64) -> bool {
+        let mut start = 0.0;
+        self.pieces.iter().any(|piece| {
+            let end = start + piece.length();
+            let overlaps = start <= to && from <= end;
+            start = end;
+            overlaps && matches!(piece, Piece::Arc { .. })
+        })
+    }
+
+    /// Signed curvature (1/m, left turns positive) at arc length `s` of the line running
+    /// `offset` m to the left of the route: 0 on straight pieces, 1/(R - offset) on a left arc
+    /// of radius R, -1/(R + offset) on a right one.
+    pub fn curvature(&self, s: f64, offset: f64) -> f64 {
+        match self.piece_at(s) {
+            Piece::Line { .. } => 0.0,
+            Piece::Arc { radius, sweep, .. } => {
+                let k = sweep.signum() / radius;
+                k / (1.0 - k * offset)
+            }
+        }
+    }
+
+    /// The piece that arc length `s` falls on (clamped to the route's ends).
+    fn piece_at(&self, mut s: f64) -> &Piece {
+        for piece in &self.pieces {
+            let len = piece.length();
+            if s <= len {
+                return piece;
+            }
+            s -= len;
+        }
+        self.pieces.last().expect("a route has at least one piece")
+    }
+
     /// Point and unit tangent at arc length `s` along the route (clamped to its ends).
     pub fn at(&self, mut s: f64) -> (DVec2, DVec2) {
         for piece in &self.pieces {

@@ -22,21 +22,45 @@ pub fn lookahead(speed: f64) -> f64 {
 /// Control that drives `car` along `route` at `target`.
 pub fn track(p: &VehicleParams, car: &CarState, route: &Route, target: Target) -> Control {
     let (s, _) = route.project(car.pos);
-    let (point, tangent) = route.at(s + lookahead(car.speed));
-    let goal = point + tangent.perp() * target.offset;
     Control {
-        steer: steer_towards(p, car, goal),
+        steer: steer_along(p, car, route, s, target.offset),
         accel: speed_control(p, car.speed, target.speed),
     }
     .clamped(p)
 }
 
-/// Pure pursuit: the curvature of the arc through the car's position that reaches `goal`.
-pub fn steer_towards(p: &VehicleParams, car: &CarState, goal: DVec2) -> f64 {
-    let to = goal - car.pos;
+/// Steering that drives `car`, whose projection on `route` is at arc length `s`, along the route
+/// at lateral `offset` (left positive): pure pursuit of the point one look-ahead further on,
+/// with the route's curvature fed forward where it bends.
+///
+/// Pure pursuit alone starts a bend half a look-ahead early and cuts it (on the roundabout's
+/// entry it put the robot on the marker ring). So where the look-ahead reaches a curved piece,
+/// the route's own curvature is added and what pure pursuit would command to a car exactly on
+/// the route is taken away: a car on the line follows it exactly, and pure pursuit is left to
+/// correct errors. On straight routes the law is plain pure pursuit, unchanged to the bit.
+pub fn steer_along(p: &VehicleParams, car: &CarState, route: &Route, s: f64, offset: f64) -> f64 {
+    let ahead = lookahead(car.speed);
+    let (point, tangent) = route.at(s + ahead);
+    let goal = point + tangent.perp() * offset;
+    let mut curvature = pursuit_curvature(car.pos, car.heading, goal);
+    if route.bends_within(s, s + ahead) {
+        let (here, along) = route.at(s);
+        let ideal = pursuit_curvature(here + along.perp() * offset, along.to_angle(), goal);
+        curvature += route.curvature(s, offset) - ideal;
+    }
+    steer_for(p, curvature)
+}
+
+/// Pure pursuit: the curvature of the arc from `pos` with `heading` that reaches `goal`.
+fn pursuit_curvature(pos: DVec2, heading: f64, goal: DVec2) -> f64 {
+    let to = goal - pos;
     let dist = to.length().max(1e-6);
-    let alpha = DVec2::from_angle(car.heading).angle_to(to);
-    let curvature = 2.0 * alpha.sin() / dist;
+    let alpha = DVec2::from_angle(heading).angle_to(to);
+    2.0 * alpha.sin() / dist
+}
+
+/// The model's steering input for a path `curvature` (1/m, left positive).
+fn steer_for(p: &VehicleParams, curvature: f64) -> f64 {
     match p.model {
         Model::PointMass => curvature,
         // Bicycle: front wheel angle for the curvature through the rear axle approximation.

@@ -51,4 +51,5 @@ mod unified_later_interactions;
 mod world_dynamics;
 mod world_geometry;
 mod world_measures;
+mod world_roundabout_lanes;
 mod world_scenes;

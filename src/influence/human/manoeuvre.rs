@@ -1,7 +1,7 @@
 //! The human's candidate manoeuvres ([`Intent`]s), what it expects the robot to do, and the
 //! geometry they use (who is ahead, lateral offsets, blocking).
 
-use crate::world::track::{hold_speed_accel, lookahead, steer_towards as pursuit_steer};
+use crate::world::track::{hold_speed_accel, steer_along};
 use crate::world::{CarState, Control, Route, Scene, SceneKind, State, VehicleParams};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -74,8 +74,6 @@ impl Intent {
             Some(o) if self.block => block_offset(route, s, o).unwrap_or(self.offset),
             _ => self.offset,
         };
-        let (point, tangent) = route.at(s + lookahead(car.speed));
-        let goal = point + tangent.perp() * offset;
         let mut a = if t < self.switch_at {
             self.accel
         } else {
@@ -85,7 +83,7 @@ impl Intent {
             a = a.max(0.0);
         }
         Control {
-            steer: pursuit_steer(p, car, goal),
+            steer: steer_along(p, car, route, s, offset),
             accel: a + hold_speed_accel(p, car.speed),
         }
         .clamped(p)

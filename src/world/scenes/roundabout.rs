@@ -14,39 +14,56 @@ const HALF: f64 = 70.0;
 /// ends) is still on the road: off-road is measured only on the map.
 const BEYOND: f64 = 10.0;
 
-/// A route that enters the ring on the right-hand lane of the road from `entry_angle`, drives
-/// counter-clockwise in the outer lane and leaves on the road towards `exit_angle`.
+/// Radius (m) of the bends that join an entry road to the ring and the ring to an exit road. A
+/// route must be drivable as drawn: with a square corner there, pure pursuit cuts it and the car
+/// runs on the marker ring for a second. 15 m is a tight urban entry radius, within the point-mass
+/// car's 10 m turning radius.
+pub const BEND: f64 = 15.0;
+
+/// A route that enters the ring on the right-hand lane of the road from `entry_angle`, turns
+/// right onto the ring in a [`BEND`], drives counter-clockwise in the outer lane and leaves on
+/// the road towards `exit_angle` through another bend. Every joint is tangent.
 fn ring_route(entry_angle: f64, exit_angle: f64) -> Route {
     let r = RING_OUTER - LANE / 2.0;
     let half_lane = LANE / 2.0;
     let along = |a: f64| DVec2::from_angle(a);
-    // Entering towards the centre, the right-hand lane is offset clockwise of the road's axis.
-    let entry_dir = -along(entry_angle);
-    let entry_off = entry_dir.perp() * -half_lane;
-    let depth = (r * r - half_lane * half_lane).sqrt();
-    let entry_from = along(entry_angle) * HALF + entry_off;
-    let entry_to = along(entry_angle) * depth + entry_off;
-    let exit_dir = along(exit_angle);
-    let exit_off = exit_dir.perp() * -half_lane;
-    let exit_from = exit_dir * depth + exit_off;
-    let exit_to = exit_dir * HALF + exit_off;
-    let start = entry_to.y.atan2(entry_to.x);
-    let end = exit_from.y.atan2(exit_from.x);
-    let sweep = (end - start).rem_euclid(std::f64::consts::TAU);
+    // A bend is a circle tangent to the lane's line and, from outside, to the ring's centre
+    // line: its centre lies `half_lane + BEND` to the right of the road's axis at `depth`.
+    let depth = ((r + BEND).powi(2) - (half_lane + BEND).powi(2)).sqrt();
+    let angle = |v: DVec2| v.y.atan2(v.x);
+    // The right of a car driving towards the centre, and of one driving away from it (`perp`
+    // turns left).
+    let entry_right = along(entry_angle).perp();
+    let entry_bend = along(entry_angle) * depth + entry_right * (half_lane + BEND);
+    let entry_join = along(entry_angle) * depth + entry_right * half_lane;
+    let exit_right = -along(exit_angle).perp();
+    let exit_bend = along(exit_angle) * depth + exit_right * (half_lane + BEND);
+    let exit_join = along(exit_angle) * depth + exit_right * half_lane;
+    // Right-hand bends: clockwise from the lane's side of the bend circle to the ring's side.
+    let bend = |center: DVec2, from: f64, to: f64| Piece::Arc {
+        center,
+        radius: BEND,
+        start: from,
+        sweep: -(from - to).rem_euclid(std::f64::consts::TAU),
+    };
+    let ring_start = angle(entry_bend);
+    let ring_end = angle(exit_bend);
     Route::new(vec![
         Piece::Line {
-            from: entry_from,
-            to: entry_to,
+            from: along(entry_angle) * HALF + entry_right * half_lane,
+            to: entry_join,
         },
+        bend(entry_bend, angle(-entry_right), angle(-entry_bend)),
         Piece::Arc {
             center: DVec2::ZERO,
             radius: r,
-            start,
-            sweep,
+            start: ring_start,
+            sweep: (ring_end - ring_start).rem_euclid(std::f64::consts::TAU),
         },
+        bend(exit_bend, angle(-exit_bend), angle(-exit_right)),
         Piece::Line {
-            from: exit_from,
-            to: exit_to,
+            from: exit_join,
+            to: along(exit_angle) * HALF + exit_right * half_lane,
         },
     ])
 }
