@@ -674,3 +674,99 @@ fn gui_session_a_second_window_on_one_participant_is_refused() {
         "no second session"
     );
 }
+
+/// A Unified block of three 10 s trials with 1 s countdowns, for the operator's window.
+const OPERATOR_PROTOCOL: &str = r#"
+[study]
+name = "operator"
+title = "Operator window"
+seed = 5
+
+[defaults]
+dt = 0.05
+steps = 200
+
+[session]
+countdown_s = 1.0
+countdown_every_trial = true
+
+[[conditions]]
+name = "unified"
+planner = "unified"
+
+[[conditions.blocks]]
+name = "unified_highway"
+scene = "highway"
+trials = 3
+"#;
+
+/// Issue 28: `run --operator-window` opens a second window beside the participant's; it does not
+/// hold up the trial (the participant's window has the focus and drives), and during the second
+/// Unified trial it shows the planner and its live belief. A screenshot of each window.
+#[test]
+fn gui_session_operator_window_shows_the_live_belief() {
+    let test = "gui_session_operator_window_shows_the_live_belief";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = project_with("operator.toml", OPERATOR_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
+    let (shot, op_shot) = (
+        tmp.path().join("participant.png"),
+        tmp.path().join("operator.png"),
+    );
+    let args = [
+        "run",
+        "--protocol",
+        "study_protocols/operator.toml",
+        "--participant",
+        "OW1",
+        "--operator-window",
+        "--screenshot",
+        shot.to_str().unwrap(),
+        "--operator-screenshot",
+        op_shot.to_str().unwrap(),
+        // Trial 1 ends 11 s after the focus comes; trial 2 runs until 22 s.
+        "--exit-after",
+        "17",
+    ];
+    let (mut w, _) = open_window(
+        spawner(tmp.path(), &args, &out, &stderr),
+        influence_sim::app::operator_window::TITLE,
+    );
+    let participant = xdotool(&["search", "--onlyvisible", "--name", "influence-sim - OW1"]);
+    let participant = participant
+        .lines()
+        .next()
+        .expect("the participant's window");
+    xdotool(&["windowfocus", "--sync", participant]);
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = w.child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(90), "{}", w.stderr());
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert!(status.success(), "{status}\n{}", w.stderr());
+    let dir = sessions_of(&out, "operator", "OW1").remove(0);
+    let done = steps_done(&dir);
+    assert_eq!(
+        done,
+        ["trial:1"],
+        "the shots fall in trial 2\n{}",
+        w.stderr()
+    );
+    window_common::screenshot(&shot, 20, "the participant's window");
+    let img = image::open(&op_shot)
+        .expect("the operator's screenshot")
+        .to_rgba8();
+    assert_eq!((img.width(), img.height()), (640, 720));
+    // The belief's bars and its history's lines, in the leading values' colours.
+    let [a, b, c] = [0, 1, 2].map(|i| {
+        let (r, g, b) = influence_sim::ui::operator::BELIEF_COLOURS[i];
+        window_common::count_close_right_of(&img, [r, g, b], 12, 0)
+    });
+    assert!(a > 300 && b > 30 && c > 30, "belief colours: {a} {b} {c}");
+}

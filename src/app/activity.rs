@@ -60,6 +60,13 @@ pub trait Activity {
     fn robot_stats(&self) -> Option<crate::trial::DriverStats> {
         None
     }
+    /// What the operator's own window shows (`run --operator-window`); None where there is
+    /// nothing for an operator (free practice).
+    fn operator_view(&mut self) -> Option<crate::ui::operator::OperatorView> {
+        None
+    }
+    /// A button in the operator's window was pressed: the same as the operator's chord.
+    fn operator(&mut self, _op: crate::study::session::Operator) {}
     /// Points at the right edge that a side panel covers: the scene is fitted left of them.
     fn scene_inset(&self) -> f32 {
         0.0

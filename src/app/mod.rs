@@ -12,6 +12,7 @@ pub mod frame_times;
 pub mod interpolate;
 pub mod key_gate;
 pub mod lights;
+pub mod operator_window;
 pub mod pause;
 pub mod study;
 pub mod watch;

@@ -8,6 +8,7 @@
 //! immediate repaint, right after another such frame has been presented ([`ShotGate`]).
 
 use super::activity::{Activity, Frame, UiKey};
+use super::operator_window::OperatorWindow;
 use crate::input::hub::InputHub;
 use crate::render::capture::read_texture;
 use crate::render::gpu::{Gpu, new_instance};
@@ -34,6 +35,10 @@ pub struct Options {
     /// machine is (egui needs a few frames before its first full paint).
     pub exit_after_frames: Option<u64>,
     pub vsync: bool,
+    /// Open the operator's own window beside the participant's ([`super::operator_window`]).
+    pub operator_window: bool,
+    /// Write the operator window's frame to this PNG, with the participant's screenshot.
+    pub operator_screenshot: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -45,6 +50,8 @@ impl Default for Options {
             exit_after: None,
             exit_after_frames: None,
             vsync: true,
+            operator_window: false,
+            operator_screenshot: None,
         }
     }
 }
@@ -84,6 +91,8 @@ pub struct Summary {
     pub adapter: String,
     pub size: (u32, u32),
     pub screenshot: Option<PathBuf>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operator_screenshot: Option<PathBuf>,
     /// Intervals between presented frames: percentiles, worst, frames over 33 ms.
     pub frame_times: super::frame_times::FrameTimeSummary,
     /// The practice robot's planner thread: requests, plans, overruns, panics and ticks on the
@@ -153,7 +162,16 @@ struct App {
     screenshot_written: Option<PathBuf>,
     shot_gate: ShotGate,
     error: Option<anyhow::Error>,
+    operator: Option<OperatorWindow>,
+    /// When a click last gave the operator's window the focus: the participant's window has
+    /// asked for it back, and until [`REFOCUS_GRACE_S`] has passed this is not a focus loss.
+    operator_focus_at: Option<Instant>,
+    operator_shot_written: bool,
 }
+
+/// Seconds the participant's window may take to get the focus back from the operator's window
+/// before the trial pauses as it does for any focus loss.
+const REFOCUS_GRACE_S: f64 = 1.0;
 
 /// What drawing one frame did.
 struct Drawn {
@@ -188,6 +206,9 @@ impl App {
             screenshot_written: None,
             shot_gate: ShotGate::default(),
             error: None,
+            operator: None,
+            operator_focus_at: None,
+            operator_shot_written: false,
         }
     }
 
@@ -217,6 +238,11 @@ impl App {
                 .map(|g| (g.config.width, g.config.height))
                 .unwrap_or_default(),
             screenshot: self.screenshot_written.clone(),
+            operator_screenshot: self
+                .opts
+                .operator_screenshot
+                .clone()
+                .filter(|_| self.operator_shot_written),
             frame_times: self.frame_times.summary(),
         }
     }
@@ -247,38 +273,10 @@ impl App {
             .create_surface(window.clone())
             .context("creating the window's drawing surface")?;
         let gpu = Gpu::new(instance, Some(&surface))?;
-        let size = window.inner_size();
-        let caps = surface.get_capabilities(&gpu.adapter);
-        // Prefer a non-sRGB format: the palette is sRGB and egui expects to write it as is.
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .find(|f| !f.is_srgb())
-            .or_else(|| caps.formats.first().copied())
-            .context("the window surface offers no pixel format")?;
-        let can_copy = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
-        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        if can_copy {
-            usage |= wgpu::TextureUsages::COPY_SRC;
-        }
-        let config = wgpu::SurfaceConfiguration {
-            usage,
-            format,
-            color_space: Default::default(),
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: if self.opts.vsync {
-                wgpu::PresentMode::AutoVsync
-            } else {
-                wgpu::PresentMode::AutoNoVsync
-            },
-            desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or_default(),
-            view_formats: vec![],
-        };
+        let (config, can_copy) =
+            surface_config(&gpu, &surface, window.inner_size(), self.opts.vsync)?;
         surface.configure(&gpu.device, &config);
-        let egui = egui_wgpu::Renderer::new(&gpu.device, format, Default::default());
+        let egui = egui_wgpu::Renderer::new(&gpu.device, config.format, Default::default());
         let egui_state = egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -287,7 +285,7 @@ impl App {
             None,
             Some(gpu.device.limits().max_texture_dimension_2d as usize),
         );
-        tracing::info!(adapter = %gpu.describe(), ?format, can_copy, "window ready");
+        tracing::info!(adapter = %gpu.describe(), format = ?config.format, can_copy, "window ready");
         Ok(Gfx {
             window,
             gpu,
@@ -343,11 +341,14 @@ impl App {
             self.input.keyboard.keys = Default::default();
         }
         let pressed = std::mem::take(&mut self.pressed);
+        let lent = self
+            .operator_focus_at
+            .is_some_and(|at| (now - at).as_secs_f64() < REFOCUS_GRACE_S);
         self.activity.update(&mut Frame {
             now: t,
             dt,
             input: &mut self.input,
-            focused: self.focused,
+            focused: self.focused || lent,
             never_focused: !self.had_focus,
             pressed: &pressed,
         });
@@ -402,6 +403,7 @@ impl App {
                     }
                     self.screenshot_written = shot;
                 }
+                self.draw_operator(now, d.shot);
                 if due && self.screenshot_written.is_some() == self.opts.screenshot.is_some() {
                     event_loop.exit();
                 }
@@ -413,6 +415,26 @@ impl App {
                 }
             }
             Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    /// Redraws the operator's window when due, and with the participant's screenshot takes its
+    /// own (`--operator-screenshot`).
+    fn draw_operator(&mut self, now: Instant, participant_shot: bool) {
+        let (Some(op), Some(g)) = (&mut self.operator, &self.gfx) else {
+            return;
+        };
+        let shot = self
+            .opts
+            .operator_screenshot
+            .as_deref()
+            .filter(|_| participant_shot && !self.operator_shot_written);
+        if !(shot.is_some() || op.due(now)) {
+            return;
+        }
+        match op.draw(&g.gpu, self.activity.as_mut(), shot) {
+            Ok(drawn) => self.operator_shot_written |= drawn && shot.is_some(),
+            Err(e) => tracing::error!("the operator's window: {e:#}"),
         }
     }
 
@@ -480,38 +502,15 @@ impl App {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: out.pixels_per_point,
         };
-        for (id, deltas) in &out.textures_delta.set {
-            for delta in deltas {
-                g.egui.update_texture(device, queue, *id, delta);
-            }
-        }
-        let extra = g
-            .egui
-            .update_buffers(device, queue, &mut enc, &prims, &screen);
-        {
-            let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            g.egui.render(&mut pass.forget_lifetime(), &prims, &screen);
-        }
-        for id in &out.textures_delta.free {
-            g.egui.free_texture(id);
-        }
-        let mut deltas = out.textures_delta;
-        deltas.clear();
+        let extra = paint_egui(
+            &mut g.egui,
+            &g.gpu,
+            &mut enc,
+            &view,
+            &prims,
+            &screen,
+            out.textures_delta,
+        );
         queue.submit(extra.into_iter().chain([enc.finish()]));
         if let Some(path) = screenshot {
             if !g.can_copy {
@@ -531,7 +530,90 @@ impl App {
     }
 }
 
-fn clear(enc: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
+/// The surface's configuration: a non-sRGB format (the palette is sRGB and egui writes it as is),
+/// readable back for screenshots where the surface allows it (the bool says whether it does).
+pub(super) fn surface_config(
+    gpu: &Gpu,
+    surface: &wgpu::Surface<'_>,
+    size: winit::dpi::PhysicalSize<u32>,
+    vsync: bool,
+) -> anyhow::Result<(wgpu::SurfaceConfiguration, bool)> {
+    let caps = surface.get_capabilities(&gpu.adapter);
+    let format = caps
+        .formats
+        .iter()
+        .copied()
+        .find(|f| !f.is_srgb())
+        .or_else(|| caps.formats.first().copied())
+        .context("the window surface offers no pixel format")?;
+    let can_copy = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+    let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+    if can_copy {
+        usage |= wgpu::TextureUsages::COPY_SRC;
+    }
+    let config = wgpu::SurfaceConfiguration {
+        usage,
+        format,
+        color_space: Default::default(),
+        width: size.width.max(1),
+        height: size.height.max(1),
+        present_mode: if vsync {
+            wgpu::PresentMode::AutoVsync
+        } else {
+            wgpu::PresentMode::AutoNoVsync
+        },
+        desired_maximum_frame_latency: 2,
+        alpha_mode: caps.alpha_modes.first().copied().unwrap_or_default(),
+        view_formats: vec![],
+    };
+    Ok((config, can_copy))
+}
+
+/// Uploads egui's textures and buffers and records its render pass over `view`; the command
+/// buffers egui needs submitted before `enc`'s.
+pub(super) fn paint_egui(
+    renderer: &mut egui_wgpu::Renderer,
+    gpu: &Gpu,
+    enc: &mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    prims: &[egui::ClippedPrimitive],
+    screen: &egui_wgpu::ScreenDescriptor,
+    mut textures: egui::TexturesDelta,
+) -> Vec<wgpu::CommandBuffer> {
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    for (id, deltas) in &textures.set {
+        for delta in deltas {
+            renderer.update_texture(device, queue, *id, delta);
+        }
+    }
+    let extra = renderer.update_buffers(device, queue, enc, prims, screen);
+    {
+        let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("egui"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        renderer.render(&mut pass.forget_lifetime(), prims, screen);
+    }
+    for id in &textures.free {
+        renderer.free_texture(id);
+    }
+    textures.clear();
+    extra
+}
+
+pub(super) fn clear(enc: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
     let _ = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("clear"),
         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -555,6 +637,31 @@ fn clear(enc: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
     });
 }
 
+impl App {
+    /// An event of the operator's window. Its keys never reach the participant's car, and when
+    /// it takes the focus (a click on a button) the participant's window asks for it back.
+    fn operator_event(&mut self, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => {
+                tracing::info!("the operator's window was closed; the chords still work");
+                self.operator = None;
+            }
+            WindowEvent::Focused(true) => {
+                self.operator_focus_at = Some(Instant::now());
+                self.input.keyboard.keys = Default::default();
+                if let Some(g) = &self.gfx {
+                    g.window.focus_window();
+                }
+            }
+            event => {
+                if let (Some(op), Some(g)) = (&mut self.operator, &self.gfx) {
+                    op.on_event(&g.gpu, &event);
+                }
+            }
+        }
+    }
+}
+
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.gfx.is_some() {
@@ -562,6 +669,12 @@ impl ApplicationHandler for App {
         }
         match self.create_gfx(event_loop) {
             Ok(g) => {
+                if self.opts.operator_window {
+                    match OperatorWindow::open(event_loop, &g.gpu, &g.window) {
+                        Ok(op) => self.operator = Some(op),
+                        Err(e) => return self.fail(event_loop, e),
+                    }
+                }
                 self.gfx = Some(g);
                 self.start = Instant::now();
                 self.last = self.start;
@@ -570,7 +683,10 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, id: WindowId, event: WindowEvent) {
+        if self.operator.as_ref().is_some_and(|op| op.id() == id) {
+            return self.operator_event(event);
+        }
         if let Some(g) = &mut self.gfx {
             let _ = g.egui_state.on_window_event(&g.window, &event);
         }
@@ -580,6 +696,9 @@ impl ApplicationHandler for App {
             WindowEvent::Focused(f) => {
                 self.had_focus |= f;
                 self.focused = f || !self.had_focus;
+                if f {
+                    self.operator_focus_at = None;
+                }
             }
             WindowEvent::Occluded(o) => self.occluded = o,
             WindowEvent::KeyboardInput { event, .. } => self.key(&event),

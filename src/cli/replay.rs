@@ -138,6 +138,7 @@ fn watch(args: &ReplayArgs, trial: usize) -> anyhow::Result<()> {
         exit_after: args.exit_after,
         exit_after_frames: args.exit_after_frames,
         vsync: !args.no_vsync,
+        ..Default::default()
     };
     let input = crate::input::hub::InputHub::new(
         crate::input::hub::InputMode::Keyboard,

@@ -51,6 +51,14 @@ pub struct RunArgs {
     /// Window size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub size: (u32, u32),
+    /// Open a second window for the experimenter's monitor: the study's progress, the robot's
+    /// planner and its live belief, and buttons for pause, redo, skip and save-and-quit. The
+    /// participant's window keeps the keyboard.
+    #[arg(long)]
+    pub operator_window: bool,
+    /// Write the operator window's frame as a PNG, with --screenshot's (needs --operator-window).
+    #[arg(long, requires = "operator_window", requires = "screenshot")]
+    pub operator_screenshot: Option<PathBuf>,
     /// Wheel profile (default: the one `influence-sim calibrate` saved in the config directory).
     #[arg(long)]
     pub profile: Option<PathBuf>,
@@ -78,6 +86,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     if args.screenshot.is_some() && args.exit_after.is_none() {
         anyhow::bail!("--screenshot needs --exit-after SECONDS (when to take it)");
+    }
+    if args.practice && args.operator_window {
+        anyhow::bail!(
+            "--operator-window shows a study session; free practice (--practice) has none. Start \
+             a session with --protocol FILE --participant ID, or open the launcher"
+        );
     }
     if args.practice {
         practice(args)
@@ -159,6 +173,8 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
         screenshot: args.screenshot.clone(),
         exit_after: args.exit_after,
         vsync: !args.no_vsync,
+        operator_window: args.operator_window,
+        operator_screenshot: args.operator_screenshot.clone(),
         ..Default::default()
     };
     let summary = app::window::run(Box::new(activity), input, opts)?;
@@ -175,6 +191,14 @@ fn finish(args: &RunArgs, summary: &crate::app::Summary) -> anyhow::Result<()> {
     {
         anyhow::bail!(
             "the window closed before the screenshot {} was taken",
+            p.display()
+        );
+    }
+    if let Some(p) = &args.operator_screenshot
+        && summary.operator_screenshot.is_none()
+    {
+        anyhow::bail!(
+            "the window closed before the operator window's screenshot {} was taken",
             p.display()
         );
     }

@@ -2,6 +2,7 @@
 //! tells the participant. Driving time is exact (trials end no later than their steps); the
 //! time people spend reading and answering is a rule of thumb, stated here.
 
+use super::plan::{Step, block_of};
 use super::protocol::{Block, Study};
 
 /// Seconds a participant spends on one text screen, one demographics field, one Likert item.
@@ -66,6 +67,33 @@ pub fn estimate(study: &Study) -> Estimate {
     }
 }
 
+/// Expected seconds of one step of a session, by the same rules as [`estimate`] (a trial at
+/// its full length with its countdown), for the operator's "expected remaining time".
+pub fn step_s(study: &Study, step: &Step) -> f64 {
+    let set = &study.session;
+    let trial = |b: &Block, first: bool| {
+        let countdown = if set.countdown_every_trial || first {
+            set.countdown_s
+        } else {
+            0.0
+        };
+        b.steps as f64 * b.dt + countdown
+    };
+    match step {
+        Step::Demographics => {
+            study.demographics.as_ref().map_or(0, |d| d.fields.len()) as f64 * FIELD_S
+        }
+        Step::Instructions(_) | Step::Text { .. } => READ_S,
+        Step::Practice {
+            block, trial: t, ..
+        } => trial(&study.practice[*block], *t == 1),
+        Step::Trial(slot) => trial(block_of(study, slot), slot.trial_in_block == 1),
+        Step::Survey { survey, .. } => study.surveys[*survey].items.len() as f64 * ITEM_S,
+        Step::Break { .. } => set.break_between_conditions_s,
+        Step::End => 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,5 +112,24 @@ mod tests {
             "{}",
             e.total_s
         );
+    }
+
+    #[test]
+    fn the_steps_of_a_session_add_up_to_the_launchers_estimate() {
+        for file in [
+            "demo.toml",
+            "driving_study.toml",
+            "existing_methods_study.toml",
+        ] {
+            let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("study_protocols")
+                .join(file);
+            let study = crate::study::protocol::load(&p).unwrap();
+            let order = crate::study::plan::Order::for_participant(&study, "P01", 1, 0);
+            let steps = crate::study::plan::steps(&study, &order);
+            let sum: f64 = steps.iter().map(|s| step_s(&study, s)).sum();
+            let total = estimate(&study).total_s;
+            assert!((sum - total).abs() < 1e-6, "{file}: {sum} vs {total}");
+        }
     }
 }

@@ -475,6 +475,20 @@ impl Session {
         (self.cursor, self.steps.len())
     }
 
+    /// Expected seconds left in the session ([`super::estimate::step_s`] for each step from the
+    /// current one, less what the trial on screen has driven), for the operator's window.
+    pub fn expected_remaining_s(&self) -> f64 {
+        let rest = self.steps.get(self.cursor..).unwrap_or_default();
+        let driven = self.trial().map_or(0.0, |t| {
+            t.ticks().len().saturating_sub(1) as f64 * t.block.dt
+        });
+        let left: f64 = rest
+            .iter()
+            .map(|step| super::estimate::step_s(&self.study, step))
+            .sum();
+        (left - driven).max(0.0)
+    }
+
     /// The trial in progress (also during its countdown), for simulated participants.
     pub fn trial(&self) -> Option<&TrialRun> {
         match &self.phase {

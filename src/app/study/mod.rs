@@ -31,6 +31,7 @@ use std::sync::mpsc::Receiver;
 mod actions;
 mod driving;
 mod labels;
+mod operator;
 #[cfg(test)]
 mod tests;
 
@@ -86,6 +87,8 @@ pub struct StudyApp {
     survey_cursor: usize,
     /// The demographics field whose last entry the form refused, with the message.
     demo_error: Option<(usize, String)>,
+    /// The operator window's belief history for the trial on screen.
+    beliefs: Option<operator::BeliefHistory>,
 }
 
 impl StudyApp {
@@ -113,6 +116,7 @@ impl StudyApp {
             drawn: None,
             survey_cursor: 0,
             demo_error: None,
+            beliefs: None,
         };
         app.screen = app.screen_id();
         app
@@ -397,6 +401,16 @@ impl Activity for StudyApp {
 
     fn done(&self) -> bool {
         self.quit
+    }
+
+    fn operator_view(&mut self) -> Option<crate::ui::operator::OperatorView> {
+        self.operator_state()
+    }
+
+    fn operator(&mut self, op: Operator) {
+        // As a chord would: applied in the next update, on the screen it was pressed on.
+        self.actions_for = self.screen;
+        self.actions.push(Action::Operator(op));
     }
 
     fn label(&self) -> String {
