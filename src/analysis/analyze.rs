@@ -10,6 +10,7 @@ use super::stats::{
 };
 use super::table::{self, Dataset, SourceKind, measure_label};
 use super::{csv_out, plots, report};
+use crate::study::protocol::FieldKind;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -62,6 +63,14 @@ pub struct Analysis {
     pub likert_test: LikertTest,
     pub results: Vec<EnvironmentResult>,
     pub likert: Vec<LikertItemResult>,
+    /// Slider and number questions, per item, analysed as the Likert items are.
+    pub sliders: Vec<LikertItemResult>,
+    /// Choice and multi questions: how often each option was chosen, per condition.
+    pub choices: Vec<super::questions::ChoiceCounts>,
+    /// NASA-TLX raw (and weighted) scores per condition, with their tests.
+    pub tlx: Vec<super::questions::TlxResult>,
+    /// Free-text answers, exported to text_answers.csv (never averaged).
+    pub text_answers: usize,
     /// The demographics form's answers, per field (study sessions with a form).
     pub demographics: Vec<super::demographics::DemographicItem>,
     /// The entropy of the robot's belief over the trials of each condition's blocks (study
@@ -87,6 +96,8 @@ pub struct DisplayNames {
     pub items: BTreeMap<String, String>,
     /// Each Likert item's scale (points, 1..=scale), from its survey.
     pub scales: BTreeMap<String, u8>,
+    /// Each slider's or number question's (min, max).
+    pub ranges: BTreeMap<String, (f64, f64)>,
 }
 
 impl DisplayNames {
@@ -110,7 +121,16 @@ impl DisplayNames {
                     if let Some(short) = &item.short {
                         names.items.entry(item.id.clone()).or_insert(short.clone());
                     }
-                    names.scales.entry(item.id.clone()).or_insert(survey.scale);
+                    match item.kind {
+                        FieldKind::Likert { .. } => {
+                            let scale = survey.scale_of(item);
+                            names.scales.entry(item.id.clone()).or_insert(scale);
+                        }
+                        FieldKind::Slider { min, max, .. } | FieldKind::Number { min, max } => {
+                            names.ranges.entry(item.id.clone()).or_insert((min, max));
+                        }
+                        _ => {}
+                    }
                 }
             }
         }
@@ -240,6 +260,13 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
     if let Some(rows) = &analysis.power {
         super::power::write_csv(rows, &options.out.join("power.csv"))?;
     }
+    if !data.tlx.is_empty() {
+        super::questions::write_tlx_csv(&data.tlx, &options.out.join("tlx.csv"))?;
+    }
+    if !data.texts.is_empty() {
+        let path = options.out.join("text_answers.csv");
+        super::questions::write_text_csv(&data.texts, &path)?;
+    }
     analysis.plots = plots::write_all(&analysis, &options.out)?;
     let belief_plots = plots::beliefs(&analysis, &beliefs, &options.out)?;
     analysis.plots.extend(belief_plots);
@@ -310,7 +337,11 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         decay_k: options.decay_k,
         likert_test: options.likert_test,
         results,
-        likert: analyse_likert(data, options.likert_test),
+        likert: analyse_items(&data.likert, options.likert_test),
+        sliders: analyse_items(&data.numeric, options.likert_test),
+        choices: super::questions::choice_counts(&data.choices),
+        tlx: super::questions::analyse_tlx(&data.tlx, data.tlx_unscored),
+        text_answers: data.texts.len(),
         demographics: super::demographics::summarise(&data.demographics),
         belief_entropy: Vec::new(),
         likert_off_scale: data
@@ -353,7 +384,7 @@ fn series(by_index: &BTreeMap<i64, Vec<f64>>) -> Vec<(i64, f64)> {
         .collect()
 }
 
-fn summary(condition: &str, xs: &[f64]) -> ConditionSummary {
+pub(super) fn summary(condition: &str, xs: &[f64]) -> ConditionSummary {
     let d = describe(xs);
     ConditionSummary {
         condition: condition.to_string(),
@@ -497,7 +528,12 @@ fn too_few(n: usize) -> Option<String> {
 
 /// Tests between the columns of `matrix[subject][condition]`: paired t and Wilcoxon for two
 /// conditions; RM-ANOVA (if `rm`) and Bonferroni pairs for three or more; Friedman if asked.
-fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) -> Comparison {
+pub(super) fn compare(
+    conditions: &[String],
+    matrix: &[Vec<f64>],
+    rm: bool,
+    fried: bool,
+) -> Comparison {
     let mut c = Comparison {
         conditions: conditions.to_vec(),
         n_subjects: matrix.len(),
@@ -564,10 +600,12 @@ fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) ->
     c
 }
 
-fn analyse_likert(data: &Dataset, test: LikertTest) -> Vec<LikertItemResult> {
+/// Per item: mean and s.e. per condition, and the omnibus test `test` (Likert items, and
+/// sliders and numbers, which get the same).
+fn analyse_items(rows: &[table::LikertResponse], test: LikertTest) -> Vec<LikertItemResult> {
     // item -> subject -> condition -> responses
     let mut items: BTreeMap<&str, BTreeMap<&str, BTreeMap<&str, Vec<f64>>>> = BTreeMap::new();
-    for r in &data.likert {
+    for r in rows {
         items
             .entry(&r.item)
             .or_default()

@@ -11,7 +11,8 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct StatRow {
     /// per_interaction, overall, per_subject_total, paired_t, wilcoxon, rm_anova,
-    /// bonferroni_t, friedman, first_vs_last, likert.
+    /// bonferroni_t, friedman, first_vs_last, likert, slider, tlx_raw, tlx_weighted,
+    /// choice_counts.
     pub section: String,
     pub environment: String,
     /// A measure column, or the Likert item.
@@ -250,6 +251,53 @@ pub fn rows(a: &Analysis) -> Vec<StatRow> {
         }
         r.comparison(&item.comparison);
         out.extend(r.rows);
+    }
+    for item in &a.sliders {
+        let mut r = Rows {
+            rows: Vec::new(),
+            environment: "",
+            measure: &item.item,
+        };
+        for s in &item.summary {
+            r.summary("slider", s);
+        }
+        r.comparison(&item.comparison);
+        out.extend(r.rows);
+    }
+    for t in &a.tlx {
+        let scores = [
+            ("tlx_raw", Some(&t.raw)),
+            ("tlx_weighted", t.weighted.as_ref()),
+        ];
+        for (section, score) in scores {
+            let Some(score) = score else { continue };
+            let mut r = Rows {
+                rows: Vec::new(),
+                environment: "",
+                measure: &t.tlx,
+            };
+            for s in &score.summary {
+                r.summary(section, s);
+            }
+            r.comparison(&score.comparison);
+            out.extend(r.rows);
+        }
+    }
+    for c in &a.choices {
+        for k in &c.conditions {
+            for (option, n) in &k.counts {
+                out.push(StatRow {
+                    section: "choice_counts".into(),
+                    environment: String::new(),
+                    measure: c.item.clone(),
+                    condition: k.condition.clone(),
+                    comparison: String::new(),
+                    index: None,
+                    statistic: format!("count:{option}"),
+                    value: *n as f64,
+                });
+            }
+        }
     }
     out
 }

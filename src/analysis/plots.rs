@@ -576,6 +576,7 @@ pub fn write_all(a: &Analysis, out: &Path) -> Result<Vec<String>> {
         )?;
         written.push("likert.png".to_string());
     }
+    written.extend(super::questions_plots::write(a, out)?);
     if a.measures.iter().any(|m| m == "success") {
         let envs: Vec<&str> = a
             .results

@@ -181,6 +181,7 @@ pub fn markdown(a: &Analysis) -> String {
     if !a.likert.is_empty() {
         likert_section(&mut s, a);
     }
+    super::report_questions::sections(&mut s, a);
     if !a.belief_entropy.is_empty() {
         belief_section(&mut s, a);
     }
@@ -337,7 +338,7 @@ fn missing(n: usize) -> String {
     }
 }
 
-fn comparison_rows(s: &mut String, label: &str, c: &Comparison) {
+pub(super) fn comparison_rows(s: &mut String, label: &str, c: &Comparison) {
     let n = c.n_subjects;
     if let Some(t) = &c.paired_t {
         let _ = writeln!(

@@ -6,6 +6,8 @@
 //! condition | method, index = trial_in_block | interaction. Unknown columns are ignored; only
 //! `status = completed` trials count.
 
+use super::questions::{ChoiceAnswer, Class, Forms, TextAnswer, TlxAnswers, TlxObservation};
+use crate::study::protocol::MULTI_SEPARATOR;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -82,6 +84,15 @@ pub struct Dataset {
     pub files: Vec<PathBuf>,
     pub observations: Vec<Observation>,
     pub likert: Vec<LikertResponse>,
+    /// Slider and number answers (analysed as the Likert items are, on their own scale).
+    pub numeric: Vec<LikertResponse>,
+    /// Choice and multi answers (counted, not averaged).
+    pub choices: Vec<ChoiceAnswer>,
+    /// Free-text answers (exported for coding, never averaged).
+    pub texts: Vec<TextAnswer>,
+    /// Scored NASA-TLX forms, and the forms that could not be scored (a rating missing).
+    pub tlx: Vec<TlxObservation>,
+    pub tlx_unscored: usize,
     /// Answers to the demographics form: text as well as numbers, so never Likert data.
     pub demographics: Vec<Demographic>,
     /// Rows left out by design (aborted and interrupted trials, blank Likert answers).
@@ -168,6 +179,11 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         files: Vec::new(),
         observations: Vec::new(),
         likert: Vec::new(),
+        numeric: Vec::new(),
+        choices: Vec::new(),
+        texts: Vec::new(),
+        tlx: Vec::new(),
+        tlx_unscored: 0,
         demographics: Vec::new(),
         skipped_rows: 0,
         bad_rows: Vec::new(),
@@ -181,10 +197,7 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         let surveys = file.with_file_name("surveys.csv");
         data.files.push(file);
         if kind == SourceKind::Study && surveys.is_file() {
-            let (likert, demographics, skipped) =
-                read_surveys(&surveys, policy, &mut data.bad_rows)?;
-            data.likert.extend(likert);
-            data.demographics.extend(demographics);
+            let skipped = read_surveys(&surveys, policy, &mut data)?;
             data.skipped_rows += skipped;
             data.files.push(surveys);
         }
@@ -373,12 +386,10 @@ fn read_observations(
     Ok((out, skipped))
 }
 
-/// The Likert responses and the demographics answers of a surveys.csv.
-fn read_surveys(
-    file: &Path,
-    policy: BadRows,
-    bad: &mut Vec<BadRow>,
-) -> Result<(Vec<LikertResponse>, Vec<Demographic>, usize)> {
+/// The answers of a surveys.csv, each where its question's type puts it (the session's
+/// manifest says the types; without one every survey answer is a Likert rating, as before the
+/// types). Returns the rows left out by design (blank answers).
+fn read_surveys(file: &Path, policy: BadRows, data: &mut Dataset) -> Result<usize> {
     let mut rdr = reader(file)?;
     let headers = rdr.headers()?.clone();
     let subject = require(&headers, &["participant"], file)?;
@@ -386,15 +397,22 @@ fn read_surveys(
     let item = require(&headers, &["item"], file)?;
     let response = require(&headers, &["response"], file)?;
     let block = headers.iter().position(|h| h == "block");
-    let mut out = Vec::new();
-    let mut demographics = Vec::new();
+    let session = headers.iter().position(|h| h == "session");
+    let forms = file.parent().map(Forms::of).unwrap_or_default();
+    let mut tlx = TlxAnswers::default();
     let mut skipped = 0;
     for (row, record) in rdr.records().enumerate() {
         let line = row + 2;
         let record = match record {
             Ok(r) => r,
             Err(e) => {
-                bad_row(policy, bad, file, line, format!("unreadable: {e}"))?;
+                bad_row(
+                    policy,
+                    &mut data.bad_rows,
+                    file,
+                    line,
+                    format!("unreadable: {e}"),
+                )?;
                 continue;
             }
         };
@@ -404,35 +422,84 @@ fn read_surveys(
                 record.len(),
                 headers.len()
             );
-            bad_row(policy, bad, file, line, reason)?;
+            bad_row(policy, &mut data.bad_rows, file, line, reason)?;
             continue;
         }
-        if block.is_some_and(|b| &record[b] == "demographics") {
-            demographics.push(Demographic {
-                subject: record[subject].to_string(),
-                item: record[item].to_string(),
-                response: record[response].to_string(),
+        let block = block.map_or("", |b| &record[b]);
+        let (subject, condition) = (&record[subject], &record[condition]);
+        let (item, cell) = (&record[item], &record[response]);
+        if block == "demographics" {
+            data.demographics.push(Demographic {
+                subject: subject.to_string(),
+                item: item.to_string(),
+                response: cell.to_string(),
             });
             continue;
         }
-        let cell = &record[response];
+        let (class, tlx_block) = forms.class(block, item);
+        if cell.is_empty() && class != Class::Likert && class != Class::Numeric {
+            skipped += 1; // an optional question left out
+            continue;
+        }
+        match class {
+            Class::Tlx => {
+                let session = session.map_or("", |s| &record[s]);
+                let key = [subject, session, block, condition, tlx_block.unwrap_or("")];
+                tlx.add(key, item, cell);
+                continue;
+            }
+            Class::Choice | Class::Multi => {
+                let options = match class {
+                    Class::Multi => cell.split(MULTI_SEPARATOR).map(str::to_string).collect(),
+                    _ => vec![cell.to_string()],
+                };
+                data.choices.push(ChoiceAnswer {
+                    subject: subject.to_string(),
+                    condition: condition.to_string(),
+                    item: item.to_string(),
+                    options,
+                });
+                continue;
+            }
+            Class::Text => {
+                data.texts.push(TextAnswer {
+                    participant: subject.to_string(),
+                    session: session.map_or("", |s| &record[s]).to_string(),
+                    block: block.to_string(),
+                    condition: condition.to_string(),
+                    item: item.to_string(),
+                    question: forms.text(block, item),
+                    response: cell.to_string(),
+                });
+                continue;
+            }
+            Class::Likert | Class::Numeric => {}
+        }
         let value = match parse_value(cell) {
             Ok(v) if !is_nan_text(cell) && v.is_none_or(f64::is_finite) => v,
             _ => {
                 let reason = format!("response is not a finite number: {:?}", short(cell));
-                bad_row(policy, bad, file, line, reason)?;
+                bad_row(policy, &mut data.bad_rows, file, line, reason)?;
                 continue;
             }
         };
-        match value {
-            Some(v) => out.push(LikertResponse {
-                subject: record[subject].to_string(),
-                condition: record[condition].to_string(),
-                item: record[item].to_string(),
-                response: v,
-            }),
-            None => skipped += 1,
+        let Some(v) = value else {
+            skipped += 1;
+            continue;
+        };
+        let r = LikertResponse {
+            subject: subject.to_string(),
+            condition: condition.to_string(),
+            item: item.to_string(),
+            response: v,
+        };
+        match class {
+            Class::Numeric => data.numeric.push(r),
+            _ => data.likert.push(r),
         }
     }
-    Ok((out, demographics, skipped))
+    let (scored, unscored) = tlx.score();
+    data.tlx.extend(scored);
+    data.tlx_unscored += unscored;
+    Ok(skipped)
 }

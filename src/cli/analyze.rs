@@ -58,6 +58,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.to_string())
         .chain(a.power.is_some().then(|| "power.csv".to_string()))
+        .chain((!a.tlx.is_empty()).then(|| "tlx.csv".to_string()))
+        .chain((a.text_answers > 0).then(|| "text_answers.csv".to_string()))
         .chain(a.plots.iter().flat_map(|png| {
             // Each figure's vector copies sit beside its PNG.
             let stem = png.strip_suffix(".png").unwrap_or(png);

@@ -8,7 +8,7 @@
 
 use super::log::{Status, SurveyRow, TrialRow};
 use super::plan::{Step, TrialSlot, block_of};
-use super::protocol::Study;
+use super::protocol::{Study, SurveyItem, SurveySpec};
 use super::session::trial_seed;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -272,9 +272,7 @@ pub fn check_surveys(
                 }
                 Some(d) => match d.fields.iter().find(|f| f.id == row.item) {
                     None => Err(format!("the demographics form has no field '{}'", row.item)),
-                    Some(f) if row.response.is_empty() && f.optional => Ok(()),
-                    Some(f) => super::survey::check_field(f, &row.response)
-                        .map_err(|e| format!("field '{}': {e}", f.id)),
+                    Some(f) => answer_ok(&d.as_survey(), f, &row.response),
                 },
             }
         } else {
@@ -294,19 +292,10 @@ pub fn check_surveys(
                     p + 1,
                     row.condition_position
                 )),
-                (Some(_), Some(s)) => {
-                    if !s.items.iter().any(|it| it.id == row.item) {
-                        Err(format!("survey '{}' has no item '{}'", s.name, row.item))
-                    } else {
-                        match row.response.parse::<u8>() {
-                            Ok(v) if (1..=s.scale).contains(&v) => Ok(()),
-                            _ => Err(format!(
-                                "survey '{}' answers are 1 to {}, not {:?}",
-                                s.name, s.scale, row.response
-                            )),
-                        }
-                    }
-                }
+                (Some(_), Some(s)) => match s.items.iter().find(|it| it.id == row.item) {
+                    None => Err(format!("survey '{}' has no item '{}'", s.name, row.item)),
+                    Some(item) => answer_ok(s, item, &row.response),
+                },
             }
         };
         if let Err(message) = valid {
@@ -366,4 +355,20 @@ pub fn check_surveys(
         }
     }
     None
+}
+
+/// A logged answer the form would have accepted: empty only for an optional item.
+fn answer_ok(form: &SurveySpec, item: &SurveyItem, response: &str) -> Result<(), String> {
+    if response.is_empty() {
+        return match item.optional {
+            true => Ok(()),
+            false => Err(format!("item '{}' of {} is required", item.id, form.name)),
+        };
+    }
+    super::survey::check_answer(item, form.scale_of(item), response).map_err(|why| {
+        format!(
+            "item '{}' of {}: the answer {why}, not {response:?}",
+            item.id, form.name
+        )
+    })
 }

@@ -4,10 +4,11 @@
 
 use super::counterbalance::{Stream, derive_seed};
 use super::participant::SimulatedParticipant;
+use super::protocol::FieldKind;
 use super::robot::SyncFactory;
 use super::session::{Input, NewSession, Response, Screen, Session};
 use crate::humans::HumanDriver;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -93,7 +94,9 @@ pub fn drive_while(
             ChaCha8Rng::seed_from_u64(derive_seed(seed, &participant, Stream::Survey, h))
         };
         let input = match session.screen() {
-            Screen::End { .. } | Screen::Quit { .. } => return Ok(ticks),
+            Screen::End { .. } | Screen::Declined { .. } | Screen::Quit { .. } => {
+                return Ok(ticks);
+            }
             Screen::Stopped { message } => anyhow::bail!("{message}"),
             Screen::Text { .. } => Input::Continue,
             Screen::Break { remaining_s } => {
@@ -106,7 +109,7 @@ pub fn drive_while(
             }
             Screen::Demographics(form) => {
                 let mut rng = rng_for(&key);
-                let n = form.spec.fields.len();
+                let n = form.spec.items.len();
                 for i in 0..n {
                     let v = human.demographic(session.study(), i, &mut rng);
                     advance(&mut now, 1.0);
@@ -114,13 +117,26 @@ pub fn drive_while(
                 }
                 Input::DemographicsSubmit
             }
+            Screen::Consent(_) => Input::ConsentAgree,
             Screen::Survey(form) => {
                 let mut rng = rng_for(&key);
-                let (n, scale) = (form.spec.items.len(), form.spec.scale);
-                for i in 0..n {
-                    let (v, rt) = human.likert(&mut rng, scale);
-                    advance(&mut now, rt);
-                    session.handle(now, Input::SurveySelect { item: i, value: v });
+                let spec = form.spec.clone();
+                for (i, item) in spec.items.iter().enumerate() {
+                    // Likert items draw as they did before the other types, so that a protocol
+                    // of Likert items answers exactly as it did.
+                    let input = match item.kind {
+                        FieldKind::Likert { .. } => {
+                            let (v, rt) = human.likert(&mut rng, spec.scale_of(item));
+                            advance(&mut now, rt);
+                            Input::SurveySelect { item: i, value: v }
+                        }
+                        _ => {
+                            let value = human.answer(item, spec.scale, &mut rng);
+                            advance(&mut now, rng.random_range(1024..6144) as f64 / 1024.0);
+                            Input::SurveySet { item: i, value }
+                        }
+                    };
+                    session.handle(now, input);
                 }
                 Input::SurveySubmit
             }

@@ -20,3 +20,4 @@ pub mod resume;
 pub mod robot;
 pub mod session;
 pub mod survey;
+pub mod tlx;

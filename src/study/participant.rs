@@ -8,7 +8,7 @@
 //! `humans/` spec with `kind = "role_switching"`), so that a researcher can try a protocol's
 //! planners against a human that adapts as the paper's does before booking the lab.
 
-use super::protocol::{FieldKind, Study};
+use super::protocol::{FieldKind, MULTI_SEPARATOR, Study, SurveyItem};
 use crate::humans::spec::{MergeRule, RoleSwitchingSpec};
 use crate::humans::{HumanDriver, HumanSpec, RoleSwitchingDriver};
 use crate::influence::history::InteractionEvents;
@@ -220,10 +220,89 @@ impl SimulatedParticipant {
         let Some(d) = &study.demographics else {
             return String::new();
         };
-        match &d.fields[i].kind {
-            FieldKind::Number { min, max } => ((min + max) / 2.0).round().to_string(),
+        let field = &d.fields[i];
+        match &field.kind {
+            FieldKind::Number { min, max } => {
+                let mid = (min + max) / 2.0;
+                let round = mid.round();
+                if (*min..=*max).contains(&round) {
+                    round
+                } else {
+                    mid
+                }
+                .to_string()
+            }
             FieldKind::Choice { options } => options[rng.random_range(0..options.len())].clone(),
             FieldKind::Text => "simulated".into(),
+            _ => self.answer(field, 7, rng),
+        }
+    }
+
+    /// An answer to any item but a survey's Likert ones (which [`Self::likert`] answers, as it
+    /// did before the other types), as surveys.csv logs it.
+    pub fn answer(&self, item: &SurveyItem, scale: u8, rng: &mut ChaCha8Rng) -> String {
+        let mid = matches!(self.answers, Answers::Midpoint);
+        let pick =
+            |rng: &mut ChaCha8Rng, n: usize| if mid { n / 2 } else { rng.random_range(0..n) };
+        match &item.kind {
+            FieldKind::Likert { .. } => {
+                let scale = match item.kind {
+                    FieldKind::Likert { scale: Some(s) } => s,
+                    _ => scale,
+                };
+                (pick(rng, scale as usize) + 1).to_string()
+            }
+            FieldKind::Number { min, max } => {
+                let x = if mid {
+                    (min + max) / 2.0
+                } else {
+                    rng.random_range(*min..=*max)
+                };
+                let round = x.round();
+                if (*min..=*max).contains(&round) {
+                    round
+                } else {
+                    x
+                }
+                .to_string()
+            }
+            FieldKind::Slider { min, max, step } => {
+                let n = ((max - min) / step).round() as usize + 1;
+                (min + step * pick(rng, n) as f64).to_string()
+            }
+            FieldKind::Choice { options } => options[pick(rng, options.len())].clone(),
+            FieldKind::Multi { options, min, max } => {
+                let k = if mid {
+                    *min
+                } else {
+                    rng.random_range(*min..=*max)
+                };
+                let mut idx: Vec<usize> = (0..options.len()).collect();
+                if !mid {
+                    use rand::seq::SliceRandom;
+                    idx.shuffle(rng);
+                }
+                let mut chosen = idx[..k].to_vec();
+                chosen.sort_unstable();
+                let picked: Vec<&str> = chosen.iter().map(|&i| options[i].as_str()).collect();
+                picked.join(&MULTI_SEPARATOR.to_string())
+            }
+            FieldKind::Text => "simulated".into(),
+            FieldKind::FreeText {
+                min_chars,
+                max_chars,
+                ..
+            } => {
+                let mut text = String::from("A simulated participant's answer.");
+                while text.chars().count() < *min_chars {
+                    text.push_str(" More text.");
+                }
+                text.chars()
+                    .take(*max_chars)
+                    .collect::<String>()
+                    .trim()
+                    .to_string()
+            }
         }
     }
 }

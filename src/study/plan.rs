@@ -131,6 +131,8 @@ pub struct TrialSlot {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
+    /// The consent screen (first, when the protocol has `[consent]`).
+    Consent,
     Demographics,
     Instructions(usize),
     /// A text screen before a condition or block (`key` names it in events.log).
@@ -162,6 +164,7 @@ impl Step {
     /// The step's name in events.log (`step_done <key>`).
     pub fn key(&self, study: &Study) -> String {
         match self {
+            Step::Consent => "consent".into(),
             Step::Demographics => "demographics".into(),
             Step::Instructions(i) => format!("instructions:{i}"),
             Step::Text { key, .. } => key.clone(),
@@ -188,6 +191,9 @@ pub fn block_of<'a>(study: &'a Study, slot: &TrialSlot) -> &'a Block {
 /// Every step of the session, in order.
 pub fn steps(study: &Study, order: &Order) -> Vec<Step> {
     let mut out = Vec::new();
+    if study.consent.is_some() {
+        out.push(Step::Consent);
+    }
     if study.demographics.is_some() {
         out.push(Step::Demographics);
     }

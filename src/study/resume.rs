@@ -221,17 +221,24 @@ pub fn drop_incomplete_last_form(
     if tail >= expected || marked_done {
         return Ok(0);
     }
-    let bytes = std::fs::read(&path)?;
-    // Line starts; rows have no line breaks inside (answers are one line).
-    let keep_lines = 1 + rows.len() - tail;
-    let cut = bytes
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| **b == b'\n')
-        .nth(keep_lines - 1)
-        .map_or(bytes.len(), |(i, _)| i + 1);
+    // Where the first row to drop starts (a free-text answer may hold line breaks, so rows are
+    // found by the CSV reader, not by counting lines).
+    let keep = rows.len() - tail;
+    let mut reader = csv::Reader::from_path(&path)?;
+    reader.headers()?;
+    let mut record = csv::StringRecord::new();
+    let mut cut = std::fs::metadata(&path)?.len();
+    for i in 0..=keep {
+        let at = reader.position().byte();
+        if !reader.read_record(&mut record)? {
+            break;
+        }
+        if i == keep {
+            cut = at;
+        }
+    }
     let f = std::fs::OpenOptions::new().write(true).open(&path)?;
-    f.set_len(cut as u64)?;
+    f.set_len(cut)?;
     f.sync_all()?;
     Ok(tail)
 }
@@ -313,8 +320,18 @@ pub fn refuse_damaged(out_root: &Path, study: &str, participant: &str) -> anyhow
 }
 
 fn is_complete(session_dir: &Path) -> bool {
+    has_event(session_dir, "session_complete")
+}
+
+/// The participant declined consent in this session: it is over (nothing to resume) but not
+/// completed (it uses no Latin-square slot and needs no confirmation to start again).
+pub fn is_declined(session_dir: &Path) -> bool {
+    has_event(session_dir, "consent_declined")
+}
+
+fn has_event(session_dir: &Path, kind: &str) -> bool {
     log::read_events(session_dir)
-        .map(|ev| ev.iter().any(|e| e.kind == "session_complete"))
+        .map(|ev| ev.iter().any(|e| e.kind == kind))
         .unwrap_or(false)
 }
 
@@ -338,7 +355,7 @@ pub fn find_unfinished(out_root: &Path, study: &str, participant: &str) -> Optio
     sessions(out_root, study, participant)
         .into_iter()
         .rev()
-        .find(|d| !is_complete(d))
+        .find(|d| !is_complete(d) && !is_declined(d))
 }
 
 /// The participant's most recent completed session of this study, if any: starting another

@@ -48,11 +48,22 @@ pub enum Input {
     Tick {
         human: Control,
     },
+    /// A Likert item's point.
     SurveySelect {
         item: usize,
         value: u8,
     },
+    /// Any item's answer as logged (an option, options joined by `|`, text, a number, a
+    /// slider's value); "" clears it.
+    SurveySet {
+        item: usize,
+        value: String,
+    },
     SurveySubmit,
+    /// The participant ticked "I agree" and pressed Continue on the consent screen.
+    ConsentAgree,
+    /// The participant declined: the session ends, with only `consent_declined` logged.
+    ConsentDecline,
     DemographicsSet {
         field: usize,
         value: String,
@@ -91,6 +102,7 @@ pub struct TrialView<'a> {
 
 #[derive(Clone, Copy, Debug)]
 pub enum Screen<'a> {
+    Consent(&'a protocol::Consent),
     Demographics(&'a DemographicsForm),
     Text {
         title: &'a str,
@@ -106,6 +118,10 @@ pub enum Screen<'a> {
         remaining_s: f64,
     },
     End {
+        text: &'a str,
+    },
+    /// The participant declined consent: the session is over, nothing else recorded.
+    Declined {
         text: &'a str,
     },
     /// The operator quit; the session can be resumed.
@@ -141,6 +157,8 @@ impl std::ops::Deref for TrialRun {
 }
 
 enum Phase {
+    Consent,
+    Declined,
     Demographics(DemographicsForm),
     Text { title: String, text: String },
     Trial(Box<TrialRun>),
@@ -361,6 +379,13 @@ impl Session {
         lock: ParticipantLock,
     ) -> anyhow::Result<Session> {
         let manifest = log::read_manifest(dir)?;
+        if super::resume::is_declined(dir) {
+            anyhow::bail!(
+                "{}: the participant declined consent in this session, so there is nothing to \
+                 resume\n  fix: start a new session if they have changed their mind",
+                dir.display()
+            );
+        }
         validate_participant_id(&manifest.participant).map_err(|e| {
             anyhow::anyhow!(
                 "{} names participant {:?}: {e}\n  fix: the manifest was edited; restore it or \
@@ -484,11 +509,28 @@ impl Session {
     }
 
     pub fn is_finished(&self) -> bool {
-        matches!(self.phase, Phase::End | Phase::Quit | Phase::Stopped(_))
+        matches!(
+            self.phase,
+            Phase::End | Phase::Declined | Phase::Quit | Phase::Stopped(_)
+        )
     }
 
     pub fn screen(&self) -> Screen<'_> {
         match &self.phase {
+            Phase::Consent => match &self.study.consent {
+                Some(c) => Screen::Consent(c),
+                None => Screen::Text {
+                    title: "",
+                    text: "",
+                },
+            },
+            Phase::Declined => Screen::Declined {
+                text: self
+                    .study
+                    .consent
+                    .as_ref()
+                    .map_or("", |c| c.declined_text.as_str()),
+            },
             Phase::Demographics(f) => Screen::Demographics(f),
             Phase::Text { title, text } => Screen::Text { title, text },
             Phase::Trial(run) => {
@@ -544,7 +586,10 @@ impl Session {
         if now.is_finite() {
             self.now = self.now.max(now);
         }
-        if matches!(self.phase, Phase::Stopped(_) | Phase::Quit) {
+        if matches!(
+            self.phase,
+            Phase::Stopped(_) | Phase::Quit | Phase::Declined
+        ) {
             return Response::Ignored;
         }
         let result = match input {
@@ -616,14 +661,30 @@ impl Session {
                 self.finish_step()?;
                 Ok(Response::Accepted)
             }
-            (Phase::Survey(form), Input::SurveySelect { item, value }) => {
-                Ok(answer(form.select(item, value, now)))
-            }
+            (
+                Phase::Survey(form) | Phase::Demographics(form),
+                Input::SurveySelect { item, value },
+            ) => Ok(answer(form.select(item, value, now))),
+            (
+                Phase::Survey(form) | Phase::Demographics(form),
+                Input::SurveySet { item, value } | Input::DemographicsSet { field: item, value },
+            ) => Ok(answer(form.set(item, &value, now))),
             (Phase::Survey(_), Input::SurveySubmit) => self.submit_survey(),
-            (Phase::Demographics(form), Input::DemographicsSet { field, value }) => {
-                Ok(answer(form.set(field, &value, now)))
+            (Phase::Demographics(_), Input::DemographicsSubmit | Input::SurveySubmit) => {
+                self.submit_demographics()
             }
-            (Phase::Demographics(_), Input::DemographicsSubmit) => self.submit_demographics(),
+            (Phase::Consent, Input::ConsentAgree) => {
+                self.log.event(now, "consent_given", "")?;
+                self.finish_step()?;
+                Ok(Response::Accepted)
+            }
+            (Phase::Consent, Input::ConsentDecline) => {
+                // Nothing but the decline: no step_done, no session_complete (the session
+                // counts for no Latin-square slot and is not offered for resuming).
+                self.log.event(now, "consent_declined", "")?;
+                self.phase = Phase::Declined;
+                Ok(Response::Accepted)
+            }
             _ => Ok(Response::Ignored),
         }
     }
@@ -756,8 +817,9 @@ impl Session {
             return;
         };
         self.phase = match step {
+            Step::Consent => Phase::Consent,
             Step::Demographics => match &self.study.demographics {
-                Some(d) => Phase::Demographics(DemographicsForm::new(d.clone(), now)),
+                Some(d) => Phase::Demographics(DemographicsForm::demographics(d, now)),
                 None => Phase::Text {
                     title: String::new(),
                     text: String::new(),

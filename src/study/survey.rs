@@ -1,10 +1,13 @@
-//! Survey screens as data: Likert items (1..=scale, labelled ends, nothing pre-selected, every
-//! item required) and the demographics form, with response times.
+//! Survey screens as data: a form of questions (Likert, choice, multi, text, number, slider; the
+//! demographics form is one too), nothing pre-selected, every question required unless
+//! `optional`, with response times.
 //!
-//! The GUI draws these and forwards clicks; whether the participant may continue is decided here,
-//! so the rule "no unanswered item" holds in every front end and is tested without a window.
+//! The GUI draws these and forwards clicks and keys; whether an answer is valid and whether the
+//! participant may continue is decided here, so the rules hold in every front end and are tested
+//! without a window. Every answer is held as the text surveys.csv logs ([`check_answer`] is
+//! also what resume and replay check a logged answer with).
 
-use super::protocol::{DemographicField, Demographics, FieldKind, SurveySpec};
+use super::protocol::{Demographics, FieldKind, MULTI_SEPARATOR, SurveyItem, SurveySpec};
 use serde::{Deserialize, Serialize};
 
 /// One answered item, ready for surveys.csv.
@@ -32,14 +35,15 @@ pub enum SurveyError {
     NoSuchItem(usize),
 }
 
-/// A Likert survey in progress.
+/// A form in progress: a survey after a condition, or the demographics form.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurveyForm {
     pub spec: SurveySpec,
     /// The condition the survey is about ("" if none).
     pub condition: String,
-    /// None until the participant picks a point: no default is pre-selected.
-    pub answers: Vec<Option<u8>>,
+    /// Each item's answer as logged; None until the participant gives one (nothing is
+    /// pre-selected).
+    pub values: Vec<Option<String>>,
     /// Session clock when each item last changed.
     pub answered_at: Vec<Option<f64>>,
     /// Session clock when the screen appeared.
@@ -48,78 +52,15 @@ pub struct SurveyForm {
     pub error: Option<SurveyError>,
 }
 
+/// The demographics form is a form of questions like any survey (`spec.name` "demographics").
+pub type DemographicsForm = SurveyForm;
+
 impl SurveyForm {
     pub fn new(spec: SurveySpec, condition: String, shown_at: f64) -> Self {
         let n = spec.items.len();
         SurveyForm {
             spec,
             condition,
-            answers: vec![None; n],
-            answered_at: vec![None; n],
-            shown_at,
-            error: None,
-        }
-    }
-
-    /// The participant picks `value` (1..=scale) for item `item`.
-    pub fn select(&mut self, item: usize, value: u8, now: f64) -> Result<(), SurveyError> {
-        let spec_item = self
-            .spec
-            .items
-            .get(item)
-            .ok_or(SurveyError::NoSuchItem(item))?;
-        if !(1..=self.spec.scale).contains(&value) {
-            return Err(SurveyError::Invalid {
-                item: spec_item.id.clone(),
-                value: value.to_string(),
-                why: format!("must be from 1 to {}", self.spec.scale),
-            });
-        }
-        self.answers[item] = Some(value);
-        self.answered_at[item] = Some(now);
-        self.error = None;
-        Ok(())
-    }
-
-    pub fn unanswered(&self) -> Vec<String> {
-        self.spec
-            .items
-            .iter()
-            .zip(&self.answers)
-            .filter(|(_, a)| a.is_none())
-            .map(|(i, _)| i.id.clone())
-            .collect()
-    }
-
-    pub fn can_continue(&self) -> bool {
-        self.answers.iter().all(Option::is_some)
-    }
-
-    /// The answers, or the reason the screen cannot be left (also kept in `error`).
-    pub fn submit(&mut self) -> Result<Vec<Answer>, SurveyError> {
-        let answers = self.spec.items.iter().enumerate().map(|(i, item)| {
-            let response = self.answers[i].unwrap_or_default().to_string();
-            answer(&item.id, response, self.answered_at[i], self.shown_at)
-        });
-        submit_answers(self.unanswered(), answers, &mut self.error)
-    }
-}
-
-/// The demographics form in progress; answers are text as typed or the chosen option.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DemographicsForm {
-    pub spec: Demographics,
-    pub values: Vec<Option<String>>,
-    pub answered_at: Vec<Option<f64>>,
-    pub shown_at: f64,
-    pub error: Option<SurveyError>,
-}
-
-impl DemographicsForm {
-    pub fn new(spec: Demographics, shown_at: f64) -> Self {
-        let n = spec.fields.len();
-        DemographicsForm {
-            spec,
             values: vec![None; n],
             answered_at: vec![None; n],
             shown_at,
@@ -127,96 +68,208 @@ impl DemographicsForm {
         }
     }
 
-    /// Sets field `field`; an empty string clears it. Values are checked against the field.
-    pub fn set(&mut self, field: usize, value: &str, now: f64) -> Result<(), SurveyError> {
-        let f = self
+    /// The demographics form, shown at `shown_at`.
+    pub fn demographics(d: &Demographics, shown_at: f64) -> Self {
+        Self::new(d.as_survey(), String::new(), shown_at)
+    }
+
+    /// The participant picks point `value` (1..=scale) of Likert item `item`.
+    pub fn select(&mut self, item: usize, value: u8, now: f64) -> Result<(), SurveyError> {
+        self.set(item, &value.to_string(), now)
+    }
+
+    /// Sets item `item` to `value` (as logged: a Likert point, an option, options joined by
+    /// `|`, text, a number); an empty value clears it. A value the item refuses changes nothing.
+    pub fn set(&mut self, item: usize, value: &str, now: f64) -> Result<(), SurveyError> {
+        let spec_item = self
             .spec
-            .fields
-            .get(field)
-            .ok_or(SurveyError::NoSuchItem(field))?;
-        let value = value.trim();
+            .items
+            .get(item)
+            .ok_or(SurveyError::NoSuchItem(item))?;
+        let value = normalise(value);
         if value.is_empty() {
-            self.values[field] = None;
+            if self.values[item].take().is_some() {
+                self.answered_at[item] = Some(now);
+            }
             return Ok(());
         }
-        check_field(f, value)?;
-        self.values[field] = Some(value.to_string());
-        self.answered_at[field] = Some(now);
+        check_answer(spec_item, self.spec.scale_of(spec_item), &value).map_err(|why| {
+            SurveyError::Invalid {
+                item: spec_item.text.clone(),
+                value: value.chars().take(40).collect(),
+                why,
+            }
+        })?;
+        self.values[item] = Some(value);
+        self.answered_at[item] = Some(now);
         self.error = None;
         Ok(())
     }
 
+    /// Item `item`'s Likert point, if it is a Likert item and answered.
+    pub fn likert(&self, item: usize) -> Option<u8> {
+        self.values.get(item)?.as_deref()?.parse().ok()
+    }
+
+    /// A number or slider item's value, if answered.
+    pub fn number(&self, item: usize) -> Option<f64> {
+        self.values.get(item)?.as_deref()?.parse().ok()
+    }
+
+    /// The options chosen in a choice or multi item (none when unanswered).
+    pub fn chosen(&self, item: usize) -> Vec<&str> {
+        match self.values.get(item).and_then(Option::as_deref) {
+            Some(v) if matches!(self.spec.items[item].kind, FieldKind::Multi { .. }) => {
+                v.split(MULTI_SEPARATOR).collect()
+            }
+            Some(v) => vec![v],
+            None => Vec::new(),
+        }
+    }
+
+    /// The multi item's answer with option `option` (0-based) added or removed, in the options'
+    /// order ("" when none is left).
+    pub fn toggled(&self, item: usize, option: usize) -> String {
+        let FieldKind::Multi { options, .. } = &self.spec.items[item].kind else {
+            return String::new();
+        };
+        let mut on: Vec<bool> = options
+            .iter()
+            .map(|o| self.chosen(item).contains(&o.as_str()))
+            .collect();
+        if let Some(b) = on.get_mut(option) {
+            *b = !*b;
+        }
+        let picked: Vec<&str> = options
+            .iter()
+            .zip(on)
+            .filter(|(_, b)| *b)
+            .map(|(o, _)| o.as_str())
+            .collect();
+        picked.join(&MULTI_SEPARATOR.to_string())
+    }
+
+    /// The required items not answered yet, as the participant knows them (the short name
+    /// where the protocol gives one, else the start of the question).
     pub fn unanswered(&self) -> Vec<String> {
         self.spec
-            .fields
+            .items
             .iter()
             .zip(&self.values)
-            .filter(|(f, v)| !f.optional && v.is_none())
-            .map(|(f, _)| f.text.clone())
+            .filter(|(item, v)| !item.optional && v.is_none())
+            .map(|(item, _)| match &item.short {
+                Some(s) => s.clone(),
+                None if item.text.chars().count() > 40 => {
+                    format!(
+                        "{}...",
+                        item.text.chars().take(40).collect::<String>().trim_end()
+                    )
+                }
+                None => item.text.clone(),
+            })
             .collect()
     }
 
+    pub fn can_continue(&self) -> bool {
+        self.unanswered().is_empty()
+    }
+
+    /// The answers (an optional item left out is logged empty), or the reason the screen cannot
+    /// be left (also kept in `error`).
     pub fn submit(&mut self) -> Result<Vec<Answer>, SurveyError> {
-        let answers = self.spec.fields.iter().enumerate().map(|(i, f)| {
-            let response = self.values[i].clone().unwrap_or_default();
-            answer(&f.id, response, self.answered_at[i], self.shown_at)
+        let missing = self.unanswered();
+        if !missing.is_empty() {
+            let e = SurveyError::Unanswered(missing);
+            self.error = Some(e.clone());
+            return Err(e);
+        }
+        Ok(self
+            .spec
+            .items
+            .iter()
+            .enumerate()
+            .map(|(i, item)| Answer {
+                item: item.id.clone(),
+                response: self.values[i].clone().unwrap_or_default(),
+                // From the screen appearing to the last change (0 for an optional item never
+                // answered).
+                response_time_s: self.answered_at[i].unwrap_or(self.shown_at) - self.shown_at,
+            })
+            .collect())
+    }
+}
+
+/// The value as it is kept: line breaks as `\n`, a one-line answer trimmed; free text keeps
+/// its inner spaces and lines (only the ends are trimmed).
+fn normalise(value: &str) -> String {
+    let v = value.replace("\r\n", "\n").replace('\r', "\n");
+    v.trim().to_string()
+}
+
+/// Whether `value` (non-empty, as logged) answers `item`; `scale` is its Likert points. The
+/// reason, in words for the participant, if not.
+pub fn check_answer(item: &SurveyItem, scale: u8, value: &str) -> Result<(), String> {
+    let number = || value.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+    match &item.kind {
+        FieldKind::Likert { .. } => match value.parse::<u8>() {
+            Ok(v) if (1..=scale).contains(&v) => Ok(()),
+            _ => Err(format!("must be from 1 to {scale}")),
+        },
+        FieldKind::Number { min, max } => match number() {
+            None => Err("must be a number".into()),
+            Some(x) if x < *min || x > *max => Err(format!("must be between {min} and {max}")),
+            Some(_) => Ok(()),
+        },
+        FieldKind::Slider { min, max, step } => match number() {
+            Some(x) if *min <= x && x <= *max && on_grid(x, *min, *step) => Ok(()),
+            _ => Err(format!("must be from {min} to {max} in steps of {step}")),
+        },
+        FieldKind::Choice { options } => match options.iter().any(|o| o == value) {
+            true => Ok(()),
+            false => Err(format!("must be one of: {}", options.join(", "))),
+        },
+        FieldKind::Multi { options, min, max } => check_multi(options, *min, *max, value),
+        FieldKind::Text => check_text(value, false, 0, 200),
+        FieldKind::FreeText {
+            multiline,
+            min_chars,
+            max_chars,
+        } => check_text(value, *multiline, *min_chars, *max_chars),
+    }
+}
+
+fn on_grid(x: f64, min: f64, step: f64) -> bool {
+    let k = (x - min) / step;
+    (k - k.round()).abs() < 1e-6
+}
+
+fn check_multi(options: &[String], min: usize, max: usize, value: &str) -> Result<(), String> {
+    let picked: Vec<&str> = value.split(MULTI_SEPARATOR).collect();
+    let known = picked.iter().all(|p| options.iter().any(|o| o == p));
+    let distinct: std::collections::BTreeSet<&&str> = picked.iter().collect();
+    if !known || distinct.len() < picked.len() {
+        return Err(format!("must be some of: {}", options.join(", ")));
+    }
+    if picked.len() < min || picked.len() > max {
+        return Err(if min == max {
+            format!("needs exactly {min} choices")
+        } else {
+            format!("needs {min} to {max} choices")
         });
-        submit_answers(self.unanswered(), answers, &mut self.error)
     }
+    Ok(())
 }
 
-/// One answer; its response time runs from when the screen was shown to the item's last answer
-/// (0 for an optional item never answered).
-fn answer(id: &str, response: String, answered_at: Option<f64>, shown_at: f64) -> Answer {
-    Answer {
-        item: id.to_string(),
-        response,
-        response_time_s: answered_at.unwrap_or(shown_at) - shown_at,
+fn check_text(value: &str, multiline: bool, min: usize, max: usize) -> Result<(), String> {
+    let n = value.chars().count();
+    if !multiline && value.contains(['\n', '\r']) {
+        return Err("must be one line".into());
     }
-}
-
-/// The answers, or, while required items are `missing`, the reason the screen cannot be left
-/// (also kept in `error`, for the screen to show).
-fn submit_answers(
-    missing: Vec<String>,
-    answers: impl Iterator<Item = Answer>,
-    error: &mut Option<SurveyError>,
-) -> Result<Vec<Answer>, SurveyError> {
-    if !missing.is_empty() {
-        let e = SurveyError::Unanswered(missing);
-        *error = Some(e.clone());
-        return Err(e);
+    if n > max {
+        return Err(format!("must be at most {max} characters"));
     }
-    Ok(answers.collect())
-}
-
-pub(crate) fn check_field(f: &DemographicField, value: &str) -> Result<(), SurveyError> {
-    // A long paste is not echoed in full.
-    let shown: String = value.chars().take(40).collect();
-    let bad = |why: String| SurveyError::Invalid {
-        item: f.text.clone(),
-        value: shown.clone(),
-        why,
-    };
-    match &f.kind {
-        FieldKind::Number { min, max } => {
-            let x: f64 = value
-                .parse()
-                .map_err(|_| bad("must be a number".to_string()))?;
-            if !(x.is_finite() && *min <= x && x <= *max) {
-                return Err(bad(format!("must be between {min} and {max}")));
-            }
-        }
-        FieldKind::Choice { options } => {
-            if !options.iter().any(|o| o == value) {
-                return Err(bad(format!("must be one of: {}", options.join(", "))));
-            }
-        }
-        FieldKind::Text => {
-            if value.len() > 200 || value.contains(['\n', '\r']) {
-                return Err(bad("must be one line of at most 200 characters".to_string()));
-            }
-        }
+    if n < min {
+        return Err(format!("needs at least {min} characters ({n} so far)"));
     }
     Ok(())
 }

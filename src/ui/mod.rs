@@ -6,6 +6,7 @@
 pub mod calibration;
 pub mod fonts;
 pub mod hud;
+pub mod questions;
 pub mod study;
 pub mod watch;
 

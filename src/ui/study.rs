@@ -8,9 +8,8 @@
 //! Keys come in as [`Keys`], read once per frame, so a screen never acts twice on one press.
 
 use crate::study::launcher::LauncherForm;
-use crate::study::protocol::FieldKind;
 use crate::study::session::Operator;
-use crate::study::survey::{DemographicsForm, SurveyForm};
+use crate::study::survey::SurveyForm;
 use egui::{Color32, RichText};
 
 /// The operator overlay's legend: (action, suggested key chord, what it does).
@@ -54,12 +53,15 @@ pub enum Action {
         item: usize,
         value: u8,
     },
-    SurveySubmit,
-    DemographicsSet {
-        field: usize,
+    /// Any question's answer as logged (an option, options joined by `|`, text, a number).
+    SurveySet {
+        item: usize,
         value: String,
     },
-    DemographicsSubmit,
+    /// Continue on a survey or the demographics form.
+    SurveySubmit,
+    ConsentAgree,
+    ConsentDecline,
     /// The operator confirms a new session for a participant who has completed the study.
     ConfirmRepeat,
     /// The operator has the participant ready: a resumed trial counts down.
@@ -80,11 +82,11 @@ mod tests {
     }
 }
 
-const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
+pub(super) const ERROR: Color32 = Color32::from_rgb(230, 80, 60);
 /// Key hints: small print (16 px), light enough to read on the dark panels.
-const HINT: Color32 = Color32::from_gray(205);
+pub(super) const HINT: Color32 = Color32::from_gray(205);
 /// A chosen Likert answer: filled, bright, outlined, so that it cannot be missed.
-const CHOSEN: Color32 = Color32::from_rgb(40, 120, 230);
+pub(super) const CHOSEN: Color32 = Color32::from_rgb(40, 120, 230);
 
 /// The keys a study screen reacts to this frame, besides Tab and Space (egui's focus handles
 /// those). Presses with Ctrl or Alt are left to the operator chords.
@@ -103,6 +105,8 @@ pub struct Keys {
     pub page_down: bool,
     /// A digit key 1..=9.
     pub digit: Option<u8>,
+    /// Space (not a key repeat: holding it must not tick and untick an option).
+    pub space: bool,
 }
 
 impl Keys {
@@ -135,6 +139,7 @@ impl Keys {
                     K::Tab => k.tab = true,
                     K::PageUp => k.page_up = true,
                     K::PageDown => k.page_down = true,
+                    K::Space if !repeat => k.space = true,
                     _ => {
                         if let Some(d) = digit(*key) {
                             k.digit = Some(d);
@@ -183,17 +188,18 @@ fn navigated(out: &[Action]) -> bool {
                 | Action::Resume
                 | Action::Continue
                 | Action::SurveySubmit
-                | Action::DemographicsSubmit
+                | Action::ConsentAgree
+                | Action::ConsentDecline
                 | Action::Close
         )
     })
 }
 
-fn hint(ui: &mut egui::Ui, text: &str) {
+pub(super) fn hint(ui: &mut egui::Ui, text: &str) {
     ui.label(RichText::new(text).small().color(HINT));
 }
 
-fn card(ctx: &egui::Context, title: &str, body: impl FnOnce(&mut egui::Ui)) {
+pub(super) fn card(ctx: &egui::Context, title: &str, body: impl FnOnce(&mut egui::Ui)) {
     egui::Window::new(title)
         .collapsible(false)
         .resizable(false)
@@ -349,77 +355,6 @@ pub fn draw_launcher(
     out
 }
 
-/// Demographics: one field per line; a choice is a set of radio buttons, nothing pre-selected.
-pub fn draw_demographics(
-    ctx: &egui::Context,
-    form: &DemographicsForm,
-    texts: &mut Vec<String>,
-    field_error: Option<&(usize, String)>,
-    keys: Keys,
-) -> Vec<Action> {
-    let mut out = Vec::new();
-    texts.resize(form.spec.fields.len(), String::new());
-    card(ctx, &form.spec.title, |ui| {
-        let mut first_input = None;
-        for (i, f) in form.spec.fields.iter().enumerate() {
-            ui.label(RichText::new(&f.text).size(18.0));
-            match &f.kind {
-                FieldKind::Choice { options } => {
-                    ui.horizontal(|ui| {
-                        for o in options {
-                            let on = form.values[i].as_deref() == Some(o.as_str());
-                            if ui.radio(on, o).clicked() {
-                                out.push(Action::DemographicsSet {
-                                    field: i,
-                                    value: o.clone(),
-                                });
-                            }
-                        }
-                    });
-                }
-                FieldKind::Number { .. } | FieldKind::Text => {
-                    let r = ui.text_edit_singleline(&mut texts[i]);
-                    if r.changed() {
-                        out.push(Action::DemographicsSet {
-                            field: i,
-                            value: texts[i].clone(),
-                        });
-                    }
-                    first_input.get_or_insert(r);
-                }
-            }
-            // A value the form refused is not kept: the field counts as unanswered until fixed.
-            // The line is there, empty, without an error, so that the card does not jump.
-            let e = field_error
-                .filter(|(f, _)| *f == i)
-                .map(|(_, e)| e.as_str());
-            ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ")).size(16.0));
-            ui.add_space(2.0);
-        }
-        let e = form.error.as_ref().map(|e| e.to_string());
-        ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ".into())).size(16.0));
-        // The first text field takes the keyboard on arrival; Tab moves on from there.
-        if let Some(r) = first_input
-            && ui.memory(|m| m.focused().is_none())
-        {
-            r.request_focus();
-        }
-        let ready = form.unanswered().is_empty();
-        if ui
-            .add_enabled(ready, egui::Button::new("Continue"))
-            .clicked()
-            || (!navigated(&out) && keys.enter)
-        {
-            out.push(Action::DemographicsSubmit);
-        }
-        hint(
-            ui,
-            "Tab moves between the fields, Space picks an option, Enter continues.",
-        );
-    });
-    out
-}
-
 /// Instructions and other text screens.
 pub fn draw_text(
     ctx: &egui::Context,
@@ -455,108 +390,8 @@ pub fn survey_continue_enabled(form: &SurveyForm) -> bool {
     form.can_continue()
 }
 
-/// A Likert survey: radio buttons 1..=scale between the end labels, none pre-selected; Continue
-/// stays disabled until every item is answered.
-///
-/// Keyboard: the highlighted item (`cursor`) takes the digit keys 1..=scale (and then moves to
-/// the next item) and Left/Right; Up/Down and Tab/Shift+Tab move the highlight; Enter continues,
-/// or moves the highlight to the first unanswered item.
-pub fn draw_survey(
-    ctx: &egui::Context,
-    form: &SurveyForm,
-    cursor: &mut usize,
-    keys: Keys,
-) -> Vec<Action> {
-    let mut out = Vec::new();
-    let n = form.spec.items.len();
-    let scale = form.spec.scale;
-    if n > 0 {
-        *cursor = (*cursor).min(n - 1);
-        if keys.up || keys.back_tab {
-            *cursor = cursor.saturating_sub(1);
-        }
-        if keys.down || keys.tab {
-            *cursor = (*cursor + 1).min(n - 1);
-        }
-        let set = |v: u8| Action::SurveySelect {
-            item: *cursor,
-            value: v,
-        };
-        if let Some(d) = keys.digit.filter(|d| (1..=scale).contains(d)) {
-            out.push(set(d));
-        } else if keys.left || keys.right {
-            let now = form.answers[*cursor];
-            let v = match (now, keys.left) {
-                (None, _) => scale.div_ceil(2),
-                (Some(v), true) => v.saturating_sub(1).max(1),
-                (Some(v), false) => (v + 1).min(scale),
-            };
-            out.push(set(v));
-        }
-    }
-    // Tab is the survey's own: egui's focus would otherwise land on a radio button.
-    clear_focus(ctx);
-    card(ctx, &form.spec.title, |ui| {
-        for (i, item) in form.spec.items.iter().enumerate() {
-            let current = i == *cursor;
-            let frame = egui::Frame::new()
-                .inner_margin(egui::Margin::same(6))
-                .corner_radius(6.0)
-                .stroke(if current {
-                    egui::Stroke::new(2.0, Color32::from_rgb(90, 160, 255))
-                } else {
-                    egui::Stroke::NONE
-                });
-            frame.show(ui, |ui| {
-                ui.set_min_width(ui.available_width());
-                ui.label(RichText::new(&item.text).size(18.0));
-                ui.horizontal(|ui| {
-                    ui.label(&item.left);
-                    for v in 1..=scale {
-                        if likert_button(ui, v, form.answers[i] == Some(v)).clicked() {
-                            out.push(Action::SurveySelect { item: i, value: v });
-                        }
-                    }
-                    ui.label(&item.right);
-                });
-            });
-            ui.add_space(4.0);
-        }
-        if let Some(e) = &form.error {
-            ui.colored_label(ERROR, e.to_string());
-        }
-        let ready = survey_continue_enabled(form);
-        let clicked = ui
-            .add_enabled(ready, egui::Button::new("Continue"))
-            .clicked();
-        if clicked || (ready && keys.enter && !navigated(&out)) {
-            out.push(Action::SurveySubmit);
-        }
-        if !ready {
-            ui.label(RichText::new("Please answer every question.").size(16.0));
-            if keys.enter
-                && let Some(first) = form.answers.iter().position(Option::is_none)
-            {
-                *cursor = first;
-            }
-        }
-        hint(
-            ui,
-            &format!(
-                "Keys: 1-{scale} answer the highlighted question, Left/Right change it, \
-                 Up/Down or Tab move between questions, Enter continues."
-            ),
-        );
-    });
-    // A digit answers and moves on, so a keyboard user types one digit per question.
-    if keys.digit.is_some_and(|d| (1..=scale).contains(&d)) && *cursor + 1 < n {
-        *cursor += 1;
-    }
-    out
-}
-
 /// One answer of a Likert item: a numbered box, filled and outlined once chosen.
-fn likert_button(ui: &mut egui::Ui, value: u8, chosen: bool) -> egui::Response {
+pub(super) fn likert_button(ui: &mut egui::Ui, value: u8, chosen: bool) -> egui::Response {
     let text = RichText::new(value.to_string()).size(20.0).strong();
     let b = if chosen {
         egui::Button::new(text.color(Color32::WHITE))

@@ -36,6 +36,7 @@ mod study_interrupted;
 mod study_kill;
 mod study_lock;
 mod study_protocols;
+mod study_questions;
 mod study_session;
 mod study_threaded;
 mod study_trial_end;

@@ -40,6 +40,8 @@ fn kind(s: &Session) -> &'static str {
         Screen::End { .. } => "end",
         Screen::Quit { .. } => "quit",
         Screen::Stopped { .. } => "stopped",
+        Screen::Consent(_) => "consent",
+        Screen::Declined { .. } => "declined",
     }
 }
 
@@ -141,7 +143,7 @@ fn survey_cannot_be_passed_with_an_unanswered_item() {
         unreachable!()
     };
     assert!(
-        form.answers.iter().all(Option::is_none),
+        form.values.iter().all(Option::is_none),
         "an answer was pre-selected"
     );
     assert_eq!(form.spec.scale, 7);

@@ -4,8 +4,8 @@
 use super::*;
 
 impl StudyApp {
-    /// Applies one click or chord at clock `now`. A survey's Continue is only forwarded when the
-    /// button is enabled (every item answered), as the screen draws it.
+    /// Applies one click or chord at clock `now`. A form's Continue is only forwarded when the
+    /// button is enabled (every required question answered), as the screen draws it.
     pub fn apply(&mut self, now: f64, action: Action) {
         self.now = self.now.max(now);
         let now = self.now;
@@ -66,30 +66,37 @@ impl StudyApp {
                     Action::Continue => Input::Continue,
                     Action::SurveySelect { item, value } => Input::SurveySelect { item, value },
                     Action::SurveySubmit => match s.screen() {
-                        Screen::Survey(f) if screens::survey_continue_enabled(f) => {
+                        Screen::Survey(f) | Screen::Demographics(f)
+                            if screens::survey_continue_enabled(f) =>
+                        {
                             Input::SurveySubmit
                         }
                         _ => return,
                     },
-                    Action::DemographicsSet { field, value } => {
+                    Action::SurveySet { item, value } => {
                         // A refused entry must not leave the last accepted one standing (typing
-                        // "300" after "30" would submit 30): clear the field and say why.
-                        let r = s.handle(now, Input::DemographicsSet { field, value });
+                        // "300" after "30" would submit 30): clear the question and say why.
+                        let r = s.handle(
+                            now,
+                            Input::SurveySet {
+                                item,
+                                value: value.clone(),
+                            },
+                        );
                         if let Response::Rejected(m) = r {
-                            s.handle(
-                                now,
-                                Input::DemographicsSet {
-                                    field,
-                                    value: String::new(),
-                                },
-                            );
-                            self.demo_error = Some((field, m));
-                        } else if self.demo_error.as_ref().is_some_and(|e| e.0 == field) {
-                            self.demo_error = None;
+                            let clear = Input::SurveySet {
+                                item,
+                                value: String::new(),
+                            };
+                            s.handle(now, clear);
+                            self.form.refused = Some((item, m));
+                        } else if self.form.refused.as_ref().is_some_and(|e| e.0 == item) {
+                            self.form.refused = None;
                         }
                         return;
                     }
-                    Action::DemographicsSubmit => Input::DemographicsSubmit,
+                    Action::ConsentAgree => Input::ConsentAgree,
+                    Action::ConsentDecline => Input::ConsentDecline,
                     Action::Operator(Operator::Pause) => {
                         let paused = s.trial().is_some_and(|t| t.paused);
                         if !paused {

@@ -13,6 +13,8 @@ pub(super) fn screen_kind(s: &Screen<'_>) -> u8 {
         Screen::End { .. } => 7,
         Screen::Quit { .. } => 8,
         Screen::Stopped { .. } => 9,
+        Screen::Consent(_) => 10,
+        Screen::Declined { .. } => 11,
     }
 }
 
@@ -39,6 +41,8 @@ pub(super) fn trial_label(v: &TrialView<'_>) -> String {
 /// The screen as the operator reads it ("Trial 9 of 12"), not the session's step id.
 pub(super) fn screen_name(screen: &Screen<'_>) -> String {
     match screen {
+        Screen::Consent(_) => "consent screen".into(),
+        Screen::Declined { .. } => "consent declined; the session is over".into(),
         Screen::Demographics(_) => "demographics form".into(),
         Screen::Text { title, .. } => format!("text screen \"{title}\""),
         Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {

@@ -20,6 +20,7 @@ use crate::study::launcher::LauncherForm;
 use crate::study::robot::{RobotFactory, ThreadFactory};
 use crate::study::session::{Input, NewSession, Operator, Response, Screen, Session, TrialView};
 use crate::trial::PlannerNote;
+use crate::ui::questions::{ConsentState, FormState, draw_consent, draw_form};
 use crate::ui::study::{self as screens, Action, Keys};
 use crate::ui::{HudInfo, draw_hud};
 use crate::world::Control;
@@ -60,7 +61,6 @@ pub struct StudyApp {
     actions_for: ScreenId,
     clock: FixedStep,
     feel: SteeringFeel,
-    demo_texts: Vec<String>,
     hud: HudInfo,
     input_line: String,
     legend: bool,
@@ -83,9 +83,9 @@ pub struct StudyApp {
     overruns: u32,
     /// The screen egui last drew (its focus is cleared when this changes).
     drawn: Option<ScreenId>,
-    survey_cursor: usize,
-    /// The demographics field whose last entry the form refused, with the message.
-    demo_error: Option<(usize, String)>,
+    /// The form on display (highlight, typed text, a refused entry).
+    form: FormState,
+    consent: ConsentState,
 }
 
 impl StudyApp {
@@ -96,7 +96,6 @@ impl StudyApp {
             actions_for: (usize::MAX, 0),
             clock: FixedStep::new(0.05),
             feel: SteeringFeel::default(),
-            demo_texts: Vec::new(),
             hud: HudInfo::default(),
             input_line: String::new(),
             legend: false,
@@ -111,8 +110,8 @@ impl StudyApp {
             styled: false,
             overruns: 0,
             drawn: None,
-            survey_cursor: 0,
-            demo_error: None,
+            form: FormState::default(),
+            consent: ConsentState::default(),
         };
         app.screen = app.screen_id();
         app
@@ -213,8 +212,8 @@ impl StudyApp {
         if id != self.screen {
             self.screen = id;
             self.gate.new_screen(self.now);
-            self.survey_cursor = 0;
-            self.demo_error = None;
+            self.form = FormState::default();
+            self.consent = ConsentState::default();
         }
     }
 }
@@ -308,13 +307,10 @@ impl Activity for StudyApp {
                     a.into_iter().map(|_| Action::Close).collect()
                 };
                 let more = match s.screen() {
-                    Screen::Demographics(f) => screens::draw_demographics(
-                        ctx,
-                        f,
-                        &mut self.demo_texts,
-                        self.demo_error.as_ref(),
-                        keys,
-                    ),
+                    Screen::Consent(c) => draw_consent(ctx, c, &mut self.consent, keys),
+                    Screen::Demographics(f) | Screen::Survey(f) => {
+                        draw_form(ctx, f, &mut self.form, keys)
+                    }
                     Screen::Text { title, text } => {
                         screens::draw_text(ctx, title, text, "Continue", keys)
                     }
@@ -332,11 +328,8 @@ impl Activity for StudyApp {
                             Vec::new()
                         }
                     }
-                    Screen::Survey(f) => {
-                        screens::draw_survey(ctx, f, &mut self.survey_cursor, keys)
-                    }
                     Screen::Break { remaining_s } => screens::draw_break(ctx, remaining_s, keys),
-                    Screen::End { text } => {
+                    Screen::End { text } | Screen::Declined { text } => {
                         close(screens::draw_text(ctx, "Thank you", text, "Close", keys))
                     }
                     Screen::Quit { dir } => close(screens::draw_text(

@@ -28,10 +28,7 @@ fn survey_continue_needs_every_item_answered() {
     to_survey(&mut app);
     let n = match app.session().unwrap().screen() {
         Screen::Survey(f) => {
-            assert!(
-                f.answers.iter().all(Option::is_none),
-                "nothing pre-selected"
-            );
+            assert!(f.values.iter().all(Option::is_none), "nothing pre-selected");
             assert!(!screens::survey_continue_enabled(f));
             f.spec.items.len()
         }
@@ -43,7 +40,7 @@ fn survey_continue_needs_every_item_answered() {
     match app.session().unwrap().screen() {
         Screen::Survey(f) => {
             assert!(!screens::survey_continue_enabled(f));
-            assert_eq!(f.answers[0], Some(5));
+            assert_eq!(f.likert(0), Some(5));
         }
         _ => panic!("Continue was accepted with an unanswered item"),
     }
@@ -397,25 +394,25 @@ fn a_refused_demographics_entry_does_not_keep_the_last_accepted_one() {
     for (i, typed) in ["3", "30", "300"].iter().enumerate() {
         app.apply(
             i as f64,
-            Action::DemographicsSet {
-                field: 0,
+            Action::SurveySet {
+                item: 0,
                 value: typed.to_string(),
             },
         );
     }
     assert_eq!(demo(&app), [None], "300 is out of range: nothing kept");
-    assert!(app.demo_error.as_ref().is_some_and(|e| e.0 == 0));
-    app.apply(4.0, Action::DemographicsSubmit);
+    assert!(app.form.refused.as_ref().is_some_and(|e| e.0 == 0));
+    app.apply(4.0, Action::SurveySubmit);
     assert_eq!(demo(&app), [None], "still on demographics");
     app.apply(
         5.0,
-        Action::DemographicsSet {
-            field: 0,
+        Action::SurveySet {
+            item: 0,
             value: "30".into(),
         },
     );
-    assert!(app.demo_error.is_none());
-    app.apply(6.0, Action::DemographicsSubmit);
+    assert!(app.form.refused.is_none());
+    app.apply(6.0, Action::SurveySubmit);
     assert!(!matches!(
         app.session().unwrap().screen(),
         Screen::Demographics(_)

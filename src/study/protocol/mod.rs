@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+mod questions;
 mod raw;
 mod validate;
 
@@ -50,11 +51,15 @@ pub mod limits {
     pub const SESSION_S: f64 = 12.0 * 3600.0;
     /// Absolute value of a reward weight.
     pub const REWARD_WEIGHT: f64 = 1.0e6;
-    /// Absolute value of a demographics number field's min and max.
-    pub const DEMOGRAPHIC_NUMBER: f64 = 1.0e9;
     /// Conditions, blocks per condition, practice blocks, instructions screens, surveys, items
     /// per survey, demographics fields, options per choice field.
     pub const LIST: usize = 100;
+    /// Characters of a free-text answer.
+    pub const TEXT_CHARS: usize = 10_000;
+    /// Absolute value of a number or slider question's min and max.
+    pub const NUMBER: f64 = 1.0e9;
+    /// Positions of a slider ((max - min) / step).
+    pub const SLIDER_STEPS: f64 = 10_000.0;
 }
 
 /// A protocol that cannot be used, located in its file.
@@ -170,6 +175,9 @@ pub struct Condition {
     pub text: String,
 }
 
+/// One question of a survey or of the demographics form. Every field a kind does not use is
+/// empty; the serde defaults read manifests of versions before the question types (a survey item
+/// without `kind` is a Likert item, a demographics field has no `left` and `right`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SurveyItem {
     pub id: String,
@@ -177,39 +185,133 @@ pub struct SurveyItem {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub short: Option<String>,
     pub text: String,
-    /// Labels of the two ends of the scale.
+    /// Labels of the two ends of a Likert scale or a slider.
+    #[serde(default)]
     pub left: String,
+    #[serde(default)]
     pub right: String,
+    /// May be left unanswered (logged as an empty response).
+    #[serde(default)]
+    pub optional: bool,
+    #[serde(default)]
+    pub kind: FieldKind,
+}
+
+/// The demographics form's fields are questions like a survey's.
+pub type DemographicField = SurveyItem;
+
+/// A NASA-TLX block of a survey (Hart & Staveland 1988): its six subscale items (and with
+/// `weights`, its 15 pairwise comparisons) are ordinary items of the survey, `<id>_<subscale>`
+/// and `<id>_pair_<a>_<b>`; this records which, so that `analyze` can score them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TlxBlock {
+    pub id: String,
+    pub weights: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SurveySpec {
     pub name: String,
     pub title: String,
-    /// Points of the Likert scale (1..=scale).
+    /// Points of the Likert scale (1..=scale) of items without their own.
     pub scale: u8,
     pub items: Vec<SurveyItem>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tlx: Vec<TlxBlock>,
 }
 
+impl SurveySpec {
+    /// The Likert points of `item` (its own scale, or the survey's).
+    pub fn scale_of(&self, item: &SurveyItem) -> u8 {
+        match item.kind {
+            FieldKind::Likert { scale: Some(s) } => s,
+            _ => self.scale,
+        }
+    }
+}
+
+/// What kind of answer a question takes, and its limits. The names of the first three are those
+/// of the demographics form before the other types (so old manifests read back).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum FieldKind {
+    /// A number from `min` to `max`, typed.
     Number { min: f64, max: f64 },
+    /// One of the options.
     Choice { options: Vec<String> },
+    /// One line of at most 200 characters (the demographics form of versions before
+    /// [`FieldKind::FreeText`]; new protocols get `FreeText`).
     Text,
+    /// 1..=scale between `left` and `right`; `None`: the survey's scale.
+    Likert { scale: Option<u8> },
+    /// Some of the options (logged joined by `|`, in the options' order), `min` to `max` of them.
+    Multi {
+        options: Vec<String>,
+        min: usize,
+        max: usize,
+    },
+    /// Free text of `min_chars` to `max_chars` characters, on several lines if `multiline`.
+    FreeText {
+        multiline: bool,
+        min_chars: usize,
+        max_chars: usize,
+    },
+    /// A visual analogue scale from `min` to `max` in steps of `step`, between `left` and
+    /// `right`; no handle until the participant places it.
+    Slider { min: f64, max: f64, step: f64 },
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DemographicField {
-    pub id: String,
-    pub text: String,
-    pub kind: FieldKind,
-    pub optional: bool,
+impl Default for FieldKind {
+    fn default() -> Self {
+        FieldKind::Likert { scale: None }
+    }
 }
+
+impl FieldKind {
+    /// The protocol's name of the kind (`type = "..."`), as docs/protocols.md lists them.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FieldKind::Number { .. } => "number",
+            FieldKind::Choice { .. } => "choice",
+            FieldKind::Text | FieldKind::FreeText { .. } => "text",
+            FieldKind::Likert { .. } => "likert",
+            FieldKind::Multi { .. } => "multi",
+            FieldKind::Slider { .. } => "slider",
+        }
+    }
+}
+
+/// Separates the chosen options of a `multi` answer in surveys.csv.
+pub const MULTI_SEPARATOR: char = '|';
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Demographics {
     pub title: String,
     pub fields: Vec<DemographicField>,
+}
+
+impl Demographics {
+    /// The form as a survey named `demographics` (how it is shown, checked and logged).
+    pub fn as_survey(&self) -> SurveySpec {
+        SurveySpec {
+            name: "demographics".into(),
+            title: self.title.clone(),
+            scale: 7,
+            items: self.fields.clone(),
+            tlx: Vec::new(),
+        }
+    }
+}
+
+/// The consent screen, shown first: the participant ticks "I agree" before Continue, or
+/// declines, which ends the session with nothing but the decline recorded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Consent {
+    pub title: String,
+    pub text: String,
+    /// The tick box's label.
+    pub agree: String,
+    /// The end screen after declining.
+    pub declined_text: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -226,6 +328,9 @@ pub struct Study {
     pub seed: u64,
     pub counterbalance: Counterbalance,
     pub session: SessionSettings,
+    /// Shown before everything else (versions before the field had none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consent: Option<Consent>,
     pub demographics: Option<Demographics>,
     pub instructions: Vec<Instructions>,
     /// Practice blocks (condition ""), run before the conditions, never logged as trials.

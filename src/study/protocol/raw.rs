@@ -16,6 +16,7 @@ pub(super) struct RawProtocol {
     pub(super) counterbalance: RawCounterbalance,
     #[serde(default)]
     pub(super) session: RawSession,
+    pub(super) consent: Option<RawConsent>,
     pub(super) demographics: Option<RawDemographics>,
     #[serde(default)]
     pub(super) instructions: Vec<RawInstructions>,
@@ -66,36 +67,71 @@ pub(super) struct RawSession {
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
+pub(super) struct RawConsent {
+    #[serde(default = "default_consent_title")]
+    pub(super) title: String,
+    pub(super) text: Spanned<String>,
+    pub(super) agree: Option<String>,
+    pub(super) declined_text: Option<String>,
+}
+
+pub(super) fn default_consent_title() -> String {
+    "Consent".into()
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
 pub(super) struct RawDemographics {
     #[serde(default = "default_demographics_title")]
     pub(super) title: String,
-    pub(super) fields: Spanned<Vec<RawField>>,
+    pub(super) fields: Spanned<Vec<RawItem>>,
 }
 
 pub(super) fn default_demographics_title() -> String {
     "About you".into()
 }
 
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawField {
-    pub(super) id: Spanned<String>,
-    pub(super) text: String,
-    pub(super) kind: FieldKindName,
-    pub(super) min: Option<f64>,
-    pub(super) max: Option<f64>,
-    #[serde(default)]
-    pub(super) options: Vec<String>,
-    #[serde(default)]
-    pub(super) optional: bool,
-}
-
+/// A question's type (`type = "..."` in a survey, `kind = "..."` in the demographics form).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
 #[serde(rename_all = "snake_case")]
-pub(super) enum FieldKindName {
-    Number,
+pub(super) enum ItemType {
+    Likert,
     Choice,
+    Multi,
     Text,
+    Number,
+    Slider,
+    /// The NASA-TLX block (surveys only): six subscale sliders, and the 15 pairwise comparisons
+    /// with `weights = true`.
+    Tlx,
+}
+
+/// A survey item or demographics field as written; which fields a type takes is checked in
+/// `validate`.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawItem {
+    pub(super) id: Spanned<String>,
+    #[serde(rename = "type", alias = "kind")]
+    pub(super) kind: Option<Spanned<ItemType>>,
+    #[serde(default)]
+    pub(super) text: String,
+    pub(super) short: Option<String>,
+    pub(super) left: Option<String>,
+    pub(super) right: Option<String>,
+    pub(super) scale: Option<Spanned<i64>>,
+    pub(super) min: Option<Spanned<f64>>,
+    pub(super) max: Option<Spanned<f64>>,
+    pub(super) step: Option<Spanned<f64>>,
+    pub(super) options: Option<Spanned<Vec<String>>>,
+    pub(super) min_choices: Option<Spanned<i64>>,
+    pub(super) max_choices: Option<Spanned<i64>>,
+    pub(super) multiline: Option<bool>,
+    pub(super) min_chars: Option<Spanned<i64>>,
+    pub(super) max_chars: Option<Spanned<i64>>,
+    pub(super) weights: Option<bool>,
+    #[serde(default)]
+    pub(super) optional: bool,
 }
 
 #[derive(Deserialize, Debug)]
@@ -141,16 +177,6 @@ pub(super) struct RawSurvey {
 
 pub(super) fn default_scale() -> Spanned<i64> {
     Spanned::new(0..0, 7)
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawItem {
-    pub(super) id: Spanned<String>,
-    pub(super) text: String,
-    pub(super) short: Option<String>,
-    pub(super) left: String,
-    pub(super) right: String,
 }
 
 #[derive(Deserialize, Debug)]

@@ -2,6 +2,7 @@
 //! validated [`Study`]: inheritance of settings (block > condition > [defaults]), ranges, names,
 //! planners. Every refusal names the field, its line and a fix.
 
+use super::questions::Form;
 use super::raw::*;
 use super::*;
 use crate::planners;
@@ -30,7 +31,7 @@ pub(super) struct Validator<'a> {
 type V<T> = Result<T, ProtocolError>;
 
 impl Validator<'_> {
-    fn err(
+    pub(super) fn err(
         &self,
         span: Range<usize>,
         message: impl Into<String>,
@@ -136,6 +137,7 @@ impl Validator<'_> {
                     .unwrap_or(Assignment::ParticipantNumber),
             },
             session: self.session(&raw.session)?,
+            consent: raw.consent.as_ref().map(|c| self.consent(c)).transpose()?,
             demographics: raw
                 .demographics
                 .as_ref()
@@ -156,7 +158,7 @@ impl Validator<'_> {
     }
 
     /// Names become folder names and CSV values: keep them plain.
-    fn identifier(&self, s: &Spanned<String>, what: &str) -> V<String> {
+    pub(super) fn identifier(&self, s: &Spanned<String>, what: &str) -> V<String> {
         let v = s.get_ref();
         let ok = !v.is_empty()
             && v.len() <= 64
@@ -235,98 +237,50 @@ impl Validator<'_> {
                         "add [[surveys.items]] tables with id, text, left and right",
                     ));
                 }
-                let mut ids = BTreeSet::new();
-                let items = s
-                    .items
-                    .get_ref()
-                    .iter()
-                    .map(|i| {
-                        let id = self.unique_identifier(
-                            &i.id,
-                            "survey item id",
-                            &mut ids,
-                            &format!("give every item of survey '{name}' its own id"),
-                        )?;
-                        Ok(SurveyItem {
-                            id,
-                            short: i.short.clone().filter(|s| !s.trim().is_empty()),
-                            text: i.text.clone(),
-                            left: i.left.clone(),
-                            right: i.right.clone(),
-                        })
-                    })
-                    .collect::<V<Vec<_>>>()?;
+                let (items, tlx) =
+                    self.questions(&s.items, &format!("survey '{name}'"), Form::Survey)?;
                 Ok(SurveySpec {
                     name,
                     title: s.title.clone(),
                     scale: scale as u8,
                     items,
+                    tlx,
                 })
             })
             .collect()
     }
 
+    fn consent(&self, c: &RawConsent) -> V<Consent> {
+        if c.text.get_ref().trim().is_empty() {
+            return Err(self.err(
+                c.text.span(),
+                "the consent screen has no text",
+                "write what the participant agrees to in text = \"\"\"...\"\"\"",
+            ));
+        }
+        let or = |v: &Option<String>, d: &str| {
+            v.clone()
+                .filter(|s| !s.trim().is_empty())
+                .unwrap_or_else(|| d.to_string())
+        };
+        Ok(Consent {
+            title: c.title.clone(),
+            text: c.text.get_ref().clone(),
+            agree: or(
+                &c.agree,
+                "I have read the information above and agree to take part.",
+            ),
+            declined_text: or(
+                &c.declined_text,
+                "You chose not to take part. Nothing but that choice was recorded. Thank you \
+                 for your time.",
+            ),
+        })
+    }
+
     fn demographics(&self, d: &RawDemographics) -> V<Demographics> {
         self.at_most(&d.fields, limits::LIST, "demographics fields")?;
-        let mut ids = BTreeSet::new();
-        let fields = d
-            .fields
-            .get_ref()
-            .iter()
-            .map(|f| {
-                let id = self.unique_identifier(
-                    &f.id,
-                    "demographics field id",
-                    &mut ids,
-                    "give every field its own id",
-                )?;
-                let kind = match f.kind {
-                    FieldKindName::Number => {
-                        let (min, max) = (f.min.unwrap_or(0.0), f.max.unwrap_or(150.0));
-                        let lim = limits::DEMOGRAPHIC_NUMBER;
-                        let bounded = |x: f64| x.is_finite() && x.abs() <= lim;
-                        if !(bounded(min) && bounded(max) && min <= max) {
-                            return Err(self.err(
-                                f.id.span(),
-                                format!("field '{id}': min {min} and max {max} are not a range"),
-                                format!("set min <= max, both from -{lim} to {lim}"),
-                            ));
-                        }
-                        FieldKind::Number { min, max }
-                    }
-                    FieldKindName::Choice => {
-                        if f.options.len() > limits::LIST {
-                            return Err(self.err(
-                                f.id.span(),
-                                format!(
-                                    "choice field '{id}' has {} options, more than {}",
-                                    f.options.len(),
-                                    limits::LIST
-                                ),
-                                format!("use 2 to {} options", limits::LIST),
-                            ));
-                        }
-                        if f.options.len() < 2 {
-                            return Err(self.err(
-                                f.id.span(),
-                                format!("choice field '{id}' needs at least two options"),
-                                "add options = [\"...\", \"...\"]",
-                            ));
-                        }
-                        FieldKind::Choice {
-                            options: f.options.clone(),
-                        }
-                    }
-                    FieldKindName::Text => FieldKind::Text,
-                };
-                Ok(DemographicField {
-                    id,
-                    text: f.text.clone(),
-                    kind,
-                    optional: f.optional,
-                })
-            })
-            .collect::<V<Vec<_>>>()?;
+        let (fields, _) = self.questions(&d.fields, "the demographics form", Form::Demographics)?;
         Ok(Demographics {
             title: d.title.clone(),
             fields,
@@ -346,7 +300,7 @@ impl Validator<'_> {
     /// A valid identifier (see [`Self::identifier`]) not yet in `seen`, which it joins; a
     /// repeated one is an error at its own line, since it would make two rows of the data files
     /// indistinguishable.
-    fn unique_identifier(
+    pub(super) fn unique_identifier(
         &self,
         s: &Spanned<String>,
         what: &str,
