@@ -674,3 +674,266 @@ fn gui_session_a_second_window_on_one_participant_is_refused() {
         "no second session"
     );
 }
+
+/// Every question type and the consent screen, kept short: consent, a demographics form with
+/// a number, a several-of-several and an optional text field, one trial of 1 s, and a survey
+/// with a choice, a slider, a number, a several-of-several, the NASA-TLX with its pairs, a
+/// Likert item and a multi-line text box.
+const TYPES_PROTOCOL: &str = r#"
+[study]
+name = "types"
+seed = 8
+
+[defaults]
+dt = 0.05
+steps = 20
+
+[session]
+countdown_s = 1.0
+end_text = "Done, thank you."
+
+[consent]
+title = "Consent"
+text = "You will drive for a second and answer questions."
+
+[demographics]
+[[demographics.fields]]
+id = "age"
+text = "Age (years)"
+kind = "number"
+min = 16
+max = 100
+[[demographics.fields]]
+id = "drives"
+text = "Which do you drive?"
+kind = "multi"
+options = ["Car", "Motorbike", "Bicycle"]
+[[demographics.fields]]
+id = "games"
+text = "Driving games you play"
+kind = "text"
+optional = true
+
+[[surveys]]
+name = "after"
+title = "About the drive"
+[[surveys.items]]
+id = "who"
+type = "choice"
+text = "Who went first?"
+options = ["a", "b", "c"]
+[[surveys.items]]
+id = "safe"
+type = "slider"
+text = "How safe did you feel?"
+left = "Not at all"
+right = "Completely"
+step = 10
+[[surveys.items]]
+id = "count"
+type = "number"
+text = "How many cars did you see?"
+min = 0
+max = 20
+[[surveys.items]]
+id = "seen"
+type = "multi"
+text = "What did you see?"
+options = ["x", "y", "z"]
+[[surveys.items]]
+id = "tlx"
+type = "tlx"
+weights = true
+[[surveys.items]]
+id = "predictable"
+text = "The other car was predictable."
+left = "Strongly disagree"
+right = "Strongly agree"
+[[surveys.items]]
+id = "comments"
+type = "text"
+text = "Comments"
+
+[[conditions]]
+name = "cruise"
+planner = "hold_lane"
+survey = "after"
+[[conditions.blocks]]
+name = "cruise_highway"
+scene = "highway"
+trials = 1
+"#;
+
+/// Waits for the window to close by itself (the end screen's Enter), successfully.
+fn closes(w: &mut Window) {
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = w.child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the end screen's Enter did not close the window\n{}",
+            w.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "exit {status}\n{}", w.stderr());
+}
+
+#[test]
+fn gui_session_keyboard_walk_through_every_question_type() {
+    let test = "gui_session_keyboard_walk_through_every_question_type";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = project_with("types.toml", TYPES_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
+    let args = [
+        "run",
+        "--protocol",
+        "study_protocols/types.toml",
+        "--participant",
+        "Q1",
+    ];
+    let (mut w, wid) = open_window(spawner(tmp.path(), &args, &out, &stderr), "influence-sim");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    wait_for(&mut w, "the session folder", || {
+        sessions_of(&out, "types", "Q1").len() == 1
+    });
+    let dir = sessions_of(&out, "types", "Q1").remove(0);
+
+    // Consent: Enter before the box is ticked does nothing; Space ticks it, Enter continues.
+    keys(&["Return"]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(steps_done(&dir).is_empty(), "continued without agreeing");
+    keys(&["space", "Return"]);
+    done(&mut w, &dir, "consent");
+
+    // Demographics: the age box has the keyboard; Tab to the several-of-several, 1 ticks Car,
+    // Right and Space tick Motorbike; the optional text stays empty; Enter continues.
+    std::thread::sleep(Duration::from_millis(700));
+    xdotool(&["type", "--delay", "80", "40"]);
+    keys(&["Tab", "1", "Right", "space", "Return"]);
+    done(&mut w, &dir, "demographics");
+    done(&mut w, &dir, "trial:1");
+
+    // The survey, question by question.
+    keys(&["Right", "Right", "Tab"]); // choice: the first, then the second option
+    keys(&["Right", "Right", "Tab"]); // slider: placed in the middle (50), one step up
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(&["type", "--delay", "80", "7"]); // number
+    keys(&["Tab", "3", "1", "Tab"]); // several: z, then x
+    keys(&["Right", "Right", "Tab"]); // TLX mental: 50, then 55
+    for _ in 0..5 {
+        keys(&["Right", "Tab"]); // the other five subscales: 50
+    }
+    let pairs = vec!["1"; 15]; // each pair: the first subscale (and on to the next)
+    keys(&pairs);
+    keys(&["6"]); // Likert, then on to the text box
+    std::thread::sleep(Duration::from_millis(500));
+    xdotool(&["type", "--delay", "80", "Line one"]);
+    keys(&["Return"]); // a new line in the box, not Continue
+    xdotool(&["type", "--delay", "80", "line two"]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        !steps_done(&dir).iter().any(|k| k.starts_with("survey:")),
+        "Enter in the text box left the survey"
+    );
+    keys(&["Tab", "Return"]); // Tab from the last question highlights Continue
+    done(&mut w, &dir, "survey:after:cruise");
+    keys(&["Return"]);
+    closes(&mut w);
+
+    let got: std::collections::BTreeMap<String, String> = log::read_surveys(&dir)
+        .unwrap()
+        .into_iter()
+        .map(|r| (r.item, r.response))
+        .collect();
+    let want = [
+        ("age", "40"),
+        ("drives", "Car|Motorbike"),
+        ("games", ""),
+        ("who", "b"),
+        ("safe", "60"),
+        ("count", "7"),
+        ("seen", "x|z"),
+        ("tlx_mental", "55"),
+        ("tlx_frustration", "50"),
+        ("tlx_pair_mental_physical", "Mental Demand"),
+        ("tlx_pair_effort_frustration", "Effort"),
+        ("predictable", "6"),
+        ("comments", "Line one\nline two"),
+    ];
+    for (item, response) in want {
+        assert_eq!(
+            got.get(item).map(String::as_str),
+            Some(response),
+            "{item}: {got:?}"
+        );
+    }
+    assert_eq!(got.len(), 3 + 5 + 6 + 15 + 1, "{got:?}");
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{:?}", report.first_mismatch);
+    // Always the first of a pair: weights 5, 4, 3, 2, 1, 0. Raw (55 + 5 x 50) / 6, weighted
+    // (55 x 5 + 50 x (4 + 3 + 2 + 1)) / 15.
+    let a = influence_sim::analysis::analyze::run(
+        &dir,
+        &influence_sim::analysis::analyze::Options {
+            out: tmp.path().join("analysis"),
+            decay_k: 1,
+            likert_test: influence_sim::analysis::analyze::LikertTest::Both,
+            skip_bad_rows: false,
+            power: false,
+        },
+    )
+    .unwrap();
+    let t = &a.tlx[0];
+    assert!((t.raw.summary[0].mean - 305.0 / 6.0).abs() < 1e-9);
+    let w = t.weighted.as_ref().unwrap();
+    assert!((w.summary[0].mean - 775.0 / 15.0).abs() < 1e-9);
+}
+
+/// Declining consent from the keyboard ends the session at once: the decline logged, nothing
+/// else.
+#[test]
+fn gui_session_declining_consent_records_nothing_else() {
+    let test = "gui_session_declining_consent_records_nothing_else";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = project_with("types.toml", TYPES_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
+    let args = [
+        "run",
+        "--protocol",
+        "study_protocols/types.toml",
+        "--participant",
+        "Q2",
+    ];
+    let (mut w, wid) = open_window(spawner(tmp.path(), &args, &out, &stderr), "influence-sim");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    wait_for(&mut w, "the session folder", || {
+        sessions_of(&out, "types", "Q2").len() == 1
+    });
+    let dir = sessions_of(&out, "types", "Q2").remove(0);
+    let kinds = || -> Vec<String> {
+        log::read_events(&dir)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|e| e.kind)
+            .collect()
+    };
+    // Tab twice to "I do not agree", Enter.
+    keys(&["Tab", "Tab", "Return"]);
+    wait_for(&mut w, "consent_declined", || {
+        kinds().iter().any(|k| k == "consent_declined")
+    });
+    keys(&["Return"]);
+    closes(&mut w);
+    assert_eq!(kinds(), ["session_start", "consent_declined"]);
+    assert!(log::read_surveys(&dir).unwrap().is_empty());
+    assert!(log::read_trials(&dir).unwrap().is_empty());
+}

@@ -14,7 +14,8 @@
 //! - text and numbers: typed into the box, which has the keyboard while highlighted.
 //!
 //! Enter continues once every required question is answered (in a multi-line box it starts a
-//! new line), or moves the highlight to the first one that is not.
+//! new line; Tab from the last question highlights Continue), or moves the highlight to the
+//! first one that is not.
 
 use super::study::{Action, CHOSEN, ERROR, HINT, Keys, card, clear_focus, hint, likert_button};
 use crate::study::protocol::{Consent, FieldKind, SurveyItem};
@@ -24,7 +25,8 @@ use egui::{Color32, RichText};
 /// What the window keeps of a form between frames (reset when the screen changes).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FormState {
-    /// The highlighted question.
+    /// The highlighted question; the number of questions for the Continue button (where Tab
+    /// from the last question goes, so that a multi-line box at the end can be left).
     pub cursor: usize,
     /// The highlighted option of a choice or several-of-several question at the cursor.
     pub option: usize,
@@ -34,6 +36,9 @@ pub struct FormState {
     pub refused: Option<(usize, String)>,
     /// Scroll the highlighted question into view this frame.
     pub scroll: bool,
+    /// The highlight moved this frame: a text box it lands on takes the keyboard only from
+    /// the next frame, so that the digit that answered the question before is not typed in.
+    pub moved: bool,
 }
 
 /// What the consent screen keeps between frames.
@@ -72,10 +77,13 @@ pub fn draw_form(
     let n = form.spec.items.len();
     state.texts.resize(n, String::new());
     let mut out = Vec::new();
+    let was = state.cursor;
     if n > 0 {
         keyboard(form, state, keys, &mut out);
     }
-    let at_text = n > 0 && is_text(&form.spec.items[state.cursor]);
+    state.moved = state.cursor != was;
+    let at = form.spec.items.get(state.cursor);
+    let at_text = at.is_some_and(is_text);
     if !at_text {
         // Tab and Space are the form's own: egui's focus would land on a button.
         clear_focus(ctx);
@@ -93,10 +101,13 @@ pub fn draw_form(
         let e = form.error.as_ref().map(|e| e.to_string());
         ui.colored_label(ERROR, RichText::new(e.unwrap_or(" ".into())).size(16.0));
         let ready = form.can_continue();
-        let clicked = ui
-            .add_enabled(ready, egui::Button::new("Continue"))
-            .clicked();
-        let enter = keys.enter && !(n > 0 && is_multiline(&form.spec.items[state.cursor]));
+        let button = egui::Button::new("Continue").stroke(if state.cursor == n {
+            egui::Stroke::new(2.0, Color32::from_rgb(90, 160, 255))
+        } else {
+            egui::Stroke::NONE
+        });
+        let clicked = ui.add_enabled(ready, button).clicked();
+        let enter = keys.enter && !at.is_some_and(is_multiline);
         if clicked || (ready && enter && !navigated(&out)) {
             out.push(Action::SurveySubmit);
         }
@@ -131,21 +142,23 @@ fn first_unanswered(form: &SurveyForm) -> Option<usize> {
 /// The keys of this frame on the highlighted question.
 fn keyboard(form: &SurveyForm, state: &mut FormState, keys: Keys, out: &mut Vec<Action>) {
     let n = form.spec.items.len();
-    state.cursor = state.cursor.min(n - 1);
-    let item = &form.spec.items[state.cursor];
-    let arrows_move = !is_multiline(item);
+    state.cursor = state.cursor.min(n);
+    let arrows_move = !form.spec.items.get(state.cursor).is_some_and(is_multiline);
     let before = state.cursor;
     if keys.back_tab || (keys.up && arrows_move) {
         state.cursor = state.cursor.saturating_sub(1);
     }
     if keys.tab || (keys.down && arrows_move) {
-        state.cursor = (state.cursor + 1).min(n - 1);
+        state.cursor = (state.cursor + 1).min(n);
     }
     if state.cursor != before {
         state.option = first_chosen(form, state.cursor);
         state.scroll = true;
         return;
     }
+    let Some(item) = form.spec.items.get(state.cursor) else {
+        return; // on Continue: Enter presses it
+    };
     let i = state.cursor;
     let set = |value: String| Action::SurveySet { item: i, value };
     let advance = |state: &mut FormState| {
@@ -235,8 +248,11 @@ fn keyboard(form: &SurveyForm, state: &mut FormState, keys: Keys, out: &mut Vec<
 }
 
 fn first_chosen(form: &SurveyForm, i: usize) -> usize {
+    let Some(item) = form.spec.items.get(i) else {
+        return 0;
+    };
     let chosen = form.chosen(i);
-    match &form.spec.items[i].kind {
+    match &item.kind {
         FieldKind::Choice { options } | FieldKind::Multi { options, .. } => options
             .iter()
             .position(|o| chosen.contains(&o.as_str()))
@@ -386,7 +402,7 @@ fn answer_widget(
                 _ => edit,
             };
             let r = ui.add(edit);
-            if current && !r.has_focus() {
+            if current && !r.has_focus() && !state.moved {
                 r.request_focus();
             }
             if r.changed() {
