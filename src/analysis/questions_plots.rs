@@ -26,7 +26,7 @@ pub(super) fn write(a: &Analysis, out: &Path) -> Result<Vec<String>> {
             a,
             &out.join(&name),
             "NASA-TLX workload (mean ± s.e.)",
-            "Score (0-100, higher = more workload; Performance 0 = perfect)",
+            "Score (0-100, higher = more workload)",
             &groups,
             (0.0, 100.0),
         )?;

@@ -39,6 +39,7 @@ pub fn estimate(study: &Study) -> Estimate {
         * set.countdown_s;
     let breaks = study.conditions.len().saturating_sub(1) as f64 * set.break_between_conditions_s;
     let texts = study.instructions.len()
+        + usize::from(study.consent.is_some())
         + all.iter().filter(|b| !b.text.is_empty()).count()
         + study
             .conditions
