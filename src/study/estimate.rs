@@ -40,6 +40,7 @@ pub fn estimate(study: &Study) -> Estimate {
         * set.countdown_s;
     let breaks = study.conditions.len().saturating_sub(1) as f64 * set.break_between_conditions_s;
     let texts = study.instructions.len()
+        + usize::from(study.consent.is_some())
         + all.iter().filter(|b| !b.text.is_empty()).count()
         + study
             .conditions
@@ -83,7 +84,7 @@ pub fn step_s(study: &Study, step: &Step) -> f64 {
         Step::Demographics => {
             study.demographics.as_ref().map_or(0, |d| d.fields.len()) as f64 * FIELD_S
         }
-        Step::Instructions(_) | Step::Text { .. } => READ_S,
+        Step::Consent | Step::Instructions(_) | Step::Text { .. } => READ_S,
         Step::Practice {
             block, trial: t, ..
         } => trial(&study.practice[*block], *t == 1),

@@ -7,6 +7,7 @@ pub mod calibration;
 pub mod fonts;
 pub mod hud;
 pub mod operator;
+pub mod questions;
 pub mod study;
 pub mod watch;
 
