@@ -530,3 +530,79 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
     assert!(texts.contains("Anything else you noticed"), "{texts}");
     assert!(tmp.path().join("analysis/tlx.png").is_file());
 }
+
+/// A form cut off by a crash is removed from the end of surveys.csv before it is asked again;
+/// with free-text answers holding line breaks, the rows are found by the CSV reader, so the
+/// whole form before it stays, line breaks and all.
+#[test]
+fn a_form_cut_off_after_multi_line_answers_is_removed_whole() {
+    use influence_sim::study::participant::SimulatedParticipant;
+    let tmp = tempfile::tempdir().unwrap();
+    let items = "[[surveys.items]]\nid = \"a\"\ntype = \"text\"\ntext = \"A\"\n\
+                 [[surveys.items]]\nid = \"b\"\ntype = \"text\"\ntext = \"B\"\n";
+    let cond = |c: &str| {
+        format!(
+            "[[conditions]]\nname = \"{c}\"\nplanner = \"hold_lane\"\nsurvey = \"s\"\n\
+             [[conditions.blocks]]\nname = \"{c}_b\"\nscene = \"highway\"\ntrials = 1\n\
+             steps = 5\n"
+        )
+    };
+    let text = format!(
+        "[study]\nname = \"cut\"\nseed = 4\n[counterbalance]\nconditions = \"fixed\"\n\
+         [[surveys]]\nname = \"s\"\n{items}{}{}",
+        cond("c1"),
+        cond("c2")
+    );
+    let p = tmp.path().join("cut.toml");
+    std::fs::write(&p, text).unwrap();
+    let mut s = Session::open(
+        &NewSession {
+            out_root: tmp.path().join("data"),
+            protocol_path: p,
+            participant: "P01".into(),
+            ..Default::default()
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
+    let human = SimulatedParticipant::load("lane_keeper").unwrap();
+    let until = |key: &'static str| move |s: &Session| s.step_key() != key;
+    headless::drive_while(&mut s, &human, &mut until("survey:s:c1")).unwrap();
+    for (i, v) in ["one\ntwo", "three\n\nfour, \"five\""].iter().enumerate() {
+        let set = Input::SurveySet {
+            item: i,
+            value: v.to_string(),
+        };
+        assert_eq!(s.handle(100.0, set), Response::Accepted);
+    }
+    assert_eq!(s.handle(101.0, Input::SurveySubmit), Response::Accepted);
+    headless::drive_while(&mut s, &human, &mut until("survey:s:c2")).unwrap();
+    let dir = s.dir().to_path_buf();
+    drop(s);
+    let whole = log::read_surveys(&dir).unwrap();
+    assert_eq!(whole.len(), 2);
+    // The crash: the second form's first answer appended, its second not, its step not done.
+    let mut partial = whole[0].clone();
+    partial.condition = "c2".into();
+    partial.condition_position = 2;
+    partial.response = "cut\noff".into();
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.serialize(&partial).unwrap();
+    let bytes = w.into_inner().unwrap();
+    let path = dir.join(log::SURVEYS);
+    let mut all = std::fs::read(&path).unwrap();
+    all.extend(bytes);
+    std::fs::write(&path, all).unwrap();
+    let s = Session::resume(&dir, Box::new(SyncFactory)).unwrap();
+    assert_eq!(s.step_key(), "survey:s:c2", "the cut form is asked again");
+    drop(s);
+    assert_eq!(
+        log::read_surveys(&dir).unwrap(),
+        whole,
+        "the first form stays whole"
+    );
+    let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
+    assert!(events.contains("survey_incomplete"), "{events}");
+}
