@@ -863,11 +863,15 @@ impl Session {
             }
             Step::Survey {
                 survey, condition, ..
-            } => Phase::Survey(SurveyForm::new(
-                self.study.surveys[survey].clone(),
-                self.study.conditions[condition].name.clone(),
-                now,
-            )),
+            } => {
+                let mut spec = self.study.surveys[survey].clone();
+                // The TLX pairs in an order of the participant's own (the same on a resume).
+                let index = (1u64 << 40) | self.cursor as u64;
+                let seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Order, index);
+                super::tlx::shuffle_pairs(&mut spec, &mut ChaCha8Rng::seed_from_u64(seed));
+                let condition = self.study.conditions[condition].name.clone();
+                Phase::Survey(SurveyForm::new(spec, condition, now))
+            }
             Step::Break { .. } => Phase::Break {
                 until: now + self.study.session.break_between_conditions_s,
             },

@@ -9,9 +9,10 @@
 //!   weights sum to 15).
 //!
 //! Performance runs from Perfect (0) to Failure (100), so that on every subscale a higher
-//! rating is more workload.
+//! rating is more workload. The pairs are shown in a random order of the participant's own
+//! ([`shuffle_pairs`]).
 
-use super::protocol::{FieldKind, SurveyItem};
+use super::protocol::{FieldKind, SurveyItem, SurveySpec};
 use std::collections::BTreeMap;
 
 /// One subscale: its key (in item ids), name, the standard question and its anchors.
@@ -126,6 +127,27 @@ pub fn items(block: &str, weights: bool, optional: bool) -> Vec<SurveyItem> {
         }));
     }
     out
+}
+
+/// Puts the pairwise comparisons of every weighted TLX block of `spec` in a random order
+/// (the original procedure's; within a pair the subscales stay in the sheet's order), where
+/// the block's pairs stand; nothing else moves.
+pub fn shuffle_pairs(spec: &mut SurveySpec, rng: &mut impl rand::Rng) {
+    use rand::seq::SliceRandom;
+    for block in spec.tlx.iter().filter(|t| t.weights) {
+        let ids: Vec<String> = pairs()
+            .into_iter()
+            .map(|(a, b)| pair_id(&block.id, a, b))
+            .collect();
+        let at: Vec<usize> = (0..spec.items.len())
+            .filter(|&i| ids.contains(&spec.items[i].id))
+            .collect();
+        let mut items: Vec<SurveyItem> = at.iter().map(|&i| spec.items[i].clone()).collect();
+        items.shuffle(rng);
+        for (&i, item) in at.iter().zip(items) {
+            spec.items[i] = item;
+        }
+    }
 }
 
 /// One participant's TLX after one condition.

@@ -606,3 +606,47 @@ fn a_form_cut_off_after_multi_line_answers_is_removed_whole() {
     let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
     assert!(events.contains("survey_incomplete"), "{events}");
 }
+
+/// The TLX pairs are shown (and logged) in an order of the participant's own: the same for the
+/// same participant, another for another.
+#[test]
+fn the_tlx_pairs_come_in_each_participants_own_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let order = |out: &str, participant: &str| -> Vec<String> {
+        let r = headless::run(&HeadlessOptions {
+            protocol: workload(),
+            participant: participant.into(),
+            human: "lane_keeper".into(),
+            out: tmp.path().join(out),
+            seed: None,
+            planner: Some("hold_lane".into()),
+        })
+        .unwrap();
+        log::read_surveys(&r.session_dir)
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.item.contains("_pair_"))
+            .map(|r| r.item)
+            .take(15)
+            .collect()
+    };
+    let first = order("a", "P01");
+    let mut sorted = first.clone();
+    sorted.sort();
+    let mut sheet: Vec<String> = tlx::pairs()
+        .into_iter()
+        .map(|(a, b)| tlx::pair_id("tlx", a, b))
+        .collect();
+    sheet.sort();
+    assert_eq!(sorted, sheet, "all 15 pairs, once each");
+    assert_eq!(
+        order("b", "P01"),
+        first,
+        "the same participant: the same order"
+    );
+    assert_ne!(
+        order("c", "P02"),
+        first,
+        "another participant: another order"
+    );
+}
