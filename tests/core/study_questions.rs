@@ -530,3 +530,123 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
     assert!(texts.contains("Anything else you noticed"), "{texts}");
     assert!(tmp.path().join("analysis/tlx.png").is_file());
 }
+
+/// A form cut off by a crash is removed from the end of surveys.csv before it is asked again;
+/// with free-text answers holding line breaks, the rows are found by the CSV reader, so the
+/// whole form before it stays, line breaks and all.
+#[test]
+fn a_form_cut_off_after_multi_line_answers_is_removed_whole() {
+    use influence_sim::study::participant::SimulatedParticipant;
+    let tmp = tempfile::tempdir().unwrap();
+    let items = "[[surveys.items]]\nid = \"a\"\ntype = \"text\"\ntext = \"A\"\n\
+                 [[surveys.items]]\nid = \"b\"\ntype = \"text\"\ntext = \"B\"\n";
+    let cond = |c: &str| {
+        format!(
+            "[[conditions]]\nname = \"{c}\"\nplanner = \"hold_lane\"\nsurvey = \"s\"\n\
+             [[conditions.blocks]]\nname = \"{c}_b\"\nscene = \"highway\"\ntrials = 1\n\
+             steps = 5\n"
+        )
+    };
+    let text = format!(
+        "[study]\nname = \"cut\"\nseed = 4\n[counterbalance]\nconditions = \"fixed\"\n\
+         [[surveys]]\nname = \"s\"\n{items}{}{}",
+        cond("c1"),
+        cond("c2")
+    );
+    let p = tmp.path().join("cut.toml");
+    std::fs::write(&p, text).unwrap();
+    let mut s = Session::open(
+        &NewSession {
+            out_root: tmp.path().join("data"),
+            protocol_path: p,
+            participant: "P01".into(),
+            ..Default::default()
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
+    let human = SimulatedParticipant::load("lane_keeper").unwrap();
+    let until = |key: &'static str| move |s: &Session| s.step_key() != key;
+    headless::drive_while(&mut s, &human, &mut until("survey:s:c1")).unwrap();
+    for (i, v) in ["one\ntwo", "three\n\nfour, \"five\""].iter().enumerate() {
+        let set = Input::SurveySet {
+            item: i,
+            value: v.to_string(),
+        };
+        assert_eq!(s.handle(100.0, set), Response::Accepted);
+    }
+    assert_eq!(s.handle(101.0, Input::SurveySubmit), Response::Accepted);
+    headless::drive_while(&mut s, &human, &mut until("survey:s:c2")).unwrap();
+    let dir = s.dir().to_path_buf();
+    drop(s);
+    let whole = log::read_surveys(&dir).unwrap();
+    assert_eq!(whole.len(), 2);
+    // The crash: the second form's first answer appended, its second not, its step not done.
+    let mut partial = whole[0].clone();
+    partial.condition = "c2".into();
+    partial.condition_position = 2;
+    partial.response = "cut\noff".into();
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.serialize(&partial).unwrap();
+    let bytes = w.into_inner().unwrap();
+    let path = dir.join(log::SURVEYS);
+    let mut all = std::fs::read(&path).unwrap();
+    all.extend(bytes);
+    std::fs::write(&path, all).unwrap();
+    let s = Session::resume(&dir, Box::new(SyncFactory)).unwrap();
+    assert_eq!(s.step_key(), "survey:s:c2", "the cut form is asked again");
+    drop(s);
+    assert_eq!(
+        log::read_surveys(&dir).unwrap(),
+        whole,
+        "the first form stays whole"
+    );
+    let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
+    assert!(events.contains("survey_incomplete"), "{events}");
+}
+
+/// The TLX pairs are shown (and logged) in an order of the participant's own: the same for the
+/// same participant, another for another.
+#[test]
+fn the_tlx_pairs_come_in_each_participants_own_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let order = |out: &str, participant: &str| -> Vec<String> {
+        let r = headless::run(&HeadlessOptions {
+            protocol: workload(),
+            participant: participant.into(),
+            human: "lane_keeper".into(),
+            out: tmp.path().join(out),
+            seed: None,
+            planner: Some("hold_lane".into()),
+        })
+        .unwrap();
+        log::read_surveys(&r.session_dir)
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.item.contains("_pair_"))
+            .map(|r| r.item)
+            .take(15)
+            .collect()
+    };
+    let first = order("a", "P01");
+    let mut sorted = first.clone();
+    sorted.sort();
+    let mut sheet: Vec<String> = tlx::pairs()
+        .into_iter()
+        .map(|(a, b)| tlx::pair_id("tlx", a, b))
+        .collect();
+    sheet.sort();
+    assert_eq!(sorted, sheet, "all 15 pairs, once each");
+    assert_eq!(
+        order("b", "P01"),
+        first,
+        "the same participant: the same order"
+    );
+    assert_ne!(
+        order("c", "P02"),
+        first,
+        "another participant: another order"
+    );
+}
