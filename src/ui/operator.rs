@@ -27,6 +27,8 @@ pub struct OperatorView {
     /// A trial is on screen (pause, redo and skip act on it).
     pub in_trial: bool,
     pub paused: bool,
+    /// The session has ended (finished, saved or stopped): nothing is left to skip or quit.
+    pub finished: bool,
 }
 
 /// The robot's planner during a trial.
@@ -89,11 +91,13 @@ fn buttons(ui: &mut egui::Ui, v: &OperatorView, ops: &mut Vec<Operator>) {
         {
             ops.push(Operator::AbortRedo);
         }
-        if ui.button("Skip").clicked() {
-            ops.push(Operator::Skip);
-        }
-        if ui.button("Save and quit").clicked() {
-            ops.push(Operator::Quit);
+        for (label, op) in [("Skip", Operator::Skip), ("Save and quit", Operator::Quit)] {
+            if ui
+                .add_enabled(!v.finished, egui::Button::new(label))
+                .clicked()
+            {
+                ops.push(op);
+            }
         }
     });
 }

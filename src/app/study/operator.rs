@@ -31,6 +31,7 @@ impl StudyApp {
             elapsed_s: s.now(),
             remaining_s: s.expected_remaining_s(),
             overruns_session: self.overruns,
+            finished: s.is_finished(),
             ..Default::default()
         };
         if let Screen::Trial(v) | Screen::Countdown { trial: v, .. } = screen {
