@@ -70,6 +70,21 @@ impl Forms {
         (class, None)
     }
 
+    /// A choice's options in the protocol's order (none if the manifest does not say).
+    pub fn options(&self, block: &str, item: &str) -> Vec<String> {
+        let kind = self
+            .surveys
+            .get(block)
+            .and_then(|s| s.items.iter().find(|i| i.id == item))
+            .map(|i| &i.kind);
+        match kind {
+            Some(FieldKind::Choice { options } | FieldKind::Multi { options, .. }) => {
+                options.clone()
+            }
+            _ => Vec::new(),
+        }
+    }
+
     /// The question's text, for the export of free-text answers.
     pub fn text(&self, block: &str, item: &str) -> String {
         self.surveys
@@ -93,6 +108,8 @@ pub struct ChoiceAnswer {
     pub condition: String,
     pub item: String,
     pub options: Vec<String>,
+    /// Every option of the question, in the protocol's order (empty when unknown).
+    pub offered: Vec<String>,
 }
 
 /// One free-text answer, as exported for coding.
@@ -158,7 +175,8 @@ impl TlxAnswers {
 #[derive(Clone, Debug, Serialize)]
 pub struct ChoiceCounts {
     pub item: String,
-    /// Every option seen, sorted.
+    /// The question's options in the protocol's order (with any others seen after them,
+    /// sorted); an option nobody chose is counted 0.
     pub options: Vec<String>,
     pub conditions: Vec<ConditionCounts>,
 }
@@ -185,11 +203,19 @@ pub fn choice_counts(answers: &[ChoiceAnswer]) -> Vec<ChoiceCounts> {
     items
         .into_iter()
         .map(|(item, by_condition)| {
-            let options: BTreeSet<String> = by_condition
+            let seen: BTreeSet<String> = by_condition
                 .values()
                 .flatten()
                 .flat_map(|a| a.options.iter().cloned())
                 .collect();
+            let mut options: Vec<String> = by_condition
+                .values()
+                .flatten()
+                .map(|a| a.offered.clone())
+                .max_by_key(Vec::len)
+                .unwrap_or_default();
+            let extra: Vec<String> = seen.into_iter().filter(|o| !options.contains(o)).collect();
+            options.extend(extra);
             let conditions = by_condition
                 .into_iter()
                 .map(|(condition, list)| {

@@ -458,6 +458,7 @@ fn read_surveys(file: &Path, policy: BadRows, data: &mut Dataset) -> Result<usiz
                     condition: condition.to_string(),
                     item: item.to_string(),
                     options,
+                    offered: forms.options(block, item),
                 });
                 continue;
             }

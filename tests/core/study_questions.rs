@@ -516,6 +516,13 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
     let who = a.choices.iter().find(|c| c.item == "who_first").unwrap();
     let answered: usize = who.conditions.iter().map(|c| c.answers).sum();
     assert_eq!(answered, 6);
+    assert_eq!(
+        who.options,
+        ["The autonomous car", "I did", "It varied"],
+        "in the protocol's order"
+    );
+    let counted: usize = who.conditions.iter().flat_map(|c| c.counts.values()).sum();
+    assert_eq!(counted, 6, "one option per answer");
     assert_eq!(a.text_answers, 6);
     let report = std::fs::read_to_string(tmp.path().join("analysis/report.md")).unwrap();
     assert!(report.contains("## NASA-TLX"), "{report}");
