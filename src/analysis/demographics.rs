@@ -23,6 +23,11 @@ pub struct DemographicItem {
 pub fn summarise(rows: &[Demographic]) -> Vec<DemographicItem> {
     let mut order: Vec<&str> = Vec::new();
     let mut answers: BTreeMap<(&str, &str), &str> = BTreeMap::new();
+    let multi: std::collections::BTreeSet<&str> = rows
+        .iter()
+        .filter(|r| r.multi)
+        .map(|r| r.item.as_str())
+        .collect();
     for r in rows {
         if !order.contains(&r.item.as_str()) {
             order.push(&r.item);
@@ -37,9 +42,30 @@ pub fn summarise(rows: &[Demographic]) -> Vec<DemographicItem> {
                 .filter(|((i, _), v)| *i == item && !v.trim().is_empty())
                 .map(|(_, v)| *v)
                 .collect();
+            if multi.contains(item) {
+                return summarise_multi(item, &given);
+            }
             summarise_item(item, &given)
         })
         .collect()
+}
+
+/// A several-of-several field: how many participants chose each option (n = participants).
+fn summarise_multi(item: &str, given: &[&str]) -> DemographicItem {
+    let mut c: BTreeMap<&str, usize> = BTreeMap::new();
+    for o in given
+        .iter()
+        .flat_map(|v| v.split(crate::study::protocol::MULTI_SEPARATOR))
+    {
+        *c.entry(o.trim()).or_default() += 1;
+    }
+    DemographicItem {
+        item: item.to_string(),
+        n: given.len(),
+        mean: None,
+        sd: None,
+        counts: c.into_iter().map(|(k, n)| (k.to_string(), n)).collect(),
+    }
 }
 
 fn summarise_item(item: &str, given: &[&str]) -> DemographicItem {
@@ -80,6 +106,7 @@ mod tests {
             subject: subject.into(),
             item: item.into(),
             response: response.into(),
+            multi: false,
         }
     }
 
@@ -106,6 +133,20 @@ mod tests {
         assert_eq!(
             s[1].counts,
             vec![("female".to_string(), 1), ("male".to_string(), 2)]
+        );
+    }
+
+    #[test]
+    fn a_several_of_several_field_counts_each_option() {
+        let multi = |subject: &str, response: &str| Demographic {
+            multi: true,
+            ..row(subject, "drives", response)
+        };
+        let s = summarise(&[multi("a", "Car|Bicycle"), multi("b", "Car"), multi("c", "")]);
+        assert_eq!(s[0].n, 2, "participants who answered");
+        assert_eq!(
+            s[0].counts,
+            vec![("Bicycle".to_string(), 1), ("Car".to_string(), 2)]
         );
     }
 }

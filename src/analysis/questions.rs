@@ -34,17 +34,20 @@ pub struct Forms {
 }
 
 impl Forms {
-    /// The forms in the manifest of the session in `dir` (none if it has no readable manifest).
+    /// The forms in the manifest of the session in `dir`, the demographics form as survey
+    /// `demographics` (none if it has no readable manifest).
     pub fn of(dir: &Path) -> Forms {
-        let surveys = crate::study::log::read_manifest(dir)
-            .map(|m| {
-                m.resolved
-                    .surveys
-                    .into_iter()
-                    .map(|s| (s.name.clone(), s))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let Ok(m) = crate::study::log::read_manifest(dir) else {
+            return Forms::default();
+        };
+        let demographics = m.resolved.demographics.as_ref().map(|d| d.as_survey());
+        let surveys = m
+            .resolved
+            .surveys
+            .into_iter()
+            .chain(demographics)
+            .map(|s| (s.name.clone(), s))
+            .collect();
         Forms { surveys }
     }
 

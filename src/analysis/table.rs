@@ -75,6 +75,8 @@ pub struct Demographic {
     pub subject: String,
     pub item: String,
     pub response: String,
+    /// A several-of-several field: its options are counted one by one.
+    pub multi: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -433,6 +435,7 @@ fn read_surveys(file: &Path, policy: BadRows, data: &mut Dataset) -> Result<usiz
                 subject: subject.to_string(),
                 item: item.to_string(),
                 response: cell.to_string(),
+                multi: forms.class(block, item).0 == Class::Multi,
             });
             continue;
         }
