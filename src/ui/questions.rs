@@ -39,6 +39,11 @@ pub struct FormState {
     /// The highlight moved this frame: a text box it lands on takes the keyboard only from
     /// the next frame, so that the digit that answered the question before is not typed in.
     pub moved: bool,
+    /// The highlight moved on by itself after a digit answered the question before, and no
+    /// other key has come since: the next Tab or Down is taken as meaning the question now
+    /// highlighted and moves nowhere (else "6, Tab" would skip a question, and digits meant for
+    /// it would be typed into a text box further down).
+    pub advanced: bool,
 }
 
 /// What the consent screen keeps between frames.
@@ -145,6 +150,12 @@ fn keyboard(form: &SurveyForm, state: &mut FormState, keys: Keys, out: &mut Vec<
     state.cursor = state.cursor.min(n);
     let arrows_move = !form.spec.items.get(state.cursor).is_some_and(is_multiline);
     let before = state.cursor;
+    if state.advanced && keys != Keys::default() {
+        state.advanced = false;
+        if (keys.tab || keys.down) && !keys.back_tab {
+            return;
+        }
+    }
     if keys.back_tab || (keys.up && arrows_move) {
         state.cursor = state.cursor.saturating_sub(1);
     }
@@ -166,6 +177,7 @@ fn keyboard(form: &SurveyForm, state: &mut FormState, keys: Keys, out: &mut Vec<
             state.cursor += 1;
             state.option = first_chosen(form, state.cursor);
             state.scroll = true;
+            state.advanced = true;
         }
     };
     match &item.kind {
@@ -307,6 +319,7 @@ fn question(
         let clicked_here =
             ui.rect_contains_pointer(ui.min_rect()) && ui.input(|x| x.pointer.any_click());
         if (out.len() > before || clicked_here) && state.cursor != i {
+            state.advanced = false;
             state.cursor = i;
             state.option = first_chosen(form, i);
         }
@@ -608,4 +621,59 @@ pub fn draw_consent(
     });
     out.dedup();
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The workload study's survey: a Likert item, a slider, a choice, the TLX, a comment.
+    fn survey() -> SurveyForm {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("study_protocols/workload_study.toml");
+        let study = crate::study::protocol::load(&p).unwrap();
+        SurveyForm::new(study.surveys[0].clone(), "c".into(), 0.0)
+    }
+
+    fn press(form: &SurveyForm, state: &mut FormState, keys: Keys) -> Vec<Action> {
+        let mut out = Vec::new();
+        keyboard(form, state, keys, &mut out);
+        out
+    }
+
+    #[test]
+    fn a_tab_after_a_digit_moved_the_highlight_on_does_not_skip_a_question() {
+        let form = survey();
+        let mut state = FormState::default();
+        let digit = Keys {
+            digit: Some(6),
+            ..Keys::default()
+        };
+        let tab = Keys {
+            tab: true,
+            ..Keys::default()
+        };
+        let answered = press(&form, &mut state, digit);
+        assert_eq!(answered, [Action::SurveySelect { item: 0, value: 6 }]);
+        assert_eq!(state.cursor, 1, "a digit answers and moves on");
+        // Frames without keys keep the rule; the Tab means the question now highlighted.
+        press(&form, &mut state, Keys::default());
+        press(&form, &mut state, tab);
+        assert_eq!(state.cursor, 1, "the Tab did not skip question 2");
+        press(&form, &mut state, tab);
+        assert_eq!(state.cursor, 2, "a second Tab moves on");
+        // Any other key in between ends the rule: the slider's Right, then Tab.
+        let mut state = FormState::default();
+        press(&form, &mut state, digit);
+        press(
+            &form,
+            &mut state,
+            Keys {
+                right: true,
+                ..Keys::default()
+            },
+        );
+        press(&form, &mut state, tab);
+        assert_eq!(state.cursor, 2);
+    }
 }
