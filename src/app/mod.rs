@@ -8,6 +8,7 @@
 pub mod activity;
 pub mod clock;
 pub mod drive;
+pub mod frame_phases;
 pub mod frame_times;
 pub mod interpolate;
 pub mod key_gate;

@@ -8,6 +8,7 @@
 //! immediate repaint, right after another such frame has been presented ([`ShotGate`]).
 
 use super::activity::{Activity, Frame, UiKey};
+use super::frame_phases::{FramePhases, Phase};
 use super::operator_window::OperatorWindow;
 use crate::input::hub::InputHub;
 use crate::render::capture::read_texture;
@@ -95,6 +96,8 @@ pub struct Summary {
     pub operator_screenshot: Option<PathBuf>,
     /// Intervals between presented frames: percentiles, worst, frames over 33 ms.
     pub frame_times: super::frame_times::FrameTimeSummary,
+    /// Mean milliseconds per frame of each phase of drawing it ([`FramePhases`]).
+    pub phases: super::frame_phases::PhaseSummary,
     /// The practice robot's planner thread: requests, plans, overruns, panics and ticks on the
     /// safe default (absent without a planner).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -159,6 +162,9 @@ struct App {
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
     frame_times: super::frame_times::FrameTimes,
+    phases: FramePhases,
+    /// Where the current phase of this frame began ([`FramePhases::lap`]).
+    lap: Instant,
     screenshot_written: Option<PathBuf>,
     shot_gate: ShotGate,
     error: Option<anyhow::Error>,
@@ -203,6 +209,8 @@ impl App {
             first_frame: None,
             last_frame: None,
             frame_times: Default::default(),
+            phases: FramePhases::default(),
+            lap: now,
             screenshot_written: None,
             shot_gate: ShotGate::default(),
             error: None,
@@ -244,6 +252,7 @@ impl App {
                 .clone()
                 .filter(|_| self.operator_shot_written),
             frame_times: self.frame_times.summary(),
+            phases: self.phases.summary(),
         }
     }
 
@@ -340,6 +349,7 @@ impl App {
             // Keys released while unfocused never arrive: forget them.
             self.input.keyboard.keys = Default::default();
         }
+        self.lap = now;
         let pressed = std::mem::take(&mut self.pressed);
         let lent = self
             .operator_focus_at
@@ -352,6 +362,7 @@ impl App {
             never_focused: !self.had_focus,
             pressed: &pressed,
         });
+        self.phases.lap(Phase::Update, &mut self.lap);
         if self.activity.done() {
             event_loop.exit();
             return;
@@ -381,6 +392,7 @@ impl App {
         match self.draw(shot.as_deref(), overdue) {
             Ok(Some(d)) => {
                 self.frames += 1;
+                self.phases.frame();
                 let first = *self.first_frame.get_or_insert(now);
                 let end = Instant::now();
                 if let Some(previous) = self.last_frame {
@@ -432,10 +444,12 @@ impl App {
         if !(shot.is_some() || op.due(now)) {
             return;
         }
+        self.lap = Instant::now();
         match op.draw(&g.gpu, self.activity.as_mut(), shot) {
             Ok(drawn) => self.operator_shot_written |= drawn && shot.is_some(),
             Err(e) => tracing::error!("the operator's window: {e:#}"),
         }
+        self.phases.lap(Phase::Operator, &mut self.lap);
     }
 
     /// Draws one frame; Ok(None) when the surface gave no texture this time. The screenshot, if
@@ -464,6 +478,7 @@ impl App {
             }
             _ => return Ok(None),
         };
+        self.phases.lap(Phase::Acquire, &mut self.lap);
         let size = (g.config.width, g.config.height);
         let view = tex.texture.create_view(&Default::default());
         let mut raw = g.egui_state.take_egui_input(&g.window);
@@ -477,7 +492,9 @@ impl App {
         let screenshot = screenshot.filter(|_| self.shot_gate.capture(settled, overdue));
         g.egui_state
             .handle_platform_output(&g.window, out.platform_output);
+        self.phases.lap(Phase::Ui, &mut self.lap);
         let prims = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+        self.phases.lap(Phase::Tessellate, &mut self.lap);
         let device = &g.gpu.device;
         let queue = &g.gpu.queue;
         let mut enc = device.create_command_encoder(&Default::default());
@@ -498,6 +515,7 @@ impl App {
             }
             None => clear(&mut enc, &view),
         }
+        self.phases.lap(Phase::Scene, &mut self.lap);
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: out.pixels_per_point,
@@ -511,7 +529,9 @@ impl App {
             &screen,
             out.textures_delta,
         );
+        self.phases.lap(Phase::Egui, &mut self.lap);
         queue.submit(extra.into_iter().chain([enc.finish()]));
+        self.phases.lap(Phase::Submit, &mut self.lap);
         if let Some(path) = screenshot {
             if !g.can_copy {
                 anyhow::bail!(
@@ -523,6 +543,7 @@ impl App {
                 .with_context(|| format!("writing the screenshot {}", path.display()))?;
         }
         queue.present(tex);
+        self.phases.lap(Phase::Present, &mut self.lap);
         Ok(Some(Drawn {
             settled,
             shot: screenshot.is_some(),

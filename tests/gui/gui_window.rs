@@ -47,6 +47,16 @@ fn screenshot_after(scene: &str, robot: Option<&str>, seconds: u32) -> serde_jso
         ft["over_33ms_after_1s"].as_u64() <= ft["over_33ms"].as_u64(),
         "{summary}"
     );
+    // The phases of a frame add up to about one frame, and drawing takes some of it.
+    let phases = summary["phases"]
+        .as_object()
+        .expect("phases in the summary");
+    let total: f64 = phases.values().map(|v| v.as_f64().unwrap()).sum();
+    assert!(
+        total > 0.0 && total <= 1.5 * ms("mean_ms") + 1.0,
+        "{summary}"
+    );
+    assert!(phases["submit_ms"].as_f64().unwrap() > 0.0, "{summary}");
     let img = window_common::screenshot(&png, 50, scene);
     assert!(
         count_close(&img, palette::ASPHALT, 6) > 5_000,
