@@ -933,7 +933,17 @@ fn gui_session_declining_consent_records_nothing_else() {
     });
     keys(&["Return"]);
     closes(&mut w);
-    assert_eq!(kinds(), ["session_start", "consent_declined"]);
+    // Nothing of the session but its start and the decline (the window's own notes, e.g. a
+    // device seen, may be there).
+    let all = kinds();
+    let recorded = |k: &&String| {
+        !matches!(
+            k.as_str(),
+            "device" | "planner_overrun" | "planner_failed" | "planner_fallback"
+        )
+    };
+    let session: Vec<&String> = all.iter().filter(recorded).collect();
+    assert_eq!(session, ["session_start", "consent_declined"], "{all:?}");
     assert!(log::read_surveys(&dir).unwrap().is_empty());
     assert!(log::read_trials(&dir).unwrap().is_empty());
 }
