@@ -933,13 +933,15 @@ fn gui_session_declining_consent_records_nothing_else() {
     });
     keys(&["Return"]);
     closes(&mut w);
-    // Nothing of the session but its start and the decline (the window's own notes, e.g. a
-    // device seen, may be there).
+    // Nothing of the session but its start and the decline. The window's own notes (a device
+    // seen) may be there, and a `resume`: when the X server refused the first window after it
+    // had created the session, `open_window` starts the program again, which resumes the
+    // session at the consent screen.
     let all = kinds();
     let recorded = |k: &&String| {
         !matches!(
             k.as_str(),
-            "device" | "planner_overrun" | "planner_failed" | "planner_fallback"
+            "device" | "resume" | "planner_overrun" | "planner_failed" | "planner_fallback"
         )
     };
     let session: Vec<&String> = all.iter().filter(recorded).collect();
