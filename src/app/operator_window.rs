@@ -2,9 +2,10 @@
 //!
 //! It shares the participant window's GPU device and event loop but has its own surface and
 //! egui context, and it never takes the keyboard: it opens inactive, its key events are dropped,
-//! and when a click gives it the focus the participant's window asks for it back. It presents
-//! without vsync and is drawn at most [`OPERATOR_FPS`] times a second, so that it never holds up
-//! the participant's frames.
+//! and when a click gives it the focus the participant's window asks for it back (the trial
+//! pauses meanwhile, as for any focus loss). It presents without vsync and is drawn at most
+//! [`OPERATOR_FPS`] times a second, inside the participant's frame loop: its cost is
+//! `phases.operator` in `--fps`.
 
 use super::activity::Activity;
 use crate::render::capture::read_texture;
@@ -32,14 +33,12 @@ fn place(
     beside: &Window,
     width: u32,
 ) -> Option<winit::dpi::PhysicalPosition<i32>> {
-    let theirs = beside.current_monitor();
-    if let Some(other) = event_loop
-        .available_monitors()
-        .find(|m| Some(m) != theirs.as_ref())
-    {
+    // Without knowing the participant's monitor, any choice could be that one.
+    let theirs = beside.current_monitor()?;
+    if let Some(other) = event_loop.available_monitors().find(|m| *m != theirs) {
         return Some(other.position());
     }
-    let (monitor, at) = (theirs?, beside.outer_position().ok()?);
+    let (monitor, at) = (theirs, beside.outer_position().ok()?);
     let right = at.x + beside.outer_size().width as i32;
     let fits = right + width as i32 <= monitor.position().x + monitor.size().width as i32;
     fits.then(|| winit::dpi::PhysicalPosition::new(right, at.y))

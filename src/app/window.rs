@@ -169,15 +169,10 @@ struct App {
     shot_gate: ShotGate,
     error: Option<anyhow::Error>,
     operator: Option<OperatorWindow>,
-    /// When a click last gave the operator's window the focus: the participant's window has
-    /// asked for it back, and until [`REFOCUS_GRACE_S`] has passed this is not a focus loss.
-    operator_focus_at: Option<Instant>,
+    /// The operator window's id, kept after it is closed so that its last events are dropped.
+    operator_id: Option<WindowId>,
     operator_shot_written: bool,
 }
-
-/// Seconds the participant's window may take to get the focus back from the operator's window
-/// before the trial pauses as it does for any focus loss.
-const REFOCUS_GRACE_S: f64 = 1.0;
 
 /// What drawing one frame did.
 struct Drawn {
@@ -215,7 +210,7 @@ impl App {
             shot_gate: ShotGate::default(),
             error: None,
             operator: None,
-            operator_focus_at: None,
+            operator_id: None,
             operator_shot_written: false,
         }
     }
@@ -351,14 +346,11 @@ impl App {
         }
         self.lap = now;
         let pressed = std::mem::take(&mut self.pressed);
-        let lent = self
-            .operator_focus_at
-            .is_some_and(|at| (now - at).as_secs_f64() < REFOCUS_GRACE_S);
         self.activity.update(&mut Frame {
             now: t,
             dt,
             input: &mut self.input,
-            focused: self.focused || lent,
+            focused: self.focused,
             never_focused: !self.had_focus,
             pressed: &pressed,
         });
@@ -367,6 +359,8 @@ impl App {
             event_loop.exit();
             return;
         }
+        // Whether or not the participant's frame is drawn (minimised, occluded).
+        self.draw_operator(now);
         let due = self.opts.exit_after.is_some_and(|e| t >= e)
             || self
                 .opts
@@ -415,8 +409,13 @@ impl App {
                     }
                     self.screenshot_written = shot;
                 }
-                self.draw_operator(now, d.shot);
-                if due && self.screenshot_written.is_some() == self.opts.screenshot.is_some() {
+                let operator_shot_done = self.opts.operator_screenshot.is_none()
+                    || self.operator_shot_written
+                    || overdue;
+                if due
+                    && self.screenshot_written.is_some() == self.opts.screenshot.is_some()
+                    && operator_shot_done
+                {
                     event_loop.exit();
                 }
             }
@@ -430,9 +429,9 @@ impl App {
         }
     }
 
-    /// Redraws the operator's window when due, and with the participant's screenshot takes its
-    /// own (`--operator-screenshot`).
-    fn draw_operator(&mut self, now: Instant, participant_shot: bool) {
+    /// Redraws the operator's window when due; once the participant's screenshot is written it
+    /// takes its own (`--operator-screenshot`), trying again each frame until it is.
+    fn draw_operator(&mut self, now: Instant) {
         let (Some(op), Some(g)) = (&mut self.operator, &self.gfx) else {
             return;
         };
@@ -440,7 +439,7 @@ impl App {
             .opts
             .operator_screenshot
             .as_deref()
-            .filter(|_| participant_shot && !self.operator_shot_written);
+            .filter(|_| self.screenshot_written.is_some() && !self.operator_shot_written);
         if !(shot.is_some() || op.due(now)) {
             return;
         }
@@ -668,9 +667,11 @@ impl App {
                 self.operator = None;
             }
             WindowEvent::Focused(true) => {
-                self.operator_focus_at = Some(Instant::now());
+                // The participant's window has lost the focus (and its trial pauses, as for any
+                // focus loss): ask for it back at once.
                 self.input.keyboard.keys = Default::default();
-                if let Some(g) = &self.gfx {
+                if let (Some(op), Some(g)) = (&mut self.operator, &self.gfx) {
+                    op.on_event(&g.gpu, &WindowEvent::Focused(true));
                     g.window.focus_window();
                 }
             }
@@ -692,7 +693,10 @@ impl ApplicationHandler for App {
             Ok(g) => {
                 if self.opts.operator_window {
                     match OperatorWindow::open(event_loop, &g.gpu, &g.window) {
-                        Ok(op) => self.operator = Some(op),
+                        Ok(op) => {
+                            self.operator_id = Some(op.id());
+                            self.operator = Some(op);
+                        }
                         Err(e) => return self.fail(event_loop, e),
                     }
                 }
@@ -705,7 +709,7 @@ impl ApplicationHandler for App {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, id: WindowId, event: WindowEvent) {
-        if self.operator.as_ref().is_some_and(|op| op.id() == id) {
+        if self.operator_id == Some(id) {
             return self.operator_event(event);
         }
         if let Some(g) = &mut self.gfx {
@@ -717,9 +721,6 @@ impl ApplicationHandler for App {
             WindowEvent::Focused(f) => {
                 self.had_focus |= f;
                 self.focused = f || !self.had_focus;
-                if f {
-                    self.operator_focus_at = None;
-                }
             }
             WindowEvent::Occluded(o) => self.occluded = o,
             WindowEvent::KeyboardInput { event, .. } => self.key(&event),

@@ -83,7 +83,11 @@ fn buttons(ui: &mut egui::Ui, v: &OperatorView, ops: &mut Vec<Operator>) {
             .add_enabled(v.in_trial, egui::Button::new(pause))
             .clicked()
         {
-            ops.push(Operator::Pause);
+            ops.push(if v.paused {
+                Operator::Unpause
+            } else {
+                Operator::Pause
+            });
         }
         if ui
             .add_enabled(v.in_trial, egui::Button::new("Redo trial"))

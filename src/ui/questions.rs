@@ -145,15 +145,17 @@ fn first_unanswered(form: &SurveyForm) -> Option<usize> {
 }
 
 /// The keys of this frame on the highlighted question.
-fn keyboard(form: &SurveyForm, state: &mut FormState, keys: Keys, out: &mut Vec<Action>) {
+fn keyboard(form: &SurveyForm, state: &mut FormState, mut keys: Keys, out: &mut Vec<Action>) {
     let n = form.spec.items.len();
     state.cursor = state.cursor.min(n);
     let arrows_move = !form.spec.items.get(state.cursor).is_some_and(is_multiline);
     let before = state.cursor;
     if state.advanced && keys != Keys::default() {
         state.advanced = false;
-        if (keys.tab || keys.down) && !keys.back_tab {
-            return;
+        if !keys.back_tab {
+            // Only the move is dropped: any other key of this frame still acts.
+            keys.tab = false;
+            keys.down = false;
         }
     }
     if keys.back_tab || (keys.up && arrows_move) {
@@ -318,8 +320,11 @@ fn question(
         answer_widget(ui, form, state, i, out);
         let clicked_here =
             ui.rect_contains_pointer(ui.min_rect()) && ui.input(|x| x.pointer.any_click());
-        if (out.len() > before || clicked_here) && state.cursor != i {
+        if out.len() > before || clicked_here {
+            // Answered or clicked (typing included): the Tab that follows means to move on.
             state.advanced = false;
+        }
+        if (out.len() > before || clicked_here) && state.cursor != i {
             state.cursor = i;
             state.option = first_chosen(form, i);
         }

@@ -89,6 +89,9 @@ pub struct StudyApp {
     consent: ConsentState,
     /// The operator window's belief history for the trial on screen.
     beliefs: Option<operator::BeliefHistory>,
+    /// When the operator window's Resume was pressed: it waits for the participant's window to
+    /// have the focus back (the click took it), [`operator::RESUME_WAIT_S`] at most.
+    resume_asked: Option<f64>,
 }
 
 impl StudyApp {
@@ -116,6 +119,7 @@ impl StudyApp {
             form: FormState::default(),
             consent: ConsentState::default(),
             beliefs: None,
+            resume_asked: None,
         };
         app.screen = app.screen_id();
         app
@@ -252,6 +256,7 @@ impl Activity for StudyApp {
             f.never_focused,
             f.input.block().map(|b| b.message()),
         );
+        self.operator_resume(f.now);
         if let Stage::Launcher { form, .. } = &mut self.stage {
             form.input_ok = f.input.block().is_none();
             if f.pressed.contains(&UiKey::Escape) {
@@ -401,9 +406,7 @@ impl Activity for StudyApp {
     }
 
     fn operator(&mut self, op: Operator) {
-        // As a chord would: applied in the next update, on the screen it was pressed on.
-        self.actions_for = self.screen;
-        self.actions.push(Action::Operator(op));
+        self.operator_button(op);
     }
 
     fn label(&self) -> String {

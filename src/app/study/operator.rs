@@ -9,10 +9,56 @@ use crate::planners::Hypothesis;
 use crate::study::log::{self, BeliefRow};
 use crate::ui::operator::{OperatorView, PlannerStatus};
 
+/// Seconds the operator window's Resume waits for the participant's window to get the focus
+/// back before it gives up (the operator presses it again).
+pub(super) const RESUME_WAIT_S: f64 = 2.0;
+
 /// The belief history of one trial: (its step key, (trial in block, belief) of earlier trials).
 pub(super) type BeliefHistory = (String, Vec<(usize, Vec<Hypothesis>)>);
 
 impl StudyApp {
+    /// A button of the operator's window. A click there takes the keyboard focus from the
+    /// participant's window for a moment, and the trial pauses for that as for any focus loss;
+    /// so Pause makes such a pause the operator's (which a refocus does not lift), and Resume
+    /// waits until the participant's window has the focus back. The rest act as the chords.
+    pub(super) fn operator_button(&mut self, op: Operator) {
+        let paused = self
+            .session()
+            .and_then(|s| s.trial())
+            .is_some_and(|t| t.paused);
+        match op {
+            Operator::Pause if paused => {
+                self.pause.active = None;
+                let key = self.session().map(|s| s.step_key()).unwrap_or_default();
+                self.event("operator_pause", &key);
+            }
+            Operator::Unpause => {
+                if paused {
+                    self.resume_asked = Some(self.now);
+                }
+            }
+            op => {
+                self.actions_for = self.screen;
+                self.actions.push(Action::Operator(op));
+            }
+        }
+    }
+
+    /// A Resume waiting for the focus: the chord's resume once the participant can drive.
+    pub(super) fn operator_resume(&mut self, now: f64) {
+        let Some(asked) = self.resume_asked else {
+            return;
+        };
+        if AutoPause::operator_may_resume(self.cause.as_ref()) {
+            self.resume_asked = None;
+            self.actions_for = self.screen;
+            self.actions.push(Action::Operator(Operator::Pause));
+        } else if now - asked > RESUME_WAIT_S {
+            self.resume_asked = None;
+            tracing::info!("Resume gave up: the participant's window has not got the focus back");
+        }
+    }
+
     /// The operator window's view of this frame.
     pub(super) fn operator_state(&mut self) -> Option<OperatorView> {
         let Stage::Session(s) = &self.stage else {
@@ -61,7 +107,7 @@ fn belief_history(
     s: &Session,
     v: &crate::study::session::TrialView<'_>,
 ) -> Vec<(usize, Vec<Hypothesis>)> {
-    let key = s.step_key();
+    let key = format!("{} {}", s.dir().display(), s.step_key());
     if cache.as_ref().is_none_or(|(k, _)| *k != key) {
         let rows = log::read_beliefs(s.dir())
             .ok()
@@ -162,6 +208,10 @@ mod tests {
 
     /// Frames of 50 ms from `t0` to `t1`, focused, giving the planner thread time to answer.
     fn frames(app: &mut StudyApp, hub: &mut InputHub, t0: f64, t1: f64) {
+        frames_with(app, hub, t0, t1, true);
+    }
+
+    fn frames_with(app: &mut StudyApp, hub: &mut InputHub, t0: f64, t1: f64, focused: bool) {
         let mut t = t0;
         while t < t1 {
             hub.update(t, 0.05);
@@ -169,7 +219,7 @@ mod tests {
                 now: t,
                 dt: 0.05,
                 input: hub,
-                focused: true,
+                focused,
                 never_focused: false,
                 pressed: &[],
             });
@@ -201,12 +251,38 @@ mod tests {
         app.operator(Operator::Pause);
         frames(&mut app, &mut hub, 7.0, 7.1);
         assert!(app.operator_view().unwrap().paused);
-        app.operator(Operator::Pause);
+        app.operator(Operator::Unpause);
         frames(&mut app, &mut hub, 7.1, 7.2);
         assert!(!app.operator_view().unwrap().paused);
         app.operator(Operator::AbortRedo);
         frames(&mut app, &mut hub, 7.2, 7.3);
         assert_eq!(app.session().unwrap().trial().unwrap().attempt, 2);
+    }
+
+    /// A click on the operator's window takes the focus for a moment: the trial pauses as for
+    /// any focus loss; Pause then keeps it paused after the refocus, and Resume waits for it.
+    #[test]
+    fn the_operator_buttons_work_though_a_click_takes_the_focus() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut app = at_a_unified_trial(tmp.path());
+        let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+        frames(&mut app, &mut hub, 2.0, 6.0);
+        let paused = |app: &mut StudyApp| app.operator_view().unwrap().paused;
+        assert!(!paused(&mut app));
+        frames_with(&mut app, &mut hub, 6.0, 6.1, false);
+        assert!(paused(&mut app), "the click's focus loss pauses");
+        app.operator(Operator::Pause);
+        frames(&mut app, &mut hub, 6.1, 10.0);
+        assert!(
+            paused(&mut app),
+            "a refocus does not lift the operator's pause"
+        );
+        // Resume pressed while the focus is still away: it waits, then acts on the refocus.
+        app.operator(Operator::Unpause);
+        frames_with(&mut app, &mut hub, 10.0, 10.5, false);
+        assert!(paused(&mut app));
+        frames(&mut app, &mut hub, 10.5, 10.6);
+        assert!(!paused(&mut app), "Resume acted once the focus came back");
     }
 
     fn of(belief: &[Hypothesis], variable: &str) -> Vec<f64> {
