@@ -323,10 +323,10 @@ fn question(
         if out.len() > before || clicked_here {
             // Answered or clicked (typing included): the Tab that follows means to move on.
             state.advanced = false;
-        }
-        if (out.len() > before || clicked_here) && state.cursor != i {
-            state.cursor = i;
-            state.option = first_chosen(form, i);
+            if state.cursor != i {
+                state.cursor = i;
+                state.option = first_chosen(form, i);
+            }
         }
         if let Some((_, e)) = state.refused.as_ref().filter(|(f, _)| *f == i) {
             ui.colored_label(ERROR, RichText::new(e).size(16.0));
