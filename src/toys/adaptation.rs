@@ -121,37 +121,61 @@ impl AdaptState {
     /// Every state [`Self::update`] can move to, with its probability: g_l as a distribution,
     /// for planners that sum over it instead of sampling it.
     pub fn outcomes(&self, rule: &Adaptation, n_phi: usize, success: bool) -> Vec<(f64, Self)> {
-        let mut settled = *self;
-        let mut after_rule = Vec::with_capacity(n_phi);
-        if settled.settle(rule, success) != Switch::Exploited {
-            after_rule.push((1.0, settled));
-        } else {
-            let targets = self.evasive_rules(rule, n_phi);
-            let p = 1.0 / targets.len() as f64;
-            for to in targets {
-                let mut s = settled;
-                s.exploit(to);
-                after_rule.push((p, s));
-            }
-        }
+        let mut out = Vec::new();
+        self.for_each_outcome(rule, n_phi, success, |p, s| out.push((p, s)));
+        out
+    }
+
+    /// [`Self::outcomes`] without allocating: `f(probability, state)` for each (a state may
+    /// come more than once, e.g. a random switch back to where the rule sent it).
+    pub fn for_each_outcome(
+        &self,
+        rule: &Adaptation,
+        n_phi: usize,
+        success: bool,
+        mut f: impl FnMut(f64, Self),
+    ) {
         let random = if n_phi > 1 {
             rule.random_switch.clamp(0.0, 1.0)
         } else {
             0.0
         };
-        if random == 0.0 {
-            return after_rule;
-        }
-        let mut out = Vec::with_capacity(after_rule.len() * n_phi);
-        for (p, s) in after_rule {
-            out.push((p * (1.0 - random), s));
+        let mut after_random = |p: f64, s: Self| {
+            if random == 0.0 {
+                return f(p, s);
+            }
+            f(p * (1.0 - random), s);
             for to in others(s.phi as usize, n_phi) {
                 let mut r = s;
                 r.switch_at_random(to);
-                out.push((p * random / (n_phi - 1) as f64, r));
+                f(p * random / (n_phi - 1) as f64, r);
+            }
+        };
+        let mut settled = *self;
+        if settled.settle(rule, success) != Switch::Exploited {
+            return after_random(1.0, settled);
+        }
+        let phi = self.phi as usize;
+        match &rule.on_exploited {
+            OnExploited::Map(map) => {
+                let mut s = settled;
+                s.exploit(map.get(phi).copied().unwrap_or(0));
+                after_random(1.0, s);
+            }
+            OnExploited::AnyOther if n_phi > 1 => {
+                let p = 1.0 / (n_phi - 1) as f64;
+                for to in others(phi, n_phi) {
+                    let mut s = settled;
+                    s.exploit(to);
+                    after_random(p, s);
+                }
+            }
+            OnExploited::AnyOther => {
+                let mut s = settled;
+                s.exploit(phi);
+                after_random(1.0, s);
             }
         }
-        out
     }
 
     /// The rules an exploited human may switch to, equally likely (one, its own, when there is

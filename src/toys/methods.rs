@@ -2,6 +2,7 @@
 
 use super::actions_to;
 use super::adaptation::{AdaptState, Adaptation};
+use super::family::{ExactBelief, Family};
 use super::model::{Hypothesis, Observed, ToyModel, point_estimate, z_key};
 use super::planners::{ToyObservation, ToyPlanner, ToyStep};
 use super::{T, ToyKind};
@@ -93,6 +94,20 @@ pub struct ToyPlannerConfig {
     /// Interactions the leaf value counts (with `leaf = "value"`), wherever the leaf is: with
     /// discount 0.95, the 21st interaction weighs 0.36 of the first.
     pub leaf_horizon: usize,
+    /// Unified's hypotheses about g_l (our setting).
+    pub hypotheses: ToyHypotheses,
+}
+
+/// What Unified (our setting) believes the human's long-term dynamics may be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToyHypotheses {
+    /// The broad family ([`super::family::Family::broad`]: every window up to 12, every
+    /// threshold below it, evasion 0-12, random switches 0-10%) with the exact belief over it.
+    Family,
+    /// The hand-picked grid of 91 ([`ToyModel::unified_rules`]) with a particle belief: the
+    /// default until 2026-12-21, kept to compare.
+    Grid,
 }
 
 /// The leaf estimate of the simulation-2 search.
@@ -125,6 +140,7 @@ impl Default for ToyPlannerConfig {
             miss_likelihood: 1e-3,
             leaf: ToyLeaf::Value,
             leaf_horizon: 20,
+            hypotheses: ToyHypotheses::Family,
         }
     }
 }
@@ -132,14 +148,17 @@ impl Default for ToyPlannerConfig {
 impl ToyPlannerConfig {
     /// The robot's model of `kind` with hypotheses `rules` under these settings.
     fn model(&self, kind: ToyKind, rules: Vec<Adaptation>) -> ToyModel {
-        let horizon = (self.leaf == ToyLeaf::Value).then_some(self.leaf_horizon);
         ToyModel::new(
             kind.env(),
             rules,
             self.miss_likelihood,
             self.discount,
-            horizon,
+            self.leaf_horizon(),
         )
+    }
+
+    fn leaf_horizon(&self) -> Option<usize> {
+        (self.leaf == ToyLeaf::Value).then_some(self.leaf_horizon)
     }
 
     /// The solver's settings; `value_leaf` when the model has value tables.
@@ -222,22 +241,53 @@ fn search(
     }
 }
 
-/// Unified: a particle belief over (phi, its adaptation state, its long-term dynamics) from a
-/// uniform prior, updated from every observed z, and POMCPOW over the MOMDP whose transitions
-/// include g_l, so that the plan accounts for how this interaction changes phi later.
+/// Unified: a belief over (phi, its adaptation state, its long-term dynamics), updated from
+/// every observed z, and POMCPOW over the MOMDP whose transitions include g_l, so that the plan
+/// accounts for how this interaction changes phi later.
 pub struct Unified {
     name: &'static str,
     pomdp: InteractionPomdp,
     cfg: ToyPlannerConfig,
-    belief: ParticleBelief<Hypothesis>,
+    belief: ToyBelief,
     rng: SimRng,
 }
 
+/// Unified's belief: particles over a few hypotheses, or exact over the broad family.
+enum ToyBelief {
+    Particles(ParticleBelief<Hypothesis>),
+    Exact(ExactBelief),
+}
+
 impl Unified {
-    /// Our setting: g_l unknown, one of [`ToyModel::unified_rules`].
+    /// Our setting: g_l unknown, a member of the broad family (or of the old grid, with
+    /// `hypotheses = "grid"`).
     pub fn new(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> anyhow::Result<Self> {
-        let rules = ToyModel::unified_rules(cfg.model_random_switch);
-        Self::with_rules("unified", kind, cfg, rules, seed)
+        match cfg.hypotheses {
+            ToyHypotheses::Grid => {
+                let rules = ToyModel::unified_rules(cfg.model_random_switch);
+                Self::with_rules("unified", kind, cfg, rules, seed)
+            }
+            ToyHypotheses::Family => Ok(Self::with_family(kind, cfg, seed)),
+        }
+    }
+
+    fn with_family(kind: ToyKind, cfg: ToyPlannerConfig, seed: u64) -> Self {
+        let family = Family::broad();
+        let model = ToyModel::new_family(
+            kind.env(),
+            family.rules.clone(),
+            cfg.miss_likelihood,
+            cfg.discount,
+            cfg.leaf_horizon(),
+        );
+        let belief = ToyBelief::Exact(ExactBelief::new(&family, model.n_phi()));
+        Unified {
+            name: "unified",
+            pomdp: InteractionPomdp(model),
+            cfg,
+            belief,
+            rng: SimRng::seed_from_u64(seed),
+        }
     }
 
     /// The paper's setting: the robot knows the human's g_l (`known`, exactly the simulated
@@ -275,13 +325,18 @@ impl Unified {
             name,
             pomdp: InteractionPomdp(model),
             cfg,
-            belief,
+            belief: ToyBelief::Particles(belief),
             rng,
         })
     }
 
-    pub fn belief(&self) -> &ParticleBelief<Hypothesis> {
-        &self.belief
+    /// Probability of the hypotheses about g_l that `pick` selects.
+    pub fn belief_in_rule(&self, pick: impl Fn(&Adaptation) -> bool) -> f64 {
+        let rules = &self.pomdp.0.rules;
+        match &self.belief {
+            ToyBelief::Particles(b) => b.probability(|y| pick(&rules[y.rule as usize])),
+            ToyBelief::Exact(b) => b.probability_rule(pick),
+        }
     }
 }
 
@@ -298,10 +353,17 @@ impl ToyPlanner for Unified {
         let belief = &self.belief;
         let draw = |rng: &mut SimRng| {
             use crate::solver::belief::BeliefSampler;
-            ToyState {
-                x,
-                y: belief.sample(rng),
-            }
+            let y = match belief {
+                ToyBelief::Particles(b) => b.sample(rng),
+                ToyBelief::Exact(b) => {
+                    let (rule, state) = b.sample(rng);
+                    Hypothesis {
+                        state,
+                        rule: rule as u16,
+                    }
+                }
+            };
+            ToyState { x, y }
         };
         let target = search(&self.pomdp, &self.cfg, &draw, &mut self.rng);
         actions_to(self.pomdp.0.env, obs.z, target)
@@ -313,18 +375,37 @@ impl ToyPlanner for Unified {
             z: step.z,
             memory: step.memory,
         };
-        self.belief.update_with(
-            |y, rng| {
-                let lik = model.likelihood(&x, y, step.robot_final, step.z_next);
-                (model.next_latent(y, step.success, rng), lik)
-            },
-            &mut |rng| model.prior_sample(rng),
-            &mut self.rng,
-        );
+        match &mut self.belief {
+            ToyBelief::Particles(b) => {
+                b.update_with(
+                    |y, rng| {
+                        let lik = model.likelihood(&x, y, step.robot_final, step.z_next);
+                        (model.next_latent(y, step.success, rng), lik)
+                    },
+                    &mut |rng| model.prior_sample(rng),
+                    &mut self.rng,
+                );
+            }
+            ToyBelief::Exact(b) => {
+                let lik: Vec<f64> = (0..model.n_phi())
+                    .map(|phi| {
+                        let y = Hypothesis {
+                            state: AdaptState::new(phi),
+                            rule: 0,
+                        };
+                        model.likelihood(&x, &y, step.robot_final, step.z_next)
+                    })
+                    .collect();
+                b.update(&lik, step.success);
+            }
+        }
     }
 
     fn belief_in(&self, phi: usize) -> Option<f64> {
-        Some(self.belief.probability(|y| y.state.phi as usize == phi))
+        Some(match &self.belief {
+            ToyBelief::Particles(b) => b.probability(|y| y.state.phi as usize == phi),
+            ToyBelief::Exact(b) => b.probability_phi(phi),
+        })
     }
 }
 

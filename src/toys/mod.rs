@@ -13,6 +13,7 @@
 pub mod adaptation;
 pub mod circle;
 pub mod driving;
+pub mod family;
 pub mod fo_value;
 pub mod methods;
 pub mod model;

@@ -49,9 +49,15 @@ pub struct ToyModel {
     pub discount: f64,
     /// The candidate end points' interactions per z, for [`Self::myopic_target`].
     pub myopic: MyopicCache,
-    /// Per hypothesis in `rules`, its fully observable value table, where the environment has
-    /// one (Driving) and the planner uses it as its leaf estimate; empty otherwise.
+    /// Fully observable value tables, where the environment has them (Driving) and the planner
+    /// uses them as its leaf estimate; empty otherwise. Per hypothesis in `rules` by default;
+    /// with a family too large for a table per member ([`Self::new_family`]), one per rule of
+    /// the grid, each member using its nearest ([`leaf_proxy`]).
     pub fo_values: Vec<Arc<FoTable>>,
+    /// Per hypothesis in `rules`, which of `fo_values` (and of `fo_rules`) is its leaf.
+    fo_index: Vec<u16>,
+    /// The rule each table was built for.
+    fo_rules: Vec<Adaptation>,
 }
 
 /// The interactions of the rollout policy's candidate end points, by the z they start from:
@@ -90,8 +96,60 @@ impl ToyModel {
         discount: f64,
         fo_leaf: Option<usize>,
     ) -> Self {
+        let fo_rules = rules.clone();
+        let fo_index = (0..rules.len() as u16).collect();
+        Self::with_tables(
+            env,
+            rules,
+            miss_likelihood,
+            discount,
+            fo_leaf,
+            fo_rules,
+            fo_index,
+        )
+    }
+
+    /// A model of `env` over a large family of hypotheses (`rules`): where there are tables,
+    /// one per rule of the grid ([`Self::unified_rules`]), and each member's leaf is the table
+    /// of its nearest grid rule ([`leaf_proxy`]). A table for every member would take minutes
+    /// and gigabytes (a 12-interaction memory alone has 4096 states per rule and lane).
+    pub fn new_family(
+        env: &'static dyn Environment,
+        rules: Vec<Adaptation>,
+        miss_likelihood: f64,
+        discount: f64,
+        fo_leaf: Option<usize>,
+    ) -> Self {
+        let grid = Self::unified_rules(0.02);
+        let fo_index = rules
+            .iter()
+            .map(|r| {
+                let p = leaf_proxy(r);
+                grid.iter().position(|g| *g == p).unwrap_or(0) as u16
+            })
+            .collect();
+        Self::with_tables(
+            env,
+            rules,
+            miss_likelihood,
+            discount,
+            fo_leaf,
+            grid,
+            fo_index,
+        )
+    }
+
+    fn with_tables(
+        env: &'static dyn Environment,
+        rules: Vec<Adaptation>,
+        miss_likelihood: f64,
+        discount: f64,
+        fo_leaf: Option<usize>,
+        fo_rules: Vec<Adaptation>,
+        fo_index: Vec<u16>,
+    ) -> Self {
         let fo_values = match fo_leaf {
-            Some(horizon) if env.kind() == super::ToyKind::Driving => rules
+            Some(horizon) if env.kind() == super::ToyKind::Driving => fo_rules
                 .iter()
                 .map(|rule| fo_value::table(env, rule, discount, horizon))
                 .collect(),
@@ -104,22 +162,29 @@ impl ToyModel {
             discount,
             myopic: Default::default(),
             fo_values,
+            fo_index,
+            fo_rules,
         }
     }
 
-    /// The hypothesis's table, where the model has tables.
-    fn fo_table(&self, y: &Hypothesis) -> Option<&FoTable> {
-        self.fo_values.get(y.rule as usize).map(|t| &**t)
+    /// The hypothesis's table and its state as that table's rule reads it, where the model has
+    /// tables.
+    fn fo_table(&self, y: &Hypothesis) -> Option<(&FoTable, AdaptState)> {
+        let i = *self.fo_index.get(y.rule as usize)? as usize;
+        let table = self.fo_values.get(i)?;
+        Some((table, proxy_state(&y.state, &self.fo_rules[i])))
     }
 
     /// The leaf estimate's value of a state under its hypothesis, where there is a table.
     pub fn fo_value(&self, x: &Observed, y: &Hypothesis) -> Option<f64> {
-        self.fo_table(y)?.value(&y.state, x.z, &x.memory)
+        let (table, state) = self.fo_table(y)?;
+        table.value(&state, x.z, &x.memory)
     }
 
     /// The end point of the best pass under the hypothesis's table, where there is one.
     pub fn fo_best_target(&self, x: &Observed, y: &Hypothesis) -> Option<DVec3> {
-        self.fo_table(y)?.best_pass(&y.state, x.z, &x.memory)
+        let (table, state) = self.fo_table(y)?;
+        table.best_pass(&state, x.z, &x.memory)
     }
 
     /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
@@ -271,6 +336,50 @@ impl ToyModel {
         ) * scale;
         base + jitter
     }
+}
+
+/// The rule of the grid ([`ToyModel::unified_rules`]) whose value table stands in for `rule`'s
+/// at the leaves of the search: the nearest window of 4, 6 and 8, the threshold that tolerates
+/// the same share of successes, the evasion clamped to 1..=6 (0, never returning, to 6), the
+/// grid's 2% random switches. Only the leaf uses it; the tree's transitions use `rule` itself.
+pub fn leaf_proxy(rule: &Adaptation) -> Adaptation {
+    if rule.threshold >= rule.window {
+        return Adaptation {
+            random_switch: 0.02,
+            ..Adaptation::never()
+        };
+    }
+    let window = match rule.window {
+        0..=4 => 4,
+        5..=6 => 6,
+        _ => 8,
+    };
+    let share = (rule.threshold + 1) as f64 / rule.window as f64;
+    let threshold = ((share * window as f64).round() as usize)
+        .saturating_sub(1)
+        .clamp(1, window - 1);
+    let calm = if rule.calm == 0 { 6 } else { rule.calm.min(6) };
+    Adaptation {
+        window,
+        threshold,
+        on_exploited: OnExploited::AnyOther,
+        calm,
+        random_switch: 0.02,
+    }
+}
+
+/// `state` as the proxy rule reads it: the memory it can hold, an evasion it has not ended.
+fn proxy_state(state: &AdaptState, rule: &Adaptation) -> AdaptState {
+    let window = rule.window.clamp(1, 32);
+    let mut s = *state;
+    if window < 32 {
+        s.memory &= (1u32 << window) - 1;
+    }
+    s.remembered = s.remembered.min(window as u8);
+    if s.home.is_some() && rule.calm > 0 {
+        s.evasive_for = s.evasive_for.min(rule.calm as u8 - 1);
+    }
+    s
 }
 
 /// Latent's point estimate of phi from the interaction history, assuming phi never changed:

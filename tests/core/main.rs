@@ -43,6 +43,7 @@ mod study_trial_end;
 mod sweep;
 mod sweep_slurm;
 mod toys_dynamics;
+mod toys_family;
 mod toys_fo_value;
 mod toys_optimum;
 mod trial_driver;
