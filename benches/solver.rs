@@ -111,8 +111,33 @@ fn driving_value_table(c: &mut Criterion) {
     group.finish();
 }
 
+/// One interaction's update of Unified's exact belief over the broad family (sim2, Robot): the
+/// cost the family adds per interaction, beside the search's.
+fn family_belief_update(c: &mut Criterion) {
+    use influence_sim::toys::family::{ExactBelief, Family};
+    let family = Family::broad();
+    let mut belief = ExactBelief::new(&family, 4);
+    // A history with switches in it, so the belief is spread over many states.
+    let pattern = [true, true, false, true, true, true, false, false, true, true];
+    for (i, &s) in pattern.iter().cycle().take(60).enumerate() {
+        let lik = if i % 7 == 6 { [1.0, 1e-3, 1e-3, 1.0] } else { [1.0, 1e-3, 1.0, 1e-3] };
+        belief.update(&lik, s);
+    }
+    let mut group = c.benchmark_group("toys");
+    group.sample_size(20);
+    group.bench_function("family_exact_belief_update_4060_rules", |b| {
+        b.iter(|| {
+            let mut next = belief.clone();
+            black_box(next.update(&[1.0, 1e-3, 1.0, 1e-3], true))
+        })
+    });
+    group.finish();
+    eprintln!("family belief support: {} (rule, state) entries", belief.support());
+}
+
 criterion_group!(
     benches,
+    family_belief_update,
     tiger,
     tiger_scaling,
     lightdark,
