@@ -131,6 +131,19 @@ impl<'a> Params<'a> {
         }
     }
 
+    /// One of `choices` (the first is the default).
+    pub fn choice(&self, key: &str, choices: &[&str]) -> Result<String> {
+        match self.get(key) {
+            None => Ok(choices[0].to_string()),
+            Some(toml::Value::String(s)) if choices.contains(&s.as_str()) => Ok(s.clone()),
+            Some(v) => bail!(
+                "planner '{}': parameter '{key}' must be one of {}, got {v}",
+                self.planner,
+                choices.join(", ")
+            ),
+        }
+    }
+
     pub fn str_list(&self, key: &str) -> Result<Option<Vec<String>>> {
         match self.get(key) {
             None => Ok(None),

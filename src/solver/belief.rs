@@ -102,6 +102,25 @@ impl<S: Clone> ParticleBelief<S> {
         Ok(b)
     }
 
+    /// Particles with the given (unnormalised, non-negative) weights; equal weights if they sum
+    /// to zero. Errors on an empty set.
+    pub fn from_weighted(
+        particles: Vec<S>,
+        weights: Vec<f64>,
+        config: BeliefConfig,
+    ) -> Result<Self, BeliefError> {
+        let mut b = Self::from_particles(particles, config)?;
+        let total: f64 = weights.iter().filter(|w| w.is_finite() && **w > 0.0).sum();
+        if weights.len() == b.particles.len() && total > 0.0 {
+            b.weights = weights
+                .iter()
+                .map(|&w| if w.is_finite() && w > 0.0 { w / total } else { 0.0 })
+                .collect();
+            b.rebuild_cumulative();
+        }
+        Ok(b)
+    }
+
     /// `n` draws from `prior`, equally weighted.
     pub fn from_prior(
         n: usize,

@@ -49,6 +49,7 @@ mod toys_optimum;
 mod trial_driver;
 mod trial_runner;
 mod unified_behaviour;
+mod unified_family;
 mod unified_later_interactions;
 mod world_dynamics;
 mod world_geometry;

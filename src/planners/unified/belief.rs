@@ -17,7 +17,7 @@
 //!   a wrong rule.
 
 use crate::influence::history::InteractionEvents;
-use crate::influence::human::{Phi, Rule, Z, g_l, sample_z};
+use crate::influence::human::{Phi, Rule, Z, g_l, g_s, sample_z};
 use crate::planners::Hypothesis;
 use crate::solver::belief::{BeliefConfig, ParticleBelief};
 use crate::solver::pomdp::SimRng;
@@ -72,6 +72,36 @@ impl Default for Hypotheses {
 }
 
 impl Hypotheses {
+    /// The broad family (issue 27): never adapts (follower 0.1, leader 0.05), no rule
+    /// (`random`, 0.05), and every switch rule with a window m up to 12 and a threshold k below
+    /// it, with or without a crash revert, counting either merge criterion (0.8: m uniform, k
+    /// uniform below m, the two flags uniform). 315 rules, held by [`HumanBelief::exact`].
+    pub fn family() -> Self {
+        let mut rules = vec![
+            (Rule::Fixed(Z::Follower), 0.1),
+            (Rule::Fixed(Z::Leader), 0.05),
+            (Rule::Random, 0.05),
+        ];
+        const MAX_WINDOW: usize = 12;
+        for m in 1..=MAX_WINDOW {
+            for k in 0..m {
+                for crash_reverts in [true, false] {
+                    for at_end in [false, true] {
+                        let w = 0.8 / MAX_WINDOW as f64 / m as f64 / 4.0;
+                        let rule = Rule::Switch {
+                            k,
+                            m,
+                            crash_reverts,
+                            at_end,
+                        };
+                        rules.push((rule, w));
+                    }
+                }
+            }
+        }
+        Hypotheses { rules, slip: 0.05 }
+    }
+
     /// Equal prior weight over the given rules.
     pub fn uniform(rules: Vec<Rule>, slip: f64) -> Self {
         let w = 1.0 / rules.len() as f64;
@@ -105,10 +135,29 @@ impl Hypotheses {
 #[derive(Clone, Debug)]
 pub struct HumanBelief {
     pub hypotheses: Hypotheses,
+    /// What the search draws from. With [`Self::exact`], one weighted particle per (rule, z),
+    /// rebuilt from the exact posterior after every update.
     pub particles: ParticleBelief<Latent>,
     /// Fraction of particles redrawn from the prior at each interaction boundary.
     pub reinvigorate: f64,
     pub rng: SimRng,
+    exact: Option<ExactRules>,
+}
+
+/// The exact posterior over a list of rules. Given a rule, the role it prescribes is a function
+/// of the observed history (g_l is deterministic), so the only hidden things are the rule and
+/// this interaction's z: p(rule | past interactions) is a product over interactions of
+/// `sum_z g_s(z | mode) L(z)`, and this interaction's evidence L(z) is shared by every rule. A
+/// rule with little prior weight is found as soon as the history favours it, with nothing
+/// left to which particles were drawn (the particle belief needs reinvigoration for that).
+#[derive(Clone, Debug)]
+struct ExactRules {
+    /// log p(rule | completed interactions), up to a constant, in the hypotheses' order.
+    log_w: Vec<f64>,
+    /// The role each rule prescribes in this interaction.
+    modes: Vec<Z>,
+    /// This interaction's (tempered) log-likelihood of the observed actions, by [`Z::index`].
+    ll: [f64; 2],
 }
 
 impl HumanBelief {
@@ -126,12 +175,64 @@ impl HumanBelief {
             particles,
             reinvigorate,
             rng,
+            exact: None,
         }
+    }
+
+    /// The exact belief over `hypotheses` (no particles drawn, no reinvigoration needed).
+    pub fn exact(hypotheses: Hypotheses, rng: SimRng) -> Self {
+        let exact = ExactRules {
+            log_w: hypotheses.rules.iter().map(|(_, w)| w.ln()).collect(),
+            modes: hypotheses.rules.iter().map(|(r, _)| r.mode_after(&[])).collect(),
+            ll: [0.0; 2],
+        };
+        let mut b = HumanBelief {
+            particles: ParticleBelief::from_particles(
+                vec![hypotheses.sample(&[], &mut rng.clone())],
+                BeliefConfig::default(),
+            )
+            .expect("one particle"),
+            hypotheses,
+            reinvigorate: 0.0,
+            rng,
+            exact: Some(exact),
+        };
+        b.rebuild_from_exact();
+        b
+    }
+
+    /// p(rule, z) from the exact posterior, as weighted particles for the search.
+    fn rebuild_from_exact(&mut self) {
+        let Some(e) = &self.exact else { return };
+        let slip = self.hypotheses.slip;
+        let top = e.ll[0].max(e.ll[1]);
+        let lz = e.ll.map(|l| (l - top).exp());
+        let max_w = e.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut particles = Vec::with_capacity(2 * e.log_w.len());
+        let mut weights = Vec::with_capacity(2 * e.log_w.len());
+        for (((rule, _), &lw), &mode) in self.hypotheses.rules.iter().zip(&e.log_w).zip(&e.modes) {
+            let phi = Phi { rule: *rule, mode };
+            let pz = g_s(phi, slip);
+            for z in Z::ALL {
+                particles.push(Latent { phi, z });
+                weights.push((lw - max_w).exp() * pz[z.index()] * lz[z.index()]);
+            }
+        }
+        self.particles = ParticleBelief::from_weighted(particles, weights, BeliefConfig::default())
+            .expect("the hypotheses are not empty");
     }
 
     /// Weights every particle by the likelihood of this tick's human action under its z
     /// (`log_lik` by [`Z::index`], already tempered).
     pub fn observe(&mut self, log_lik: [f64; 2], history: &[InteractionEvents]) {
+        if let Some(e) = &mut self.exact {
+            if log_lik.iter().all(|l| l.is_finite()) {
+                e.ll = [e.ll[0] + log_lik[0], e.ll[1] + log_lik[1]];
+                let top = e.ll[0].max(e.ll[1]);
+                e.ll = e.ll.map(|l| l - top);
+            }
+            return self.rebuild_from_exact();
+        }
         let m = log_lik[0].max(log_lik[1]);
         let lik = log_lik.map(|l| (l - m).exp());
         let h = self.hypotheses.clone();
@@ -145,6 +246,27 @@ impl HumanBelief {
     /// Carries the belief into the interaction after `history`: g_l then g_s for every particle,
     /// and reinvigoration from the prior.
     pub fn next_interaction(&mut self, history: &[InteractionEvents]) {
+        if let Some(e) = &mut self.exact {
+            // The interaction just ended: each rule's weight times how well its prescribed role
+            // explained that interaction's evidence; then each rule's role for the next one.
+            let slip = self.hypotheses.slip;
+            let lz = e.ll.map(f64::exp);
+            for (((rule, _), lw), mode) in self
+                .hypotheses
+                .rules
+                .iter()
+                .zip(e.log_w.iter_mut())
+                .zip(e.modes.iter_mut())
+            {
+                let pz = g_s(Phi { rule: *rule, mode: *mode }, slip);
+                *lw += (pz[0] * lz[0] + pz[1] * lz[1]).ln();
+                *mode = rule.mode_after(history);
+            }
+            let top = e.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            e.log_w.iter_mut().for_each(|w| *w -= top);
+            e.ll = [0.0; 2];
+            return self.rebuild_from_exact();
+        }
         let h = self.hypotheses.clone();
         let slip = h.slip;
         self.particles.update_with(

@@ -63,6 +63,9 @@ pub struct UnifiedConfig {
     pub yield_seconds: f64,
     /// The hypotheses and prior [`rules`, `slip`].
     pub hypotheses: Hypotheses,
+    /// Hold the exact posterior over the hypotheses instead of particles: set with
+    /// [`hypotheses`] = "family" (the broad family, [`Hypotheses::family`]).
+    pub exact_belief: bool,
 }
 
 impl Default for UnifiedConfig {
@@ -81,6 +84,7 @@ impl Default for UnifiedConfig {
             reveal: [0.9, 0.6, 0.9],
             yield_seconds: 6.0,
             hypotheses: Hypotheses::default(),
+            exact_belief: false,
         }
     }
 }
@@ -111,7 +115,15 @@ impl UnifiedConfig {
         if !(0.0..=1.0).contains(&slip) {
             anyhow::bail!("planner 'unified': parameter 'slip' must be in [0, 1], got {slip}");
         }
+        let family = p.choice("hypotheses", &["grid", "family"])? == "family";
         let hypotheses = match p.str_list("rules")? {
+            _ if family && p.str_list("rules")?.is_some() => anyhow::bail!(
+                "planner 'unified': give either 'rules' or hypotheses = \"family\", not both"
+            ),
+            None if family => Hypotheses {
+                slip,
+                ..Hypotheses::family()
+            },
             None => Hypotheses {
                 slip,
                 ..d.hypotheses.clone()
@@ -159,6 +171,7 @@ impl UnifiedConfig {
             reveal: d.reveal,
             yield_seconds: p.f64_range("yield_seconds", d.yield_seconds, 0.0, 600.0)?,
             hypotheses,
+            exact_belief: family,
         })
     }
 }
@@ -243,12 +256,17 @@ pub struct Unified {
 
 impl Unified {
     pub fn new(config: UnifiedConfig, seed: u64) -> Self {
-        let belief = HumanBelief::new(
-            config.hypotheses.clone(),
-            config.particles,
-            config.reinvigorate,
-            SimRng::seed_from_u64(seed ^ 0xbe11ef),
-        );
+        let rng = SimRng::seed_from_u64(seed ^ 0xbe11ef);
+        let belief = if config.exact_belief {
+            HumanBelief::exact(config.hypotheses.clone(), rng)
+        } else {
+            HumanBelief::new(
+                config.hypotheses.clone(),
+                config.particles,
+                config.reinvigorate,
+                rng,
+            )
+        };
         Unified {
             inner: Stackelberg::new(config.nested.clone(), seed),
             evidence: Evidence::new(
@@ -270,7 +288,8 @@ impl Unified {
     /// Params: those of Stackelberg plus `queries`, `depth`, `discount`, `particles`,
     /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds` (the trial's length: set
     /// it to the protocol's steps x dt), `yield_seconds`, `rules` (a list of rule names, uniform
-    /// prior; default: the documented prior) and `slip`.
+    /// prior; default: the documented prior), `hypotheses` (`grid`, the default, or `family`: the
+    /// broad family with the exact belief) and `slip`.
     pub fn from_params(params: &toml::Table, seed: u64) -> anyhow::Result<Self> {
         let p = Params::new("unified", params);
         let config = UnifiedConfig::from_params(&p)?;
