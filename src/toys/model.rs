@@ -187,11 +187,11 @@ impl ToyModel {
         table.best_pass(&state, x.z, &x.memory)
     }
 
-    /// The hypotheses Unified holds by default: windows m in {4, 6, 8}, thresholds k < m,
-    /// evasive for 1 to 6 interactions (calm), exploited humans going to an unknown other rule,
-    /// plus "never adapts"; every hypothesis also allows a small chance of a random switch. A
-    /// human outside this grid (humans/rule_based_k2_m5_calm8.toml) tests how much the
-    /// advantage depends on it.
+    /// The hand-picked grid Unified held until 2026-12-21 (now `hypotheses = "grid"`; the
+    /// default is the broad [`super::family::Family`]): windows m in {4, 6, 8}, thresholds
+    /// k < m, evasive for 1 to 6 interactions (calm), exploited humans going to an unknown
+    /// other rule, plus "never adapts"; every hypothesis also allows a small chance of a random
+    /// switch. Its rules' value tables are the Driving leaf for every member of the family.
     pub fn unified_rules(random_switch: f64) -> Vec<Adaptation> {
         let mut rules = vec![Adaptation {
             random_switch,

@@ -1,8 +1,9 @@
-//! Simulation 2 with the real Unified and Latent planners (POMCPOW, the particle belief over phi
-//! and g_l) against the default rule-based humans, on a budget small enough for a test: 10
-//! humans x 50 interactions, 300 tree queries, 500 particles. The full run's claims are in
+//! Simulation 2 with the real Unified and Latent planners (POMCPOW; Unified's exact belief over
+//! phi and the broad family of g_l, src/toys/family.rs) against the default rule-based humans,
+//! on a budget small enough for a test: 10 humans x 50 interactions, 300 tree queries (500
+//! particles for the paper's setting, whose belief is still particles). The full run's claims are in
 //! docs/simulations.md; this checks the ones that hold with margin at this size (seeds 1-5
-//! measured with Driving's value leaf: Robot success 0.60-0.66 against 0.44-0.46, Driving
+//! measured with Driving's value leaf and the old grid: Robot success 0.60-0.66 against 0.44-0.46, Driving
 //! collisions 0.01-0.03 against 0.12-0.17 and reward -10 to -13 against -20 to -25). Driving
 //! success is not checked: 0.44-0.46 against 0.41-0.46 at this size.
 
