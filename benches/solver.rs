@@ -118,9 +118,15 @@ fn family_belief_update(c: &mut Criterion) {
     let family = Family::broad();
     let mut belief = ExactBelief::new(&family, 4);
     // A history with switches in it, so the belief is spread over many states.
-    let pattern = [true, true, false, true, true, true, false, false, true, true];
+    let pattern = [
+        true, true, false, true, true, true, false, false, true, true,
+    ];
     for (i, &s) in pattern.iter().cycle().take(60).enumerate() {
-        let lik = if i % 7 == 6 { [1.0, 1e-3, 1e-3, 1.0] } else { [1.0, 1e-3, 1.0, 1e-3] };
+        let lik = if i % 7 == 6 {
+            [1.0, 1e-3, 1e-3, 1.0]
+        } else {
+            [1.0, 1e-3, 1.0, 1e-3]
+        };
         belief.update(&lik, s);
     }
     let mut group = c.benchmark_group("toys");
@@ -132,7 +138,10 @@ fn family_belief_update(c: &mut Criterion) {
         })
     });
     group.finish();
-    eprintln!("family belief support: {} (rule, state) entries", belief.support());
+    eprintln!(
+        "family belief support: {} (rule, state) entries",
+        belief.support()
+    );
 }
 
 criterion_group!(

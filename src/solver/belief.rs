@@ -114,7 +114,13 @@ impl<S: Clone> ParticleBelief<S> {
         if weights.len() == b.particles.len() && total > 0.0 {
             b.weights = weights
                 .iter()
-                .map(|&w| if w.is_finite() && w > 0.0 { w / total } else { 0.0 })
+                .map(|&w| {
+                    if w.is_finite() && w > 0.0 {
+                        w / total
+                    } else {
+                        0.0
+                    }
+                })
                 .collect();
             b.rebuild_cumulative();
         }

@@ -327,9 +327,8 @@ mod tests {
         let n_phi = 4;
         let mut exact = ExactBelief::new(&family, n_phi);
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-        let mut particles: Vec<AdaptState> = (0..40_000)
-            .map(|i| AdaptState::new(i % n_phi))
-            .collect();
+        let mut particles: Vec<AdaptState> =
+            (0..40_000).map(|i| AdaptState::new(i % n_phi)).collect();
         let successes = [true, true, false, true, true, true, false, false, true];
         for &s in &successes {
             exact.update(&[1.0; 4], s);

@@ -183,7 +183,11 @@ impl HumanBelief {
     pub fn exact(hypotheses: Hypotheses, rng: SimRng) -> Self {
         let exact = ExactRules {
             log_w: hypotheses.rules.iter().map(|(_, w)| w.ln()).collect(),
-            modes: hypotheses.rules.iter().map(|(r, _)| r.mode_after(&[])).collect(),
+            modes: hypotheses
+                .rules
+                .iter()
+                .map(|(r, _)| r.mode_after(&[]))
+                .collect(),
             ll: [0.0; 2],
         };
         let mut b = HumanBelief {
@@ -258,7 +262,13 @@ impl HumanBelief {
                 .zip(e.log_w.iter_mut())
                 .zip(e.modes.iter_mut())
             {
-                let pz = g_s(Phi { rule: *rule, mode: *mode }, slip);
+                let pz = g_s(
+                    Phi {
+                        rule: *rule,
+                        mode: *mode,
+                    },
+                    slip,
+                );
                 *lw += (pz[0] * lz[0] + pz[1] * lz[1]).ln();
                 *mode = rule.mode_after(history);
             }
