@@ -27,7 +27,16 @@ fn mid_state(world: &World) -> State {
 
 /// A planner ready to replan (for Unified: its style for the interaction already chosen).
 fn ready(name: &str, world: &World, s: &State) -> Box<dyn Planner> {
-    let mut p = planners::build(name, &toml::Table::new(), 1).unwrap();
+    ready_with(name, &toml::Table::new(), world, s)
+}
+
+/// Unified's parameters for the broad family with the exact belief (issue 27).
+fn family() -> toml::Table {
+    "hypotheses = \"family\"".parse().expect("valid TOML")
+}
+
+fn ready_with(name: &str, params: &toml::Table, world: &World, s: &State) -> Box<dyn Planner> {
+    let mut p = planners::build(name, params, 1).unwrap();
     p.begin_interaction(world, &[]);
     let obs = Observation {
         state: *s,
@@ -86,6 +95,11 @@ fn percentiles() {
         cases.push((
             "unified_first_call".into(),
             ready("unified", &world, &s),
+            true,
+        ));
+        cases.push((
+            "unified_family_first".into(),
+            ready_with("unified", &family(), &world, &s),
             true,
         ));
         for (name, p, first) in &mut cases {
