@@ -235,6 +235,19 @@ mod tests {
         let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
         // Past the 3 s countdown and 2 s into the trial.
         frames(&mut app, &mut hub, 2.0, 7.0);
+        // On a loaded machine the planner thread's first plan (the interaction-level search) can
+        // take longer than those frames' sleeps: give it up to 5 s of wall time, 1 s of trial.
+        let mut t = 7.0;
+        let planned = |app: &mut StudyApp| {
+            app.operator_view()
+                .and_then(|v| v.planner)
+                .is_some_and(|p| p.stats.plans > 0)
+        };
+        while !planned(&mut app) && t < 8.0 {
+            std::thread::sleep(std::time::Duration::from_millis(250));
+            frames(&mut app, &mut hub, t, t + 0.05);
+            t += 0.05;
+        }
         let v = app.operator_view().unwrap();
         assert!(v.in_trial && !v.paused, "{v:?}");
         assert!(v.step.starts_with("Trial "), "{}", v.step);
@@ -249,13 +262,13 @@ mod tests {
         }
         // Pause, then the same button resumes; Redo starts attempt 2.
         app.operator(Operator::Pause);
-        frames(&mut app, &mut hub, 7.0, 7.1);
+        frames(&mut app, &mut hub, t, t + 0.1);
         assert!(app.operator_view().unwrap().paused);
         app.operator(Operator::Unpause);
-        frames(&mut app, &mut hub, 7.1, 7.2);
+        frames(&mut app, &mut hub, t + 0.1, t + 0.2);
         assert!(!app.operator_view().unwrap().paused);
         app.operator(Operator::AbortRedo);
-        frames(&mut app, &mut hub, 7.2, 7.3);
+        frames(&mut app, &mut hub, t + 0.2, t + 0.3);
         assert_eq!(app.session().unwrap().trial().unwrap().attempt, 2);
     }
 
