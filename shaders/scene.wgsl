@@ -1,5 +1,7 @@
 // Top-down scene: procedural grass background, static scene geometry, instanced cars.
 // Colours arrive in sRGB; when the target format is *Srgb they are converted to linear here.
+// That choice is a pipeline constant, not a uniform: a software rasteriser (llvmpipe) runs both
+// sides of a branch for every fragment, so a uniform `if` would pay for the pow() on every pixel.
 
 struct Camera {
     // Camera centre minus the scene origin (m).
@@ -7,7 +9,7 @@ struct Camera {
     // Clip-space units per metre.
     scale: vec2<f32>,
     grass: vec4<f32>,
-    srgb_target: u32,
+    _pad0: u32,
     // Pixels per metre.
     zoom: f32,
     _pad1: u32,
@@ -19,8 +21,11 @@ const MIN_LINE_PX: f32 = 1.3;
 
 @group(0) @binding(0) var<uniform> cam: Camera;
 
+// The target format is *Srgb (set per pipeline).
+override SRGB_TARGET: bool = false;
+
 fn to_target(c: vec4<f32>) -> vec4<f32> {
-    if (cam.srgb_target == 0u) {
+    if (!SRGB_TARGET) {
         return c;
     }
     let rgb = c.rgb;

@@ -498,6 +498,7 @@ impl App {
         let queue = &g.gpu.queue;
         let mut enc = device.create_command_encoder(&Default::default());
         match activity.scene() {
+            Some(_) if crate::render::exp::has("noscene") => clear(&mut enc, &view),
             Some(sf) => {
                 if g.scene.as_ref().map(|s| s.0) != Some(sf.scene.kind) {
                     g.scene = Some((
@@ -519,15 +520,19 @@ impl App {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: out.pixels_per_point,
         };
-        let extra = paint_egui(
-            &mut g.egui,
-            &g.gpu,
-            &mut enc,
-            &view,
-            &prims,
-            &screen,
-            out.textures_delta,
-        );
+        let extra = if crate::render::exp::has("noegui") {
+            vec![]
+        } else {
+            paint_egui(
+                &mut g.egui,
+                &g.gpu,
+                &mut enc,
+                &view,
+                &prims,
+                &screen,
+                out.textures_delta,
+            )
+        };
         self.phases.lap(Phase::Egui, &mut self.lap);
         queue.submit(extra.into_iter().chain([enc.finish()]));
         self.phases.lap(Phase::Submit, &mut self.lap);
@@ -577,7 +582,13 @@ pub(super) fn surface_config(
         color_space: Default::default(),
         width: size.width.max(1),
         height: size.height.max(1),
-        present_mode: if vsync {
+        present_mode: if let Some(m) = crate::render::exp::val("present") {
+            match m {
+                "immediate" => wgpu::PresentMode::Immediate,
+                "mailbox" => wgpu::PresentMode::Mailbox,
+                _ => wgpu::PresentMode::Fifo,
+            }
+        } else if vsync {
             wgpu::PresentMode::AutoVsync
         } else {
             wgpu::PresentMode::AutoNoVsync

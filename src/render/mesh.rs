@@ -119,6 +119,22 @@ impl Mesh {
     pub fn triangles(&self) -> usize {
         self.indices.len() / 3
     }
+
+    /// The index list cut into runs, in drawing order, of opaque triangles (fills of alpha 1:
+    /// drawn without blending) and the rest (lines, which the shader may fade; translucent fills).
+    pub fn opaque_runs(&self) -> Vec<(std::ops::Range<u32>, bool)> {
+        let opaque = |v: &Vertex| v.extrude == [0.0; 2] && v.color[3] >= 1.0;
+        let mut runs: Vec<(std::ops::Range<u32>, bool)> = Vec::new();
+        for (t, tri) in self.indices.chunks_exact(3).enumerate() {
+            let o = tri.iter().all(|&i| opaque(&self.vertices[i as usize]));
+            let (start, end) = (3 * t as u32, 3 * t as u32 + 3);
+            match runs.last_mut() {
+                Some((r, last)) if *last == o => r.end = end,
+                _ => runs.push((start..end, o)),
+            }
+        }
+        runs
+    }
 }
 
 /// Tessellates a scene: asphalt, paint, buildings and the island, in drawing order.

@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod capture;
+pub mod exp;
 pub mod gpu;
 pub mod mesh;
 pub mod palette;

@@ -17,7 +17,7 @@ struct CameraUniform {
     offset: [f32; 2],
     scale: [f32; 2],
     grass: [f32; 4],
-    srgb_target: u32,
+    _pad0: u32,
     /// Pixels per metre.
     zoom: f32,
     _pad: [u32; 2],
@@ -32,12 +32,15 @@ pub struct SceneRenderer {
     origin: DVec2,
     bg: wgpu::RenderPipeline,
     geometry: wgpu::RenderPipeline,
+    /// The same without blending, for the scene's opaque triangles.
+    opaque: wgpu::RenderPipeline,
     cars: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
     bind: wgpu::BindGroup,
     scene_vb: wgpu::Buffer,
     scene_ib: wgpu::Buffer,
-    scene_indices: u32,
+    /// The scene's index ranges in drawing order, each opaque or not.
+    scene_runs: Vec<(std::ops::Range<u32>, bool)>,
     car_vb: wgpu::Buffer,
     car_ib: wgpu::Buffer,
     car_indices: u32,
@@ -56,7 +59,10 @@ impl SceneRenderer {
         let samples = gpu.sample_count(format);
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scene.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/scene.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(match super::exp::val("shader") {
+                Some(p) => std::fs::read_to_string(p).expect("shader file").into(),
+                None => include_str!("../../shaders/scene.wgsl").into(),
+            }),
         });
         let layout_bg = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),
@@ -93,52 +99,66 @@ impl SceneRenderer {
         let scene_attrs = vertex_attrs();
         let car_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4, 2 => Uint32];
         let inst_attrs = wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x2, 6 => Float32x4, 7 => Uint32];
-        let pipeline =
-            |label: &str, vs: &str, fs: &str, buffers: &[Option<wgpu::VertexBufferLayout>]| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(label),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &shader,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers,
-                    },
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState {
-                        count: samples,
+        let constants = [("SRGB_TARGET", if format.is_srgb() { 1.0 } else { 0.0 })];
+        let pipeline = |label: &str,
+                        vs: &str,
+                        fs: &str,
+                        blend: Option<wgpu::BlendState>,
+                        buffers: &[Option<wgpu::VertexBufferLayout>]| {
+            let blend = if super::exp::has("allblend") {
+                Some(wgpu::BlendState::ALPHA_BLENDING)
+            } else {
+                blend
+            };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
                         ..Default::default()
                     },
-                    fragment: Some(wgpu::FragmentState {
-                        module: &shader,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format,
-                            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-        let bg = pipeline("background", "vs_bg", "fs_bg", &[]);
-        let geometry = pipeline(
-            "scene",
-            "vs_scene",
-            "fs_scene",
-            &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &scene_attrs,
-            })],
-        );
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        // Opaque layers are drawn without blending: a software rasteriser then neither reads the
+        // target back nor shades what a whole tile of later opaque geometry covers (llvmpipe drops
+        // a 64x64 tile's earlier work when an opaque triangle covers all of it).
+        let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
+        let bg = pipeline("background", "vs_bg", "fs_bg", None, &[]);
+        let scene_layout = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &scene_attrs,
+        })];
+        let geometry = pipeline("scene", "vs_scene", "fs_scene", blend, &scene_layout);
+        let opaque = pipeline("scene opaque", "vs_scene", "fs_scene", None, &scene_layout);
         let cars = pipeline(
             "cars",
             "vs_car",
             "fs_scene",
+            blend,
             &[
                 Some(wgpu::VertexBufferLayout {
                     array_stride: std::mem::size_of::<CarVertex>() as u64,
@@ -169,12 +189,13 @@ impl SceneRenderer {
             origin: mesh::scene_origin(scene),
             bg,
             geometry,
+            opaque,
             cars,
             uniform,
             bind,
             scene_vb: init("scene vertices", bytemuck::cast_slice(&m.vertices), v),
             scene_ib: init("scene indices", bytemuck::cast_slice(&m.indices), i),
-            scene_indices: m.indices.len() as u32,
+            scene_runs: m.opaque_runs(),
             car_vb: init("car vertices", bytemuck::cast_slice(&cv), v),
             car_ib: init("car indices", bytemuck::cast_slice(&ci), i),
             car_indices: ci.len() as u32,
@@ -205,7 +226,7 @@ impl SceneRenderer {
             offset: offset.to_array(),
             scale: cam.scale().to_array(),
             grass: palette::GRASS,
-            srgb_target: self.format.is_srgb() as u32,
+            _pad0: 0,
             zoom: cam.zoom as f32,
             _pad: [0; 2],
         };
@@ -275,13 +296,23 @@ impl SceneRenderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.bind, &[]);
-        pass.set_pipeline(&self.bg);
-        pass.draw(0..3, 0..1);
-        pass.set_pipeline(&self.geometry);
-        pass.set_vertex_buffer(0, self.scene_vb.slice(..));
-        pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..self.scene_indices, 0, 0..1);
-        if self.instance_count > 0 {
+        if !super::exp::has("nobg") {
+            pass.set_pipeline(&self.bg);
+            pass.draw(0..3, 0..1);
+        }
+        if !super::exp::has("nogeo") {
+            pass.set_vertex_buffer(0, self.scene_vb.slice(..));
+            pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
+            for (range, opaque) in &self.scene_runs {
+                pass.set_pipeline(if *opaque {
+                    &self.opaque
+                } else {
+                    &self.geometry
+                });
+                pass.draw_indexed(range.clone(), 0, 0..1);
+            }
+        }
+        if self.instance_count > 0 && !super::exp::has("nocars") {
             pass.set_pipeline(&self.cars);
             pass.set_vertex_buffer(0, self.car_vb.slice(..));
             pass.set_vertex_buffer(1, self.instances.slice(..));
