@@ -511,7 +511,7 @@ impl App {
                 let mut fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
                 fv.set_lights(sf.lights.0, sf.lights.1);
                 r.prepare(queue, &fv);
-                r.record(device, &mut enc, &view, size);
+                r.record_window(device, queue, &mut enc, &tex.texture, &view, size);
             }
             None => clear(&mut enc, &view),
         }
@@ -575,6 +575,10 @@ pub(super) fn surface_config(
     let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
     if can_copy {
         usage |= wgpu::TextureUsages::COPY_SRC;
+    }
+    // The scene renderer copies its cached static layer into the frame where it can.
+    if caps.usages.contains(wgpu::TextureUsages::COPY_DST) {
+        usage |= wgpu::TextureUsages::COPY_DST;
     }
     let config = wgpu::SurfaceConfiguration {
         usage,

@@ -133,3 +133,36 @@ pub fn render_frame(
     gpu.queue.submit([enc.finish()]);
     read_texture(gpu, &tex, size)
 }
+
+/// Draws a prepared frame the way a window does (from the static cache on a software adapter,
+/// [`SceneRenderer::record_window`]) into an offscreen texture. `renderer` keeps its cache from
+/// one call to the next, as a window's does.
+pub fn render_frame_window(
+    gpu: &Gpu,
+    renderer: &mut SceneRenderer,
+    frame: &FrameView,
+    size: (u32, u32),
+) -> anyhow::Result<image::RgbaImage> {
+    let tex = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("offscreen window"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: renderer.format(),
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let view = tex.create_view(&Default::default());
+    renderer.prepare(&gpu.queue, frame);
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    renderer.record_window(&gpu.device, &gpu.queue, &mut enc, &tex, &view, size);
+    gpu.queue.submit([enc.finish()]);
+    read_texture(gpu, &tex, size)
+}

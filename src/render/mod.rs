@@ -3,6 +3,7 @@
 //! [`mesh`] and [`view`] are CPU-only (tessellation, camera, instances); [`renderer`] owns the GPU
 //! resources; [`capture`] reads frames back (tests, screenshots).
 
+pub mod cache;
 pub mod camera;
 pub mod capture;
 pub mod exp;

@@ -1,6 +1,9 @@
 //! GPU side of the scene: pipelines, the static scene buffer (built once) and the car instances.
-//! A frame is three draw calls: background, scene geometry, cars (instanced).
+//! A frame draws the background, the scene geometry and the cars (instanced). On a software
+//! rasteriser drawing into a window, the first two come from [`super::cache`]: a texture copied to
+//! the screen, redrawn only where the view scrolls onto new ground.
 
+use super::cache::{self, Rect};
 use super::camera::Camera;
 use super::gpu::Gpu;
 use super::mesh::{self, CarVertex, Vertex};
@@ -26,6 +29,22 @@ struct CameraUniform {
 /// Cars drawn per frame at most (the human and the autonomous car; room for more).
 const MAX_CARS: usize = 16;
 
+/// Camera uniform slots (dynamic offsets): 0 the screen's, the others the static cache's pieces
+/// drawn this frame (two exposed rectangles, each in at most four pieces).
+const SLOTS: u64 = 9;
+
+/// The static layer's cache ([`cache`]).
+struct StaticCache {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    size: (u32, u32),
+    /// The viewport and zoom it was drawn for.
+    viewport: (u32, u32),
+    zoom: f64,
+    /// The global pixels it holds (None: nothing yet).
+    held: Option<Rect>,
+}
+
 pub struct SceneRenderer {
     format: wgpu::TextureFormat,
     samples: u32,
@@ -36,6 +55,8 @@ pub struct SceneRenderer {
     opaque: wgpu::RenderPipeline,
     cars: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
+    /// Bytes between uniform slots.
+    slot: u64,
     bind: wgpu::BindGroup,
     scene_vb: wgpu::Buffer,
     scene_ib: wgpu::Buffer,
@@ -47,6 +68,10 @@ pub struct SceneRenderer {
     instances: wgpu::Buffer,
     instance_count: u32,
     msaa: Option<(wgpu::TextureView, (u32, u32))>,
+    /// The frame's camera and cars, as prepared.
+    camera: Option<Camera>,
+    car_data: [CarInstance; MAX_CARS],
+    cache: Option<StaticCache>,
 }
 
 fn vertex_attrs() -> [wgpu::VertexAttribute; 3] {
@@ -71,8 +96,10 @@ impl SceneRenderer {
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(
+                        std::mem::size_of::<CameraUniform>() as u64
+                    ),
                 },
                 count: None,
             }],
@@ -82,9 +109,11 @@ impl SceneRenderer {
             bind_group_layouts: &[Some(&layout_bg)],
             immediate_size: 0,
         });
+        let slot = (device.limits().min_uniform_buffer_offset_alignment as u64)
+            .max(std::mem::size_of::<CameraUniform>() as u64);
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
-            size: std::mem::size_of::<CameraUniform>() as u64,
+            size: slot * SLOTS,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -93,7 +122,11 @@ impl SceneRenderer {
             layout: &layout_bg,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: uniform.as_entire_binding(),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &uniform,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<CameraUniform>() as u64),
+                }),
             }],
         });
         let scene_attrs = vertex_attrs();
@@ -192,6 +225,7 @@ impl SceneRenderer {
             opaque,
             cars,
             uniform,
+            slot,
             bind,
             scene_vb: init("scene vertices", bytemuck::cast_slice(&m.vertices), v),
             scene_ib: init("scene indices", bytemuck::cast_slice(&m.indices), i),
@@ -207,11 +241,19 @@ impl SceneRenderer {
             }),
             instance_count: 0,
             msaa: None,
+            camera: None,
+            car_data: [CarInstance::zeroed(); MAX_CARS],
+            cache: None,
         }
     }
 
     pub fn format(&self) -> wgpu::TextureFormat {
         self.format
+    }
+
+    /// Whether frames have been drawn from the static cache ([`Self::record_window`]).
+    pub fn uses_cache(&self) -> bool {
+        self.cache.is_some()
     }
 
     pub fn samples(&self) -> u32 {
@@ -221,21 +263,253 @@ impl SceneRenderer {
     /// Uploads the frame's camera and car instances.
     pub fn prepare(&mut self, queue: &wgpu::Queue, frame: &FrameView) {
         let cam: &Camera = &frame.camera;
-        let offset = (cam.centre - self.origin).as_vec2();
-        let u = CameraUniform {
-            offset: offset.to_array(),
-            scale: cam.scale().to_array(),
-            grass: palette::GRASS,
-            _pad0: 0,
-            zoom: cam.zoom as f32,
-            _pad: [0; 2],
-        };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        self.write_camera(queue, 0, cam.centre - self.origin, cam.viewport, cam.zoom);
         let n = frame.cars.len().min(MAX_CARS);
+        self.car_data[..n].copy_from_slice(&frame.cars[..n]);
         if n > 0 {
-            queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&frame.cars[..n]));
+            queue.write_buffer(
+                &self.instances,
+                0,
+                bytemuck::cast_slice(&self.car_data[..n]),
+            );
         }
         self.instance_count = n as u32;
+        self.camera = Some(*cam);
+    }
+
+    /// Writes uniform slot `slot`: a camera at `centre` (relative to the scene's origin) drawing
+    /// into a target of `size` pixels.
+    fn write_camera(
+        &self,
+        queue: &wgpu::Queue,
+        slot: u64,
+        centre: DVec2,
+        size: (u32, u32),
+        zoom: f64,
+    ) {
+        let (w, h) = (size.0.max(1) as f64, size.1.max(1) as f64);
+        let u = CameraUniform {
+            offset: centre.as_vec2().to_array(),
+            scale: [(2.0 * zoom / w) as f32, (2.0 * zoom / h) as f32],
+            grass: palette::GRASS,
+            _pad0: 0,
+            zoom: zoom as f32,
+            _pad: [0; 2],
+        };
+        queue.write_buffer(&self.uniform, slot * self.slot, bytemuck::bytes_of(&u));
+    }
+
+    fn offset(&self, slot: u64) -> [u32; 1] {
+        [(slot * self.slot) as u32]
+    }
+
+    /// Draws the background and the scene mesh (the static layer) with camera slot `slot`.
+    fn draw_static(&self, pass: &mut wgpu::RenderPass<'_>, slot: u64) {
+        pass.set_bind_group(0, &self.bind, &self.offset(slot));
+        if !super::exp::has("nobg") {
+            pass.set_pipeline(&self.bg);
+            pass.draw(0..3, 0..1);
+        }
+        if !super::exp::has("nogeo") {
+            pass.set_vertex_buffer(0, self.scene_vb.slice(..));
+            pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
+            for (range, opaque) in &self.scene_runs {
+                pass.set_pipeline(if *opaque {
+                    &self.opaque
+                } else {
+                    &self.geometry
+                });
+                pass.draw_indexed(range.clone(), 0, 0..1);
+            }
+        }
+    }
+
+    fn draw_cars(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if self.instance_count > 0 && !super::exp::has("nocars") {
+            pass.set_bind_group(0, &self.bind, &self.offset(0));
+            pass.set_pipeline(&self.cars);
+            pass.set_vertex_buffer(0, self.car_vb.slice(..));
+            pass.set_vertex_buffer(1, self.instances.slice(..));
+            pass.set_index_buffer(self.car_ib.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.car_indices, 0, 0..self.instance_count);
+        }
+    }
+
+    /// Records the prepared frame into a window's `target` (size in pixels): from the static
+    /// cache where it can be used (no MSAA, a target that can be copied into), else directly.
+    pub fn record_window(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        view: &wgpu::TextureView,
+        size: (u32, u32),
+    ) {
+        let cached = self.samples == 1
+            && target.usage().contains(wgpu::TextureUsages::COPY_DST)
+            && !super::exp::has("nocache");
+        match self.camera {
+            Some(cam) if cached && cam.viewport == size && size.0 > 0 && size.1 > 0 => {
+                self.record_cached(device, queue, encoder, target, view, cam)
+            }
+            _ => self.record(device, encoder, view, size),
+        }
+    }
+
+    fn record_cached(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        view: &wgpu::TextureView,
+        cam: Camera,
+    ) {
+        let size = cam.viewport;
+        let (screen, snapped) = cache::snap(cam.centre - self.origin, cam.zoom, size);
+        // The screen's camera and the cars, relative to the snapped centre.
+        self.write_camera(queue, 0, snapped, size, cam.zoom);
+        let shift = (cam.centre - self.origin - snapped).as_vec2();
+        let n = self.instance_count as usize;
+        for car in &mut self.car_data[..n] {
+            car.centre = (glam::Vec2::from(car.centre) + shift).to_array();
+        }
+        if n > 0 {
+            queue.write_buffer(
+                &self.instances,
+                0,
+                bytemuck::cast_slice(&self.car_data[..n]),
+            );
+        }
+        let stale = self
+            .cache
+            .as_ref()
+            .is_none_or(|c| c.viewport != size || c.zoom != cam.zoom);
+        if stale {
+            let cs = (size.0 + 2 * cache::MARGIN, size.1 + 2 * cache::MARGIN);
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("static layer"),
+                size: wgpu::Extent3d {
+                    width: cs.0,
+                    height: cs.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: self.format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            self.cache = Some(StaticCache {
+                view: texture.create_view(&Default::default()),
+                texture,
+                size: cs,
+                viewport: size,
+                zoom: cam.zoom,
+                held: None,
+            });
+        }
+        let c = self.cache.as_ref().expect("just made");
+        let m = cache::MARGIN as i64;
+        let next = Rect {
+            x: screen.x - m,
+            y: screen.y - m,
+            w: c.size.0,
+            h: c.size.1,
+        };
+        let todo = match c.held {
+            None => Some([Some(next), None]),
+            Some(held) if held.contains(&screen) => None,
+            Some(held) => Some(cache::exposed(held, next)),
+        };
+        if let Some(rects) = todo {
+            let cs = c.size;
+            let mut k = 1;
+            let mut pieces = [None; (SLOTS - 1) as usize];
+            for r in rects.iter().flatten() {
+                for p in cache::split(*r, cs).iter() {
+                    self.write_camera(queue, k, cache::centre_for(&p, cs, cam.zoom), cs, cam.zoom);
+                    pieces[(k - 1) as usize] = Some((k, p));
+                    k += 1;
+                }
+            }
+            let c = self.cache.as_ref().expect("just made");
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("static layer"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &c.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: if c.held.is_none() {
+                            wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+                        } else {
+                            wgpu::LoadOp::Load
+                        },
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            for (slot, p) in pieces.iter().flatten() {
+                pass.set_scissor_rect(p.rx, p.ry, p.global.w, p.global.h);
+                self.draw_static(&mut pass, *slot);
+            }
+            drop(pass);
+            self.cache.as_mut().expect("just made").held = Some(next);
+        }
+        let c = self.cache.as_ref().expect("just made");
+        for p in cache::split(screen, c.size).iter() {
+            encoder.copy_texture_to_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &c.texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: p.rx,
+                        y: p.ry,
+                        z: 0,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyTextureInfo {
+                    texture: target,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: (p.global.x - screen.x) as u32,
+                        y: (p.global.y - screen.y) as u32,
+                        z: 0,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::Extent3d {
+                    width: p.global.w,
+                    height: p.global.h,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("cars"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.draw_cars(&mut pass);
     }
 
     fn msaa_view(&mut self, device: &wgpu::Device, size: (u32, u32)) -> Option<wgpu::TextureView> {
@@ -295,29 +569,7 @@ impl SceneRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &self.bind, &[]);
-        if !super::exp::has("nobg") {
-            pass.set_pipeline(&self.bg);
-            pass.draw(0..3, 0..1);
-        }
-        if !super::exp::has("nogeo") {
-            pass.set_vertex_buffer(0, self.scene_vb.slice(..));
-            pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
-            for (range, opaque) in &self.scene_runs {
-                pass.set_pipeline(if *opaque {
-                    &self.opaque
-                } else {
-                    &self.geometry
-                });
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
-        }
-        if self.instance_count > 0 && !super::exp::has("nocars") {
-            pass.set_pipeline(&self.cars);
-            pass.set_vertex_buffer(0, self.car_vb.slice(..));
-            pass.set_vertex_buffer(1, self.instances.slice(..));
-            pass.set_index_buffer(self.car_ib.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..self.car_indices, 0, 0..self.instance_count);
-        }
+        self.draw_static(&mut pass, 0);
+        self.draw_cars(&mut pass);
     }
 }

@@ -314,3 +314,71 @@ fn render_brake_lights_and_the_collision_flash() {
     ));
     assert!(red(&flash, body_at) > 100, "the flash turns the body red");
 }
+
+/// Pixels of `a` and `b` farther apart than 24 levels in a channel: the count, and the most in
+/// any one row or column (a seam of the cache would fill a row or a column).
+fn differences(a: &image::RgbaImage, b: &image::RgbaImage) -> (usize, usize) {
+    let (w, h) = a.dimensions();
+    let mut rows = vec![0usize; h as usize];
+    let mut cols = vec![0usize; w as usize];
+    let mut n = 0;
+    for (x, y, p) in a.enumerate_pixels() {
+        let q = b.get_pixel(x, y);
+        if (0..3).any(|i| (p[i] as i32 - q[i] as i32).abs() > 24) {
+            n += 1;
+            rows[y as usize] += 1;
+            cols[x as usize] += 1;
+        }
+    }
+    (n, rows.into_iter().chain(cols).max().unwrap_or(0))
+}
+
+#[test]
+fn the_static_cache_draws_what_direct_drawing_does_while_the_view_moves() {
+    use influence_sim::render::cache::snapped_camera;
+    use influence_sim::render::capture::{render_frame, render_frame_window};
+    use influence_sim::render::mesh::scene_origin;
+    use influence_sim::render::{SceneRenderer, capture::OFFSCREEN_FORMAT};
+    let Some(gpu) = offscreen_or_skip("static cache") else {
+        return;
+    };
+    for kind in [SceneKind::Highway, SceneKind::Intersection] {
+        let world = World::from_kind(kind, 0.05);
+        let s = world.start::<rand_chacha::ChaCha8Rng>(None);
+        let origin = scene_origin(&world.scene);
+        let mut cached = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &world.scene);
+        let start = FrameView::new(&world.scene, &s.human, Some(&s.robot), SIZE).camera;
+        // Small steps, steps of more than the cache's margin, back, diagonal, a jump.
+        let steps = [
+            (0.0, 0.0),
+            (0.0, 0.31),
+            (0.0, 2.7),
+            (0.0, 9.0),
+            (0.0, 40.0),
+            (0.4, -3.3),
+            (-5.0, -6.0),
+            (7.0, 0.0),
+            (0.0, 500.0),
+            (0.0, 0.05),
+        ];
+        let mut cam = start;
+        for (i, (dx, dy)) in steps.iter().enumerate() {
+            cam.centre += DVec2::new(*dx, *dy);
+            let snapped = snapped_camera(&cam, origin);
+            let frame = |c: Camera| FrameView {
+                camera: c,
+                cars: vec![],
+            };
+            let got = render_frame_window(&gpu, &mut cached, &frame(cam), SIZE).unwrap();
+            let want = render_frame(&gpu, &world.scene, &frame(snapped), SIZE).unwrap();
+            let (n, line) = differences(&got, &want);
+            // Rounding differs between the cache's pieces and a direct draw at a few edge and
+            // speckle pixels; a missing or misplaced piece would differ along whole lines.
+            assert!(
+                n < (SIZE.0 * SIZE.1 / 200) as usize && line < 40,
+                "{kind:?} step {i}: {n} pixels differ, {line} in one line"
+            );
+        }
+        assert!(cached.uses_cache() || gpu.adapter.get_info().device_type != wgpu::DeviceType::Cpu);
+    }
+}
