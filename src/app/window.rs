@@ -12,6 +12,7 @@ use super::frame_phases::{FramePhases, Phase};
 use super::operator_window::OperatorWindow;
 use crate::input::hub::InputHub;
 use crate::render::capture::read_texture;
+use crate::render::egui_paint::EguiPainter;
 use crate::render::gpu::{Gpu, new_instance};
 use crate::render::{FrameView, SceneRenderer};
 use crate::world::SceneKind;
@@ -138,6 +139,8 @@ struct Gfx {
     can_copy: bool,
     scene: Option<(SceneKind, SceneRenderer)>,
     egui: egui_wgpu::Renderer,
+    /// On software adapters, egui's meshes are drawn with a cheaper shader (render::egui_paint).
+    soft_egui: Option<EguiPainter>,
     egui_state: egui_winit::State,
 }
 
@@ -281,6 +284,10 @@ impl App {
             surface_config(&gpu, &surface, window.inner_size(), self.opts.vsync)?;
         surface.configure(&gpu.device, &config);
         let egui = egui_wgpu::Renderer::new(&gpu.device, config.format, Default::default());
+        let software = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let soft_egui =
+            (software && !config.format.is_srgb() && !crate::render::exp::has("nosoftegui"))
+                .then(|| EguiPainter::new(&gpu.device, config.format));
         let egui_state = egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -298,6 +305,7 @@ impl App {
             can_copy,
             scene: None,
             egui,
+            soft_egui,
             egui_state,
         })
     }
@@ -523,8 +531,9 @@ impl App {
         let extra = if crate::render::exp::has("noegui") {
             vec![]
         } else {
-            paint_egui(
+            paint_egui_with(
                 &mut g.egui,
+                g.soft_egui.as_mut(),
                 &g.gpu,
                 &mut enc,
                 &view,
@@ -613,6 +622,21 @@ pub(super) fn paint_egui(
     view: &wgpu::TextureView,
     prims: &[egui::ClippedPrimitive],
     screen: &egui_wgpu::ScreenDescriptor,
+    textures: egui::TexturesDelta,
+) -> Vec<wgpu::CommandBuffer> {
+    paint_egui_with(renderer, None, gpu, enc, view, prims, screen, textures)
+}
+
+/// As [`paint_egui`], drawing the meshes with `soft` where it can (egui-wgpu keeps the textures).
+#[allow(clippy::too_many_arguments)]
+fn paint_egui_with(
+    renderer: &mut egui_wgpu::Renderer,
+    soft: Option<&mut EguiPainter>,
+    gpu: &Gpu,
+    enc: &mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    prims: &[egui::ClippedPrimitive],
+    screen: &egui_wgpu::ScreenDescriptor,
     mut textures: egui::TexturesDelta,
 ) -> Vec<wgpu::CommandBuffer> {
     let (device, queue) = (&gpu.device, &gpu.queue);
@@ -621,7 +645,12 @@ pub(super) fn paint_egui(
             renderer.update_texture(device, queue, *id, delta);
         }
     }
-    let extra = renderer.update_buffers(device, queue, enc, prims, screen);
+    let soft = soft.and_then(|p| p.prepare(device, queue, prims, screen).then_some(p));
+    let extra = if soft.is_some() {
+        Vec::new()
+    } else {
+        renderer.update_buffers(device, queue, enc, prims, screen)
+    };
     {
         let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("egui"),
@@ -639,7 +668,13 @@ pub(super) fn paint_egui(
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        renderer.render(&mut pass.forget_lifetime(), prims, screen);
+        match soft {
+            Some(p) => {
+                let mut pass = pass;
+                p.render(&mut pass, renderer);
+            }
+            None => renderer.render(&mut pass.forget_lifetime(), prims, screen),
+        }
     }
     for id in &textures.free {
         renderer.free_texture(id);

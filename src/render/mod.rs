@@ -6,6 +6,7 @@
 pub mod cache;
 pub mod camera;
 pub mod capture;
+pub mod egui_paint;
 pub mod exp;
 pub mod gpu;
 pub mod mesh;
