@@ -285,9 +285,8 @@ impl App {
         surface.configure(&gpu.device, &config);
         let egui = egui_wgpu::Renderer::new(&gpu.device, config.format, Default::default());
         let software = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
-        let soft_egui =
-            (software && !config.format.is_srgb() && !crate::render::exp::has("nosoftegui"))
-                .then(|| EguiPainter::new(&gpu.device, config.format));
+        let soft_egui = (software && !config.format.is_srgb())
+            .then(|| EguiPainter::new(&gpu.device, config.format));
         let egui_state = egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -506,7 +505,6 @@ impl App {
         let queue = &g.gpu.queue;
         let mut enc = device.create_command_encoder(&Default::default());
         match activity.scene() {
-            Some(_) if crate::render::exp::has("noscene") => clear(&mut enc, &view),
             Some(sf) => {
                 if g.scene.as_ref().map(|s| s.0) != Some(sf.scene.kind) {
                     g.scene = Some((
@@ -528,20 +526,16 @@ impl App {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: out.pixels_per_point,
         };
-        let extra = if crate::render::exp::has("noegui") {
-            vec![]
-        } else {
-            paint_egui_with(
-                &mut g.egui,
-                g.soft_egui.as_mut(),
-                &g.gpu,
-                &mut enc,
-                &view,
-                &prims,
-                &screen,
-                out.textures_delta,
-            )
-        };
+        let extra = paint_egui_with(
+            &mut g.egui,
+            g.soft_egui.as_mut(),
+            &g.gpu,
+            &mut enc,
+            &view,
+            &prims,
+            &screen,
+            out.textures_delta,
+        );
         self.phases.lap(Phase::Egui, &mut self.lap);
         queue.submit(extra.into_iter().chain([enc.finish()]));
         self.phases.lap(Phase::Submit, &mut self.lap);
@@ -595,13 +589,7 @@ pub(super) fn surface_config(
         color_space: Default::default(),
         width: size.width.max(1),
         height: size.height.max(1),
-        present_mode: if let Some(m) = crate::render::exp::val("present") {
-            match m {
-                "immediate" => wgpu::PresentMode::Immediate,
-                "mailbox" => wgpu::PresentMode::Mailbox,
-                _ => wgpu::PresentMode::Fifo,
-            }
-        } else if vsync {
+        present_mode: if vsync {
             wgpu::PresentMode::AutoVsync
         } else {
             wgpu::PresentMode::AutoNoVsync

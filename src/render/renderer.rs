@@ -84,10 +84,7 @@ impl SceneRenderer {
         let samples = gpu.sample_count(format);
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scene.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(match super::exp::val("shader") {
-                Some(p) => std::fs::read_to_string(p).expect("shader file").into(),
-                None => include_str!("../../shaders/scene.wgsl").into(),
-            }),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/scene.wgsl").into()),
         });
         let layout_bg = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("camera"),
@@ -138,11 +135,6 @@ impl SceneRenderer {
                         fs: &str,
                         blend: Option<wgpu::BlendState>,
                         buffers: &[Option<wgpu::VertexBufferLayout>]| {
-            let blend = if super::exp::has("allblend") {
-                Some(wgpu::BlendState::ALPHA_BLENDING)
-            } else {
-                blend
-            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -306,26 +298,22 @@ impl SceneRenderer {
     /// Draws the background and the scene mesh (the static layer) with camera slot `slot`.
     fn draw_static(&self, pass: &mut wgpu::RenderPass<'_>, slot: u64) {
         pass.set_bind_group(0, &self.bind, &self.offset(slot));
-        if !super::exp::has("nobg") {
-            pass.set_pipeline(&self.bg);
-            pass.draw(0..3, 0..1);
-        }
-        if !super::exp::has("nogeo") {
-            pass.set_vertex_buffer(0, self.scene_vb.slice(..));
-            pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
-            for (range, opaque) in &self.scene_runs {
-                pass.set_pipeline(if *opaque {
-                    &self.opaque
-                } else {
-                    &self.geometry
-                });
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
+        pass.set_pipeline(&self.bg);
+        pass.draw(0..3, 0..1);
+        pass.set_vertex_buffer(0, self.scene_vb.slice(..));
+        pass.set_index_buffer(self.scene_ib.slice(..), wgpu::IndexFormat::Uint32);
+        for (range, opaque) in &self.scene_runs {
+            pass.set_pipeline(if *opaque {
+                &self.opaque
+            } else {
+                &self.geometry
+            });
+            pass.draw_indexed(range.clone(), 0, 0..1);
         }
     }
 
     fn draw_cars(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if self.instance_count > 0 && !super::exp::has("nocars") {
+        if self.instance_count > 0 {
             pass.set_bind_group(0, &self.bind, &self.offset(0));
             pass.set_pipeline(&self.cars);
             pass.set_vertex_buffer(0, self.car_vb.slice(..));
@@ -346,9 +334,7 @@ impl SceneRenderer {
         view: &wgpu::TextureView,
         size: (u32, u32),
     ) {
-        let cached = self.samples == 1
-            && target.usage().contains(wgpu::TextureUsages::COPY_DST)
-            && !super::exp::has("nocache");
+        let cached = self.samples == 1 && target.usage().contains(wgpu::TextureUsages::COPY_DST);
         match self.camera {
             Some(cam) if cached && cam.viewport == size && size.0 > 0 && size.1 > 0 => {
                 self.record_cached(device, queue, encoder, target, view, cam)
