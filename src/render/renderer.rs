@@ -334,7 +334,10 @@ impl SceneRenderer {
         view: &wgpu::TextureView,
         size: (u32, u32),
     ) {
-        let cached = self.samples == 1 && target.usage().contains(wgpu::TextureUsages::COPY_DST);
+        let max = device.limits().max_texture_dimension_2d;
+        let cached = self.samples == 1
+            && target.usage().contains(wgpu::TextureUsages::COPY_DST)
+            && size.0.max(size.1) + 2 * cache::MARGIN <= max;
         match self.camera {
             Some(cam) if cached && cam.viewport == size && size.0 > 0 && size.1 > 0 => {
                 self.record_cached(device, queue, encoder, target, view, cam)
