@@ -12,6 +12,7 @@ use super::frame_phases::{FramePhases, Phase};
 use super::operator_window::OperatorWindow;
 use crate::input::hub::InputHub;
 use crate::render::capture::read_texture;
+use crate::render::egui_paint::EguiPainter;
 use crate::render::gpu::{Gpu, new_instance};
 use crate::render::{FrameView, SceneRenderer};
 use crate::world::SceneKind;
@@ -138,6 +139,8 @@ struct Gfx {
     can_copy: bool,
     scene: Option<(SceneKind, SceneRenderer)>,
     egui: egui_wgpu::Renderer,
+    /// On software adapters, egui's meshes are drawn with a cheaper shader (render::egui_paint).
+    soft_egui: Option<EguiPainter>,
     egui_state: egui_winit::State,
 }
 
@@ -281,6 +284,9 @@ impl App {
             surface_config(&gpu, &surface, window.inner_size(), self.opts.vsync)?;
         surface.configure(&gpu.device, &config);
         let egui = egui_wgpu::Renderer::new(&gpu.device, config.format, Default::default());
+        let software = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let soft_egui = (software && !config.format.is_srgb())
+            .then(|| EguiPainter::new(&gpu.device, config.format));
         let egui_state = egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -298,6 +304,7 @@ impl App {
             can_copy,
             scene: None,
             egui,
+            soft_egui,
             egui_state,
         })
     }
@@ -510,7 +517,7 @@ impl App {
                 let mut fv = FrameView::inset(sf.scene, &sf.human, sf.robot.as_ref(), size, inset);
                 fv.set_lights(sf.lights.0, sf.lights.1);
                 r.prepare(queue, &fv);
-                r.record(device, &mut enc, &view, size);
+                r.record_window(device, queue, &mut enc, &tex.texture, &view, size);
             }
             None => clear(&mut enc, &view),
         }
@@ -519,8 +526,9 @@ impl App {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: out.pixels_per_point,
         };
-        let extra = paint_egui(
+        let extra = paint_egui_with(
             &mut g.egui,
+            g.soft_egui.as_mut(),
             &g.gpu,
             &mut enc,
             &view,
@@ -571,6 +579,10 @@ pub(super) fn surface_config(
     if can_copy {
         usage |= wgpu::TextureUsages::COPY_SRC;
     }
+    // The scene renderer copies its cached static layer into the frame where it can.
+    if caps.usages.contains(wgpu::TextureUsages::COPY_DST) {
+        usage |= wgpu::TextureUsages::COPY_DST;
+    }
     let config = wgpu::SurfaceConfiguration {
         usage,
         format,
@@ -598,6 +610,21 @@ pub(super) fn paint_egui(
     view: &wgpu::TextureView,
     prims: &[egui::ClippedPrimitive],
     screen: &egui_wgpu::ScreenDescriptor,
+    textures: egui::TexturesDelta,
+) -> Vec<wgpu::CommandBuffer> {
+    paint_egui_with(renderer, None, gpu, enc, view, prims, screen, textures)
+}
+
+/// As [`paint_egui`], drawing the meshes with `soft` where it can (egui-wgpu keeps the textures).
+#[allow(clippy::too_many_arguments)]
+fn paint_egui_with(
+    renderer: &mut egui_wgpu::Renderer,
+    soft: Option<&mut EguiPainter>,
+    gpu: &Gpu,
+    enc: &mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    prims: &[egui::ClippedPrimitive],
+    screen: &egui_wgpu::ScreenDescriptor,
     mut textures: egui::TexturesDelta,
 ) -> Vec<wgpu::CommandBuffer> {
     let (device, queue) = (&gpu.device, &gpu.queue);
@@ -606,7 +633,12 @@ pub(super) fn paint_egui(
             renderer.update_texture(device, queue, *id, delta);
         }
     }
-    let extra = renderer.update_buffers(device, queue, enc, prims, screen);
+    let soft = soft.and_then(|p| p.prepare(device, queue, prims, screen).then_some(p));
+    let extra = if soft.is_some() {
+        Vec::new()
+    } else {
+        renderer.update_buffers(device, queue, enc, prims, screen)
+    };
     {
         let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("egui"),
@@ -624,7 +656,13 @@ pub(super) fn paint_egui(
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        renderer.render(&mut pass.forget_lifetime(), prims, screen);
+        match soft {
+            Some(p) => {
+                let mut pass = pass;
+                p.render(&mut pass, renderer);
+            }
+            None => renderer.render(&mut pass.forget_lifetime(), prims, screen),
+        }
     }
     for id in &textures.free {
         renderer.free_texture(id);
