@@ -160,6 +160,28 @@ struct ExactRules {
     ll: [f64; 2],
 }
 
+impl ExactRules {
+    /// p(rule, z) as weighted particles for the search: one per rule of `hypotheses` and z.
+    fn particles(&self, hypotheses: &Hypotheses) -> ParticleBelief<Latent> {
+        let top = self.ll[0].max(self.ll[1]);
+        let lz = self.ll.map(|l| (l - top).exp());
+        let max_w = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut particles = Vec::with_capacity(2 * self.log_w.len());
+        let mut weights = Vec::with_capacity(2 * self.log_w.len());
+        let rules = hypotheses.rules.iter().zip(&self.log_w).zip(&self.modes);
+        for (((rule, _), &lw), &mode) in rules {
+            let phi = Phi { rule: *rule, mode };
+            let pz = g_s(phi, hypotheses.slip);
+            for z in Z::ALL {
+                particles.push(Latent { phi, z });
+                weights.push((lw - max_w).exp() * pz[z.index()] * lz[z.index()]);
+            }
+        }
+        ParticleBelief::from_weighted(particles, weights, BeliefConfig::default())
+            .expect("the hypotheses are not empty")
+    }
+}
+
 impl HumanBelief {
     pub fn new(hypotheses: Hypotheses, n: usize, reinvigorate: f64, mut rng: SimRng) -> Self {
         let config = BeliefConfig {
@@ -190,40 +212,20 @@ impl HumanBelief {
                 .collect(),
             ll: [0.0; 2],
         };
-        let mut b = HumanBelief {
-            particles: ParticleBelief::from_particles(
-                vec![hypotheses.sample(&[], &mut rng.clone())],
-                BeliefConfig::default(),
-            )
-            .expect("one particle"),
+        HumanBelief {
+            particles: exact.particles(&hypotheses),
             hypotheses,
             reinvigorate: 0.0,
             rng,
             exact: Some(exact),
-        };
-        b.rebuild_from_exact();
-        b
+        }
     }
 
-    /// p(rule, z) from the exact posterior, as weighted particles for the search.
+    /// After the exact posterior changed: the search's particles follow it.
     fn rebuild_from_exact(&mut self) {
-        let Some(e) = &self.exact else { return };
-        let slip = self.hypotheses.slip;
-        let top = e.ll[0].max(e.ll[1]);
-        let lz = e.ll.map(|l| (l - top).exp());
-        let max_w = e.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut particles = Vec::with_capacity(2 * e.log_w.len());
-        let mut weights = Vec::with_capacity(2 * e.log_w.len());
-        for (((rule, _), &lw), &mode) in self.hypotheses.rules.iter().zip(&e.log_w).zip(&e.modes) {
-            let phi = Phi { rule: *rule, mode };
-            let pz = g_s(phi, slip);
-            for z in Z::ALL {
-                particles.push(Latent { phi, z });
-                weights.push((lw - max_w).exp() * pz[z.index()] * lz[z.index()]);
-            }
+        if let Some(e) = &self.exact {
+            self.particles = e.particles(&self.hypotheses);
         }
-        self.particles = ParticleBelief::from_weighted(particles, weights, BeliefConfig::default())
-            .expect("the hypotheses are not empty");
     }
 
     /// Weights every particle by the likelihood of this tick's human action under its z
