@@ -190,19 +190,28 @@ trials = 2
 "#;
 
 fn have_xdotool(test: &str) -> bool {
-    let ok = Command::new("xdotool")
-        .arg("version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            !display_required(),
-            "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but xdotool is missing: \
-             apt-get install xdotool"
-        );
-        eprintln!("skipping {test}: no xdotool");
-    }
-    ok
+    // `xdotool version` connects to the display, so a refused connection is not a missing
+    // tool: only a failed spawn means xdotool is not installed.
+    let out = match Command::new("xdotool").arg("version").output() {
+        Ok(out) => out,
+        Err(e) => {
+            assert!(
+                !display_required(),
+                "{test}: INFLUENCE_SIM_REQUIRE_DISPLAY=1 but xdotool cannot run ({e}): \
+                 apt-get install xdotool"
+            );
+            eprintln!("skipping {test}: no xdotool ({e})");
+            return false;
+        }
+    };
+    assert!(
+        out.status.success(),
+        "{test}: xdotool could not reach the display {:?} (under xvfb-run, start Xvfb with \
+         -noreset): {}",
+        std::env::var_os("DISPLAY"),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    true
 }
 
 /// The window program under test, killed if the test fails.

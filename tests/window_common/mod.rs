@@ -39,9 +39,10 @@ pub fn one_window() -> MutexGuard<'static, ()> {
 pub const X_REFUSED: &str = "Failed to open connection";
 
 /// Runs a window command to its end. Under CI's Xvfb the X server once refused a window's
-/// connection while every other window of the run opened: that is the X server, not the
-/// program, so the command gets two more tries on exactly that error. Any other failure is
-/// returned at once for the test to report.
+/// connection while every other window of the run opened: Xvfb resets when its last client
+/// leaves and drops whoever connects meanwhile (CI now starts it with `-noreset`). That is the
+/// X server, not the program, so the command gets two more tries on exactly that error. Any
+/// other failure is returned at once for the test to report.
 pub fn run_window(cmd: &mut Command) -> Output {
     let mut out = cmd.output().expect("run the binary");
     for _ in 0..2 {
