@@ -96,6 +96,21 @@ impl RoleSwitchingDriver {
     }
 }
 
+/// z for the next interaction: g_l (eq. I4) from the start role. A leader-starting driver stays
+/// leader until its first crash; from then on it follows the rule, over the whole history or,
+/// with `forget_on_switch`, over the interactions since that crash. A follower-starting driver's
+/// only role change is to leader, which lasts until a crash, and a crash with `revert_on_crash`
+/// restarts the rule's count anyway, so for it forgetting changes nothing.
+fn role(spec: &RoleSwitchingSpec, phi: Phi, merges: &[InteractionEvents]) -> Z {
+    let first_crash = merges.iter().position(|e| e.collision);
+    match (spec.start_role, first_crash) {
+        (Role::Follower, _) => phi.mode,
+        (Role::Leader, None) => Z::Leader,
+        (Role::Leader, Some(c)) if spec.forget_on_switch => phi.rule.mode_after(&merges[c + 1..]),
+        (Role::Leader, Some(_)) => phi.mode,
+    }
+}
+
 fn start_z(role: Role) -> Z {
     match role {
         Role::Follower => Z::Follower,
@@ -110,12 +125,8 @@ impl HumanDriver for RoleSwitchingDriver {
             self.cut_ins.push((last.index, c));
         }
         let merges = self.merges(history);
-        // g_l (eq. I4) from the start role: a leader-starting driver stays leader until a crash.
         self.phi = g_l(self.phi, &merges);
-        self.z = match (self.spec.start_role, self.phi.mode) {
-            (Role::Leader, Z::Follower) if !merges.iter().any(|e| e.collision) => Z::Leader,
-            (_, mode) => mode,
-        };
+        self.z = role(&self.spec, self.phi, &merges);
         self.seen.clear();
         self.held = None;
     }
@@ -167,6 +178,7 @@ impl HumanDriver for RoleSwitchingDriver {
 mod tests {
     use super::*;
     use crate::world::SceneKind;
+    use rand::Rng;
 
     fn ev(index: usize, robot_first: bool, collision: bool) -> InteractionEvents {
         InteractionEvents {
@@ -231,5 +243,64 @@ mod tests {
             role_after(&k1, &[ev(0, true, false), ev(1, true, false)]),
             Z::Leader
         );
+    }
+
+    /// `forget_on_switch` (issue 27: it was read and never used): a leader starter without a
+    /// crash revert turns follower at its first crash and, forgetting, counts only the merges
+    /// after it; a follower starter's role is the same either way, since its one switch (to
+    /// leader) lasts until a crash and a reverting crash restarts the count.
+    #[test]
+    fn forgetting_restarts_a_leader_starters_count_at_its_first_crash() {
+        let leader = RoleSwitchingSpec {
+            start_role: Role::Leader,
+            threshold: 1,
+            window: 6,
+            revert_on_crash: false,
+            forget_on_switch: false,
+            ..RoleSwitchingSpec::default()
+        };
+        let forgets = RoleSwitchingSpec {
+            forget_on_switch: true,
+            ..leader.clone()
+        };
+        let before = [ev(0, true, false), ev(1, true, false)];
+        assert_eq!(role_after(&leader, &before), Z::Leader, "a leader until a crash");
+        assert_eq!(role_after(&forgets, &before), Z::Leader);
+        let mut crashed = before.to_vec();
+        crashed.push(ev(2, false, true));
+        assert_eq!(
+            role_after(&leader, &crashed),
+            Z::Leader,
+            "2 merges in the last 6 count after the crash"
+        );
+        assert_eq!(
+            role_after(&forgets, &crashed),
+            Z::Follower,
+            "no merge since the crash"
+        );
+        crashed.extend([ev(3, true, false), ev(4, true, false)]);
+        assert_eq!(role_after(&forgets, &crashed), Z::Leader, "2 since the crash");
+
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for revert_on_crash in [true, false] {
+            let keeps = RoleSwitchingSpec {
+                threshold: 2,
+                window: 4,
+                revert_on_crash,
+                ..RoleSwitchingSpec::default()
+            };
+            let forgets = RoleSwitchingSpec {
+                forget_on_switch: true,
+                ..keeps.clone()
+            };
+            for _ in 0..200 {
+                let h: Vec<_> = (0..12)
+                    .map(|i| ev(i, rng.random_bool(0.5), rng.random_bool(0.15)))
+                    .collect();
+                for n in 0..=h.len() {
+                    assert_eq!(role_after(&keeps, &h[..n]), role_after(&forgets, &h[..n]));
+                }
+            }
+        }
     }
 }

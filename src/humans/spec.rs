@@ -229,7 +229,9 @@ pub struct RoleSwitchingSpec {
     pub merge_gap: f64,
     /// Revert to follower after an interaction with a collision.
     pub revert_on_crash: bool,
-    /// Forget the remembered merges when the role changes.
+    /// Forget the remembered merges when the role changes. Only a leader starter's count
+    /// depends on it (after its first crash it counts from that crash on): a follower starter's
+    /// one switch, to leader, lasts until a crash, and a reverting crash restarts the count.
     pub forget_on_switch: bool,
     /// Ticks between seeing the state and acting on it.
     pub reaction_delay: usize,
