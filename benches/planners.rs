@@ -30,9 +30,10 @@ fn ready(name: &str, world: &World, s: &State) -> Box<dyn Planner> {
     ready_with(name, &toml::Table::new(), world, s)
 }
 
-/// Unified's parameters for the broad family with the exact belief (issue 27).
-fn family() -> toml::Table {
-    "hypotheses = \"family\"".parse().expect("valid TOML")
+/// Unified's parameters for the earlier hand-picked grid held by particles (the default is
+/// the broad family with the exact belief, issue 27).
+fn grid() -> toml::Table {
+    "hypotheses = \"grid\"".parse().expect("valid TOML")
 }
 
 fn ready_with(name: &str, params: &toml::Table, world: &World, s: &State) -> Box<dyn Planner> {
@@ -98,8 +99,8 @@ fn percentiles() {
             true,
         ));
         cases.push((
-            "unified_family_first".into(),
-            ready_with("unified", &family(), &world, &s),
+            "unified_grid_first".into(),
+            ready_with("unified", &grid(), &world, &s),
             true,
         ));
         for (name, p, first) in &mut cases {

@@ -264,7 +264,11 @@ mod tests {
             ..leader.clone()
         };
         let before = [ev(0, true, false), ev(1, true, false)];
-        assert_eq!(role_after(&leader, &before), Z::Leader, "a leader until a crash");
+        assert_eq!(
+            role_after(&leader, &before),
+            Z::Leader,
+            "a leader until a crash"
+        );
         assert_eq!(role_after(&forgets, &before), Z::Leader);
         let mut crashed = before.to_vec();
         crashed.push(ev(2, false, true));
@@ -279,7 +283,11 @@ mod tests {
             "no merge since the crash"
         );
         crashed.extend([ev(3, true, false), ev(4, true, false)]);
-        assert_eq!(role_after(&forgets, &crashed), Z::Leader, "2 since the crash");
+        assert_eq!(
+            role_after(&forgets, &crashed),
+            Z::Leader,
+            "2 since the crash"
+        );
 
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for revert_on_crash in [true, false] {

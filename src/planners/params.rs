@@ -31,6 +31,11 @@ impl<'a> Params<'a> {
         self.table.get(key)
     }
 
+    /// Whether `key` was given (for parameters that exclude each other).
+    pub fn has(&self, key: &str) -> bool {
+        self.get(key).is_some()
+    }
+
     pub fn f64(&self, key: &str, default: f64) -> Result<f64> {
         let x = match self.get(key) {
             None => return Ok(default),

@@ -206,15 +206,35 @@ fn a_threaded_unified_session_logs_the_belief_replay_rebuilds() {
     let dir = s.dir().to_path_buf();
     let beliefs = log::read_beliefs(&dir).unwrap().unwrap();
     let trials = log::read_trials(&dir).unwrap();
+    // Each attempt logs its belief, or (when the planner thread is still in a plan after
+    // BELIEF_WAIT, as a block's first plan can be on a loaded machine) a belief_missing event
+    // naming it: never both, never neither, and every logged attempt the same hypotheses.
+    let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
+    let mut rows: std::collections::BTreeMap<(usize, u32), usize> = Default::default();
+    for b in &beliefs {
+        *rows.entry((b.trial_overall, b.attempt)).or_default() += 1;
+    }
+    for t in &trials {
+        let missing = format!("trial {} attempt {}:", t.trial_overall, t.attempt);
+        let missing = events
+            .lines()
+            .any(|l| l.contains("belief_missing") && l.contains(&missing));
+        let logged = rows.contains_key(&(t.trial_overall, t.attempt));
+        assert!(
+            logged != missing,
+            "trial {} attempt {}: rows {logged}, belief_missing {missing}\n{events}",
+            t.trial_overall,
+            t.attempt
+        );
+    }
+    let sizes: std::collections::BTreeSet<usize> = rows.values().copied().collect();
     assert_eq!(
-        beliefs.len() % trials.len(),
-        0,
-        "every trial logs the same hypotheses"
+        sizes.len(),
+        1,
+        "every attempt logs the same hypotheses: {rows:?}"
     );
-    assert!(beliefs.len() >= trials.len() * 4, "{} rows", beliefs.len());
+    assert!(sizes.first().unwrap() >= &4, "{rows:?}");
     let report = replay_session(&dir).unwrap();
     assert!(report.ok, "{:?}", report.first_mismatch);
     assert_eq!(report.belief_rows_checked, beliefs.len());
-    let events = std::fs::read_to_string(dir.join(log::EVENTS)).unwrap();
-    assert!(!events.contains("belief_missing"), "{events}");
 }

@@ -63,6 +63,15 @@ fn p_rule(u: &Unified, rule: Rule) -> f64 {
         .1
 }
 
+/// The earlier hand-picked hypotheses, held by particles (`hypotheses = "grid"`).
+fn grid_config() -> UnifiedConfig {
+    let mut t = toml::Table::new();
+    t.insert("hypotheses".into(), toml::Value::String("grid".into()));
+    let p = influence_sim::planners::params::Params::new("unified", &t);
+    UnifiedConfig::from_params(&p).unwrap()
+}
+
+/// With the grid's few rules the particle belief singles out the human's own rule.
 #[test]
 fn belief_concentrates_on_the_rule_the_human_follows() {
     let world = World::from_kind(SceneKind::Intersection, 0.1);
@@ -78,7 +87,8 @@ fn belief_concentrates_on_the_rule_the_human_follows() {
             8,
         ),
     ] {
-        let mut u = Unified::new(UnifiedConfig::default(), 7);
+        let mut u = Unified::new(grid_config(), 7);
+        assert!(!u.config.exact_belief, "the grid is held by particles");
         let prior = p_rule(&u, truth);
         let mut history = vec![];
         for i in 0..n {
@@ -111,6 +121,48 @@ fn belief_concentrates_on_the_rule_the_human_follows() {
             u.belief.pz()
         );
     }
+}
+
+/// With the default broad family many rules predict the same roles over a short history, so
+/// the belief cannot single out the human's own rule; it must put most of its weight on the
+/// rules that agree with it on every interaction so far and on the next one, and raise the
+/// human's own rule well above its prior.
+#[test]
+fn the_family_belief_concentrates_on_rules_that_predict_what_the_human_did() {
+    let world = World::from_kind(SceneKind::Intersection, 0.1);
+    let truth = Rule::Switch {
+        k: 1,
+        m: 3,
+        crash_reverts: false,
+        at_end: false,
+    };
+    let mut u = Unified::new(UnifiedConfig::default(), 7);
+    assert!(u.config.exact_belief, "the family is the default");
+    let prior = p_rule(&u, truth);
+    let mut history = vec![];
+    for i in 0..8 {
+        let z = truth.mode_after(&history);
+        watched_interaction(&mut u, &world, &mut history, z, 300 + i);
+    }
+    u.begin_interaction(&world, &history);
+    let agrees = |r: Rule| {
+        (0..=history.len()).all(|t| r.mode_after(&history[..t]) == truth.mode_after(&history[..t]))
+    };
+    let probs = u.belief.rule_probabilities();
+    let mass: f64 = probs
+        .iter()
+        .filter(|(r, _)| agrees(*r))
+        .map(|(_, p)| p)
+        .sum();
+    assert!(mass > 0.8, "P(rules that agree) = {mass}: {probs:?}");
+    let p = p_rule(&u, truth);
+    assert!(p > 3.0 * prior, "P = {p} (prior {prior})");
+    let want = truth.mode_after(&history);
+    assert!(
+        u.belief.pz()[want.index()] > 0.8,
+        "P(z) = {:?}",
+        u.belief.pz()
+    );
 }
 
 #[test]

@@ -161,24 +161,48 @@ struct ExactRules {
 }
 
 impl ExactRules {
-    /// p(rule, z) as weighted particles for the search: one per rule of `hypotheses` and z.
-    fn particles(&self, hypotheses: &Hypotheses) -> ParticleBelief<Latent> {
+    /// Every rule's phi now and its unnormalised p(rule, z) by [`Z::index`], in the
+    /// hypotheses' order.
+    fn weights<'a>(
+        &'a self,
+        hypotheses: &'a Hypotheses,
+    ) -> impl Iterator<Item = (Phi, [f64; 2])> + 'a {
         let top = self.ll[0].max(self.ll[1]);
         let lz = self.ll.map(|l| (l - top).exp());
         let max_w = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut particles = Vec::with_capacity(2 * self.log_w.len());
-        let mut weights = Vec::with_capacity(2 * self.log_w.len());
         let rules = hypotheses.rules.iter().zip(&self.log_w).zip(&self.modes);
-        for (((rule, _), &lw), &mode) in rules {
+        rules.map(move |(((rule, _), &lw), &mode)| {
             let phi = Phi { rule: *rule, mode };
             let pz = g_s(phi, hypotheses.slip);
+            let w = (lw - max_w).exp();
+            (phi, [w * pz[0] * lz[0], w * pz[1] * lz[1]])
+        })
+    }
+
+    /// p(rule, z) as weighted particles for the search: one per rule of `hypotheses` and z.
+    fn particles(&self, hypotheses: &Hypotheses) -> ParticleBelief<Latent> {
+        let mut particles = Vec::with_capacity(2 * self.log_w.len());
+        let mut weights = Vec::with_capacity(2 * self.log_w.len());
+        for (phi, w) in self.weights(hypotheses) {
             for z in Z::ALL {
                 particles.push(Latent { phi, z });
-                weights.push((lw - max_w).exp() * pz[z.index()] * lz[z.index()]);
+                weights.push(w[z.index()]);
             }
         }
         ParticleBelief::from_weighted(particles, weights, BeliefConfig::default())
             .expect("the hypotheses are not empty")
+    }
+
+    /// p(rule) for every rule, in the hypotheses' order: O(rules), where asking the particles
+    /// rule by rule is O(rules^2) (the broad family's 315 rules: 200 000 tests per call, and the
+    /// belief is reported after every plan).
+    fn rule_probabilities(&self, hypotheses: &Hypotheses) -> Vec<(Rule, f64)> {
+        let w: Vec<(Rule, f64)> = self
+            .weights(hypotheses)
+            .map(|(phi, w)| (phi.rule, w[0] + w[1]))
+            .collect();
+        let total: f64 = w.iter().map(|x| x.1).sum();
+        w.into_iter().map(|(r, x)| (r, x / total)).collect()
     }
 }
 
@@ -327,6 +351,9 @@ impl HumanBelief {
 
     /// P(rule) for every rule of the hypothesis set, in its order.
     pub fn rule_probabilities(&self) -> Vec<(Rule, f64)> {
+        if let Some(e) = &self.exact {
+            return e.rule_probabilities(&self.hypotheses);
+        }
         self.hypotheses
             .rules
             .iter()
@@ -352,5 +379,44 @@ impl HumanBelief {
             });
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The exact belief's p(rule), read straight off its weights, is what its particles (the
+    /// search's input) hold for each rule.
+    #[test]
+    fn exact_rule_probabilities_are_the_particles() {
+        let mut b = HumanBelief::exact(Hypotheses::family(), SimRng::seed_from_u64(1));
+        let mut history = vec![];
+        for i in 0..6 {
+            for t in 0..5 {
+                b.observe([-0.3 * t as f64, -0.1 * (i % 3) as f64], &history);
+            }
+            history.push(InteractionEvents {
+                index: i,
+                robot_first: i % 2 == 0,
+                collision: i == 4,
+                lane_progress: 0.0,
+                robot_ahead_at_end: i % 3 == 0,
+            });
+            b.next_interaction(&history);
+        }
+        b.observe([-1.0, 0.0], &history);
+        let fast = b.rule_probabilities();
+        assert_eq!(fast.len(), b.hypotheses.rules.len());
+        let total: f64 = fast.iter().map(|x| x.1).sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+        for (rule, p) in fast {
+            let q = b.particles.probability(|y| y.phi.rule == rule);
+            assert!(
+                (p - q).abs() < 1e-12,
+                "{rule}: {p} against the particles' {q}"
+            );
+        }
     }
 }

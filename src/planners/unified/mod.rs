@@ -63,8 +63,9 @@ pub struct UnifiedConfig {
     pub yield_seconds: f64,
     /// The hypotheses and prior [`rules`, `slip`].
     pub hypotheses: Hypotheses,
-    /// Hold the exact posterior over the hypotheses instead of particles: set with
-    /// [`hypotheses`] = "family" (the broad family, [`Hypotheses::family`]).
+    /// Hold the exact posterior over the hypotheses instead of particles: the default, with the
+    /// broad family ([`Hypotheses::family`]); `hypotheses = "grid"` or a `rules` list use
+    /// `particles` particles instead.
     pub exact_belief: bool,
 }
 
@@ -83,8 +84,8 @@ impl Default for UnifiedConfig {
             human_period: 0.4,
             reveal: [0.9, 0.6, 0.9],
             yield_seconds: 6.0,
-            hypotheses: Hypotheses::default(),
-            exact_belief: false,
+            hypotheses: Hypotheses::family(),
+            exact_belief: true,
         }
     }
 }
@@ -115,18 +116,23 @@ impl UnifiedConfig {
         if !(0.0..=1.0).contains(&slip) {
             anyhow::bail!("planner 'unified': parameter 'slip' must be in [0, 1], got {slip}");
         }
-        let family = p.choice("hypotheses", &["grid", "family"])? == "family";
-        let hypotheses = match p.str_list("rules")? {
-            _ if family && p.str_list("rules")?.is_some() => anyhow::bail!(
-                "planner 'unified': give either 'rules' or hypotheses = \"family\", not both"
-            ),
+        let rules = p.str_list("rules")?;
+        if rules.is_some() && p.has("hypotheses") {
+            anyhow::bail!(
+                "planner 'unified': give either 'rules' (a list of rule names) or 'hypotheses' \
+                 (\"family\" or \"grid\"), not both"
+            );
+        }
+        // The broad family by default (issue 27); the grid and a rule list are particle beliefs.
+        let family = rules.is_none() && p.choice("hypotheses", &["family", "grid"])? == "family";
+        let hypotheses = match rules {
             None if family => Hypotheses {
                 slip,
                 ..Hypotheses::family()
             },
             None => Hypotheses {
                 slip,
-                ..d.hypotheses.clone()
+                ..Hypotheses::default()
             },
             Some(names) => {
                 let rules = names
@@ -288,8 +294,8 @@ impl Unified {
     /// Params: those of Stackelberg plus `queries`, `depth`, `discount`, `particles`,
     /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds` (the trial's length: set
     /// it to the protocol's steps x dt), `yield_seconds`, `rules` (a list of rule names, uniform
-    /// prior; default: the documented prior), `hypotheses` (`grid`, the default, or `family`: the
-    /// broad family with the exact belief) and `slip`.
+    /// prior, held by particles), `hypotheses` (`family`, the default: the broad family with the
+    /// exact belief; or `grid`: the earlier hand-picked rules, held by particles) and `slip`.
     pub fn from_params(params: &toml::Table, seed: u64) -> anyhow::Result<Self> {
         let p = Params::new("unified", params);
         let config = UnifiedConfig::from_params(&p)?;
