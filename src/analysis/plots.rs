@@ -175,53 +175,92 @@ impl Ranged for TickedAxis {
     }
 }
 
-/// One row of legend entries (a line or a box in the series' colour, then its label), centred in
-/// `area`: outside the plotting area, so it never covers data and needs no headroom on an axis.
+/// The legend: a line (or a box, with `boxes`) in the series' colour and its label per item,
+/// outside the plotting area, so it never covers data and needs no headroom on an axis; wrapped
+/// onto as many rows as the area's width needs (see [`legend_rows`]), each row centred.
 pub fn legend_strip<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(String, RGBColor)],
     boxes: bool,
 ) -> Result<()> {
-    let style = TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let style = legend_style();
     let (w, h) = area.dim_in_pixel();
-    let sizes: Vec<i32> = items
-        .iter()
-        .map(|(label, _)| {
-            area.estimate_text_size(label, &style)
-                .map_or(9 * label.len() as i32, |(tw, _)| tw as i32)
-        })
-        .collect();
-    let (mark, gap, spacing) = (24, 8, 28);
-    let total: i32 = sizes
-        .iter()
-        .map(|tw| mark + gap + tw + spacing)
-        .sum::<i32>()
-        - spacing;
-    let mut x = (w as i32 - total).max(0) / 2;
-    let y = h as i32 / 2;
-    for ((label, c), tw) in items.iter().zip(sizes) {
-        if boxes {
-            area.draw(&Rectangle::new(
-                [(x + 5, y - 7), (x + 19, y + 7)],
-                c.filled(),
+    let rows = legend_layout(area, items, w);
+    let row_h = h as i32 / rows.len().max(1) as i32;
+    for (r, row) in rows.iter().enumerate() {
+        let total: i32 = row.iter().map(|&(_, iw)| iw).sum::<i32>() - LEGEND_SPACING;
+        let mut x = (w as i32 - total).max(0) / 2;
+        let y = row_h * r as i32 + row_h / 2;
+        for &(i, iw) in row {
+            let (label, c) = &items[i];
+            if boxes {
+                area.draw(&Rectangle::new(
+                    [(x + 5, y - 7), (x + 19, y + 7)],
+                    c.filled(),
+                ))
+                .map_err(plot_err)?;
+            } else {
+                area.draw(&PathElement::new(
+                    vec![(x, y), (x + LEGEND_MARK, y)],
+                    c.stroke_width(3),
+                ))
+                .map_err(plot_err)?;
+            }
+            area.draw(&Text::new(
+                label.clone(),
+                (x + LEGEND_MARK + LEGEND_GAP, y),
+                style.clone(),
             ))
             .map_err(plot_err)?;
-        } else {
-            area.draw(&PathElement::new(
-                vec![(x, y), (x + mark, y)],
-                c.stroke_width(3),
-            ))
-            .map_err(plot_err)?;
+            x += iw;
         }
-        area.draw(&Text::new(
-            label.clone(),
-            (x + mark + gap, y),
-            style.clone(),
-        ))
-        .map_err(plot_err)?;
-        x += mark + gap + tw + spacing;
     }
     Ok(())
+}
+
+const LEGEND_MARK: i32 = 24;
+const LEGEND_GAP: i32 = 8;
+const LEGEND_SPACING: i32 = 28;
+
+fn legend_style() -> TextStyle<'static> {
+    TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Left, VPos::Center))
+}
+
+/// The items packed greedily into rows no wider than `w`: (item index, its width with the
+/// spacing after it) per row. An item wider than `w` gets a row of its own.
+fn legend_layout<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[(String, RGBColor)],
+    w: u32,
+) -> Vec<Vec<(usize, i32)>> {
+    let style = legend_style();
+    let mut rows: Vec<Vec<(usize, i32)>> = vec![vec![]];
+    let mut used = 0;
+    for (i, (label, _)) in items.iter().enumerate() {
+        let tw = area
+            .estimate_text_size(label, &style)
+            .map_or(9 * label.len() as i32, |(tw, _)| tw as i32);
+        let iw = LEGEND_MARK + LEGEND_GAP + tw + LEGEND_SPACING;
+        let row = rows.last_mut().expect("one row at least");
+        // A margin for the text size estimate, which runs a little short.
+        if !row.is_empty() && used + iw - LEGEND_SPACING > w as i32 - 2 * LEGEND_GAP {
+            rows.push(vec![(i, iw)]);
+            used = iw;
+        } else {
+            row.push((i, iw));
+            used += iw;
+        }
+    }
+    rows
+}
+
+/// How many rows [`legend_strip`] needs for `items` across `w` pixels of `area`.
+pub fn legend_rows<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[(String, RGBColor)],
+    w: u32,
+) -> usize {
+    legend_layout(area, items, w).len()
 }
 
 /// Probability measures, drawn on a [0, 1] axis.
@@ -300,8 +339,8 @@ fn finite_or_zero(x: f64) -> f64 {
 
 /// A measure vs interaction: mean line and shaded ±1 s.e. band per condition, one panel per
 /// environment, sharing the y axis so panels compare; `y_fixed` (e.g. [0, 1] for probabilities)
-/// replaces the data's range. The x axis has whole-number ticks only; the legend is one row
-/// under the title.
+/// replaces the data's range. The x axis has whole-number ticks only; the legend is under the
+/// title, on as many rows as it needs.
 pub fn lines_with_bands(
     path: &Path,
     title: &str,
@@ -317,13 +356,14 @@ pub fn lines_with_bands(
             .margin(10, 0, 0, 0)
             .titled(title, (FONT, 30))
             .map_err(plot_err)?;
-        let (legend, root) = root.split_vertically(36);
         let mut entries: Vec<(String, RGBColor)> = Vec::new();
         for b in panels.iter().flat_map(|p| &p.bands) {
             if !entries.iter().any(|(l, _)| l == &b.label) {
                 entries.push((b.label.clone(), colour(b.colour)));
             }
         }
+        let rows = legend_rows(&root, &entries, root.dim_in_pixel().0) as u32;
+        let (legend, root) = root.split_vertically(36 * rows);
         legend_strip(&legend, &entries, false)?;
         let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
         let (y0, y1) = y_fixed.unwrap_or_else(|| {
@@ -766,6 +806,34 @@ fn panel_title(environment: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A legend too wide for its figure wraps instead of running off the edge (the broad
+    /// family's rule names ran off a participant's belief figure), and every row fits.
+    #[test]
+    fn a_wide_legend_wraps_onto_rows_that_fit() {
+        ensure_font().unwrap();
+        let mut buf = vec![0u8; 600 * 80 * 3];
+        let area = BitMapBackend::with_buffer(&mut buf, (600, 80)).into_drawing_area();
+        let item = |l: &str| (l.to_string(), RGBColor(0, 0, 0));
+        let short = [item("unified"), item("stackelberg")];
+        assert_eq!(legend_rows(&area, &short, 600), 1);
+        let long: Vec<_> = [
+            "311 other rules",
+            "phi = switch:0:1:revert:end",
+            "phi = switch:0:1:end",
+            "phi = random",
+            "phi = fixed:follower",
+        ]
+        .map(item)
+        .to_vec();
+        let rows = legend_layout(&area, &long, 600);
+        assert!(rows.len() >= 2, "{rows:?}");
+        assert_eq!(rows.iter().map(Vec::len).sum::<usize>(), long.len());
+        for row in &rows {
+            let w: i32 = row.iter().map(|x| x.1).sum::<i32>() - LEGEND_SPACING;
+            assert!(w <= 600, "{row:?}");
+        }
+    }
 
     #[test]
     fn integer_ticks_are_whole_and_few() {
