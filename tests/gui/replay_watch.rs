@@ -192,10 +192,9 @@ fn belief_rebuilt_from_the_log_equals_the_live_planners() {
                 phi_sum(b)
             );
         }
-        assert_ne!(
-            track.frames[0], track.frames[40],
-            "trial {trial}: the belief moves over the ticks"
-        );
+        // (Not in every trial: with the exact belief over the broad family, the default, a
+        // highway trial whose lane keeper's actions are as likely under either z leaves the
+        // belief where it started; the particle belief moved there only by resampling.)
         let leader =
             |b: &[Hypothesis]| b.iter().find(|h| h.name == "z=leader").unwrap().probability;
         let moved = track
