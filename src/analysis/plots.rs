@@ -185,7 +185,7 @@ pub fn legend_strip<DB: DrawingBackend>(
 ) -> Result<()> {
     let style = legend_style();
     let (w, h) = area.dim_in_pixel();
-    let rows = legend_layout(area, items, w);
+    let rows = legend_layout(area, items);
     let row_h = h as i32 / rows.len().max(1) as i32;
     for (r, row) in rows.iter().enumerate() {
         let total: i32 = row.iter().map(|&(_, iw)| iw).sum::<i32>() - LEGEND_SPACING;
@@ -226,14 +226,14 @@ fn legend_style() -> TextStyle<'static> {
     TextStyle::from((FONT, 18).into_font()).pos(Pos::new(HPos::Left, VPos::Center))
 }
 
-/// The items packed greedily into rows no wider than `w`: (item index, its width with the
-/// spacing after it) per row. An item wider than `w` gets a row of its own.
+/// The items packed greedily into rows no wider than `area`: (item index, its width with the
+/// spacing after it) per row. An item wider than the area gets a row of its own.
 fn legend_layout<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(String, RGBColor)],
-    w: u32,
 ) -> Vec<Vec<(usize, i32)>> {
     let style = legend_style();
+    let w = area.dim_in_pixel().0;
     let mut rows: Vec<Vec<(usize, i32)>> = vec![vec![]];
     let mut used = 0;
     for (i, (label, _)) in items.iter().enumerate() {
@@ -254,13 +254,12 @@ fn legend_layout<DB: DrawingBackend>(
     rows
 }
 
-/// How many rows [`legend_strip`] needs for `items` across `w` pixels of `area`.
+/// How many rows [`legend_strip`] needs for `items` across the width of `area`.
 pub fn legend_rows<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(String, RGBColor)],
-    w: u32,
 ) -> usize {
-    legend_layout(area, items, w).len()
+    legend_layout(area, items).len()
 }
 
 /// Probability measures, drawn on a [0, 1] axis.
@@ -362,7 +361,7 @@ pub fn lines_with_bands(
                 entries.push((b.label.clone(), colour(b.colour)));
             }
         }
-        let rows = legend_rows(&root, &entries, root.dim_in_pixel().0) as u32;
+        let rows = legend_rows(&root, &entries) as u32;
         let (legend, root) = root.split_vertically(36 * rows);
         legend_strip(&legend, &entries, false)?;
         let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
@@ -816,7 +815,7 @@ mod tests {
         let area = BitMapBackend::with_buffer(&mut buf, (600, 80)).into_drawing_area();
         let item = |l: &str| (l.to_string(), RGBColor(0, 0, 0));
         let short = [item("unified"), item("stackelberg")];
-        assert_eq!(legend_rows(&area, &short, 600), 1);
+        assert_eq!(legend_rows(&area, &short), 1);
         let long: Vec<_> = [
             "311 other rules",
             "phi = switch:0:1:revert:end",
@@ -826,7 +825,7 @@ mod tests {
         ]
         .map(item)
         .to_vec();
-        let rows = legend_layout(&area, &long, 600);
+        let rows = legend_layout(&area, &long);
         assert!(rows.len() >= 2, "{rows:?}");
         assert_eq!(rows.iter().map(Vec::len).sum::<usize>(), long.len());
         for row in &rows {
