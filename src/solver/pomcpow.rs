@@ -16,7 +16,7 @@ use super::actions::{ActionGenerator, NodeContext};
 use super::clock::{Clock, WallClock};
 use super::leaf::LeafEstimate;
 use super::params::{FinalCriterion, Params, ParamsError};
-use super::tree::{ActionNode, BeliefNode, Tree};
+use super::tree::{ActionNode, ActionStats, BeliefNode, Tree};
 use crate::solver::belief::BeliefSampler;
 use crate::solver::pomdp::{Pomdp, SimRng};
 
@@ -252,12 +252,12 @@ where
         self.max_level = self.max_level.max(level);
         self.tree_steps += 1;
         self.expand(h, level, rng);
-        if self.tree.tried[h as usize].is_empty() {
+        if self.tree.beliefs[h as usize].tried.is_empty() {
             self.no_actions = true;
             return 0.0;
         }
         let best = select_ucb(self.tree, h, self.params.ucb, rng);
-        let a = self.tree.a_labels[best as usize].clone();
+        let a = self.tree.actions[best as usize].action.clone();
 
         let (sp, r, new_child) = self.sample_step(best, &s, &a, rng);
         let ret = match new_child {
@@ -270,13 +270,15 @@ where
                 r + self.gamma * future
             }
             None => {
-                let generated = &self.tree.generated[best as usize];
-                let hao = generated[rng.random_range(0..generated.len())];
-                let o = self.tree.o_labels[hao as usize]
+                let rec = &self.tree.actions[best as usize];
+                let hao = rec.generated(rng.random_range(0..rec.generated_len()));
+                let child = &mut self.tree.beliefs[hao as usize];
+                let o = child
+                    .obs
                     .as_ref()
                     .expect("a non-root belief node has an observation");
                 let w = self.pomdp.obs_weight(&s, &a, &sp, o);
-                let belief = &mut self.tree.beliefs[hao as usize];
+                let belief = &mut child.belief;
                 belief.push(sp, r, w);
                 let (sp, r) = belief
                     .sample(rng)
@@ -286,12 +288,12 @@ where
             }
         };
 
-        let i = best as usize;
-        self.tree.n[i] += 1;
-        self.tree.total_n[h as usize] += 1;
-        if self.tree.v[i] != f64::NEG_INFINITY {
-            self.tree.v[i] += (ret - self.tree.v[i]) / self.tree.n[i] as f64;
+        let stats = &mut self.tree.stats[best as usize];
+        stats.n += 1;
+        if stats.v != f64::NEG_INFINITY {
+            stats.v += (ret - stats.v) / stats.n as f64;
         }
+        self.tree.beliefs[h as usize].total_n += 1;
         ret
     }
 
@@ -306,21 +308,27 @@ where
         rng: &mut SimRng,
     ) -> (P::State, f64, Option<BeliefNode>) {
         let i = ha as usize;
-        let n_children = self.tree.obs_children[i].len() as f64;
-        let limit = widening_limit(self.params.k_obs, self.tree.n[i], self.params.alpha_obs);
-        if n_children > limit && !self.tree.generated[i].is_empty() {
+        let rec = &self.tree.actions[i];
+        let n_children = rec.obs_children().len() as f64;
+        let limit = widening_limit(
+            self.params.k_obs,
+            self.tree.stats[i].n,
+            self.params.alpha_obs,
+        );
+        if n_children > limit && rec.generated_len() != 0 {
             let (sp, r) = self.pomdp.transition(s, a, rng);
             return (sp, r, None);
         }
         let step = self.pomdp.generate(s, a, rng);
         if self.params.check_repeat_obs {
-            let labels = &self.tree.o_labels;
-            let same = self.tree.obs_children[i]
+            let beliefs = &self.tree.beliefs;
+            let same = self.tree.actions[i]
+                .obs_children()
                 .iter()
                 .copied()
-                .find(|&c| labels[c as usize].as_ref() == Some(&step.obs));
+                .find(|&c| beliefs[c as usize].obs.as_ref() == Some(&step.obs));
             if let Some(hao) = same {
-                self.tree.generated[i].push(hao);
+                self.tree.push_repeated_obs(ha, hao);
                 return (step.next, step.reward, None);
             }
         }
@@ -328,8 +336,7 @@ where
         let mut belief = self.tree.new_belief();
         belief.push(step.next.clone(), step.reward, w);
         let hao = self.tree.push_belief_node(Some(step.obs), belief);
-        self.tree.obs_children[i].push(hao);
-        self.tree.generated[i].push(hao);
+        self.tree.push_new_obs_child(ha, hao);
         (step.next, step.reward, Some(hao))
     }
 
@@ -338,8 +345,8 @@ where
         let hi = h as usize;
         let p = self.params;
         if p.action_widening {
-            let limit = widening_limit(p.k_action, self.tree.total_n[hi], p.alpha_action);
-            if self.tree.tried[hi].len() as f64 > limit {
+            let limit = widening_limit(p.k_action, self.tree.beliefs[hi].total_n, p.alpha_action);
+            if self.tree.beliefs[hi].tried.len() as f64 > limit {
                 return;
             }
             let ctx = NodeContext {
@@ -350,13 +357,15 @@ where
             };
             let a = self.actions.next_action(self.pomdp, &ctx, rng);
             let repeated = p.check_repeat_act
-                && self.tree.tried[hi]
+                && self
+                    .tree
+                    .children(h)
                     .iter()
-                    .any(|&c| self.tree.a_labels[c as usize] == a);
+                    .any(|&c| self.tree.actions[c as usize].action == a);
             if !repeated {
                 self.tree.push_action_node(h, a, p.init_n, p.init_q);
             }
-        } else if self.tree.tried[hi].is_empty() {
+        } else if self.tree.beliefs[hi].tried.is_empty() {
             let ctx = NodeContext {
                 tree: &*self.tree,
                 node: h,
@@ -395,14 +404,14 @@ fn select_ucb<S, A, O>(
     c: f64,
     rng: &mut SimRng,
 ) -> ActionNode {
-    let children = &tree.tried[h as usize];
-    let ltn = (tree.total_n[h as usize] as f64).ln();
+    let node = &tree.beliefs[h as usize];
+    let children = node.tried.as_slice();
+    let ltn = (node.total_n as f64).ln();
     let mut best = children[0];
     let mut best_val = f64::NEG_INFINITY;
     let mut ties = 0u32;
     for &ha in children {
-        let n = tree.n[ha as usize];
-        let v = tree.v[ha as usize];
+        let ActionStats { n, v } = tree.stats[ha as usize];
         let val = if n == 0 {
             if ltn <= 0.0 || c == 0.0 {
                 v

@@ -123,74 +123,165 @@ impl<S> NodeBelief<S> {
 /// process to 2 GB and spent a sixth of its time in page faults.
 const POOL_MAX_CAPACITY: usize = 64;
 
-/// Emptied inner arrays kept from earlier searches, so that a search allocates little.
+/// Node ids a list holds in place before it moves to the heap.
+const INLINE_IDS: usize = 6;
+
+/// A node's list of child ids: up to [`INLINE_IDS`] of them in place (no heap array, so no
+/// cache line of its own), the rest on the heap. A node has few children in the common setups
+/// (Tiger's 3 actions and 2 observations, Light Dark's 5 actions and about 6 observations).
 #[derive(Clone, Debug)]
-struct Pools<S> {
+pub(crate) enum IdList {
+    Inline { len: u8, ids: [u32; INLINE_IDS] },
+    Heap(Vec<u32>),
+}
+
+impl Default for IdList {
+    fn default() -> Self {
+        Self::Inline {
+            len: 0,
+            ids: [0; INLINE_IDS],
+        }
+    }
+}
+
+impl IdList {
+    pub(crate) fn as_slice(&self) -> &[u32] {
+        match self {
+            Self::Inline { len, ids } => &ids[..*len as usize],
+            Self::Heap(v) => v,
+        }
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            Self::Inline { len, .. } => *len as usize,
+            Self::Heap(v) => v.len(),
+        }
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Appends `id`; a full inline list moves to `spare` (an emptied pooled array).
+    fn push(&mut self, id: u32, pools: &mut Vec<Vec<u32>>) {
+        match self {
+            Self::Inline { len, ids } if (*len as usize) < INLINE_IDS => {
+                ids[*len as usize] = id;
+                *len += 1;
+            }
+            Self::Inline { ids, .. } => {
+                let mut v = pools.pop().unwrap_or_default();
+                v.extend_from_slice(ids);
+                v.push(id);
+                *self = Self::Heap(v);
+            }
+            Self::Heap(v) => v.push(id),
+        }
+    }
+
+    /// Gives a heap array back to the pool.
+    fn recycle(self, pools: &mut Pools) {
+        if let Self::Heap(v) = self {
+            pools.keep(v);
+        }
+    }
+}
+
+/// Emptied arrays kept from earlier searches, so that a search allocates little.
+#[derive(Clone, Debug, Default)]
+struct Pools {
     ids: Vec<Vec<u32>>,
-    beliefs: Vec<NodeBelief<S>>,
 }
 
-impl<S> Pools<S> {
-    fn ids(&mut self) -> Vec<u32> {
-        self.ids.pop().unwrap_or_default()
-    }
-
-    fn keep_ids(&mut self, v: &mut Vec<Vec<u32>>) {
-        self.ids.extend(
-            v.drain(..)
-                .filter(|x| x.capacity() <= POOL_MAX_CAPACITY)
-                .map(|mut x| {
-                    x.clear();
-                    x
-                }),
-        );
-    }
-
-    fn keep_beliefs(&mut self, v: &mut Vec<NodeBelief<S>>) {
-        self.beliefs.extend(
-            v.drain(..)
-                .filter(|b| b.items.capacity() <= POOL_MAX_CAPACITY)
-                .map(|mut b| {
-                    b.clear();
-                    b
-                }),
-        );
+impl Pools {
+    fn keep(&mut self, mut v: Vec<u32>) {
+        if v.capacity() > 0 && v.capacity() <= POOL_MAX_CAPACITY {
+            v.clear();
+            self.ids.push(v);
+        }
     }
 }
 
-/// The tree. Fields are indexed by [`BeliefNode`] or [`ActionNode`].
+/// A belief node: its visit count, its action children, its observation and its particles, in
+/// one record of two cache lines (they are read together at every step through the node).
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct BeliefRecord<S, O> {
+    /// Visits (N in the widening rule).
+    pub(crate) total_n: u32,
+    /// Action children in the order they were added.
+    pub(crate) tried: IdList,
+    /// `None` for the root.
+    pub(crate) obs: Option<O>,
+    /// Empty for the root, whose belief is the search's input.
+    pub(crate) belief: NodeBelief<S>,
+}
+
+/// An action node's counters, apart from the rest of its record so that MaxUCB's scan over a
+/// node's (consecutive) children reads one or two cache lines.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ActionStats {
+    pub(crate) v: f64,
+    pub(crate) n: u32,
+}
+
+/// An action node's action and observation children (one cache line for small actions).
+#[derive(Clone, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct ActionRecord<A> {
+    /// Distinct observation children, in the order they were made.
+    obs_children: IdList,
+    /// The children in the order they were generated (a child once per generation), when it
+    /// differs from `obs_children`: empty until an observation repeats, since until then every
+    /// generation made a new child (always so without the repeat check).
+    generated: Vec<u32>,
+    repeated: bool,
+    pub(crate) action: A,
+}
+
+impl<A> ActionRecord<A> {
+    /// How many observations were generated (children counted once per generation).
+    pub(crate) fn generated_len(&self) -> usize {
+        if self.repeated {
+            self.generated.len()
+        } else {
+            self.obs_children.len()
+        }
+    }
+
+    /// The `k`-th generated observation's child.
+    pub(crate) fn generated(&self, k: usize) -> BeliefNode {
+        if self.repeated {
+            self.generated[k]
+        } else {
+            self.obs_children.as_slice()[k]
+        }
+    }
+
+    pub(crate) fn obs_children(&self) -> &[BeliefNode] {
+        self.obs_children.as_slice()
+    }
+}
+
+/// The tree: belief and action node records indexed by [`BeliefNode`] and [`ActionNode`].
 #[derive(Clone, Debug)]
 pub struct Tree<S, A, O> {
-    // belief nodes
-    pub(crate) total_n: Vec<u32>,
-    pub(crate) tried: Vec<Vec<ActionNode>>,
-    pub(crate) o_labels: Vec<Option<O>>,
-    pub(crate) beliefs: Vec<NodeBelief<S>>,
-    // action nodes
-    pub(crate) n: Vec<u32>,
-    pub(crate) v: Vec<f64>,
-    pub(crate) a_labels: Vec<A>,
-    pub(crate) obs_children: Vec<Vec<BeliefNode>>,
-    pub(crate) generated: Vec<Vec<BeliefNode>>,
-    pools: Pools<S>,
+    pub(crate) beliefs: Vec<BeliefRecord<S, O>>,
+    pub(crate) stats: Vec<ActionStats>,
+    pub(crate) actions: Vec<ActionRecord<A>>,
+    pools: Pools,
+    belief_pool: Vec<NodeBelief<S>>,
 }
 
 impl<S, A, O> Default for Tree<S, A, O> {
     fn default() -> Self {
         let mut t = Self {
-            total_n: Vec::new(),
-            tried: Vec::new(),
-            o_labels: Vec::new(),
             beliefs: Vec::new(),
-            n: Vec::new(),
-            v: Vec::new(),
-            a_labels: Vec::new(),
-            obs_children: Vec::new(),
-            generated: Vec::new(),
-            pools: Pools {
-                ids: Vec::new(),
-                beliefs: Vec::new(),
-            },
+            stats: Vec::new(),
+            actions: Vec::new(),
+            pools: Pools::default(),
+            belief_pool: Vec::new(),
         };
         t.push_belief_node(None, NodeBelief::default());
         t
@@ -202,26 +293,31 @@ impl<S, A, O> Tree<S, A, O> {
 
     /// Empties the tree down to a fresh root, keeping the outer arrays' capacity.
     pub fn clear(&mut self) {
-        self.total_n.clear();
-        self.o_labels.clear();
-        self.n.clear();
-        self.v.clear();
-        self.a_labels.clear();
-        self.pools.keep_ids(&mut self.tried);
-        self.pools.keep_ids(&mut self.obs_children);
-        self.pools.keep_ids(&mut self.generated);
-        self.pools.keep_beliefs(&mut self.beliefs);
+        for rec in self.beliefs.drain(..) {
+            rec.tried.recycle(&mut self.pools);
+            let mut b = rec.belief;
+            if b.items.capacity() <= POOL_MAX_CAPACITY {
+                b.clear();
+                self.belief_pool.push(b);
+            }
+        }
+        self.stats.clear();
+        for rec in self.actions.drain(..) {
+            rec.obs_children.recycle(&mut self.pools);
+            self.pools.keep(rec.generated);
+        }
         self.push_belief_node(None, NodeBelief::default());
     }
 
     /// A new belief node; its belief (from [`Self::new_belief`]) already holds its first particle.
     pub(crate) fn push_belief_node(&mut self, o: Option<O>, belief: NodeBelief<S>) -> BeliefNode {
-        self.total_n.push(0);
-        let tried = self.pools.ids();
-        self.tried.push(tried);
-        self.o_labels.push(o);
-        self.beliefs.push(belief);
-        (self.total_n.len() - 1) as BeliefNode
+        self.beliefs.push(BeliefRecord {
+            total_n: 0,
+            tried: IdList::default(),
+            obs: o,
+            belief,
+        });
+        (self.beliefs.len() - 1) as BeliefNode
     }
 
     pub(crate) fn push_action_node(
@@ -231,65 +327,91 @@ impl<S, A, O> Tree<S, A, O> {
         init_n: u32,
         init_q: f64,
     ) -> ActionNode {
-        let ha = self.n.len() as ActionNode;
-        self.n.push(init_n);
-        self.v.push(init_q);
-        self.a_labels.push(a);
-        let (c, g) = (self.pools.ids(), self.pools.ids());
-        self.obs_children.push(c);
-        self.generated.push(g);
-        self.tried[h as usize].push(ha);
+        let ha = self.stats.len() as ActionNode;
+        self.stats.push(ActionStats {
+            v: init_q,
+            n: init_n,
+        });
+        self.actions.push(ActionRecord {
+            obs_children: IdList::default(),
+            generated: Vec::new(),
+            repeated: false,
+            action: a,
+        });
+        self.beliefs[h as usize]
+            .tried
+            .push(ha, &mut self.pools.ids);
         ha
+    }
+
+    /// Records a generated observation that made the new child `hao` of `ha`.
+    pub(crate) fn push_new_obs_child(&mut self, ha: ActionNode, hao: BeliefNode) {
+        let rec = &mut self.actions[ha as usize];
+        rec.obs_children.push(hao, &mut self.pools.ids);
+        if rec.repeated {
+            rec.generated.push(hao);
+        }
+    }
+
+    /// Records a generated observation equal to that of `ha`'s existing child `hao`.
+    pub(crate) fn push_repeated_obs(&mut self, ha: ActionNode, hao: BeliefNode) {
+        let rec = &mut self.actions[ha as usize];
+        if !rec.repeated {
+            rec.repeated = true;
+            rec.generated = self.pools.ids.pop().unwrap_or_default();
+            rec.generated.extend_from_slice(rec.obs_children.as_slice());
+        }
+        rec.generated.push(hao);
     }
 
     /// An empty node belief, reusing memory from earlier searches.
     pub(crate) fn new_belief(&mut self) -> NodeBelief<S> {
-        self.pools.beliefs.pop().unwrap_or_default()
+        self.belief_pool.pop().unwrap_or_default()
     }
 
     pub fn n_belief_nodes(&self) -> usize {
-        self.total_n.len()
+        self.beliefs.len()
     }
 
     pub fn n_action_nodes(&self) -> usize {
-        self.n.len()
+        self.stats.len()
     }
 
     /// Visits of belief node `h` (N in the widening rule).
     pub fn belief_visits(&self, h: BeliefNode) -> u32 {
-        self.total_n[h as usize]
+        self.beliefs[h as usize].total_n
     }
 
     /// The action children of belief node `h`, in the order they were added.
     pub fn children(&self, h: BeliefNode) -> &[ActionNode] {
-        &self.tried[h as usize]
+        self.beliefs[h as usize].tried.as_slice()
     }
 
     /// The observation of belief node `h` (`None` for the root).
     pub fn obs(&self, h: BeliefNode) -> Option<&O> {
-        self.o_labels[h as usize].as_ref()
+        self.beliefs[h as usize].obs.as_ref()
     }
 
     /// The particles of belief node `h` (empty for the root, whose belief is the search's input).
     pub fn belief(&self, h: BeliefNode) -> &NodeBelief<S> {
-        &self.beliefs[h as usize]
+        &self.beliefs[h as usize].belief
     }
 
     pub fn action(&self, ha: ActionNode) -> &A {
-        &self.a_labels[ha as usize]
+        &self.actions[ha as usize].action
     }
 
     pub fn visits(&self, ha: ActionNode) -> u32 {
-        self.n[ha as usize]
+        self.stats[ha as usize].n
     }
 
     pub fn q(&self, ha: ActionNode) -> f64 {
-        self.v[ha as usize]
+        self.stats[ha as usize].v
     }
 
     /// The distinct observation children of action node `ha`.
     pub fn obs_children(&self, ha: ActionNode) -> &[BeliefNode] {
-        &self.obs_children[ha as usize]
+        self.actions[ha as usize].obs_children()
     }
 }
 
@@ -314,16 +436,19 @@ mod tests {
             tree.push_belief_node(Some(2), big),
         );
         let ha = tree.push_action_node(hs, 0, 0, 0.0);
-        tree.generated[ha as usize].extend(std::iter::repeat_n(hb, 10 * POOL_MAX_CAPACITY));
+        tree.push_new_obs_child(ha, hb);
+        for _ in 0..10 * POOL_MAX_CAPACITY {
+            tree.push_repeated_obs(ha, hb);
+        }
+        assert_eq!(tree.actions[ha as usize].generated_len(), 10 * POOL_MAX_CAPACITY + 1);
         tree.clear();
         assert_eq!(
-            tree.pools.beliefs.len(),
+            tree.belief_pool.len(),
             2,
             "the root's and the small belief are kept"
         );
         assert!(
-            tree.pools
-                .beliefs
+            tree.belief_pool
                 .iter()
                 .all(|b| b.items.capacity() <= POOL_MAX_CAPACITY)
         );
@@ -334,6 +459,35 @@ mod tests {
                 .all(|v| v.capacity() <= POOL_MAX_CAPACITY)
         );
         assert_eq!(tree.n_belief_nodes(), 1, "a fresh root");
+    }
+
+    /// Child lists read back what was pushed, in place and after moving to the heap, and an
+    /// action node's generated sequence is its children until an observation repeats.
+    #[test]
+    fn child_lists_keep_their_order() {
+        let mut tree: Tree<u8, u8, u8> = Tree::default();
+        let actions: Vec<ActionNode> = (0..3 * INLINE_IDS as u8)
+            .map(|a| tree.push_action_node(Tree::<u8, u8, u8>::ROOT, a, 0, 0.0))
+            .collect();
+        assert_eq!(tree.children(Tree::<u8, u8, u8>::ROOT), &actions[..]);
+        let ha = actions[1];
+        let mut expect = Vec::new();
+        for k in 0..2 * INLINE_IDS as u8 {
+            let b = tree.new_belief();
+            let hao = tree.push_belief_node(Some(k), b);
+            tree.push_new_obs_child(ha, hao);
+            expect.push(hao);
+            if k % 3 == 2 {
+                tree.push_repeated_obs(ha, expect[0]);
+                expect.push(expect[0]);
+            }
+            let rec = &tree.actions[ha as usize];
+            let got: Vec<BeliefNode> = (0..rec.generated_len()).map(|i| rec.generated(i)).collect();
+            assert_eq!(got, expect);
+        }
+        let children: Vec<BeliefNode> = (1..=2 * INLINE_IDS as u32).collect();
+        assert_eq!(tree.obs_children(ha), &children[..]);
+        assert_eq!(tree.obs_children(actions[0]), &[] as &[BeliefNode]);
     }
 
     proptest! {
