@@ -338,9 +338,7 @@ impl<S, A, O> Tree<S, A, O> {
             repeated: false,
             action: a,
         });
-        self.beliefs[h as usize]
-            .tried
-            .push(ha, &mut self.pools.ids);
+        self.beliefs[h as usize].tried.push(ha, &mut self.pools.ids);
         ha
     }
 
@@ -440,7 +438,10 @@ mod tests {
         for _ in 0..10 * POOL_MAX_CAPACITY {
             tree.push_repeated_obs(ha, hb);
         }
-        assert_eq!(tree.actions[ha as usize].generated_len(), 10 * POOL_MAX_CAPACITY + 1);
+        assert_eq!(
+            tree.actions[ha as usize].generated_len(),
+            10 * POOL_MAX_CAPACITY + 1
+        );
         tree.clear();
         assert_eq!(
             tree.belief_pool.len(),
