@@ -285,7 +285,7 @@ fn unified_holds_back_where_stackelberg_merges_when_merging_would_make_a_leader(
     let mut uu = unified_with(&["switch:1:3"], 12);
     let unified_return = play(&mut |h| {
         uu.begin_interaction(&world, h);
-        uu.search_styles(table, vec![table]).style
+        uu.search_styles(table.clone(), vec![table.clone()]).style
     });
     assert!(
         unified_return > stackelberg_return + 1.0,

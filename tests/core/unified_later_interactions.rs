@@ -209,3 +209,110 @@ fn later_tables_are_recomputed_when_the_scene_changes() {
     assert_ne!(on_highway, after_move, "kept the highway's later tables");
     assert_eq!(after_move, fresh);
 }
+
+/// Simulation 1's highway (the robot starts 25 m ahead) and start states drawn from its start
+/// distribution.
+fn sim1_highway_starts(n: usize) -> (World, Vec<influence_sim::world::State>) {
+    use rand::SeedableRng;
+    let mut world = World::from_kind(SceneKind::Highway, 0.1);
+    world.scene.robot_start.along = world.scene.human_start.along + 25.0;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let starts = (0..n).map(|_| world.start(Some(&mut rng))).collect();
+    (world, starts)
+}
+
+#[test]
+fn a_leader_drawn_from_the_human_model_sometimes_crashes_into_a_merge_its_most_probable_play_passes()
+ {
+    // The table's human plays its most probable manoeuvre, and that leader never drives into a
+    // robot that merges in front of it; a leader drawn from pi_H sometimes does, and the crash
+    // is what turns a leader who reverts on a crash back into a follower.
+    use influence_sim::planners::stackelberg::Stackelberg;
+    use influence_sim::planners::unified::table::outcome_table;
+    use influence_sim::solver::pomdp::SimRng;
+    use rand::SeedableRng;
+    let (world, starts) = sim1_highway_starts(4);
+    let config = UnifiedConfig::default();
+    let mut stack = Stackelberg::new(config.nested.clone(), 5);
+    let mut draws = SimRng::seed_from_u64(9);
+    let (mut mode_crashes, mut drawn_crashes, mut drawn_follower_crashes) = (0, 0, 0);
+    for s in &starts {
+        let timing = [12.0, config.human_period, config.yield_seconds];
+        let as_follower = [1.0, 0.0];
+        let t = outcome_table(
+            &mut stack,
+            &world,
+            s,
+            Default::default(),
+            as_follower,
+            timing,
+            12,
+            &mut draws,
+        );
+        assert_eq!(t.samples.len(), 12);
+        mode_crashes += t.get(Style::Merge, Z::Leader).collision as u32;
+        for drawn in &t.samples {
+            drawn_crashes += drawn[Style::Merge.index()][Z::Leader.index()].collision as u32;
+            drawn_follower_crashes +=
+                drawn[Style::Merge.index()][Z::Follower.index()].collision as u32;
+        }
+    }
+    assert_eq!(mode_crashes, 0, "the most probable leader passes a merge");
+    assert!(
+        drawn_crashes >= 2,
+        "drawn leaders crashed into {drawn_crashes} of 48 merges"
+    );
+    assert_eq!(
+        drawn_follower_crashes, 0,
+        "a follower makes way for a merge"
+    );
+}
+
+#[test]
+fn the_transition_plays_the_drawn_tables_in_proportion_and_weighs_observations_by_their_share() {
+    use influence_sim::planners::unified::momdp::InteractionObs;
+    use influence_sim::solver::pomdp::{Momdp, SimRng};
+    use rand::SeedableRng;
+    // Four drawn tables; in one of them the merge against a leader is a crash.
+    let mut table = influential();
+    table.samples = vec![influential().cells; 4];
+    let crash = &mut table.samples[2][Style::Merge.index()][Z::Leader.index()];
+    (crash.collision, crash.reward) = (true, -370.0);
+    let m = model(table, vec![]);
+    let h = history(0);
+    let x = Observed {
+        history: h.clone(),
+        played: 0,
+        start: 0,
+    };
+    let leader = Latent {
+        z: Z::Leader,
+        ..follower_on(&h)
+    };
+    let mut rng = SimRng::seed_from_u64(1);
+    let n = 4000;
+    let crashes = (0..n)
+        .filter(|_| {
+            m.generate(&x, &leader, &Style::Merge, &mut rng)
+                .obs
+                .collision
+        })
+        .count();
+    let share = crashes as f64 / n as f64;
+    assert!(
+        (share - 0.25).abs() < 0.03,
+        "crashes in {share} of transitions"
+    );
+    let step = m.generate(&x, &leader, &Style::Merge, &mut rng);
+    let obs = |collision| InteractionObs {
+        collision,
+        ..step.obs
+    };
+    let w = |o: &InteractionObs| m.obs_weight(&x, &leader, &Style::Merge, &step.x, &step.y, o);
+    let ratio = w(&obs(true)) / w(&obs(false));
+    let want = (1.0 + 3.0 * 1e-3) / (3.0 + 1e-3);
+    assert!(
+        (ratio - want).abs() < 1e-9,
+        "p(crash) / p(no crash) = {ratio}, want {want}"
+    );
+}

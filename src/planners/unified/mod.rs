@@ -55,6 +55,9 @@ pub struct UnifiedConfig {
     pub interaction_seconds: f64,
     /// How often the simulated human re-decides in the outcome table (s).
     pub human_period: f64,
+    /// Plays of each outcome-table cell with the human's manoeuvres drawn from pi_H, besides
+    /// the play with its most probable ones [`table_samples`]; 0 (the default) plays only that.
+    pub table_samples: usize,
     /// P(the role is read right by the end of the interaction) after merge / hold back /
     /// merge then yield.
     pub reveal: [f64; 3],
@@ -82,6 +85,7 @@ impl Default for UnifiedConfig {
             observe_every: 1,
             interaction_seconds: 10.0,
             human_period: 0.4,
+            table_samples: 0,
             reveal: [0.9, 0.6, 0.9],
             yield_seconds: 6.0,
             hypotheses: Hypotheses::family(),
@@ -98,15 +102,16 @@ impl UnifiedConfig {
         planner: &mut Stackelberg,
         world: &World,
         state: &State,
-        last_robot: Control,
-        pz: [f64; 2],
+        (last_robot, pz): (Control, [f64; 2]),
+        rng: &mut SimRng,
     ) -> OutcomeTable {
-        let (t, h, y) = (
+        let timing = [
             self.interaction_seconds,
             self.human_period,
             self.yield_seconds,
-        );
-        table::outcome_table(planner, world, state, last_robot, pz, t, h, y)
+        ];
+        let n = self.table_samples;
+        table::outcome_table(planner, world, state, last_robot, pz, timing, n, rng)
     }
 
     pub fn from_params(p: &Params) -> anyhow::Result<Self> {
@@ -174,6 +179,7 @@ impl UnifiedConfig {
                 600.0,
             )?,
             human_period: d.human_period,
+            table_samples: p.usize_max("table_samples", d.table_samples, 64)?,
             reveal: d.reveal,
             yield_seconds: p.f64_range("yield_seconds", d.yield_seconds, 0.0, 600.0)?,
             hypotheses,
@@ -207,6 +213,7 @@ struct LaterKey {
     nested: NestedConfig,
     /// Interaction length, human re-decision period, yield time.
     seconds: [f64; 3],
+    table_samples: usize,
 }
 
 /// Start states sampled for the later interactions' tables.
@@ -257,6 +264,8 @@ pub struct Unified {
     pub last_search: Option<StyleSearch>,
     later: Option<(LaterKey, Vec<OutcomeTable>)>,
     rng: SimRng,
+    /// Draws the human's manoeuvres of the outcome tables' sampled plays.
+    table_rng: SimRng,
     last_robot: Control,
 }
 
@@ -286,6 +295,7 @@ impl Unified {
             last_search: None,
             later: None,
             rng: SimRng::seed_from_u64(seed ^ 0x5ea7c4),
+            table_rng: SimRng::seed_from_u64(seed ^ 0x7ab1e5),
             last_robot: Control::ZERO,
             config,
         }
@@ -295,7 +305,8 @@ impl Unified {
     /// `reinvigorate`, `temper`, `observe_every`, `interaction_seconds` (the trial's length: set
     /// it to the protocol's steps x dt), `yield_seconds`, `rules` (a list of rule names, uniform
     /// prior, held by particles), `hypotheses` (`family`, the default: the broad family with the
-    /// exact belief; or `grid`: the earlier hand-picked rules, held by particles) and `slip`.
+    /// exact belief; or `grid`: the earlier hand-picked rules, held by particles), `slip` and
+    /// `table_samples` (plays of each outcome-table cell with the human drawn from pi_H).
     pub fn from_params(params: &toml::Table, seed: u64) -> anyhow::Result<Self> {
         let p = Params::new("unified", params);
         let config = UnifiedConfig::from_params(&p)?;
@@ -312,9 +323,13 @@ impl Unified {
     /// current belief; sets and returns the style.
     pub fn choose_style(&mut self, world: &World, state: &State) -> StyleSearch {
         let pz = self.belief.pz();
-        let table = self
-            .config
-            .outcome_table(&mut self.inner, world, state, self.last_robot, pz);
+        let table = self.config.outcome_table(
+            &mut self.inner,
+            world,
+            state,
+            (self.last_robot, pz),
+            &mut self.table_rng,
+        );
         let future = self.later_tables(world, state);
         let search = self.search_styles(table, future);
         self.style = Some(search.style);
@@ -349,6 +364,7 @@ impl Unified {
                 self.config.human_period,
                 self.config.yield_seconds,
             ],
+            table_samples: self.config.table_samples,
         };
         if let Some((k, tables)) = &self.later
             && *k == key
@@ -356,11 +372,12 @@ impl Unified {
             return tables.clone();
         }
         let mut fresh = Stackelberg::new(key.nested.clone(), LATER_TABLE_SEED);
+        let mut draws = SimRng::seed_from_u64(LATER_TABLE_SEED ^ 0xd4a5);
         let c = &self.config;
         let tables: Vec<OutcomeTable> = key
             .starts
             .iter()
-            .map(|s| c.outcome_table(&mut fresh, world, s, Control::ZERO, LATER_PZ))
+            .map(|s| c.outcome_table(&mut fresh, world, s, (Control::ZERO, LATER_PZ), &mut draws))
             .collect();
         self.later = Some((key, tables.clone()));
         tables
@@ -372,7 +389,7 @@ impl Unified {
         let span = future.iter().fold(table.span(), |m, t| m.max(t.span()));
         let keep = 12;
         let model = InteractionModel {
-            table,
+            table: table.clone(),
             future: future.clone(),
             hypotheses: self.config.hypotheses.clone(),
             reveal: self.config.reveal,

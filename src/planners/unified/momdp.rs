@@ -64,14 +64,57 @@ pub struct Cell {
 }
 
 /// Outcomes indexed `[style][z]`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct OutcomeTable {
+    /// Each cell played with the human's most probable manoeuvre at every re-decision: what the
+    /// rollout policy and the UCB constant read.
     pub cells: [[Cell; 2]; 3],
+    /// The same cells played with the human's manoeuvres drawn from pi_H (eq. I2), one table
+    /// per draw (`table_samples`; none by default). When present, the transition draws one of
+    /// them: a human drawn from the model sometimes drives into a robot that blocks it (a
+    /// leader, mostly), which its most probable manoeuvre never does, and that crash is what
+    /// turns a leader who reverts on a crash back into a follower.
+    pub samples: Vec<[[Cell; 2]; 3]>,
 }
 
 impl OutcomeTable {
     pub fn get(&self, style: Style, z: Z) -> &Cell {
         &self.cells[style.index()][z.index()]
+    }
+
+    /// The outcome the transition plays: one of the drawn tables, or the most probable one
+    /// when there are none (then no random number is used).
+    fn draw(&self, style: Style, z: Z, rng: &mut SimRng) -> &Cell {
+        if self.samples.is_empty() {
+            return self.get(style, z);
+        }
+        let k = rng.random_range(0..self.samples.len());
+        &self.samples[k][style.index()][z.index()]
+    }
+
+    /// P(the interaction's events are `o`'s | style, z): the share of the drawn tables that
+    /// give them (the most probable table alone when none were drawn), each mismatch counted as
+    /// 1e-3 so that no observation is impossible.
+    fn events_likelihood(&self, style: Style, z: Z, o: &InteractionObs) -> f64 {
+        let weight = |c: &Cell| {
+            if c.robot_first == o.robot_first
+                && c.collision == o.collision
+                && c.robot_ahead_at_end == o.robot_ahead_at_end
+            {
+                1.0
+            } else {
+                1e-3
+            }
+        };
+        if self.samples.is_empty() {
+            return weight(self.get(style, z));
+        }
+        let total: f64 = self
+            .samples
+            .iter()
+            .map(|t| weight(&t[style.index()][z.index()]))
+            .sum();
+        total / self.samples.len() as f64
     }
 
     /// Spread of the rewards (for the UCB constant).
@@ -181,7 +224,7 @@ impl Momdp for InteractionModel {
         a: &Style,
         rng: &mut SimRng,
     ) -> MomdpStep<Observed, Latent, InteractionObs> {
-        let cell = self.table_at(x).get(*a, y.z);
+        let cell = self.table_at(x).draw(*a, y.z, rng);
         let start = rng.random_range(0..self.future.len().max(1));
         let x_next = self.advance(x, cell, start);
         let y_next = self.latent_transition(x, y, a, &x_next, rng);
@@ -231,15 +274,7 @@ impl Momdp for InteractionModel {
         _y_next: &Latent,
         o: &InteractionObs,
     ) -> f64 {
-        let cell = self.table_at(x).get(*a, y.z);
-        let events = if cell.robot_first == o.robot_first
-            && cell.collision == o.collision
-            && cell.robot_ahead_at_end == o.robot_ahead_at_end
-        {
-            1.0
-        } else {
-            1e-3
-        };
+        let events = self.table_at(x).events_likelihood(*a, y.z, o);
         let q = self.reveal[a.index()];
         events * if o.seen_z == y.z { q } else { 1.0 - q }
     }

@@ -9,8 +9,11 @@
 
 use super::momdp::{Cell, OutcomeTable, Style};
 use crate::influence::history::EventRecorder;
-use crate::influence::human::{Intent, RobotExpectation, Z, lane_offsets, lateral_offset};
+use crate::influence::human::{
+    Intent, RobotExpectation, Z, lane_offsets, lateral_offset, sample_from,
+};
 use crate::planners::stackelberg::{RoleEvaluation, Stackelberg, argmax};
+use crate::solver::pomdp::SimRng;
 use crate::world::{Control, Scene, SceneKind, State, World};
 
 /// Whether a robot manoeuvre carries out `style`: merging in front means steering into the
@@ -68,7 +71,8 @@ pub fn best_for_style(kind: SceneKind, eval: &RoleEvaluation, style: Style, pz: 
 }
 
 /// Plays one interaction: the robot carries out `intent` (and, given `yield_at`, switches to
-/// [`yield_intent`] that many seconds in), the human plays role `z`.
+/// [`yield_intent`] that many seconds in), the human plays role `z`: at each re-decision its
+/// most probable manoeuvre, or, given `draw`, one drawn from pi_H (eq. I2).
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_interaction(
     stack: &mut Stackelberg,
@@ -79,6 +83,7 @@ pub fn simulate_interaction(
     seconds: f64,
     human_period: f64,
     yield_at: Option<f64>,
+    mut draw: Option<&mut SimRng>,
 ) -> Cell {
     let model = stack.config.human.clone();
     let shaping = stack.config.shaping;
@@ -102,7 +107,10 @@ pub fn simulate_interaction(
         }
         if k % every == 0 {
             let d = model.action_distribution_in(&la, &s, z, &RobotExpectation::Repeat(ur));
-            human = d.best().intent;
+            human = match draw.as_deref_mut() {
+                Some(rng) => sample_from(&d, rng).intent,
+                None => d.best().intent,
+            };
         }
         let uh = human.control(
             &scene.human_car,
@@ -138,7 +146,8 @@ pub fn simulate_interaction(
 /// The whole table from the start state `s0`. A style is a commitment: the robot picks the
 /// style's best manoeuvre under its current belief `pz` over z, and that same manoeuvre is played
 /// against each role, so a merge against a human who turns out to be a leader shows what it costs
-/// (typically a collision).
+/// (typically a collision). With `samples` > 0 the cells are also played that many times with
+/// the human's manoeuvres drawn from pi_H by `rng` ([`OutcomeTable::samples`]).
 #[allow(clippy::too_many_arguments)]
 pub fn outcome_table(
     stack: &mut Stackelberg,
@@ -146,27 +155,42 @@ pub fn outcome_table(
     s0: &State,
     robot_last: Control,
     pz: [f64; 2],
-    seconds: f64,
-    human_period: f64,
-    yield_seconds: f64,
+    timing: [f64; 3],
+    samples: usize,
+    rng: &mut SimRng,
 ) -> OutcomeTable {
+    let [seconds, human_period, yield_seconds] = timing;
     let eval = stack.evaluate(world, s0, robot_last);
-    let mut table = OutcomeTable::default();
-    for style in Style::ALL {
-        let i = best_for_style(world.scene.kind, &eval, style, pz);
-        let yield_at = (style == Style::MergeThenYield).then_some(seconds - yield_seconds);
-        for z in Z::ALL {
-            table.cells[style.index()][z.index()] = simulate_interaction(
-                stack,
-                world,
-                s0,
-                eval.robot[i],
-                z,
-                seconds,
-                human_period,
-                yield_at,
-            );
+    let plays: Vec<(Style, Intent, Option<f64>)> = Style::ALL
+        .iter()
+        .map(|&style| {
+            let i = best_for_style(world.scene.kind, &eval, style, pz);
+            let yield_at = (style == Style::MergeThenYield).then_some(seconds - yield_seconds);
+            (style, eval.robot[i], yield_at)
+        })
+        .collect();
+    let mut play = |draw: Option<&mut SimRng>| {
+        let mut cells = [[Cell::default(); 2]; 3];
+        let mut draw = draw;
+        for &(style, intent, yield_at) in &plays {
+            for z in Z::ALL {
+                cells[style.index()][z.index()] = simulate_interaction(
+                    stack,
+                    world,
+                    s0,
+                    intent,
+                    z,
+                    seconds,
+                    human_period,
+                    yield_at,
+                    draw.as_deref_mut(),
+                );
+            }
         }
+        cells
+    };
+    OutcomeTable {
+        cells: play(None),
+        samples: (0..samples).map(|_| play(Some(rng))).collect(),
     }
-    table
 }
