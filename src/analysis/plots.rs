@@ -254,6 +254,20 @@ fn legend_layout<DB: DrawingBackend>(
     rows
 }
 
+/// Draws `items`' legend in a strip across the top of `area`, `row` pixels for each row it
+/// wraps onto, and returns the area below it.
+pub fn legend_above<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[(String, RGBColor)],
+    boxes: bool,
+    row: u32,
+) -> Result<DrawingArea<DB, Shift>> {
+    let rows = legend_rows(area, items) as u32;
+    let (legend, rest) = area.split_vertically(row * rows);
+    legend_strip(&legend, items, boxes)?;
+    Ok(rest)
+}
+
 /// How many rows [`legend_strip`] needs for `items` across the width of `area`.
 pub fn legend_rows<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -361,9 +375,7 @@ pub fn lines_with_bands(
                 entries.push((b.label.clone(), colour(b.colour)));
             }
         }
-        let rows = legend_rows(&root, &entries) as u32;
-        let (legend, root) = root.split_vertically(36 * rows);
-        legend_strip(&legend, &entries, false)?;
+        let root = legend_above(&root, &entries, false, 36)?;
         let all = panels.iter().flat_map(|p| &p.bands).flat_map(|b| &b.points);
         let (y0, y1) = y_fixed.unwrap_or_else(|| {
             padded_range(all.clone().flat_map(|&(_, m, s)| {
@@ -468,12 +480,11 @@ fn draw_bars(
         .margin(10, 0, 0, 0)
         .titled(title, (FONT, 28))
         .map_err(plot_err)?;
-    let (legend, root) = root.split_vertically(36);
     let entries: Vec<(String, RGBColor)> = series
         .iter()
         .map(|s| (s.label.clone(), colour(s.colour)))
         .collect();
-    legend_strip(&legend, &entries, true)?;
+    let root = legend_above(&root, &entries, true, 36)?;
     let label_of = |x: &f64| {
         let i = x.round();
         if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < groups.len() {

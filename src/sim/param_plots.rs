@@ -5,7 +5,7 @@
 //! series' means at each value; a numeric one with many values is a scatter on a numeric axis.
 
 use crate::analysis::plots::{
-    FONT, TickedAxis, colour, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
+    FONT, TickedAxis, colour, draw_png, ensure_font, legend_above, padded_range, plot_err, tick,
 };
 use anyhow::Result;
 use plotters::prelude::*;
@@ -143,13 +143,12 @@ pub fn write(dir: &Path, params: &Parameters<'_>, values: &[Value]) -> Result<Ve
             &path,
             (440 * cols as u32, 40 + 380 * lines as u32),
             |root| {
-                let (top, rest) = root.split_vertically(40);
                 let items: Vec<(String, RGBColor)> = series
                     .iter()
                     .enumerate()
                     .map(|(i, m)| (m.clone(), colour(i)))
                     .collect();
-                legend_strip(&top, &items, false)?;
+                let rest = legend_above(root, &items, false, 40)?;
                 for (area, (env, measure)) in rest.split_evenly((lines, cols)).iter().zip(&panels) {
                     let here: Vec<(f64, &Value)> = values
                         .iter()

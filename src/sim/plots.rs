@@ -4,7 +4,7 @@
 use super::stats::{mean, se};
 use super::{Row, RunMeta};
 use crate::analysis::plots::{
-    Canvas, FONT, TickedAxis, draw_png, ensure_font, legend_strip, padded_range, plot_err, tick,
+    Canvas, FONT, TickedAxis, draw_png, ensure_font, legend_above, padded_range, plot_err, tick,
 };
 use anyhow::Result;
 use plotters::prelude::*;
@@ -130,27 +130,27 @@ fn line_panel(
     Ok(())
 }
 
-/// The methods' legend, one row above the panels (outside them, so it hides no data).
-fn legend(
-    area: &DrawingArea<Canvas<'_>, plotters::coord::Shift>,
+/// The methods' legend above the panels (outside them, so it hides no data): draws it and
+/// returns the area below.
+fn legend<'a>(
+    area: &DrawingArea<Canvas<'a>, plotters::coord::Shift>,
     meta: &RunMeta,
     boxes: bool,
-) -> Result<()> {
+) -> Result<DrawingArea<Canvas<'a>, plotters::coord::Shift>> {
     let items: Vec<(String, RGBColor)> = meta
         .methods
         .iter()
         .enumerate()
         .map(|(i, m)| (label(m), colour(i)))
         .collect();
-    legend_strip(area, &items, boxes)
+    legend_above(area, &items, boxes, 40)
 }
 
 /// Simulation 1: lane progress and collisions per interaction, and the robot reward over all.
 fn sim1(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM1_PNG);
     draw_png(&path, (1500, 560), |root| {
-        let (top, rest) = root.split_vertically(40);
-        legend(&top, meta, false)?;
+        let rest = legend(root, meta, false)?;
         let panels = rest.split_evenly((1, 3));
         let env = "highway";
         line_panel(
@@ -210,8 +210,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     let path = out.join(SIM2_PNG);
     let k = meta.environments.len().max(1);
     draw_png(&path, (460 * k as u32, 560), |root| {
-        let (top, rest) = root.split_vertically(40);
-        legend(&top, meta, true)?;
+        let rest = legend(root, meta, true)?;
         let panels = rest.split_evenly((1, k));
         let n = meta.interactions as f64;
         for (panel, env) in panels.iter().zip(&meta.environments) {
@@ -298,8 +297,7 @@ fn sim2(out: &Path, rows: &[Row], meta: &RunMeta) -> Result<()> {
     // Success per interaction, to show how influence holds up over the repeated interactions.
     let path = out.join(SIM2_LINES_PNG);
     draw_png(&path, (460 * k as u32, 520), |root| {
-        let (top, rest) = root.split_vertically(40);
-        legend(&top, meta, false)?;
+        let rest = legend(root, meta, false)?;
         let panels = rest.split_evenly((1, k));
         for (panel, env) in panels.iter().zip(&meta.environments) {
             line_panel(
