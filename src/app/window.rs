@@ -13,7 +13,7 @@ use super::operator_window::OperatorWindow;
 use crate::input::hub::InputHub;
 use crate::render::capture::read_texture;
 use crate::render::egui_paint::EguiPainter;
-use crate::render::gpu::{Gpu, new_instance};
+use crate::render::gpu::{Gpu, color_pass, new_instance};
 use crate::render::{FrameView, SceneRenderer};
 use crate::world::SceneKind;
 use anyhow::Context;
@@ -640,22 +640,7 @@ fn paint_egui_with(
         renderer.update_buffers(device, queue, enc, prims, screen)
     };
     {
-        let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("egui"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let pass = color_pass(enc, view, "egui", None);
         match soft {
             Some(p) => {
                 let mut pass = pass;
@@ -672,27 +657,13 @@ fn paint_egui_with(
 }
 
 pub(super) fn clear(enc: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
-    let _ = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("clear"),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color {
-                    r: 0.08,
-                    g: 0.09,
-                    b: 0.1,
-                    a: 1.0,
-                }),
-                store: wgpu::StoreOp::Store,
-            },
-        })],
-        depth_stencil_attachment: None,
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
+    let background = wgpu::Color {
+        r: 0.08,
+        g: 0.09,
+        b: 0.1,
+        a: 1.0,
+    };
+    let _ = color_pass(enc, view, "clear", Some(background));
 }
 
 impl App {

@@ -97,3 +97,29 @@ pub fn offscreen_or_skip(test: &str) -> Option<Gpu> {
         Err(e) => panic!("{test}: a GPU adapter is required but none was found: {e:#}"),
     }
 }
+
+/// A render pass onto `view` that keeps what is there (`None`) or clears it to a colour first:
+/// every pass of a frame is one of these, so the descriptor lives in one place.
+pub fn color_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    label: &str,
+    clear: Option<wgpu::Color>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}

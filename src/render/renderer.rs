@@ -5,7 +5,7 @@
 
 use super::cache::{self, Rect};
 use super::camera::Camera;
-use super::gpu::Gpu;
+use super::gpu::{Gpu, color_pass};
 use super::mesh::{self, CarVertex, Vertex};
 use super::palette;
 use super::view::{CarInstance, FrameView};
@@ -425,26 +425,8 @@ impl SceneRenderer {
                 }
             }
             let c = self.cache.as_ref().expect("just made");
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("static layer"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &c.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: if c.held.is_none() {
-                            wgpu::LoadOp::Clear(wgpu::Color::BLACK)
-                        } else {
-                            wgpu::LoadOp::Load
-                        },
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let clear = c.held.is_none().then_some(wgpu::Color::BLACK);
+            let mut pass = color_pass(encoder, &c.view, "static layer", clear);
             for (slot, p) in pieces.iter().flatten() {
                 pass.set_scissor_rect(p.rx, p.ry, p.global.w, p.global.h);
                 self.draw_static(&mut pass, *slot);
@@ -482,22 +464,7 @@ impl SceneRenderer {
                 },
             );
         }
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("cars"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = color_pass(encoder, view, "cars", None);
         self.draw_cars(&mut pass);
     }
 
