@@ -6,8 +6,10 @@
 //! widen on observations (`|C(ha)| <= k_o n^alpha_o`) a fresh `(s', o, r)` is generated and `o`
 //! becomes a new child (or is merged into an equal one); otherwise only `(s', r)` is sampled.
 //! The sampled `s'` is added to a child belief chosen in proportion to how often each child was
-//! generated, weighted by `p(o_child | s, a, s')`, and the recursion continues from a state drawn
-//! from that child's weighted particles. A brand-new child ends the query with the leaf estimate.
+//! generated, weighted by `p(o_child | s, a, s')` (added to an equal particle's weight for a
+//! problem that merges particles, [`Pomdp::merges_particles`]), and the recursion continues from
+//! a state drawn from that child's weighted particles. A brand-new child ends the query with the
+//! leaf estimate.
 
 use rand::Rng;
 use serde::Serialize;
@@ -151,6 +153,7 @@ where
             max_level: 0,
             tree_steps: 0,
             no_actions: false,
+            merge: self.pomdp.merges_particles(),
         };
         let t0 = self.clock.now();
         let mut queries = 0;
@@ -222,6 +225,8 @@ struct Sim<'a, P: Pomdp, E, G> {
     max_level: usize,
     tree_steps: usize,
     no_actions: bool,
+    /// [`Pomdp::merges_particles`], asked once per search.
+    merge: bool,
 }
 
 impl<P, E, G> Sim<'_, P, E, G>
@@ -279,7 +284,12 @@ where
                     .expect("a non-root belief node has an observation");
                 let w = self.pomdp.obs_weight(&s, &a, &sp, o);
                 let belief = &mut child.belief;
-                belief.push(sp, r, w);
+                if self.merge {
+                    let pomdp = self.pomdp;
+                    belief.push_merging(sp, r, w, |a, b| pomdp.same_particle(a, b));
+                } else {
+                    belief.push(sp, r, w);
+                }
                 let (sp, r) = belief
                     .sample(rng)
                     .map(|(s, r)| (s.clone(), r))

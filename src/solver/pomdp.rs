@@ -81,6 +81,23 @@ pub trait Pomdp {
 
     /// The discount factor gamma.
     fn discount(&self) -> f64;
+
+    /// Whether POMCPOW may merge a node's equal particles ([`same_particle`](Pomdp::same_particle)).
+    /// Off by default, so a continuous problem (where particles never repeat) pays nothing for
+    /// the check and its results stay what they were.
+    fn merges_particles(&self) -> bool {
+        false
+    }
+
+    /// Whether two states are one particle: a node's particle `(s, r)` pushed onto an equal one
+    /// (equal state and `==` reward) adds its weight to it instead of making a new entry, which
+    /// leaves the distribution drawn from unchanged. Only asked when
+    /// [`merges_particles`](Pomdp::merges_particles) is true; worth it for a few discrete
+    /// states (Tiger's belief nodes hold a handful of distinct `(s', r)`, one per visit
+    /// otherwise).
+    fn same_particle(&self, _a: &Self::State, _b: &Self::State) -> bool {
+        false
+    }
 }
 
 /// A problem with a finite, state-independent list of actions.
@@ -124,6 +141,12 @@ impl<P: Pomdp + ?Sized> Pomdp for &P {
     }
     fn discount(&self) -> f64 {
         (**self).discount()
+    }
+    fn merges_particles(&self) -> bool {
+        (**self).merges_particles()
+    }
+    fn same_particle(&self, a: &Self::State, b: &Self::State) -> bool {
+        (**self).same_particle(a, b)
     }
 }
 

@@ -149,6 +149,15 @@ impl Pomdp for Tiger {
     fn discount(&self) -> f64 {
         self.discount
     }
+
+    /// Two states: a belief node's particles are a few distinct `(s', r)`, merged.
+    fn merges_particles(&self) -> bool {
+        true
+    }
+
+    fn same_particle(&self, a: &TigerState, b: &TigerState) -> bool {
+        a == b
+    }
 }
 
 impl FiniteActions for Tiger {

@@ -18,12 +18,24 @@ pub type ActionNode = u32;
 /// eight cache lines, scanned without a branch.
 const BLOCK: usize = 64;
 
+/// The most entries a belief scans for an equal particle in [`NodeBelief::push_merging`]; past
+/// that it appends. Bounds the scan for a problem that merges but has many distinct particles.
+const MERGE_MAX: usize = 8;
+const _: () = assert!(
+    MERGE_MAX < BLOCK,
+    "a merge updates cumulative weights, not block ends"
+);
+
 /// A belief node's weighted `(state, reward)` collection with running cumulative weights (kept
 /// in their own dense array), so that a draw is a search: O(log n).
 ///
-/// Every visit of a node adds a particle, so the beliefs near the root hold tens of thousands,
-/// and a plain binary search over them was two thirds of a 100 000-query Tiger search (a cache
-/// miss per halving). The search is in two levels instead: a binary search over the last
+/// An entry is one particle, or with [`push_merging`](Self::push_merging) (problems with a few
+/// discrete states, such as Tiger) all the equal particles pushed while the node had at most
+/// [`MERGE_MAX`] entries, with their weights summed.
+///
+/// Without merging every visit of a node adds a particle, so the beliefs near the root hold
+/// tens of thousands, and a plain binary search over them was two thirds of a 100 000-query
+/// Tiger search (a cache miss per halving). The search is in two levels instead: a binary search over the last
 /// cumulative weight of each full block of [`BLOCK`] particles (small enough to stay in cache),
 /// then a count within the one block. It finds the same index as a binary search of the whole
 /// array (the weights are monotone), so results are bit for bit those of the plain search.
@@ -57,10 +69,27 @@ impl<S> NodeBelief<S> {
         }
     }
 
+    /// [`push`](Self::push), but adds the weight to an equal entry (`same` states, `==` rewards)
+    /// if there is one among at most [`MERGE_MAX`] entries: the same distribution to draw from
+    /// (an entry is drawn with probability weight / total) in a tiny array. Not while the total
+    /// stays zero, so that the uniform draw of an all-zero belief is still over the particles.
+    pub fn push_merging(&mut self, state: S, reward: f64, w: f64, same: impl Fn(&S, &S) -> bool) {
+        let w = if w > 0.0 { w.min(f64::MAX / 4.0) } else { 0.0 };
+        if self.items.len() <= MERGE_MAX && self.total_weight() + w > 0.0 {
+            let equal = |(s, r): &(S, f64)| *r == reward && same(s, &state);
+            if let Some(k) = self.items.iter().position(equal) {
+                self.cumulative[k..].iter_mut().for_each(|c| *c += w);
+                return;
+            }
+        }
+        self.push(state, reward, w);
+    }
+
     pub fn total_weight(&self) -> f64 {
         self.cumulative.last().copied().unwrap_or(0.0)
     }
 
+    /// Entries: particles, or distinct particles for a merging problem.
     pub fn len(&self) -> usize {
         self.items.len()
     }
@@ -75,7 +104,7 @@ impl<S> NodeBelief<S> {
         self.block_ends.clear();
     }
 
-    /// `(state, reward, weight)` of every particle.
+    /// `(state, reward, weight)` of every entry.
     pub fn iter(&self) -> impl Iterator<Item = (&S, f64, f64)> {
         let mut prev = 0.0;
         self.items
@@ -417,6 +446,7 @@ impl<S, A, O> Tree<S, A, O> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use rand::Rng;
 
     /// A node that grew large in one search does not keep its memory for the next: the pools only
     /// keep small arrays (issue 24: without the cap a Tiger run grew to 2 GB).
@@ -491,7 +521,106 @@ mod tests {
         assert_eq!(tree.obs_children(actions[0]), &[] as &[BeliefNode]);
     }
 
+    /// Probability mass of each distinct `(state, reward)` of a belief, and its entry count.
+    fn masses(b: &NodeBelief<u8>) -> std::collections::BTreeMap<(u8, u64), f64> {
+        let mut m = std::collections::BTreeMap::new();
+        for (s, r, w) in b.iter() {
+            *m.entry((*s, r.to_bits())).or_insert(0.0) += w / b.total_weight();
+        }
+        m
+    }
+
+    /// The plain and the merging belief of the same pushes.
+    fn both(pushes: &[(u8, f64, f64)]) -> (NodeBelief<u8>, NodeBelief<u8>) {
+        let (mut plain, mut merged) = (NodeBelief::default(), NodeBelief::default());
+        for &(s, r, w) in pushes {
+            plain.push(s, r, w);
+            merged.push_merging(s, r, w, |a, b| a == b);
+        }
+        (plain, merged)
+    }
+
+    /// Draws from a merging belief (four states, two rewards, so at most eight entries) follow
+    /// the plain belief's probabilities: a chi-square test on 200 000 draws with a fixed seed.
+    #[test]
+    fn merged_draws_follow_the_plain_probabilities() {
+        use rand::SeedableRng;
+        let mut rng = SimRng::seed_from_u64(7);
+        let pushes: Vec<(u8, f64, f64)> = (0..5000)
+            .map(|_| {
+                let s = rng.random_range(0..4u8);
+                let r = if rng.random::<bool>() { -1.0 } else { 10.0 };
+                (s, r, rng.random::<f64>() * f64::from(s + 1))
+            })
+            .collect();
+        let (plain, merged) = both(&pushes);
+        assert_eq!((plain.len(), merged.len()), (5000, 8));
+        let expect = masses(&plain);
+        let draws = 200_000;
+        let mut counts = std::collections::BTreeMap::new();
+        for _ in 0..draws {
+            let (s, r) = merged.sample(&mut rng).unwrap();
+            *counts.entry((*s, r.to_bits())).or_insert(0usize) += 1;
+        }
+        let chi2: f64 = expect
+            .iter()
+            .map(|(k, p)| {
+                let e = p * draws as f64;
+                (counts.get(k).copied().unwrap_or(0) as f64 - e).powi(2) / e
+            })
+            .sum();
+        // 7 degrees of freedom: P(chi2 > 24.3) = 0.001.
+        assert!(
+            chi2 < 24.3,
+            "chi2 {chi2}, counts {counts:?}, expect {expect:?}"
+        );
+    }
+
+    /// Past [`MERGE_MAX`] entries a merging belief appends, and a belief whose weights are all
+    /// zero keeps every particle (its draw is uniform over them, as without merging).
+    #[test]
+    fn merging_is_bounded_and_keeps_zero_weight_particles() {
+        let mut pushes: Vec<(u8, f64, f64)> = (0..40).map(|i| ((i % 8) as u8, 0.0, 1.0)).collect();
+        let (_, merged) = both(&pushes);
+        assert_eq!(merged.len(), MERGE_MAX);
+        pushes.extend([(8, 0.0, 1.0), (8, 0.0, 1.0), (0, 0.0, 1.0)]);
+        let (_, merged) = both(&pushes);
+        assert_eq!(
+            merged.len(),
+            MERGE_MAX + 3,
+            "no merging past MERGE_MAX entries"
+        );
+        let (plain, merged) = both(&[(1, 0.0, 0.0), (1, 0.0, 0.0), (2, 0.0, -1.0)]);
+        assert_eq!((plain.len(), merged.len()), (3, 3));
+        let (_, merged) = both(&[(1, 0.0, 0.0), (1, 0.0, 0.0), (1, 0.0, 2.0), (1, 0.0, 0.0)]);
+        assert_eq!(merged.len(), 2, "merged once the total is positive");
+    }
+
     proptest! {
+        /// Merging leaves every distinct `(state, reward)`'s probability mass as it was, for any
+        /// pushes (zero weights included), and never adds entries.
+        #[test]
+        fn merging_keeps_the_probabilities(
+            pushes in prop::collection::vec(
+                (0..5u8, prop_oneof![Just(-1.0), Just(10.0)], prop_oneof![Just(0.0), 0.0..10.0f64]),
+                1..300,
+            ),
+        ) {
+            let (plain, merged) = both(&pushes);
+            prop_assert!(merged.len() <= plain.len());
+            let total = plain.total_weight();
+            prop_assert!((merged.total_weight() - total).abs() <= 1e-12 * total);
+            if total == 0.0 {
+                prop_assert_eq!(merged.len(), plain.len());
+            } else {
+                let (want, got) = (masses(&plain), masses(&merged));
+                prop_assert_eq!(want.len(), got.len());
+                for (k, p) in &want {
+                    prop_assert!((got[k] - p).abs() <= 1e-12, "{:?}: {} vs {}", k, got[k], p);
+                }
+            }
+        }
+
         /// The two-level search finds what a binary search of the whole array finds, for any
         /// weights (zeros make runs of equal cumulative weights) and any draw, including draws at
         /// and past the total.
