@@ -35,9 +35,9 @@ const _: () = assert!(
 ///
 /// Without merging every visit of a node adds a particle, so the beliefs near the root hold
 /// tens of thousands, and a plain binary search over them was two thirds of a 100 000-query
-/// Tiger search (a cache miss per halving). The search is in two levels instead: a binary search over the last
-/// cumulative weight of each full block of [`BLOCK`] particles (small enough to stay in cache),
-/// then a count within the one block. It finds the same index as a binary search of the whole
+/// Tiger search (a cache miss per halving). The search is in two levels instead: a binary
+/// search over the last cumulative weight of each full block of [`BLOCK`] particles (small
+/// enough to stay in cache), then a count within the one block. It finds the same index as a binary search of the whole
 /// array (the weights are monotone), so results are bit for bit those of the plain search.
 #[derive(Clone, Debug)]
 pub struct NodeBelief<S> {
