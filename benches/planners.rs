@@ -36,6 +36,11 @@ fn grid() -> toml::Table {
     "hypotheses = \"grid\"".parse().expect("valid TOML")
 }
 
+/// Unified with every outcome-table cell also played 8 times with the human drawn from pi_H.
+fn table_samples() -> toml::Table {
+    "table_samples = 8".parse().expect("valid TOML")
+}
+
 fn ready_with(name: &str, params: &toml::Table, world: &World, s: &State) -> Box<dyn Planner> {
     let mut p = planners::build(name, params, 1).unwrap();
     p.begin_interaction(world, &[]);
@@ -103,6 +108,11 @@ fn percentiles() {
             ready_with("unified", &grid(), &world, &s),
             true,
         ));
+        cases.push((
+            "unified_samples8_first".into(),
+            ready_with("unified", &table_samples(), &world, &s),
+            true,
+        ));
         for (name, p, first) in &mut cases {
             let mut t = vec![];
             let mut work = 0;
@@ -147,7 +157,10 @@ fn report(scene: &str, name: &str, mut t: Vec<f64>, work: u64) {
 criterion_group!(benches, plan_calls);
 
 fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    // `-- percentiles` prints only the p50/p99 table (no criterion runs).
+    if !std::env::args().any(|a| a == "percentiles") {
+        benches();
+        Criterion::default().configure_from_args().final_summary();
+    }
     percentiles();
 }
