@@ -169,9 +169,8 @@ pub fn outcome_table(
             (style, eval.robot[i], yield_at)
         })
         .collect();
-    let mut play = |draw: Option<&mut SimRng>| {
+    let mut play = |mut draw: Option<&mut SimRng>| {
         let mut cells = [[Cell::default(); 2]; 3];
-        let mut draw = draw;
         for &(style, intent, yield_at) in &plays {
             for z in Z::ALL {
                 cells[style.index()][z.index()] = simulate_interaction(
