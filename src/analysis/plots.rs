@@ -175,17 +175,16 @@ impl Ranged for TickedAxis {
     }
 }
 
-/// The legend: a line (or a box, with `boxes`) in the series' colour and its label per item,
-/// outside the plotting area, so it never covers data and needs no headroom on an axis; wrapped
-/// onto as many rows as the area's width needs (see [`legend_rows`]), each row centred.
-pub fn legend_strip<DB: DrawingBackend>(
+/// Draws the legend rows of [`legend_layout`] across `area`, each row centred: a line (or a
+/// box, with `boxes`) in the series' colour and its label per item.
+fn legend_strip<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(String, RGBColor)],
+    rows: &[Vec<(usize, i32)>],
     boxes: bool,
 ) -> Result<()> {
     let style = legend_style();
     let (w, h) = area.dim_in_pixel();
-    let rows = legend_layout(area, items);
     let row_h = h as i32 / rows.len().max(1) as i32;
     for (r, row) in rows.iter().enumerate() {
         let total: i32 = row.iter().map(|&(_, iw)| iw).sum::<i32>() - LEGEND_SPACING;
@@ -255,25 +254,18 @@ fn legend_layout<DB: DrawingBackend>(
 }
 
 /// Draws `items`' legend in a strip across the top of `area`, `row` pixels for each row it
-/// wraps onto, and returns the area below it.
+/// wraps onto (so it never covers data and needs no headroom on an axis), and returns the area
+/// below it. The strip is as wide as `area`, so the rows are laid out on `area` itself.
 pub fn legend_above<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(String, RGBColor)],
     boxes: bool,
     row: u32,
 ) -> Result<DrawingArea<DB, Shift>> {
-    let rows = legend_rows(area, items) as u32;
-    let (legend, rest) = area.split_vertically(row * rows);
-    legend_strip(&legend, items, boxes)?;
+    let rows = legend_layout(area, items);
+    let (legend, rest) = area.split_vertically(row * rows.len() as u32);
+    legend_strip(&legend, items, &rows, boxes)?;
     Ok(rest)
-}
-
-/// How many rows [`legend_strip`] needs for `items` across the width of `area`.
-pub fn legend_rows<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    items: &[(String, RGBColor)],
-) -> usize {
-    legend_layout(area, items).len()
 }
 
 /// Probability measures, drawn on a [0, 1] axis.
@@ -826,7 +818,7 @@ mod tests {
         let area = BitMapBackend::with_buffer(&mut buf, (600, 80)).into_drawing_area();
         let item = |l: &str| (l.to_string(), RGBColor(0, 0, 0));
         let short = [item("unified"), item("stackelberg")];
-        assert_eq!(legend_rows(&area, &short), 1);
+        assert_eq!(legend_layout(&area, &short).len(), 1);
         let long: Vec<_> = [
             "311 other rules",
             "phi = switch:0:1:revert:end",

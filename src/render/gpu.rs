@@ -98,8 +98,9 @@ pub fn offscreen_or_skip(test: &str) -> Option<Gpu> {
     }
 }
 
-/// A render pass onto `view` that keeps what is there (`None`) or clears it to a colour first:
-/// every pass of a frame is one of these, so the descriptor lives in one place.
+/// A render pass onto `view` that keeps what is there (`None`) or clears it to a colour first,
+/// without depth or resolve target: the static layer, cars, egui and clear passes (the scene's
+/// multisampled pass, with its resolve target, builds its own).
 pub fn color_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     view: &wgpu::TextureView,
