@@ -7,9 +7,7 @@
 use super::HumanDriver;
 use super::spec::{MergeRule, Role, RoleSwitchingSpec};
 use crate::influence::history::InteractionEvents;
-use crate::influence::human::{
-    HumanModel, Intent, Phi, RobotExpectation, Rule, Z, g_l, sample_from,
-};
+use crate::influence::human::{HumanModel, Intent, Phi, RobotExpectation, Rule, Z, sample_from};
 use crate::world::{Control, State, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -125,7 +123,7 @@ impl HumanDriver for RoleSwitchingDriver {
             self.cut_ins.push((last.index, c));
         }
         let merges = self.merges(history);
-        self.phi = g_l(self.phi, &merges);
+        self.phi = Phi::after(self.phi.rule, &merges);
         self.z = role(&self.spec, self.phi, &merges);
         self.seen.clear();
         self.held = None;

@@ -25,20 +25,28 @@ fn paper_rule_switches_after_more_than_three_of_six_and_reverts_after_a_crash() 
         ev(false, false),
         ev(true, false),
     ];
-    assert_eq!(g_l(phi, &h).mode, Z::Follower, "3 of 6 is not more than 3");
+    assert_eq!(
+        Phi::after(phi.rule, &h).mode,
+        Z::Follower,
+        "3 of 6 is not more than 3"
+    );
     h.push(ev(true, false));
-    assert_eq!(g_l(phi, &h).mode, Z::Leader, "4 of the last 6");
+    assert_eq!(Phi::after(phi.rule, &h).mode, Z::Leader, "4 of the last 6");
     h.push(ev(true, true));
-    assert_eq!(g_l(phi, &h).mode, Z::Follower, "a crash reverts");
+    assert_eq!(
+        Phi::after(phi.rule, &h).mode,
+        Z::Follower,
+        "a crash reverts"
+    );
     // Once leader, the human stays leader when old merges slide out of the window...
     let h: Vec<_> = (0..4)
         .map(|_| ev(true, false))
         .chain((0..6).map(|_| ev(false, false)))
         .collect();
-    assert_eq!(g_l(phi, &h).mode, Z::Leader);
+    assert_eq!(Phi::after(phi.rule, &h).mode, Z::Leader);
     // ...but merges spread thinner than 4 in 6 never make it leader.
     let h: Vec<_> = (0..12).map(|i| ev(i % 2 == 0, false)).collect();
-    assert_eq!(g_l(phi, &h).mode, Z::Follower);
+    assert_eq!(Phi::after(phi.rule, &h).mode, Z::Follower);
     // Without the crash revert the human stays leader through a crash.
     let no_revert = Phi::initial(Rule::Switch {
         k: 1,
@@ -47,7 +55,7 @@ fn paper_rule_switches_after_more_than_three_of_six_and_reverts_after_a_crash() 
         at_end: false,
     });
     assert_eq!(
-        g_l(no_revert, &[ev(true, false), ev(true, true)]).mode,
+        Phi::after(no_revert.rule, &[ev(true, false), ev(true, true)]).mode,
         Z::Leader
     );
 }
@@ -62,9 +70,12 @@ fn an_at_end_rule_counts_only_the_robot_being_ahead_when_the_interaction_ended()
     });
     // The robot got in front during both interactions but let the human by before the end.
     let blocked_then_yielded = [ev(true, false), ev(true, false)];
-    assert_eq!(g_l(at_end, &blocked_then_yielded).mode, Z::Follower);
     assert_eq!(
-        g_l(Phi::initial(Rule::PAPER), &blocked_then_yielded).mode,
+        Phi::after(at_end.rule, &blocked_then_yielded).mode,
+        Z::Follower
+    );
+    assert_eq!(
+        Phi::after(Rule::PAPER, &blocked_then_yielded).mode,
         Z::Follower
     );
     let any_time = Phi::initial(Rule::Switch {
@@ -73,12 +84,15 @@ fn an_at_end_rule_counts_only_the_robot_being_ahead_when_the_interaction_ended()
         crash_reverts: true,
         at_end: false,
     });
-    assert_eq!(g_l(any_time, &blocked_then_yielded).mode, Z::Leader);
+    assert_eq!(
+        Phi::after(any_time.rule, &blocked_then_yielded).mode,
+        Z::Leader
+    );
     let ahead = InteractionEvents {
         robot_ahead_at_end: true,
         ..ev(true, false)
     };
-    assert_eq!(g_l(at_end, &[ahead, ahead]).mode, Z::Leader);
+    assert_eq!(Phi::after(at_end.rule, &[ahead, ahead]).mode, Z::Leader);
 }
 
 /// Drives one interaction: the robot carries out `robot` (closed loop, mirroring the human when

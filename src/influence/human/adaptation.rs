@@ -64,43 +64,72 @@ impl Rule {
         at_end: false,
     };
 
-    /// The role this rule prescribes for the interaction after `history` (oldest first).
+    /// The role this rule prescribes for the interaction after `history` (oldest first): g_l
+    /// ([`Rule::next_mode`]) folded over the whole history from the rule's starting role.
     pub fn mode_after(&self, history: &[InteractionEvents]) -> Z {
+        (1..=history.len()).fold(self.start_mode(), |mode, n| {
+            self.next_mode(mode, &history[..n])
+        })
+    }
+
+    /// The role before any interaction.
+    fn start_mode(&self) -> Z {
         match *self {
             Rule::Fixed(z) => z,
-            Rule::Random => Z::Follower,
-            Rule::Switch {
-                k,
-                m,
-                crash_reverts,
-                at_end,
-            } => {
-                let merged = |e: &InteractionEvents| {
-                    if at_end {
-                        e.robot_ahead_at_end
-                    } else {
-                        e.robot_first
-                    }
-                };
-                // Replay the history: the human turns leader once the robot got in front in
-                // more than k of the last m interactions (since the last crash, with
-                // crash_reverts) and stays leader until a crash (or for good without it).
-                let mut mode = Z::Follower;
-                let mut since_crash = 0;
-                for (i, e) in history.iter().enumerate() {
-                    if crash_reverts && e.collision {
-                        mode = Z::Follower;
-                        since_crash = i + 1;
-                        continue;
-                    }
-                    let from = (i + 1).saturating_sub(m).max(since_crash);
-                    let firsts = history[from..=i].iter().filter(|e| merged(e)).count();
-                    if firsts > k {
-                        mode = Z::Leader;
-                    }
-                }
-                mode
+            Rule::Random | Rule::Switch { .. } => Z::Follower,
+        }
+    }
+
+    /// The longest stretch of history this rule reads at once: [`Rule::next_mode`] needs no
+    /// more than the last `window()` interactions.
+    pub fn window(&self) -> usize {
+        match *self {
+            Rule::Switch { m, .. } => m,
+            Rule::Fixed(_) | Rule::Random => 0,
+        }
+    }
+
+    /// One step of g_l (eq. I4) for the mode: the role after the last interaction of `recent`,
+    /// given `mode`, the role the rule prescribed before it. `recent` ends with that interaction
+    /// and must hold at least the rule's last [`Rule::window`] interactions (more are ignored).
+    ///
+    /// The human turns leader once the robot got in front in more than k of the last m
+    /// interactions (since the last crash, with crash_reverts) and stays leader until a crash
+    /// (or for good without crash_reverts). So a leader stays leader long after the merges
+    /// that made it one have left the window: the mode is state, and cannot be recomputed from
+    /// a window of recent events alone. (A crash also restarts the merge count.)
+    pub fn next_mode(&self, mode: Z, recent: &[InteractionEvents]) -> Z {
+        let Rule::Switch {
+            k,
+            m,
+            crash_reverts,
+            at_end,
+        } = *self
+        else {
+            return self.start_mode();
+        };
+        let Some(last) = recent.last() else {
+            return mode;
+        };
+        if crash_reverts && last.collision {
+            return Z::Follower;
+        }
+        let window = &recent[recent.len().saturating_sub(m)..];
+        let since_crash = match window.iter().rposition(|e| crash_reverts && e.collision) {
+            Some(c) => &window[c + 1..],
+            None => window,
+        };
+        let merged = |e: &&InteractionEvents| {
+            if at_end {
+                e.robot_ahead_at_end
+            } else {
+                e.robot_first
             }
+        };
+        if since_crash.iter().filter(merged).count() > k {
+            Z::Leader
+        } else {
+            mode
         }
     }
 
@@ -175,19 +204,27 @@ pub struct Phi {
 impl Phi {
     /// phi before any interaction.
     pub fn initial(rule: Rule) -> Phi {
+        Phi::after(rule, &[])
+    }
+
+    /// phi after the interactions in `history` (oldest first), from the rule's starting role:
+    /// g_l applied once per interaction.
+    pub fn after(rule: Rule, history: &[InteractionEvents]) -> Phi {
         Phi {
             rule,
-            mode: rule.mode_after(&[]),
+            mode: rule.mode_after(history),
         }
     }
 }
 
-/// Long-term dynamics g_l (eq. I4): phi after the interactions in `history` (oldest first).
-/// The rule is the human's own and does not change; the mode it prescribes does.
-pub fn g_l(phi: Phi, history: &[InteractionEvents]) -> Phi {
+/// Long-term dynamics g_l (eq. I4): phi after one more interaction, from phi before it. `recent`
+/// ends with that interaction and holds at least the rule's window ([`Rule::next_mode`]). The
+/// rule is the human's own and does not change; the mode it prescribes does, and it carries what
+/// the window has forgotten (a leader stays one until a crash).
+pub fn g_l(phi: Phi, recent: &[InteractionEvents]) -> Phi {
     Phi {
         rule: phi.rule,
-        mode: phi.rule.mode_after(history),
+        mode: phi.rule.next_mode(phi.mode, recent),
     }
 }
 

@@ -12,10 +12,11 @@
 //!     otherwise hit the human), so it keeps accelerating to pass or block.
 //! - **g_s** (eq. I3) and **g_l** (eq. I4): z is the role the human plays in one interaction; phi
 //!   is its adaptation rule ([`Rule`]) together with the role that rule currently prescribes
-//!   ([`Phi::mode`]). g_l recomputes the mode from the history of interactions (e.g. "plays first
-//!   once the robot got in front in more than k of the last m interactions; reverts to playing
-//!   second after a crash"), and g_s draws the next interaction's z from the mode. Both are plain
-//!   functions of the history so that planners and simulated humans share them.
+//!   ([`Phi::mode`]). g_l moves the mode on by one interaction, from the mode before it and the
+//!   recent history (e.g. "plays first once the robot got in front in more than k of the last m
+//!   interactions; reverts to playing second after a crash"); [`Phi::after`] folds it over a
+//!   whole history. g_s draws the next interaction's z from the mode. Both are plain functions
+//!   so that planners and simulated humans share them.
 //! - **likelihood**: the density of an observed human control under each z: the Boltzmann mixture
 //!   of the candidates' first controls, each widened by a Gaussian kernel, plus a small uniform
 //!   "outlier" part so that one odd action never rules a hypothesis out.

@@ -17,7 +17,7 @@
 //!   a wrong rule.
 
 use crate::influence::history::InteractionEvents;
-use crate::influence::human::{Phi, Rule, Z, g_l, g_s, sample_z};
+use crate::influence::human::{Phi, Rule, Z, g_s, sample_z};
 use crate::planners::Hypothesis;
 use crate::solver::belief::{BeliefConfig, ParticleBelief};
 use crate::solver::pomdp::SimRng;
@@ -102,6 +102,16 @@ impl Hypotheses {
         Hypotheses { rules, slip: 0.05 }
     }
 
+    /// The longest window any rule reads ([`Rule::window`]): how much history the search must
+    /// carry for g_l to be exact.
+    pub fn window(&self) -> usize {
+        self.rules
+            .iter()
+            .map(|(r, _)| r.window())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Equal prior weight over the given rules.
     pub fn uniform(rules: Vec<Rule>, slip: f64) -> Self {
         let w = 1.0 / rules.len() as f64;
@@ -123,7 +133,7 @@ impl Hypotheses {
             }
             x -= w;
         }
-        let phi = g_l(Phi::initial(rule), history);
+        let phi = Phi::after(rule, history);
         Latent {
             phi,
             z: sample_z(phi, self.slip, rng),
@@ -307,7 +317,7 @@ impl HumanBelief {
         let slip = h.slip;
         self.particles.update_with(
             |y, rng| {
-                let phi = g_l(y.phi, history);
+                let phi = Phi::after(y.phi.rule, history);
                 (
                     Latent {
                         phi,

@@ -387,7 +387,7 @@ impl Unified {
     /// later ones ([`InteractionModel::future`]).
     pub fn search_styles(&mut self, table: OutcomeTable, future: Vec<OutcomeTable>) -> StyleSearch {
         let span = future.iter().fold(table.span(), |m, t| m.max(t.span()));
-        let keep = 12;
+        let keep = self.config.hypotheses.window().max(1);
         let model = InteractionModel {
             table: table.clone(),
             future: future.clone(),

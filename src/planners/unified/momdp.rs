@@ -136,7 +136,8 @@ pub struct InteractionObs {
     pub seen_z: Z,
 }
 
-/// The observed part: the events so far (only the last `keep` matter to every rule), how many
+/// The observed part: the last `keep` events (what g_l reads besides the mode, which each
+/// particle's phi carries: [`crate::influence::human::g_l`]), how many
 /// interactions the search has played since the root (the first one starts from the state the
 /// robot sees) and, for the later ones, which of the sampled start states this interaction
 /// starts from ([`InteractionModel::future`]).
@@ -163,7 +164,9 @@ pub struct InteractionModel {
     /// P(seen_z = z) after each style, by [`Style::index`].
     pub reveal: [f64; 3],
     pub discount: f64,
-    /// History entries kept in the search (longer than any rule's window).
+    /// History entries kept in the search: at least every rule's window. The mode that phi
+    /// carries remembers what came before (a leader stays one after its merges have left the
+    /// window), so g_l inside the search is exact.
     pub keep: usize,
 }
 
