@@ -38,6 +38,11 @@ pub struct HeadlessArgs {
     /// Use this planner for every block.
     #[arg(long)]
     pub planner: Option<String>,
+    /// Start a second session of a participant who has completed the study (logged as
+    /// `repeat_participant`); without it a completed participant is refused. With
+    /// --participants, completed participants are skipped unless this is given.
+    #[arg(long)]
+    pub new_session: bool,
     /// With --participants: no progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -53,6 +58,7 @@ pub fn run(args: &HeadlessArgs) -> anyhow::Result<()> {
         out: args.out.clone(),
         seed: args.seed,
         planner: args.planner.clone(),
+        new_session: args.new_session,
     };
     let Some(list) = &args.participants else {
         let report = headless::run(&options)?;

@@ -20,6 +20,11 @@ pub struct RunArgs {
     /// participant's unfinished session, or opens the launcher with the ID filled in.
     #[arg(long)]
     pub participant: Option<String>,
+    /// With --protocol and --participant: start a second session of a participant who has
+    /// completed the study (logged as `repeat_participant`); without it a completed participant
+    /// is refused.
+    #[arg(long, requires = "protocol", requires = "participant")]
+    pub new_session: bool,
     /// Free practice driving, without a protocol.
     #[arg(long)]
     pub practice: bool,
@@ -137,6 +142,7 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
                 out_root: args.out.clone(),
                 protocol_path: p.clone(),
                 participant: id.clone(),
+                new_session: args.new_session,
                 ..Default::default()
             };
             let a = StudyApp::start(&cfg)?;

@@ -21,6 +21,8 @@ pub struct HeadlessOptions {
     pub out: PathBuf,
     pub seed: Option<u64>,
     pub planner: Option<String>,
+    /// Start a second session of a participant who completed the study ([`NewSession::new_session`]).
+    pub new_session: bool,
 }
 
 /// The machine-readable summary the CLI prints.
@@ -43,6 +45,7 @@ pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
             seed_override: opts.seed,
             planner_override: opts.planner.clone(),
             simulated_human: Some(human.name.clone()),
+            new_session: opts.new_session,
         },
         Box::new(SyncFactory),
     )?;

@@ -102,6 +102,7 @@ impl LauncherForm {
             out_root: self.out_root.clone(),
             protocol_path: p.clone(),
             participant: self.participant.clone(),
+            new_session: self.repeat_confirmed,
             ..Default::default()
         })
     }

@@ -83,9 +83,9 @@ pub fn run(
                 .to_string(),
         );
     }
-    let (done_before, to_run): (Vec<&String>, Vec<&String>) = participants
-        .iter()
-        .partition(|id| find_completed(&template.out, &study.name, id).is_some());
+    let (done_before, to_run): (Vec<&String>, Vec<&String>) = participants.iter().partition(|id| {
+        !template.new_session && find_completed(&template.out, &study.name, id).is_some()
+    });
     if !done_before.is_empty() {
         let ids: Vec<&str> = done_before.iter().map(|s| s.as_str()).collect();
         notes.push(format!(

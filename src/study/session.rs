@@ -191,6 +191,10 @@ pub struct NewSession {
     pub seed_override: Option<u64>,
     pub planner_override: Option<String>,
     pub simulated_human: Option<String>,
+    /// Start a new session even though the participant completed one of this study (the
+    /// launcher's "Start a second session", `--new-session`): logged as `repeat_participant`.
+    /// Without it a completed participant is refused, whichever front end asks.
+    pub new_session: bool,
 }
 
 pub struct Session {
@@ -261,6 +265,7 @@ impl Session {
             study.override_planner(p)?;
         }
         super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
+        let repeat_of = refuse_completed(cfg, &study.name)?;
         let seed = cfg.seed_override.unwrap_or(study.seed);
         let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
         let completed = super::resume::completed_rows(&cfg.out_root, &study.name);
@@ -301,6 +306,13 @@ impl Session {
             "session_start",
             &format!("participant {} seed {seed}", cfg.participant),
         )?;
+        if let Some(done) = repeat_of {
+            let detail = format!(
+                "a second session was asked for; the completed one is {}",
+                done.display()
+            );
+            log.event(0.0, "repeat_participant", &detail)?;
+        }
         let ids = SessionIds {
             participant: cfg.participant.clone(),
             session,
@@ -340,8 +352,9 @@ impl Session {
             ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
         super::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
         match super::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant) {
-            Some(dir) => {
+            Some(dir) if !cfg.new_session => {
                 let m = log::read_manifest(&dir)?;
+                refuse_changed_protocol(&dir, &m, &cfg.protocol_path)?;
                 let canonical =
                     |p: &Option<String>| p.as_deref().map(crate::planners::canonical_name);
                 if cfg.seed_override.is_some_and(|s| s != m.seed)
@@ -359,7 +372,7 @@ impl Session {
                 }
                 Self::resume_locked(&dir, factory, lock)
             }
-            None => Self::create_locked(cfg, factory, lock),
+            _ => Self::create_locked(cfg, factory, lock),
         }
     }
 
@@ -369,6 +382,9 @@ impl Session {
     /// Holds the participant's lock, as [`Session::create`] does.
     pub fn resume(dir: &Path, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
         let lock = ParticipantLock::for_session_dir(dir)?;
+        if let Ok(m) = log::read_manifest(dir) {
+            refuse_changed_protocol(dir, &m, Path::new(&m.protocol_path))?;
+        }
         Self::resume_locked(dir, factory, lock)
     }
 
@@ -586,6 +602,29 @@ impl Session {
     /// events.log lines should stamp them with this (or use [`Session::note`]).
     pub fn now(&self) -> f64 {
         self.now
+    }
+
+    /// Ties the front end's clock to the session clock: the front end's clock reads `front_now`
+    /// now, at the session clock's current value (0 for a new session, where it stood for a
+    /// resumed one). A front end whose clock started before the session (the window, whose
+    /// clock runs from the launcher) calls this once, right after creating or resuming it, so
+    /// that the session clock starts at `session_start`, not at program start.
+    pub fn align_clock(&mut self, front_now: f64) {
+        if front_now.is_finite() {
+            self.clock_offset = self.now - front_now;
+        }
+    }
+
+    /// The front end drew a frame showing the current screen at its clock `front_now`. A form's
+    /// response times count from the first such frame ([`SurveyForm::shown`]); front ends that
+    /// never call this (headless) count from the moment the form was entered.
+    pub fn shown(&mut self, front_now: f64) {
+        let now = self.clock_offset + front_now;
+        if let Phase::Survey(form) | Phase::Demographics(form) = &mut self.phase
+            && now.is_finite()
+        {
+            form.shown(now.max(self.now));
+        }
     }
 
     /// Writes a line to events.log at the session clock, for what only the front end knows (a
@@ -1133,6 +1172,49 @@ pub fn events_of(row: &TrialRow) -> InteractionEvents {
         // A session of a version before the column never counted "ahead at the end".
         robot_ahead_at_end: row.robot_ahead_at_end.unwrap_or(false),
     }
+}
+
+/// The participant's completed session of this study, when `cfg` asks for a second one; an
+/// error naming it and the flag when it does not (one rule for the launcher, `run` and
+/// `headless`: a completed participant is never run again by accident).
+fn refuse_completed(cfg: &NewSession, study: &str) -> anyhow::Result<Option<PathBuf>> {
+    let Some(done) = super::resume::find_completed(&cfg.out_root, study, &cfg.participant) else {
+        return Ok(None);
+    };
+    if !cfg.new_session {
+        anyhow::bail!(
+            "participant {} has already completed study {} (session {})\n  fix: use another \
+             participant ID, or pass --new-session to start a second session on purpose (logged \
+             as repeat_participant; the launcher's \"Start a second session\" does the same)",
+            cfg.participant,
+            study,
+            done.display()
+        );
+    }
+    Ok(Some(done))
+}
+
+/// Refuses to resume `dir` when the protocol file `path` no longer is the one the session began
+/// with: the session would go on under the old protocol (the manifest's) while the researcher
+/// believes the edit applies.
+fn refuse_changed_protocol(dir: &Path, m: &Manifest, path: &Path) -> anyhow::Result<()> {
+    let Ok(text) = protocol::read_text(path) else {
+        return Ok(());
+    };
+    let now = protocol::hash(&text);
+    if now != m.protocol_sha256 {
+        anyhow::bail!(
+            "{} is an unfinished session that began under another version of {} (sha256 {} \
+             then, {} now)\n  fix: restore the protocol as it was (its text is in the session's \
+             manifest.json, protocol_text) to resume, or pass --new-session to start a new \
+             session under the edited protocol (the unfinished one is left as it is)",
+            dir.display(),
+            path.display(),
+            m.protocol_sha256,
+            now
+        );
+    }
+    Ok(())
 }
 
 fn fresh_session_dir(base: &Path) -> (String, PathBuf) {

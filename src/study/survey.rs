@@ -46,8 +46,11 @@ pub struct SurveyForm {
     pub values: Vec<Option<String>>,
     /// Session clock when each item last changed.
     pub answered_at: Vec<Option<f64>>,
-    /// Session clock when the screen appeared.
+    /// Session clock when the screen appeared: when the form was entered, until a front end
+    /// reports the first frame that showed it ([`SurveyForm::shown`]).
     pub shown_at: f64,
+    /// A front end has reported the first frame that showed the form.
+    pub seen: bool,
     /// The last refusal, for the screen to show.
     pub error: Option<SurveyError>,
 }
@@ -64,7 +67,17 @@ impl SurveyForm {
             values: vec![None; n],
             answered_at: vec![None; n],
             shown_at,
+            seen: false,
             error: None,
+        }
+    }
+
+    /// The first frame that showed the form was drawn at session clock `now`: response times
+    /// count from here. Later frames change nothing.
+    pub fn shown(&mut self, now: f64) {
+        if !std::mem::replace(&mut self.seen, true) && self.answered_at.iter().all(Option::is_none)
+        {
+            self.shown_at = now;
         }
     }
 

@@ -18,6 +18,7 @@ fn session(out: &Path) -> PathBuf {
         out: out.to_path_buf(),
         seed: None,
         planner: None,
+        new_session: false,
     })
     .unwrap()
     .session_dir

@@ -608,6 +608,7 @@ fn figures_and_the_report_use_the_protocols_display_names() {
             out: tmp.path().join("data"),
             seed: None,
             planner: None,
+            new_session: false,
         })
         .unwrap();
     }
@@ -655,6 +656,7 @@ fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported(
                 out: tmp.path().join("data"),
                 seed: None,
                 planner: None,
+                new_session: false,
             })
             .unwrap();
         dirs.push(r.session_dir);

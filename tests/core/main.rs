@@ -51,6 +51,7 @@ mod trial_runner;
 mod unified_behaviour;
 mod unified_family;
 mod unified_later_interactions;
+mod unified_search_mode;
 mod world_dynamics;
 mod world_geometry;
 mod world_measures;

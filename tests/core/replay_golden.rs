@@ -96,6 +96,7 @@ fn record_quit_resume(name: &str) {
             seed_override: None,
             planner_override: None,
             simulated_human: Some("lane_keeper".into()),
+            new_session: false,
         },
         Box::new(SyncFactory),
     )
@@ -134,6 +135,7 @@ fn record_quit_resume(name: &str) {
         out: out.path().to_path_buf(),
         seed: None,
         planner: None,
+        new_session: false,
     })
     .unwrap_or_else(|e| panic!("resuming golden {name} ({}): {e:#}", protocol.display()));
     install(name, out.path());

@@ -20,6 +20,7 @@ fn headless_session(out: &Path, planner: Option<&str>) -> PathBuf {
         out: out.to_path_buf(),
         seed: None,
         planner: planner.map(String::from),
+        new_session: false,
     })
     .unwrap();
     report.session_dir

@@ -35,6 +35,7 @@ fn opts(out: &Path, participant: &str) -> HeadlessOptions {
         out: out.to_path_buf(),
         seed: None,
         planner: None,
+        new_session: false,
     }
 }
 

@@ -135,6 +135,7 @@ fn opts(out: &Path, planner: Option<&str>) -> HeadlessOptions {
         out: out.to_path_buf(),
         seed: None,
         planner: planner.map(str::to_string),
+        new_session: false,
     }
 }
 

@@ -20,6 +20,7 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
         // The paper's planners are slow and live on another branch; the order and the logging
         // are what is under test here.
         planner: Some("hold_lane".into()),
+        new_session: false,
     })
     .unwrap();
     assert!(!report.resumed);
@@ -127,6 +128,7 @@ fn role_session(dir: &std::path::Path, k: usize, m: usize) -> (Vec<log::TrialRow
         out,
         seed: None,
         planner: None,
+        new_session: false,
     })
     .unwrap();
     let roles = log::read_events(&report.session_dir)
@@ -199,6 +201,7 @@ fn resuming_a_session_with_other_columns_is_refused() {
         out: dir.path().join("out"),
         seed: None,
         planner: Some("hold_lane".into()),
+        new_session: false,
     };
     let session = headless::run(&opts).unwrap().session_dir;
     // Make it an unfinished session of an older version: no end event, no new column.

@@ -73,6 +73,7 @@ fn a_trial_cut_off_by_a_crash_is_logged_as_interrupted_and_attempts_count_on() {
         out: out.path().to_path_buf(),
         seed: None,
         planner: None,
+        new_session: false,
     })
     .unwrap();
     assert!(r.resumed);

@@ -404,6 +404,7 @@ fn a_multi_line_answer_is_logged_whole_and_read_back() {
         out: tmp.path().join("data"),
         seed: None,
         planner: None,
+        new_session: false,
     };
     // Run the trial headless up to the survey, then answer it by hand.
     let mut s = Session::open(
@@ -459,6 +460,7 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
             out: out.clone(),
             seed: None,
             planner: Some("hold_lane".into()),
+            new_session: false,
         })
         .unwrap();
         dirs.push(r.session_dir);
@@ -627,6 +629,7 @@ fn the_tlx_pairs_come_in_each_participants_own_order() {
             out: tmp.path().join(out),
             seed: None,
             planner: Some("hold_lane".into()),
+            new_session: false,
         })
         .unwrap();
         log::read_surveys(&r.session_dir)

@@ -301,9 +301,78 @@ fn quit_then_resume_continues_with_the_same_trial_and_order() {
     assert_eq!(done, (1..=20).collect::<Vec<_>>());
     assert!(rows.iter().any(|r| r.abort_reason == "quit"));
     assert_eq!(resume::find_unfinished(out.path(), "small", "P03"), None);
-    // A finished session is not resumed: the next one is new.
-    let s2 = new_session(out.path(), "P03");
+    // A finished session is not resumed, and a completed participant is not run again by
+    // accident: refused, naming the session and the flag (issue 36, item 2), from `create` as
+    // from `open` (what `run --participant` and `headless` call).
+    let cfg = NewSession {
+        out_root: out.path().to_path_buf(),
+        protocol_path: small(),
+        participant: "P03".into(),
+        ..Default::default()
+    };
+    for e in [
+        Session::create(&cfg, Box::new(SyncFactory)).err(),
+        Session::open(&cfg, Box::new(SyncFactory)).err(),
+    ] {
+        let e = format!("{:#}", e.expect("a completed participant is refused"));
+        assert!(
+            e.contains("already completed") && e.contains("--new-session"),
+            "{e}"
+        );
+        assert!(e.contains(&dir.display().to_string()), "{e}");
+    }
+    let sessions = std::fs::read_dir(out.path().join("small/P03"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().join("manifest.json").is_file())
+        .count();
+    assert_eq!(sessions, 1, "no session folder was made");
+    // Asked for on purpose, the second session starts and says so in events.log.
+    let s2 = Session::open(
+        &NewSession {
+            new_session: true,
+            ..cfg
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
     assert_ne!(s2.dir(), dir);
+    let events = std::fs::read_to_string(s2.dir().join("events.log")).unwrap();
+    assert!(events.contains("\trepeat_participant\t"), "{events}");
+}
+
+#[test]
+fn an_unfinished_session_is_not_resumed_under_an_edited_protocol() {
+    let out = tempfile::tempdir().unwrap();
+    let protocol = out.path().join("small.toml");
+    let text = std::fs::read_to_string(small()).unwrap();
+    std::fs::write(&protocol, &text).unwrap();
+    let cfg = NewSession {
+        out_root: out.path().join("data"),
+        protocol_path: protocol.clone(),
+        participant: "P04".into(),
+        ..Default::default()
+    };
+    let dir = Session::create(&cfg, Box::new(SyncFactory))
+        .unwrap()
+        .dir()
+        .to_path_buf();
+    // The same protocol resumes.
+    let s = Session::open(&cfg, Box::new(SyncFactory)).unwrap();
+    assert!(s.was_resumed());
+    drop(s);
+    std::fs::write(&protocol, text.replace("seed = ", "seed = 1")).unwrap();
+    let before = protocol::hash(&text);
+    let after = protocol::hash(&std::fs::read_to_string(&protocol).unwrap());
+    for e in [
+        Session::open(&cfg, Box::new(SyncFactory)).err(),
+        Session::resume(&dir, Box::new(SyncFactory)).err(),
+    ] {
+        let e = format!("{:#}", e.expect("an edited protocol is refused on resume"));
+        assert!(
+            e.contains(&before) && e.contains(&after),
+            "both hashes: {e}"
+        );
+    }
 }
 
 #[test]

@@ -80,10 +80,9 @@ fn full_throttle_through_the_intersection_ends_at_the_edge_with_no_off_road_tick
     let out = tempfile::tempdir().unwrap();
     let row = drive(out.path(), "intersection", Control::new(0.0, 10.0));
     assert_eq!(row.status, Status::Completed);
-    assert!(
-        row.end_reason == "route_done" || row.end_reason == "left_map",
-        "{}",
-        row.end_reason
+    assert_eq!(
+        row.end_reason, "route_done",
+        "straight along the route to its end"
     );
     assert!(row.ticks < 400, "ran on past the map: {} ticks", row.ticks);
     assert_eq!(
@@ -97,11 +96,7 @@ fn straight_across_the_roundabout_island_is_off_road_and_ends_at_the_exit() {
     let out = tempfile::tempdir().unwrap();
     let row = drive(out.path(), "roundabout", Control::new(0.0, 10.0));
     // Straight north across the island lands on the route's last stretch (the northern exit).
-    assert!(
-        row.end_reason == "route_done" || row.end_reason == "left_map",
-        "{}",
-        row.end_reason
-    );
+    assert_eq!(row.end_reason, "route_done");
     assert!(row.ticks < 400);
     assert!(
         row.off_road_ticks > 20,
@@ -161,4 +156,50 @@ fn a_block_can_drive_the_bicycle_model() {
     std::fs::write(&path, bad).unwrap();
     let e = protocol::load(&path).unwrap_err().to_string();
     assert!(e.contains("tricycle") && e.contains("bicycle"), "{e}");
+}
+
+/// Issue 36, item 3: identical straight drives to the intersection's top edge ended route_done
+/// at y = 57.11 and left_map at y = 57.69; a car 37 m beside its route ended route_done.
+#[test]
+fn the_same_drive_ends_the_same_way_and_off_the_route_is_never_route_done() {
+    use influence_sim::world::{CarState, SceneKind, TrialEnd, World};
+    let world = World::from_kind(SceneKind::Intersection, 0.05);
+    let route = &world.scene.human_route;
+    let (end, _) = route.at(route.length());
+    let at = |x: f64, y: f64| {
+        let car = CarState::new(glam::DVec2::new(x, y), std::f64::consts::FRAC_PI_2, 10.0);
+        world.trial_end(&car)
+    };
+    assert_eq!(at(end.x, 57.11), Some(TrialEnd::RouteDone));
+    assert_eq!(at(end.x, 57.69), Some(TrialEnd::RouteDone));
+    assert_eq!(
+        at(end.x, 56.0),
+        None,
+        "3 m short of the end is not there yet"
+    );
+    // Beside the route: a building block 37 m to its side, the oncoming lane, past the edge.
+    assert_eq!(at(end.x + 37.0, 58.0), Some(TrialEnd::LeftMap));
+    assert_eq!(at(end.x - 3.5, 58.0), Some(TrialEnd::LeftMap));
+    assert_eq!(at(end.x + 37.0, 50.0), None);
+    // Every straight drive up the route, at every tick phase and speed, ends route_done.
+    for speed in [5.0, 10.0, 20.0, 30.0] {
+        for phase in 0..10 {
+            let mut y = end.y - 20.0 + phase as f64 * 0.1;
+            let reason = loop {
+                y += speed * world.dt;
+                if let Some(r) = at(end.x, y) {
+                    break r;
+                }
+            };
+            assert_eq!(
+                reason,
+                TrialEnd::RouteDone,
+                "{speed} m/s from phase {phase}"
+            );
+        }
+    }
+    // And drives that leave the route to its side end left_map.
+    let out = tempfile::tempdir().unwrap();
+    let row = drive(out.path(), "intersection", Control::new(-0.02, 10.0));
+    assert_eq!(row.end_reason, "left_map", "{} ticks", row.ticks);
 }

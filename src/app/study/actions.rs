@@ -23,22 +23,13 @@ impl StudyApp {
                 Action::ConfirmRepeat => form.repeat_confirmed = true,
                 Action::Start => {
                     let (f, rx) = factory();
-                    let repeat_of = form.completed.clone();
                     match form
                         .start()
                         .and_then(|cfg| Session::create(&cfg, f).map_err(|e| format!("{e:#}")))
                     {
-                        Ok(s) => {
-                            if let Some(done) = repeat_of {
-                                let detail = format!(
-                                    "the operator confirmed a second session; the completed one \
-                                     is {}",
-                                    done.display()
-                                );
-                                if let Err(e) = s.note("repeat_participant", &detail) {
-                                    tracing::error!("cannot write to events.log: {e}");
-                                }
-                            }
+                        Ok(mut s) => {
+                            // The window's clock has run since the launcher opened.
+                            s.align_clock(now);
                             self.stage = Stage::Session(Box::new(s));
                             self.notes = Some(rx);
                         }
@@ -49,7 +40,8 @@ impl StudyApp {
                     if let Some(dir) = form.resumable.clone() {
                         let (f, rx) = factory();
                         match Session::resume(&dir, f) {
-                            Ok(s) => {
+                            Ok(mut s) => {
+                                s.align_clock(now);
                                 self.stage = Stage::Session(Box::new(s));
                                 self.notes = Some(rx);
                                 self.await_ready = true;

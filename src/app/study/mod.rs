@@ -280,6 +280,11 @@ impl Activity for StudyApp {
         self.auto_pause();
         self.tick_trial(f);
         self.track_screen();
+        // This frame draws the screen the session is on now: a form's response times count
+        // from here.
+        if let Stage::Session(s) = &mut self.stage {
+            s.shown(f.now);
+        }
     }
 
     fn filter_input(&mut self, raw: &mut egui::RawInput) {

@@ -433,3 +433,68 @@ fn the_hud_counts_trials_from_one() {
     frame(&mut app, &mut hub, 3.0, true);
     assert_eq!(app.hud.trial_label, "Trial 1 of 12");
 }
+
+/// Issue 36, item 1: the launcher stays open 35 s before Start; the session clock starts at
+/// `session_start` and the age's response time counts from the first frame that showed the form.
+#[test]
+fn time_on_the_launcher_counts_in_no_session_clock_or_response_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = demo().parent().unwrap().to_path_buf();
+    let mut app = StudyApp::launcher(&dir, "demo.toml", tmp.path());
+    let mut hub = InputHub::new(InputMode::Keyboard, Profile::default());
+    let mut t = 0.0;
+    while t < 35.0 {
+        frame(&mut app, &mut hub, t, true);
+        t += 0.5;
+    }
+    app.apply(t, Action::SetParticipant("L1".into()));
+    app.apply(t, Action::Start);
+    assert!(app.session().is_some(), "the session started");
+    let start = t;
+    // The demo opens on its demographics form; the participant answers 2 s after it appears.
+    for _ in 0..3 {
+        t += 0.05;
+        frame(&mut app, &mut hub, t, true);
+    }
+    assert!(matches!(
+        app.session().unwrap().screen(),
+        Screen::Demographics(_)
+    ));
+    app.apply(
+        t + 2.0,
+        Action::SurveySet {
+            item: 0,
+            value: "30".into(),
+        },
+    );
+    app.apply(t + 2.5, Action::SurveySubmit);
+    let dir = app.session_dir().unwrap();
+    let surveys = std::fs::read_to_string(dir.join("surveys.csv")).unwrap();
+    let mut rows = csv::Reader::from_reader(surveys.as_bytes());
+    let headers = rows.headers().unwrap().clone();
+    let col = headers.iter().position(|h| h == "response_time_s").unwrap();
+    let row = rows.records().next().expect("the age was logged").unwrap();
+    let rt: f64 = row[col].parse().unwrap();
+    // The first frame that showed the form came 0.05 s after Start, the answer 2 s after the
+    // third frame.
+    let want = (t + 2.0) - (start + 0.05);
+    assert!(
+        (rt - want).abs() < 1e-6,
+        "the age's response time counts from the form's first frame: {rt} s, not {want} s"
+    );
+    // events.log: session_start at 0, the form done 2.5 s (plus the frames) later.
+    let log = events(&app);
+    let clock_of = |kind: &str| -> f64 {
+        let line = log
+            .lines()
+            .find(|l| l.split('\t').nth(2) == Some(kind))
+            .unwrap_or_else(|| panic!("no {kind} in\n{log}"));
+        line.split('\t').nth(1).unwrap().parse().unwrap()
+    };
+    assert_eq!(clock_of("session_start"), 0.0);
+    let done = clock_of("step_done");
+    assert!(
+        done < 3.0 && done > 2.0,
+        "step_done at {done} s of the session clock (the launcher was open {start} s)\n{log}"
+    );
+}
