@@ -71,12 +71,12 @@ pub fn tick_fields(r: &TickRow) -> [(&'static str, Value); TICK_COLUMNS] {
         ("robot_ctrl_accel", Float(r.robot_ctrl_accel)),
         ("contact", Flag(r.contact)),
         ("collision", Flag(r.collision)),
-        ("lane_progress", Float(r.lane_progress)),
+        ("lane_progress_tick", Float(r.lane_progress)),
         ("distance", Float(r.distance)),
         ("human_on_road", Flag(r.human_on_road)),
         ("robot_on_road", Flag(r.robot_on_road)),
-        ("robot_reward", Float(r.robot_reward)),
-        ("human_score", Float(r.human_score)),
+        ("robot_reward_tick", Float(r.robot_reward)),
+        ("human_score_tick", Float(r.human_score)),
         ("planned", Flag(r.planned)),
     ]
 }
@@ -100,7 +100,7 @@ mod tests {
 
     fn row() -> TickRow {
         let w = World::from_kind(SceneKind::Highway, 0.05);
-        TickRow::start(&w.start::<rand_chacha::ChaCha8Rng>(None), 0.05)
+        TickRow::start(&w, &w.start::<rand_chacha::ChaCha8Rng>(None))
     }
 
     #[test]

@@ -170,7 +170,7 @@ mod tests {
     fn recording() -> Recording {
         let world = World::from_kind(SceneKind::Highway, 0.05);
         let mut s = world.start::<rand_chacha::ChaCha8Rng>(None);
-        let mut ticks = vec![TickRow::start(&s, 0.05)];
+        let mut ticks = vec![TickRow::start(&world, &s)];
         for _ in 0..40 {
             let (h, r) = (Control::new(0.0, 1.0), Control::ZERO);
             let (next, t) = world.step(&s, h, r).unwrap();

@@ -278,7 +278,7 @@ mod tests {
     fn frames_sum_the_ticks() {
         let w = World::from_kind(crate::world::SceneKind::Highway, 0.05);
         let s = w.start::<rand_chacha::ChaCha8Rng>(None);
-        let mut a = TickRow::start(&s, 0.05);
+        let mut a = TickRow::start(&w, &s);
         let start = a;
         a.lane_progress = 1.5;
         a.collision = true;

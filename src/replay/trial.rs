@@ -125,10 +125,15 @@ fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay 
         return r.stop(m);
     };
     let mut state = first.state();
-    let start = TickRow::start(&state, world.dt);
-    if let Some((field, l, rep)) = first_difference(first, &start) {
-        let m = Mismatch::new(row, Some(0), field, l, rep)
-            .with_note("row 0 must be the start state with zero controls and zero measures");
+    let start = TickRow::start(world, &state);
+    let legacy = TickRow::legacy_start(&state, world.dt);
+    if let Some((field, l, rep)) = first_difference(first, &start)
+        && first_difference(first, &legacy).is_some()
+    {
+        let m = Mismatch::new(row, Some(0), field, l, rep).with_note(
+            "row 0 must be the start state with zero controls, its distance and on-road flags, \
+             and no event, progress or reward",
+        );
         return r.stop(m);
     }
     for (i, logged) in ticks.iter().enumerate().skip(1) {

@@ -535,11 +535,8 @@ mod tests {
         let rows: Vec<TickRow> = xs
             .iter()
             .map(|&x| {
-                let mut r = TickRow::start(
-                    &crate::world::World::from_kind(crate::world::SceneKind::Highway, 0.05)
-                        .start::<rand_chacha::ChaCha8Rng>(None),
-                    0.05,
-                );
+                let world = crate::world::World::from_kind(crate::world::SceneKind::Highway, 0.05);
+                let mut r = TickRow::start(&world, &world.start::<rand_chacha::ChaCha8Rng>(None));
                 r.human_x = x;
                 r
             })

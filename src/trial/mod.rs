@@ -69,7 +69,7 @@ impl Trial {
         robot.begin_trial(&history);
         robot.state_known(&start, Control::ZERO, spec.interaction);
         Trial {
-            ticks: vec![TickRow::start(&start, world.dt)],
+            ticks: vec![TickRow::start(&world, &start)],
             events: EventRecorder::new(&world, spec.interaction),
             world,
             spec,

@@ -1,12 +1,16 @@
 //! What a trial records tick by tick: one [`TickRow`] per physics step, the row format of a
 //! session's tick files (`ticks/trial_NNN.csv`, docs/protocols.md) and of what replay reads back.
 
-use crate::world::{CarState, Control, State, Tick};
+use crate::world::{CarState, Control, State, Tick, World};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 /// One row of a tick file: the state after `tick` physics steps, the controls that produced it
 /// from the previous row's state (zero on row 0, the start state) and what the tick measured.
+/// Row 0 measures the start state itself (distance, on-road) and has no event, progress or
+/// reward. The per-tick amounts are named `_tick` in the file, so that none is mistaken for the
+/// trial's total of the same name in trials.csv (files written before 2026-12-24 named them
+/// without the suffix, and zeroed row 0's measures; both are still read).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TickRow {
     pub tick: u32,
@@ -30,11 +34,14 @@ pub struct TickRow {
     pub robot_ctrl_accel: f64,
     pub contact: bool,
     pub collision: bool,
+    #[serde(rename = "lane_progress_tick", alias = "lane_progress")]
     pub lane_progress: f64,
     pub distance: f64,
     pub human_on_road: bool,
     pub robot_on_road: bool,
+    #[serde(rename = "robot_reward_tick", alias = "robot_reward")]
     pub robot_reward: f64,
+    #[serde(rename = "human_score_tick", alias = "human_score")]
     pub human_score: f64,
     /// The robot planned on this tick (else it executed its earlier plan).
     pub planned: bool,
@@ -55,8 +62,14 @@ fn car_from(v: [f64; 6]) -> CarState {
 }
 
 impl TickRow {
-    /// Row 0: the start state.
-    pub fn start(s: &State, dt: f64) -> Self {
+    /// Row 0: the start state, measured ([`World::start_tick`]).
+    pub fn start(world: &World, s: &State) -> Self {
+        let tick = world.start_tick(s);
+        Self::new(s, Control::ZERO, Control::ZERO, &tick, false, world.dt)
+    }
+
+    /// Row 0 as files written before 2026-12-24 have it: the start state with zero measures.
+    pub fn legacy_start(s: &State, dt: f64) -> Self {
         Self::new(s, Control::ZERO, Control::ZERO, &Tick::default(), false, dt)
     }
 

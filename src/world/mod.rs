@@ -117,6 +117,24 @@ impl World {
         self.scene.human_route.project(human.pos).0
     }
 
+    /// What row 0 of a tick file records for the start state: the distance between the cars and
+    /// whether each is on the road, with no event, progress or reward (no tick has run).
+    pub fn start_tick(&self, s: &State) -> Tick {
+        let touching = State {
+            in_contact: true,
+            ..*s
+        };
+        let (_, tick) = self.measure(&touching, *s);
+        Tick {
+            contact: s.in_contact,
+            collision: false,
+            lane_progress: 0.0,
+            robot_reward: 0.0,
+            human_score: 0.0,
+            ..tick
+        }
+    }
+
     fn measure(&self, prev: &State, mut next: State) -> (State, Tick) {
         let (hp, rp) = (&self.scene.human_car, &self.scene.robot_car);
         let hc = rect_corners(

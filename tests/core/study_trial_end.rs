@@ -45,6 +45,16 @@ fn drive(out: &Path, scene: &str, human: Control) -> TrialRow {
 }
 
 fn drive_protocol(out: &Path, scene: &str, text: &str, human: Control) -> TrialRow {
+    drive_session(out, scene, text, human).0
+}
+
+/// [`drive_protocol`], with the session's folder.
+fn drive_session(
+    out: &Path,
+    scene: &str,
+    text: &str,
+    human: Control,
+) -> (TrialRow, std::path::PathBuf) {
     let path = out.join(format!("{scene}.toml"));
     std::fs::write(&path, text).unwrap();
     let cfg = NewSession {
@@ -72,7 +82,7 @@ fn drive_protocol(out: &Path, scene: &str, text: &str, human: Control) -> TrialR
     assert_eq!(rows.len(), 1, "{rows:?}");
     let report = replay_session(&dir).unwrap();
     assert!(report.ok, "{:?}", report.first_mismatch);
-    rows.into_iter().next().unwrap()
+    (rows.into_iter().next().unwrap(), dir)
 }
 
 #[test]
@@ -202,4 +212,55 @@ fn the_same_drive_ends_the_same_way_and_off_the_route_is_never_route_done() {
     let out = tempfile::tempdir().unwrap();
     let row = drive(out.path(), "intersection", Control::new(-0.02, 10.0));
     assert_eq!(row.end_reason, "left_map", "{} ticks", row.ticks);
+}
+
+/// Issue 36, item 4: row 0 of a tick file said both cars were off the road and 0 m apart, so a
+/// tick-level analysis counted a contact and off-road ticks that never happened; and the tick
+/// file's per-tick amounts shared their names with trials.csv's totals.
+#[test]
+fn row_0_measures_the_start_and_per_tick_columns_say_so() {
+    let out = tempfile::tempdir().unwrap();
+    for scene in ["highway", "intersection", "roundabout"] {
+        let (row, dir) = drive_session(out.path(), scene, &protocol(scene), Control::new(0.0, 1.0));
+        let text = std::fs::read_to_string(dir.join(&row.tick_file)).unwrap();
+        let mut csv = csv::Reader::from_reader(text.as_bytes());
+        let header = csv.headers().unwrap().clone();
+        for name in [
+            "lane_progress_tick",
+            "robot_reward_tick",
+            "human_score_tick",
+        ] {
+            assert!(
+                header.iter().any(|h| h == name),
+                "{scene}: no {name} in {header:?}"
+            );
+        }
+        assert!(!header.iter().any(|h| h == "human_score"), "{header:?}");
+        let ticks = log::read_ticks(&dir.join(&row.tick_file)).unwrap();
+        let (r0, r1) = (&ticks[0], &ticks[1]);
+        assert!(r0.human_on_road && r0.robot_on_road, "{scene}: {r0:?}");
+        assert!(!r0.contact && !r0.collision);
+        assert!(
+            r0.distance > 1.0,
+            "{scene}: the cars start apart: {}",
+            r0.distance
+        );
+        assert!(
+            (r0.distance - r1.distance).abs() < 2.0,
+            "{scene}: row 0's distance {} is where row 1's {} starts from",
+            r0.distance,
+            r1.distance
+        );
+        assert_eq!(
+            (r0.lane_progress, r0.robot_reward, r0.human_score),
+            (0.0, 0.0, 0.0)
+        );
+        // The per-tick amounts sum to the trial's totals.
+        let total: f64 = ticks.iter().map(|t| t.human_score).sum();
+        assert!(
+            (total - row.human_score).abs() < 1e-9,
+            "{total} vs {}",
+            row.human_score
+        );
+    }
 }
