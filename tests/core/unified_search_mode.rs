@@ -72,9 +72,10 @@ fn hold_back_table() -> OutcomeTable {
         lane_progress: 300.0,
         robot_ahead_at_end: false,
     };
-    let mut t = OutcomeTable::default();
-    t.cells = [[hold; 2]; 3];
-    t
+    OutcomeTable {
+        cells: [[hold; 2]; 3],
+        ..OutcomeTable::default()
+    }
 }
 
 #[test]
