@@ -895,6 +895,7 @@ fn gui_session_keyboard_walk_through_every_question_type() {
             likert_test: influence_sim::analysis::analyze::LikertTest::Both,
             skip_bad_rows: false,
             power: false,
+            selection: Default::default(),
         },
     )
     .unwrap();

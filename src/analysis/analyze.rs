@@ -38,6 +38,8 @@ pub struct Options {
     /// Effect sizes and the participants needed for 80% / 90% power (`--power`): stats.json
     /// `power`, power.csv and a report section.
     pub power: bool,
+    /// Which sessions to read and what may be pooled ([`super::sources`]).
+    pub selection: super::sources::Selection,
 }
 
 /// The label the pooled environment gets when the data hold more than one.
@@ -48,6 +50,9 @@ pub const POOLED: &str = "all environments";
 pub struct Analysis {
     pub data_dir: String,
     pub kind: SourceKind,
+    /// Study sessions: the studies, protocol versions, participants and sessions read, and
+    /// the sessions left out with the reason ([`super::sources`]).
+    pub sources: super::sources::Sources,
     pub files: Vec<String>,
     pub n_observations: usize,
     pub skipped_rows: usize,
@@ -245,10 +250,10 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
     } else {
         table::BadRows::Fail
     };
-    let data = table::load_with(data_dir, policy)?;
+    let data = table::load_with(data_dir, policy, &options.selection)?;
     let mut analysis = compute(data_dir, &data, options);
     let beliefs = match data.kind {
-        SourceKind::Study => super::beliefs::load(data_dir)?,
+        SourceKind::Study => super::beliefs::load(&data.session_dirs)?,
         SourceKind::Simulation => Vec::new(),
     };
     analysis.belief_entropy = super::beliefs::entropy(&beliefs);
@@ -325,6 +330,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
     Analysis {
         data_dir: data_dir.display().to_string(),
         kind: data.kind,
+        sources: data.sources.clone(),
         files: data.files.iter().map(|f| f.display().to_string()).collect(),
         n_observations: data.observations.len(),
         skipped_rows: data.skipped_rows,

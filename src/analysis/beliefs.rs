@@ -5,12 +5,11 @@
 //! Aborted attempts are left out, as `analyze` leaves them out everywhere.
 
 use super::stats::describe;
-use super::table::find_files;
 use crate::study::log::{self, BeliefRow, Status, TrialRow};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One logged probability of one completed trial, with where the trial sits.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,11 +38,15 @@ pub struct EntropyPoint {
     pub se_bits: f64,
 }
 
-/// Every belief row under `dir` whose trial was completed; empty when no session logged any.
-pub fn load(dir: &Path) -> Result<Vec<BeliefPoint>> {
+/// Every belief row of the analysed sessions (folder, subject prefix: [`super::sources`]) whose
+/// trial was completed; empty when no session logged any.
+pub fn load(sessions: &[(PathBuf, String)]) -> Result<Vec<BeliefPoint>> {
     let mut out = Vec::new();
-    for file in find_files(dir, log::BELIEFS)? {
-        let session = file.parent().context("beliefs.csv has a folder")?;
+    for (session, prefix) in sessions {
+        let file = session.join(log::BELIEFS);
+        if !file.is_file() {
+            continue;
+        }
         let rows: Vec<BeliefRow> = rows_that_parse(&file)?;
         let trials: Vec<TrialRow> = rows_that_parse(&session.join(log::TRIALS))?;
         for b in rows {
@@ -55,7 +58,7 @@ pub fn load(dir: &Path) -> Result<Vec<BeliefPoint>> {
                 continue;
             };
             out.push(BeliefPoint {
-                participant: b.participant,
+                participant: format!("{prefix}{}", b.participant),
                 condition: t.condition.clone(),
                 block: t.block.clone(),
                 environment: t.environment.clone(),

@@ -17,6 +17,7 @@ pub mod questions;
 mod questions_plots;
 pub mod report;
 mod report_questions;
+pub mod sources;
 pub mod stats;
 pub mod table;
 pub mod vector;

@@ -114,6 +114,7 @@ fn strip_leading_zero(s: &str) -> String {
 
 use super::analyze::{Analysis, Comparison, EnvironmentResult, LikertTest};
 use super::table::SourceKind;
+use std::collections::BTreeSet;
 use std::fmt::Write;
 
 /// The Markdown report: tables written the way a paper reports them.
@@ -139,6 +140,9 @@ pub fn markdown(a: &Analysis) -> String {
             .join(", "),
         a.environments.join(", ")
     );
+    if a.kind == SourceKind::Study {
+        sources_section(&mut s, &a.sources);
+    }
     if !a.missing_values.is_empty() {
         let list: Vec<String> = a
             .missing_values
@@ -455,6 +459,87 @@ fn likert_section(s: &mut String, a: &Analysis) {
     let _ = writeln!(s, "\n| Item | Test | Result |\n|---|---|---|");
     for item in &a.likert {
         comparison_rows(s, &item.item, &item.comparison);
+    }
+    let _ = writeln!(s);
+}
+
+/// What was analysed: studies and protocol versions, participants and sessions, who took part
+/// (people or simulated humans), planners that replaced the protocol's, and who was left out.
+fn sources_section(s: &mut String, src: &super::sources::Sources) {
+    let _ = writeln!(s, "## What was analysed\n");
+    for (study, hashes) in src.studies() {
+        let hashes: Vec<String> = hashes.iter().map(|h| format!("`{h}`")).collect();
+        let name = if study.is_empty() {
+            "(no manifest)"
+        } else {
+            study
+        };
+        let _ = writeln!(s, "- Study `{name}`, protocol sha256 {}", hashes.join(", "));
+    }
+    let people: BTreeSet<(&str, &str)> = src
+        .sessions
+        .iter()
+        .map(|x| (x.study.as_str(), x.participant.as_str()))
+        .collect();
+    let _ = writeln!(
+        s,
+        "- {} participants, {} sessions{}",
+        people.len(),
+        src.sessions.len(),
+        if src.pooled {
+            " (`--pool`: studies, versions and repeated sessions pooled)"
+        } else {
+            ""
+        }
+    );
+    let simulated: BTreeSet<&str> = src
+        .sessions
+        .iter()
+        .filter_map(|x| x.simulated_human.as_deref())
+        .collect();
+    let n_sim = src
+        .sessions
+        .iter()
+        .filter(|x| x.simulated_human.is_some())
+        .count();
+    let who = match n_sim {
+        0 => "people (no session was run by a simulated human)".to_string(),
+        n if n == src.sessions.len() => format!(
+            "**simulated participants only** (`headless --human {}`): every number below comes \
+             from the simulator, not from people",
+            simulated.into_iter().collect::<Vec<_>>().join(", ")
+        ),
+        n => format!(
+            "**{n} of {} sessions by simulated participants**",
+            src.sessions.len()
+        ),
+    };
+    let _ = writeln!(s, "- Participants: {who}");
+    let overrides: BTreeSet<&str> = src
+        .sessions
+        .iter()
+        .filter_map(|x| x.planner_override.as_deref())
+        .collect();
+    for p in overrides {
+        let _ = writeln!(
+            s,
+            "- **Planner `{p}` replaced the protocol's in every block** (`--planner`): the \
+             conditions below are the protocol's names for what ran as one planner, so they \
+             differ only in name and order"
+        );
+    }
+    if src.excluded.is_empty() {
+        let _ = writeln!(s, "- Left out: none");
+    } else {
+        let _ = writeln!(s, "- Left out ({}):", src.excluded.len());
+        for e in &src.excluded {
+            let who = if e.participant.is_empty() {
+                "?"
+            } else {
+                &e.participant
+            };
+            let _ = writeln!(s, "  - {who}, session {}: {}", e.session, e.reason);
+        }
     }
     let _ = writeln!(s);
 }

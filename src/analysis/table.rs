@@ -106,6 +106,10 @@ pub struct Dataset {
     /// value (a missing value, left out of that measure's averages and tests; a measure blank in
     /// every row of a file is one its source does not have, e.g. lane progress in simulation 2).
     pub missing_values: BTreeMap<String, usize>,
+    /// Study sessions: which were read and which left out ([`super::sources`]).
+    pub sources: super::sources::Sources,
+    /// The session folders read (study sessions), for the files beside trials.csv.
+    pub session_dirs: Vec<(PathBuf, String)>,
 }
 
 /// A row `analyze` could not use, and why.
@@ -151,11 +155,15 @@ fn bad_row(
 /// Reads every `trials.csv` (and the `surveys.csv` beside it) under `dir`, or failing that every
 /// `interactions.csv`.
 pub fn load(dir: &Path) -> Result<Dataset> {
-    load_with(dir, BadRows::Fail)
+    load_with(dir, BadRows::Fail, &super::sources::Selection::default())
 }
 
-/// [`load`], with a choice of what a bad row does.
-pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
+/// [`load`], with a choice of what a bad row does and of the sessions ([`super::sources`]).
+pub fn load_with(
+    dir: &Path,
+    policy: BadRows,
+    selection: &super::sources::Selection,
+) -> Result<Dataset> {
     if !dir.is_dir() {
         bail!(
             "{} is not a folder: pass a session, participant or study folder, or a `simulate` \
@@ -164,12 +172,21 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         );
     }
     let trials = find_files(dir, "trials.csv")?;
-    let (kind, files) = if trials.is_empty() {
-        (SourceKind::Simulation, find_files(dir, "interactions.csv")?)
+    let (kind, chosen, sources) = if trials.is_empty() {
+        let files = find_files(dir, "interactions.csv")?;
+        let chosen = files
+            .into_iter()
+            .map(|trials| super::sources::Chosen {
+                trials,
+                subject_prefix: String::new(),
+            })
+            .collect();
+        (SourceKind::Simulation, chosen, Default::default())
     } else {
-        (SourceKind::Study, trials)
+        let (chosen, sources) = super::sources::choose(&trials, selection)?;
+        (SourceKind::Study, chosen, sources)
     };
-    if files.is_empty() {
+    if chosen.is_empty() {
         bail!(
             "no trials.csv or interactions.csv under {}: pass a session, participant or study \
              folder (data/<study>/...), or the folder `influence-sim simulate` wrote",
@@ -190,18 +207,32 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         skipped_rows: 0,
         bad_rows: Vec::new(),
         missing_values: BTreeMap::new(),
+        sources,
+        session_dirs: Vec::new(),
     };
-    for file in files {
+    for super::sources::Chosen {
+        trials: file,
+        subject_prefix,
+    } in chosen
+    {
+        let before = data.lengths();
         let (obs, skipped) = read_observations(&file, policy, &mut data.bad_rows)?;
         count_missing(&obs, &mut data.missing_values);
         data.observations.extend(obs);
         data.skipped_rows += skipped;
         let surveys = file.with_file_name("surveys.csv");
+        if kind == SourceKind::Study {
+            let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+            data.session_dirs.push((dir, subject_prefix.clone()));
+        }
         data.files.push(file);
         if kind == SourceKind::Study && surveys.is_file() {
             let skipped = read_surveys(&surveys, policy, &mut data)?;
             data.skipped_rows += skipped;
             data.files.push(surveys);
+        }
+        if !subject_prefix.is_empty() {
+            data.prefix_subjects(before, &subject_prefix);
         }
     }
     if data.observations.is_empty() {
@@ -211,6 +242,48 @@ pub fn load_with(dir: &Path, policy: BadRows) -> Result<Dataset> {
         );
     }
     Ok(data)
+}
+
+impl Dataset {
+    /// How many rows of each kind have been read so far.
+    fn lengths(&self) -> [usize; 7] {
+        [
+            self.observations.len(),
+            self.likert.len(),
+            self.numeric.len(),
+            self.choices.len(),
+            self.texts.len(),
+            self.tlx.len(),
+            self.demographics.len(),
+        ]
+    }
+
+    /// Prefixes the subjects of the rows read since `before` (pooled studies keep their
+    /// participants apart: `study/P01`).
+    fn prefix_subjects(&mut self, before: [usize; 7], prefix: &str) {
+        let fix = |s: &mut String| *s = format!("{prefix}{s}");
+        self.observations[before[0]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+        self.likert[before[1]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+        self.numeric[before[2]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+        self.choices[before[3]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+        self.texts[before[4]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.participant));
+        self.tlx[before[5]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+        self.demographics[before[6]..]
+            .iter_mut()
+            .for_each(|o| fix(&mut o.subject));
+    }
 }
 
 /// Adds the blank cells of `obs` (one file's rows) to `missing`, per measure: a blank where the

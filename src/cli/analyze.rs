@@ -27,6 +27,19 @@ pub struct AnalyzeArgs {
     /// planning a study from a pilot.
     #[arg(long)]
     pub power: bool,
+    /// Pool what differs: several studies (subjects become study/participant), several versions
+    /// of a protocol, several completed sessions of one participant. Without it each is refused.
+    #[arg(long)]
+    pub pool: bool,
+    /// Of a participant's several completed sessions, analyse only the last.
+    #[arg(long)]
+    pub latest: bool,
+    /// Participants to leave out, comma-separated (e.g. P03,P06); the report lists them.
+    #[arg(long, value_delimiter = ',')]
+    pub exclude: Vec<String>,
+    /// A CSV of participants to leave out, with columns `participant` and `reason`.
+    #[arg(long)]
+    pub exclusions: Option<PathBuf>,
 }
 
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,6 +50,25 @@ pub enum LikertArg {
 }
 
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
+    let mut exclude = match &args.exclusions {
+        Some(f) => crate::analysis::sources::read_exclusions(f)?,
+        None => Default::default(),
+    };
+    for id in args
+        .exclude
+        .iter()
+        .map(|s| s.trim())
+        .filter(|s| !s.is_empty())
+    {
+        exclude
+            .entry(id.to_string())
+            .or_insert_with(|| "--exclude".to_string());
+    }
+    let selection = crate::analysis::sources::Selection {
+        pool: args.pool,
+        latest: args.latest,
+        exclude,
+    };
     let out = args
         .out
         .clone()
@@ -51,6 +83,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         },
         skip_bad_rows: args.skip_bad_rows,
         power: args.power,
+        selection,
     };
     let a = analyze::run(&args.data_dir, &options)?;
     // A machine-readable summary on stdout; the details are in the files.
@@ -69,6 +102,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let summary = serde_json::json!({
         "out": out.display().to_string(),
         "subjects": a.subjects.len(),
+        "sessions": a.sources.sessions.len(),
+        "excluded": a.sources.excluded.len(),
         "observations": a.n_observations,
         "skipped_rows": a.skipped_rows,
         "bad_rows": a.bad_rows.len(),

@@ -319,7 +319,8 @@ pub fn refuse_damaged(out_root: &Path, study: &str, participant: &str) -> anyhow
     Ok(())
 }
 
-fn is_complete(session_dir: &Path) -> bool {
+/// The session ran to its end (`session_complete` in events.log).
+pub fn is_complete(session_dir: &Path) -> bool {
     has_event(session_dir, "session_complete")
 }
 

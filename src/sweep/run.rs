@@ -71,6 +71,7 @@ fn execute(argv: &[String], cell: &Path) -> Result<()> {
                 likert_test: crate::analysis::analyze::LikertTest::Both,
                 skip_bad_rows: false,
                 power: false,
+                selection: Default::default(),
             };
             crate::analysis::analyze::run(&out, &options).map(|_| ())
         }

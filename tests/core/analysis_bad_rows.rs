@@ -31,6 +31,7 @@ fn options(out: &Path, skip: bool) -> Options {
         likert_test: LikertTest::Both,
         skip_bad_rows: skip,
         power: false,
+        selection: Default::default(),
     }
 }
 

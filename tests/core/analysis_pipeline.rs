@@ -197,6 +197,7 @@ fn simulation_output_gives_every_file_and_the_direct_numbers() {
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
         power: false,
+        selection: Default::default(),
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -417,6 +418,10 @@ fn study_folder_gives_rm_anova_bonferroni_and_likert() {
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
         power: false,
+        selection: influence_sim::analysis::sources::Selection {
+            pool: true, // P2 ran its conditions in two sessions: pooled on purpose.
+            ..Default::default()
+        },
     };
     analyze::run(tmp.path(), &options).unwrap();
     for f in [
@@ -507,6 +512,10 @@ fn likert_test_option_selects_the_omnibus_test() {
         likert_test: LikertTest::Friedman,
         skip_bad_rows: false,
         power: false,
+        selection: influence_sim::analysis::sources::Selection {
+            pool: true, // P2 ran its conditions in two sessions: pooled on purpose.
+            ..Default::default()
+        },
     };
     let a = analyze::run(tmp.path(), &options).unwrap();
     assert!(a.likert.iter().all(|i| i.comparison.friedman.is_some()));
@@ -565,6 +574,7 @@ fn a_missing_column_is_named_in_the_error() {
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
         power: false,
+        selection: Default::default(),
     };
     let err = analyze::run(tmp.path(), &options).unwrap_err();
     assert!(
@@ -621,6 +631,7 @@ fn figures_and_the_report_use_the_protocols_display_names() {
             likert_test: LikertTest::Both,
             skip_bad_rows: false,
             power: false,
+            selection: Default::default(),
         },
     )
     .unwrap();
@@ -682,6 +693,7 @@ fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported(
             likert_test: LikertTest::Both,
             skip_bad_rows: false,
             power: false,
+            selection: Default::default(),
         },
     )
     .unwrap();
@@ -708,6 +720,7 @@ fn power_from_a_pilot_is_written_for_every_comparison() {
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
         power: true,
+        selection: Default::default(),
     };
     analyze::run(tmp.path(), &options).unwrap();
     let stats = read_json(&out.join("stats.json"));
@@ -747,6 +760,11 @@ fn power_from_a_pilot_is_written_for_every_comparison() {
         tmp.path(),
         &Options {
             out: out.clone(),
+            // P2 ran its conditions in two sessions: pooled on purpose.
+            selection: influence_sim::analysis::sources::Selection {
+                pool: true,
+                ..Default::default()
+            },
             ..options
         },
     )

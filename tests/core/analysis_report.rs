@@ -89,6 +89,7 @@ fn a_test_with_one_subject_is_not_computed_and_says_why() {
         likert_test: LikertTest::Both,
         skip_bad_rows: false,
         power: false,
+        selection: Default::default(),
     };
     let a = analyze::run(tmp.path(), &options).unwrap();
     let m = &a.results[0].measures[0];

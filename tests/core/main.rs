@@ -9,6 +9,7 @@ mod analysis_bad_rows;
 mod analysis_pipeline;
 mod analysis_power;
 mod analysis_report;
+mod analysis_sources;
 mod analysis_stats;
 mod analyze_end_to_end;
 mod cli_help;

@@ -132,6 +132,7 @@ fn analyze_reports_and_plots_the_belief_of_a_unified_session() {
             likert_test: LikertTest::Friedman,
             skip_bad_rows: false,
             power: false,
+            selection: Default::default(),
         },
     )
     .unwrap();

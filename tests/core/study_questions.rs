@@ -494,6 +494,7 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
             likert_test: LikertTest::Both,
             skip_bad_rows: false,
             power: false,
+            selection: Default::default(),
         },
     )
     .unwrap();

@@ -1,0 +1,210 @@
+//! `analyze` never mixes what differs (issue 36, items 5-6): several studies, several versions
+//! of a protocol, several completed sessions of one participant are refused unless the
+//! researcher says `--pool` (or `--latest`); unfinished sessions and exclusions are left out of
+//! every table, demographics included; report.md opens with what was analysed. Through the
+//! binary, on real headless sessions.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_influence-sim");
+
+fn small() -> String {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/protocols/small.toml");
+    std::fs::read_to_string(p).unwrap()
+}
+
+fn headless(protocol: &Path, participant: &str, out: &Path, extra: &[&str]) {
+    let o = Command::new(BIN)
+        .args(["headless", "--protocol"])
+        .arg(protocol)
+        .args([
+            "--participant",
+            participant,
+            "--human",
+            "lane_keeper",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn analyze(dir: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("analyze")
+        .arg(dir)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn refused(o: &Output, says: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(says), "expected '{says}' in: {err}");
+}
+
+fn stats(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap()
+}
+
+fn subjects(out: &Path) -> Vec<String> {
+    stats(out)["subjects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn two_studies_are_refused_unless_pooled_and_then_kept_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let a = tmp.path().join("small.toml");
+    let b = tmp.path().join("other.toml");
+    std::fs::write(&a, small()).unwrap();
+    std::fs::write(&b, small().replace("name = \"small\"", "name = \"other\"")).unwrap();
+    headless(&a, "P01", &data, &[]);
+    headless(&a, "P02", &data, &[]);
+    headless(&b, "P01", &data, &[]);
+    let out = tmp.path().join("analysis");
+    refused(&analyze(&data, &out, &[]), "2 studies (other, small)");
+    let o = analyze(&data, &out, &["--pool"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(subjects(&out), ["other/P01", "small/P01", "small/P02"]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("Study `other`") && report.contains("Study `small`"),
+        "{report}"
+    );
+    assert!(report.contains("3 participants, 3 sessions"), "{report}");
+    assert!(report.contains("simulated participants only"), "{report}");
+    // One study's folder alone needs nothing.
+    let o = analyze(&data.join("small"), &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(subjects(&out), ["P01", "P02"]);
+}
+
+#[test]
+fn repeated_sessions_versions_unfinished_and_exclusions() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let p = tmp.path().join("small.toml");
+    std::fs::write(&p, small()).unwrap();
+    headless(&p, "P01", &data, &[]);
+    headless(&p, "P02", &data, &[]);
+    headless(&p, "P01", &data, &["--new-session"]);
+    let study = data.join("small");
+    let out = tmp.path().join("analysis");
+    refused(
+        &analyze(&study, &out, &[]),
+        "more than one completed session",
+    );
+    let o = analyze(&study, &out, &["--latest"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = stats(&out);
+    assert_eq!(s["sources"]["sessions"].as_array().unwrap().len(), 2);
+    let excluded = s["sources"]["excluded"].as_array().unwrap();
+    assert_eq!(excluded.len(), 1);
+    assert_eq!(excluded[0]["participant"], "P01");
+    assert!(excluded[0]["reason"].as_str().unwrap().contains("--latest"));
+
+    // An unfinished session (a participant who stopped after the demographics) is left out of
+    // every table: the age row counts only the two who finished.
+    let mut s = influence_sim::study::session::Session::create(
+        &influence_sim::study::session::NewSession {
+            out_root: data.clone(),
+            protocol_path: p.clone(),
+            participant: "P03".into(),
+            ..Default::default()
+        },
+        Box::new(influence_sim::study::robot::SyncFactory),
+    )
+    .unwrap();
+    use influence_sim::study::session::Input;
+    s.handle(
+        1.0,
+        Input::DemographicsSet {
+            field: 0,
+            value: "40".into(),
+        },
+    );
+    s.handle(
+        1.5,
+        Input::DemographicsSet {
+            field: 1,
+            value: "left".into(),
+        },
+    );
+    s.handle(2.0, Input::DemographicsSubmit);
+    drop(s);
+    let o = analyze(&study, &out, &["--latest"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let st = stats(&out);
+    assert_eq!(subjects(&out), ["P01", "P02"]);
+    let age = st["demographics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["item"] == "age")
+        .expect("an age row");
+    assert_eq!(age["n"], 2, "the unfinished P03 is not counted: {age}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("P03, session") && report.contains("unfinished"),
+        "{report}"
+    );
+
+    // Exclusions, from the flag and from a file, with the reason the report gives.
+    let o = analyze(&study, &out, &["--latest", "--exclude", "P02"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(subjects(&out), ["P01"]);
+    let file = tmp.path().join("excl.csv");
+    std::fs::write(&file, "participant,reason\nP01,fell asleep\n").unwrap();
+    let o = analyze(
+        &study,
+        &out,
+        &["--latest", "--exclusions", file.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(subjects(&out), ["P02"]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("excluded: fell asleep"), "{report}");
+    refused(
+        &analyze(&study, &out, &["--latest", "--exclude", "P99"]),
+        "P99",
+    );
+
+    // Another version of the protocol (its file edited between participants).
+    std::fs::write(&p, small().replace("trials = 5", "trials = 4")).unwrap();
+    headless(&p, "P04", &data, &[]);
+    refused(
+        &analyze(&study, &out, &["--latest"]),
+        "2 versions of the protocol",
+    );
+    let o = analyze(&study, &out, &["--pool"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_planner_override_is_said_in_the_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let p = tmp.path().join("small.toml");
+    std::fs::write(&p, small()).unwrap();
+    headless(&p, "P01", &data, &["--planner", "hold_lane"]);
+    let out = tmp.path().join("analysis");
+    let o = analyze(&data, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("Planner `hold_lane` replaced the protocol's"),
+        "{report}"
+    );
+}
