@@ -18,6 +18,10 @@ pub struct RepairArgs {
     /// The --planner the session was started with, if any.
     #[arg(long)]
     pub planner: Option<String>,
+    /// Accept the session's files as they are now: start its hash chain (chain.csv) again from
+    /// them. Logged in events.log as `rechained`, with every change the old chain found.
+    #[arg(long)]
+    pub rechain: bool,
 }
 
 /// Prints the JSON report; fails (exit 1) when damage is left that blocks a resume or replay.
@@ -27,6 +31,7 @@ pub fn run(args: &RepairArgs) -> anyhow::Result<()> {
         protocol: args.protocol.clone(),
         seed: args.seed,
         planner: args.planner.clone(),
+        rechain: args.rechain,
     })?;
     println!("{}", serde_json::to_string(&report)?);
     if !report.problems.is_empty() {

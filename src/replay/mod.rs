@@ -74,7 +74,10 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
         belief_rows_unverified: 0,
         unreferenced_belief_rows: 0,
         first_mismatch: None,
+        chain: crate::study::chain::verify(session_dir)
+            .with_context(|| format!("cannot read {}'s chain", session_dir.display()))?,
     };
+    report.ok = report.chain.problems.is_empty();
     if let Some(m) = check_plan(session_dir, &manifest, &rows)? {
         report.ok = false;
         report.first_mismatch = Some(m);

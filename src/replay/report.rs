@@ -112,4 +112,7 @@ pub struct Report {
     pub unreferenced_belief_rows: usize,
     /// The first value that differed, in trials.csv order; the replay stops there.
     pub first_mismatch: Option<Mismatch>,
+    /// The session's hash chain (study::chain): every byte changed, added, removed or moved
+    /// since the session wrote it, by file and row. Checked first, in window sessions too.
+    pub chain: crate::study::chain::ChainReport,
 }

@@ -344,6 +344,8 @@ impl SessionLog {
             dir: dir.to_path_buf(),
         };
         fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        // Every write from here on is chained (super::chain).
+        log.append(super::chain::CHAIN, b"")?;
         log.append(BELIEFS, b"")?;
         log.ensure_headers()?;
         log.append(EVENTS, b"")?;
@@ -361,10 +363,13 @@ impl SessionLog {
         let log = SessionLog {
             dir: dir.to_path_buf(),
         };
+        // A chain line cut short announced nothing (the write after it never began); a write
+        // the last line announced and a kill cut off is cut back and chained as cut.
+        log.truncate_partial_line(&dir.join(super::chain::CHAIN))?;
+        let mended = super::chain::mend(dir).map_err(|e| log.error(dir, e))?;
         for name in [TRIALS, SURVEYS, EVENTS, BELIEFS] {
             log.truncate_partial_line(&dir.join(name))?;
         }
-        log.ensure_headers()?;
         if let Ok(entries) = fs::read_dir(dir.join(TICKS)) {
             for e in entries.flatten() {
                 if e.path().extension().is_some_and(|x| x == "tmp") {
@@ -372,7 +377,44 @@ impl SessionLog {
                 }
             }
         }
+        log.ensure_headers()?;
+        if !mended.is_empty() {
+            log.event(0.0, "chain_mended", &mended.join("; "))?;
+        }
         Ok(log)
+    }
+
+    /// Whether this session's writes are chained (chain.csv exists: sessions begun before the
+    /// chain have none, and keep none when resumed).
+    fn chained(&self) -> bool {
+        self.dir.join(super::chain::CHAIN).is_file()
+    }
+
+    /// Adds the chain line of a write to `name` (relative to the session folder).
+    fn chain(
+        &self,
+        name: &str,
+        kind: super::chain::Kind,
+        start: u64,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        if name == super::chain::CHAIN || !self.chained() {
+            return Ok(());
+        }
+        super::chain::record(&self.dir, name, kind, start, data)
+            .map_err(|e| self.error(&self.dir.join(super::chain::CHAIN), e))
+    }
+
+    /// Cuts `name` back to `len` bytes (a form cut off by a crash), synced and chained.
+    pub fn cut(&self, name: &str, len: u64) -> Result<(), LogError> {
+        let path = self.dir.join(name);
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(|e| self.error(&path, e))?;
+        self.chain(name, super::chain::Kind::Cut, len, b"")?;
+        let cut = f.set_len(len).and_then(|_| f.sync_all());
+        cut.map_err(|e| self.failed(name, &path, e))
     }
 
     /// Writes the CSV headers into files that are missing or empty; beliefs.csv only where it
@@ -425,16 +467,31 @@ impl SessionLog {
             .append(true)
             .open(&path)
             .map_err(|e| self.error(&path, e))?;
-        f.write_all(bytes).map_err(|e| self.error(&path, e))?;
-        f.sync_data().map_err(|e| self.error(&path, e))
+        let start = f.metadata().map_err(|e| self.error(&path, e))?.len();
+        self.chain(name, super::chain::Kind::Append, start, bytes)?;
+        let written = f.write_all(bytes).and_then(|_| f.sync_data());
+        written.map_err(|e| self.failed(name, &path, e))
+    }
+
+    /// A write that failed after its chain line: the line is voided, so that the chain says
+    /// what is on disk.
+    fn failed(&self, name: &str, path: &Path, io: std::io::Error) -> LogError {
+        if self.chained() {
+            let _ = super::chain::void_last(&self.dir, name);
+        }
+        self.error(path, io)
     }
 
     fn write_atomic(&self, path: &Path, bytes: &[u8]) -> Result<(), LogError> {
+        let rel = path.strip_prefix(&self.dir).unwrap_or(path);
+        let rel = rel.to_string_lossy().replace('\\', "/");
+        self.chain(&rel, super::chain::Kind::Whole, 0, bytes)?;
         let tmp = path.with_extension("tmp");
-        let mut f = File::create(&tmp).map_err(|e| self.error(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| self.error(&tmp, e))?;
-        f.sync_all().map_err(|e| self.error(&tmp, e))?;
-        fs::rename(&tmp, path).map_err(|e| self.error(path, e))
+        let written = File::create(&tmp)
+            .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+            .map_err(|e| self.failed(&rel, &tmp, e));
+        written?;
+        fs::rename(&tmp, path).map_err(|e| self.failed(&rel, path, e))
     }
 
     pub fn append_trial(&self, row: &TrialRow) -> Result<(), LogError> {

@@ -26,6 +26,9 @@ pub struct RepairOptions {
     pub protocol: Option<PathBuf>,
     pub seed: Option<u64>,
     pub planner: Option<String>,
+    /// Accept the files as they are now: start the hash chain again from them (the old chain
+    /// kept beside it), logged in events.log as `rechained` with what the old chain found.
+    pub rechain: bool,
 }
 
 /// What `repair` did, printed as JSON.
@@ -67,6 +70,7 @@ pub fn repair(opts: &RepairOptions) -> anyhow::Result<RepairReport> {
         manifest.latin_square_row,
     )?;
     let steps = plan::steps(&manifest.resolved, &order);
+    chain_problems(dir, opts.rechain, &mut report)?;
     let rows = match log::read_trials(dir) {
         Ok(r) => r,
         Err(e) => {
@@ -87,6 +91,45 @@ pub fn repair(opts: &RepairOptions) -> anyhow::Result<RepairReport> {
             .push(super::resume::damaged_trials_message(dir, &p));
     }
     Ok(report)
+}
+
+/// What the session's hash chain finds changed: damage, unless `rechain` accepts the files as
+/// they are (never silently: events.log says `rechained`, with what was found).
+fn chain_problems(dir: &Path, rechain: bool, report: &mut RepairReport) -> anyhow::Result<()> {
+    use super::chain;
+    let found = chain::verify(dir)?;
+    let list: Vec<String> = found
+        .problems
+        .iter()
+        .map(|p| {
+            let row = p.row.map(|r| format!(" line {r}")).unwrap_or_default();
+            format!("{}{row}: {}", p.file, p.what)
+        })
+        .collect();
+    if !rechain {
+        report.problems.extend(list.iter().map(|p| {
+            format!(
+                "{p}\n  fix: restore the file from a backup, or accept the files as they are now \
+                 with `influence-sim repair {} --rechain` (logged)",
+                dir.display()
+            )
+        }));
+        return Ok(());
+    }
+    let kept = chain::rechain(dir)?;
+    let detail = if list.is_empty() {
+        format!("old chain {kept} had no problem")
+    } else {
+        format!("accepted: {}; old chain kept as {kept}", list.join("; "))
+    };
+    log::SessionLog {
+        dir: dir.to_path_buf(),
+    }
+    .event(0.0, "rechained", &detail)?;
+    report
+        .rebuilt
+        .push(format!("chain.csv, from the files as they are ({detail})"));
+    Ok(())
 }
 
 fn rebuild_manifest(opts: &RepairOptions, report: &mut RepairReport) -> anyhow::Result<Manifest> {

@@ -237,9 +237,10 @@ pub fn drop_incomplete_last_form(
             cut = at;
         }
     }
-    let f = std::fs::OpenOptions::new().write(true).open(&path)?;
-    f.set_len(cut)?;
-    f.sync_all()?;
+    log::SessionLog {
+        dir: dir.to_path_buf(),
+    }
+    .cut(log::SURVEYS, cut)?;
     Ok(tail)
 }
 

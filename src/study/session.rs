@@ -428,6 +428,7 @@ impl Session {
         })?;
         let steps = plan::steps(&study, &order);
         let progress = super::resume::Progress::read(dir, &manifest, &steps)?;
+        super::chain::refuse_changed(dir)?;
         let ids = SessionIds {
             participant: manifest.participant.clone(),
             session: manifest.session.clone(),

@@ -28,6 +28,7 @@ mod solver_lightdark;
 mod solver_search;
 mod solver_tiger;
 mod study_beliefs;
+mod study_chain;
 mod study_counterbalance;
 mod study_damage;
 mod study_errors;

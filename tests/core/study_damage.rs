@@ -129,7 +129,8 @@ fn resume_and_replay_refuse_a_duplicated_or_moved_row() {
     std::fs::write(dir.join(log::TRIALS), &clean).unwrap();
     let r = headless::run(&opts(out.path(), "P02")).unwrap();
     assert!(r.resumed);
-    assert!(replay_session(&dir).unwrap().ok);
+    let report = replay_session(&dir).unwrap();
+    assert!(report.ok, "{report:?}");
 }
 
 #[test]
@@ -178,6 +179,7 @@ fn a_session_folder_without_its_manifest_is_refused_and_repair_rebuilds_it() {
         protocol: None,
         seed: None,
         planner: None,
+        rechain: false,
     };
     let err = format!("{:#}", repair::repair(&bare).unwrap_err());
     assert!(err.contains("--protocol"), "{err}");
@@ -302,9 +304,19 @@ fn replay_recomputes_the_logged_controls_not_only_their_effect() {
             // only asking the simulated human again catches it.
             assert_eq!(m.field, column, "{m}");
             assert!(m.note.unwrap().contains("recomputed"));
-            // The physics alone (what replay checked before, and --physics-only) misses it.
+            // The physics alone (what replay checked before, and --physics-only) misses it;
+            // the hash chain does not (it catches any edit, also in window sessions).
             let physics = influence_sim::replay::replay_session_with(&dir, false).unwrap();
-            assert!(physics.ok && !physics.controls_recomputed, "{physics:?}");
+            assert!(
+                physics.first_mismatch.is_none() && !physics.controls_recomputed,
+                "{physics:?}"
+            );
+            let p = &physics.chain.problems;
+            assert!(!physics.ok && p.len() == 1, "{physics:?}");
+            assert_eq!(
+                (p[0].file.as_str(), p[0].row),
+                ("ticks/trial_002.csv", Some(9))
+            );
         }
     }
     std::fs::write(&file, &clean).unwrap();

@@ -267,7 +267,10 @@ fn session_files(out: &std::path::Path, study: &str, id: &str) -> Vec<(String, V
             let p = e.path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "csv") {
+            } else if p.extension().is_some_and(|x| x == "csv")
+                // Its hashes cover events.log, whose wall clock differs from run to run.
+                && p.file_name().is_some_and(|n| n != "chain.csv")
+            {
                 let text = std::fs::read_to_string(&p)
                     .unwrap()
                     .replace(&name, "SESSION");
