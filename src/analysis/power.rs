@@ -37,24 +37,75 @@ pub struct PowerRow {
     /// Smallest n with 80% power; blank (null) for a zero effect or more than `MAX_N`.
     pub n_for_80: Option<usize>,
     pub n_for_90: Option<usize>,
+    /// Condition orders in one counterbalancing cycle, and the n above rounded up to a whole
+    /// number of cycles (what a balanced study runs).
+    pub orders: usize,
+    pub n_for_80_balanced: Option<usize>,
+    pub n_for_90_balanced: Option<usize>,
+    /// Who the pilot's participants were: `people`, `simulated (SPEC)` or `mixed`. An effect
+    /// from simulated participants is the simulator's, not people's.
+    pub pilot: String,
 }
 
-/// Plans for every comparison the analysis could compute.
+/// Who took part and the counterbalancing cycle, as every row repeats them.
+#[derive(Debug, Clone)]
+struct Pilot {
+    who: String,
+    simulated: bool,
+    orders: usize,
+}
+
+/// Plans for every comparison the analysis could compute. When any participant was simulated,
+/// the rows of answers a simulated participant makes up (Likert, sliders, TLX: seeded draws,
+/// docs/humans.md) are withheld: their effects are of the generator, not of anyone's opinion.
 pub fn plans(a: &Analysis) -> Vec<PowerRow> {
+    let pilot = Pilot {
+        who: a.sources.participants(),
+        simulated: a
+            .sources
+            .sessions
+            .iter()
+            .any(|s| s.simulated_human.is_some()),
+        orders: a.sources.orders(),
+    };
     let mut out = Vec::new();
     for env in &a.results {
         for m in &env.measures {
-            comparison_plans(&mut out, &env.environment, &m.measure, &m.comparison);
+            comparison_plans(
+                &mut out,
+                &pilot,
+                &env.environment,
+                &m.measure,
+                &m.comparison,
+            );
         }
+    }
+    if pilot.simulated {
+        return out;
     }
     for item in &a.likert {
         let measure = format!("likert:{}", item.item);
-        comparison_plans(&mut out, "", &measure, &item.comparison);
+        comparison_plans(&mut out, &pilot, "", &measure, &item.comparison);
+    }
+    for t in &a.tlx {
+        let measure = format!("tlx:{}:raw", t.tlx);
+        comparison_plans(&mut out, &pilot, "", &measure, &t.raw.comparison);
+        if let Some(w) = &t.weighted {
+            let measure = format!("tlx:{}:weighted", t.tlx);
+            comparison_plans(&mut out, &pilot, "", &measure, &w.comparison);
+        }
     }
     out
 }
 
-fn comparison_plans(out: &mut Vec<PowerRow>, environment: &str, measure: &str, c: &Comparison) {
+fn comparison_plans(
+    out: &mut Vec<PowerRow>,
+    pilot: &Pilot,
+    environment: &str,
+    measure: &str,
+    c: &Comparison,
+) {
+    let cycles = |n: Option<usize>| n.map(|n| n.div_ceil(pilot.orders) * pilot.orders);
     let row = |test: &str, comparison: String, effect, p: PowerPlan| PowerRow {
         environment: environment.to_string(),
         measure: measure.to_string(),
@@ -67,6 +118,10 @@ fn comparison_plans(out: &mut Vec<PowerRow>, environment: &str, measure: &str, c
         power_at_pilot_n: p.power_at_pilot_n,
         n_for_80: p.n_for_80,
         n_for_90: p.n_for_90,
+        orders: pilot.orders,
+        n_for_80_balanced: cycles(p.n_for_80),
+        n_for_90_balanced: cycles(p.n_for_90),
+        pilot: pilot.who.clone(),
     };
     if let Some(t) = &c.paired_t {
         out.push(row(
@@ -120,8 +175,25 @@ pub fn markdown(s: &mut String, rows: &[PowerRow], a: &Analysis) {
          participants a study needs to detect it with 80% and 90% power (two-sided, alpha = .05; \
          post hoc pairs at .05 divided by their number). Paired tests: Cohen's d_z; RM-ANOVA: \
          Cohen's f over the error variance, sphericity assumed. A pilot's effect carries its own \
-         sampling error, and small pilots overstate effects on average.\n"
+         sampling error, and small pilots overstate effects on average. \"balanced\" rounds n up \
+         to a whole number of counterbalancing cycles ({} condition orders).\n",
+        a.sources.orders()
     );
+    if a.sources
+        .sessions
+        .iter()
+        .any(|x| x.simulated_human.is_some())
+    {
+        let _ = writeln!(
+            s,
+            "**These participants were simulated ({}).** Every effect below is the simulator's: \
+             a simulated driver repeats its rule with little noise, so its effects are far \
+             larger than people's and the n far smaller than a study of people needs. Rows for \
+             answers a simulated participant makes up (Likert items, sliders, the TLX) are \
+             withheld. Use these rows to check a design runs, not to size a study.\n",
+            a.sources.participants()
+        );
+    }
     if rows.is_empty() {
         let _ = writeln!(
             s,
@@ -132,27 +204,34 @@ pub fn markdown(s: &mut String, rows: &[PowerRow], a: &Analysis) {
     }
     let _ = writeln!(
         s,
-        "| environment | measure | test | comparison | effect | pilot n | power at pilot n | n for 80% | n for 90% |\n|---|---|---|---|---|---|---|---|---|"
+        "| environment | measure | test | comparison | effect | pilot | pilot n | power at pilot n | n for 80% (balanced) | n for 90% (balanced) |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     let n = |x: Option<usize>| x.map_or_else(|| "-".to_string(), |n| n.to_string());
     for r in rows {
-        let measure = match r.measure.strip_prefix("likert:") {
-            Some(item) => format!("Likert: {}", a.display.item(item)),
-            None => super::table::measure_label(&r.measure).to_string(),
+        let measure = match (
+            r.measure.strip_prefix("likert:"),
+            r.measure.strip_prefix("tlx:"),
+        ) {
+            (Some(item), _) => format!("Likert: {}", a.display.item(item)),
+            (_, Some(tlx)) => format!("NASA-TLX {}", tlx.replace(':', ", ")),
+            _ => super::table::measure_label(&r.measure).to_string(),
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} = {:.2} | {} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {} | {} = {:.2} | {} | {} | {:.2} | {} ({}) | {} ({}) |",
             r.environment,
             measure,
             r.test,
             r.comparison,
             r.effect,
             r.effect_size,
+            r.pilot,
             r.n_pilot,
             r.power_at_pilot_n,
             n(r.n_for_80),
+            n(r.n_for_80_balanced),
             n(r.n_for_90),
+            n(r.n_for_90_balanced),
         );
     }
     let _ = writeln!(

@@ -37,6 +37,9 @@ pub struct SessionInfo {
     pub simulated_human: Option<String>,
     /// A planner that replaced the protocol's for every block (`--planner`).
     pub planner_override: Option<String>,
+    /// The condition orders one counterbalancing cycle holds (the balanced Latin square's rows;
+    /// 1 for a fixed or shuffled order): a balanced study runs a whole number of cycles.
+    pub orders: usize,
     pub dir: String,
 }
 
@@ -65,6 +68,39 @@ impl Sources {
             out.entry(&s.study).or_default().insert(&s.protocol_sha256);
         }
         out
+    }
+
+    /// The counterbalancing cycle of the sessions' protocol (the largest, if pooled).
+    pub fn orders(&self) -> usize {
+        self.sessions
+            .iter()
+            .map(|s| s.orders)
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }
+
+    /// Who the participants were, in a word or two for every power row: `people`,
+    /// `simulated (SPEC)` or `mixed`.
+    pub fn participants(&self) -> String {
+        let simulated: BTreeSet<&str> = self
+            .sessions
+            .iter()
+            .filter_map(|s| s.simulated_human.as_deref())
+            .collect();
+        match self
+            .sessions
+            .iter()
+            .filter(|s| s.simulated_human.is_some())
+            .count()
+        {
+            0 => "people".into(),
+            n if n == self.sessions.len() => format!(
+                "simulated ({})",
+                simulated.into_iter().collect::<Vec<_>>().join(", ")
+            ),
+            _ => "mixed (people and simulated)".into(),
+        }
     }
 
     /// True when every session was run by a simulated participant.
@@ -241,6 +277,17 @@ fn refuse_mixed(
     Ok(())
 }
 
+/// Condition orders in one counterbalancing cycle of `study`.
+fn orders(study: &crate::study::protocol::Study) -> usize {
+    use crate::study::protocol::Ordering;
+    match study.counterbalance.conditions {
+        Ordering::LatinSquare => {
+            crate::study::counterbalance::balanced_latin_square(study.conditions.len()).len()
+        }
+        Ordering::Fixed | Ordering::Random => 1,
+    }
+}
+
 fn short(hash: &str) -> &str {
     &hash[..hash.len().min(12)]
 }
@@ -265,6 +312,7 @@ fn info(dir: &Path) -> SessionInfo {
             session: m.session,
             simulated_human: m.simulated_human,
             planner_override: m.planner_override,
+            orders: orders(&m.resolved),
             dir: dir.display().to_string(),
         },
         Err(_) => SessionInfo {
@@ -274,6 +322,7 @@ fn info(dir: &Path) -> SessionInfo {
             session: name(Some(dir)),
             simulated_human: None,
             planner_override: None,
+            orders: 1,
             dir: dir.display().to_string(),
         },
     }

@@ -115,7 +115,8 @@ pub fn drive_while(
                 let n = form.spec.items.len();
                 for i in 0..n {
                     let v = human.demographic(session.study(), i, &mut rng);
-                    advance(&mut now, 1.0);
+                    // A seeded response time, as every survey answer has (whole 1/1024 s).
+                    advance(&mut now, rng.random_range(1024..6144) as f64 / 1024.0);
                     session.handle(now, Input::DemographicsSet { field: i, value: v });
                 }
                 Input::DemographicsSubmit

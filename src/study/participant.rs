@@ -222,16 +222,8 @@ impl SimulatedParticipant {
         };
         let field = &d.fields[i];
         match &field.kind {
-            FieldKind::Number { min, max } => {
-                let mid = (min + max) / 2.0;
-                let round = mid.round();
-                if (*min..=*max).contains(&round) {
-                    round
-                } else {
-                    mid
-                }
-                .to_string()
-            }
+            // Spread over the field's range like every other answer (the midpoint only for
+            // `answers = "midpoint"`): a pilot's ages are not all one number.
             FieldKind::Choice { options } => options[rng.random_range(0..options.len())].clone(),
             FieldKind::Text => "simulated".into(),
             _ => self.answer(field, 7, rng),

@@ -208,3 +208,79 @@ fn a_planner_override_is_said_in_the_report() {
         "{report}"
     );
 }
+
+/// Issue 36, item 7: power from a simulated pilot says so in every row, withholds the rows of
+/// answers a simulated participant made up, and rounds n up to whole counterbalancing cycles;
+/// the simulated answers are spread and their response times seeded.
+#[test]
+fn power_from_simulated_participants_says_so_and_withholds_made_up_answers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let p = tmp.path().join("small.toml");
+    std::fs::write(&p, small()).unwrap();
+    let o = Command::new(BIN)
+        .args(["headless", "--protocol"])
+        .arg(&p)
+        .args([
+            "--participants",
+            "P01-P04",
+            "--human",
+            "lane_keeper",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = tmp.path().join("analysis");
+    let o = analyze(&data, &out, &["--power"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let st = stats(&out);
+    let rows = st["power"].as_array().unwrap();
+    assert!(!rows.is_empty());
+    for r in rows {
+        assert_eq!(r["pilot"], "simulated (lane_keeper)", "{r}");
+        assert!(
+            !r["measure"].as_str().unwrap().starts_with("likert:"),
+            "{r}"
+        );
+        let orders = r["orders"].as_u64().unwrap();
+        assert_eq!(orders, 2, "two conditions: a Latin square of 2 orders");
+        if let Some(n) = r["n_for_80_balanced"].as_u64() {
+            assert_eq!(n % orders, 0, "{r}");
+            assert!(n >= r["n_for_80"].as_u64().unwrap());
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("These participants were simulated"),
+        "{report}"
+    );
+    let csv = std::fs::read_to_string(out.join("power.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",pilot"), "{csv}");
+    // The simulated ages are spread over the range, and their response times are not 1, 2, 3 s.
+    let mut ages = std::collections::BTreeSet::new();
+    let mut times = std::collections::BTreeSet::new();
+    for f in std::fs::read_dir(data.join("small")).unwrap() {
+        let pdir = f.unwrap().path();
+        if !pdir.is_dir() || pdir.file_name().unwrap() == ".locks" {
+            continue;
+        }
+        for s in std::fs::read_dir(&pdir).unwrap() {
+            let text = std::fs::read_to_string(s.unwrap().path().join("surveys.csv")).unwrap();
+            for l in text.lines().filter(|l| l.contains(",demographics,")) {
+                let c: Vec<&str> = l.split(',').collect();
+                if l.contains(",age,") {
+                    ages.insert(c[c.len() - 2].to_string());
+                }
+                times.insert(c[c.len() - 1].to_string());
+            }
+        }
+    }
+    assert!(ages.len() >= 3, "ages {ages:?}");
+    assert!(
+        !times.contains("1") && times.len() >= 4,
+        "response times {times:?}"
+    );
+}

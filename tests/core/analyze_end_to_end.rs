@@ -295,11 +295,13 @@ fn headless_sessions_replay_exactly_and_analyze_into_a_report() {
         "predictable",
         "| Robot went first |",
         "## Participants",
-        "| age | 4 | 49.0 ± 0.0 (mean ± s.d.) |",
+        "| age | 4 | ",
         "| racing_games | 4 |",
     ] {
         assert!(report.contains(expected), "report.md lacks '{expected}'");
     }
+    // Simulated ages are spread over the field's range, not one midpoint for everyone.
+    assert!(!report.contains("± 0.0 (mean ± s.d.) |"), "{report}");
 
     // One session alone: one subject, so the tests are listed as not computed, but every file
     // is still written.
