@@ -56,6 +56,11 @@ pub trait Activity {
     }
     /// Short description for summaries (e.g. the scene's name).
     fn label(&self) -> String;
+    /// The window's title now, where it follows what is on screen (the launcher, then the
+    /// session); None keeps the title the window opened with.
+    fn title(&self) -> Option<String> {
+        None
+    }
     /// The autonomous car's planner-thread counters, where it plans on one (for summaries).
     fn robot_stats(&self) -> Option<crate::trial::DriverStats> {
         None
@@ -127,6 +132,7 @@ impl Activity for Practice {
                 Phase::Finished { .. } => d.last_score,
                 _ => None,
             },
+            collision: d.state().in_contact,
             footer: format!(
                 "{} - {} - Esc to quit",
                 d.world.scene.kind.name(),

@@ -175,6 +175,8 @@ struct App {
     /// The operator window's id, kept after it is closed so that its last events are dropped.
     operator_id: Option<WindowId>,
     operator_shot_written: bool,
+    /// The window's title as last set (the activity's [`Activity::title`] follows the screen).
+    title: String,
 }
 
 /// What drawing one frame did.
@@ -215,6 +217,7 @@ impl App {
             operator: None,
             operator_id: None,
             operator_shot_written: false,
+            title: String::new(),
         }
     }
 
@@ -362,6 +365,12 @@ impl App {
             pressed: &pressed,
         });
         self.phases.lap(Phase::Update, &mut self.lap);
+        if let (Some(title), Some(g)) = (self.activity.title(), &self.gfx)
+            && title != self.title
+        {
+            g.window.set_title(&title);
+            self.title = title;
+        }
         if self.activity.done() {
             event_loop.exit();
             return;

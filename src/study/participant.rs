@@ -263,7 +263,12 @@ impl SimulatedParticipant {
                 (min + step * pick(rng, n) as f64).to_string()
             }
             FieldKind::Choice { options } => options[pick(rng, options.len())].clone(),
-            FieldKind::Multi { options, min, max } => {
+            FieldKind::Multi {
+                options,
+                min,
+                max,
+                exclusive,
+            } => {
                 let k = if mid {
                     *min
                 } else {
@@ -275,6 +280,12 @@ impl SimulatedParticipant {
                     idx.shuffle(rng);
                 }
                 let mut chosen = idx[..k].to_vec();
+                // An option that stands alone is the whole answer.
+                if let Some(&alone) = chosen.iter().find(|&&i| exclusive.contains(&options[i]))
+                    && k > 1
+                {
+                    chosen = vec![alone];
+                }
                 chosen.sort_unstable();
                 let picked: Vec<&str> = chosen.iter().map(|&i| options[i].as_str()).collect();
                 picked.join(&MULTI_SEPARATOR.to_string())

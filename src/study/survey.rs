@@ -143,7 +143,10 @@ impl SurveyForm {
     /// The multi item's answer with option `option` (0-based) added or removed, in the options'
     /// order ("" when none is left).
     pub fn toggled(&self, item: usize, option: usize) -> String {
-        let FieldKind::Multi { options, .. } = &self.spec.items[item].kind else {
+        let FieldKind::Multi {
+            options, exclusive, ..
+        } = &self.spec.items[item].kind
+        else {
             return String::new();
         };
         let mut on: Vec<bool> = options
@@ -152,6 +155,16 @@ impl SurveyForm {
             .collect();
         if let Some(b) = on.get_mut(option) {
             *b = !*b;
+            // Ticking an option that stands alone clears the others; ticking another clears it.
+            let alone = |k: usize| exclusive.contains(&options[k]);
+            if *b {
+                let this_alone = alone(option);
+                for (k, o) in on.iter_mut().enumerate() {
+                    if k != option && (this_alone || alone(k)) {
+                        *o = false;
+                    }
+                }
+            }
         }
         let picked: Vec<&str> = options
             .iter()
@@ -222,14 +235,30 @@ fn normalise(value: &str) -> String {
 /// Whether `value` (non-empty, as logged) answers `item`; `scale` is its Likert points. The
 /// reason, in words for the participant, if not.
 pub fn check_answer(item: &SurveyItem, scale: u8, value: &str) -> Result<(), String> {
-    let number = || value.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+    // Only plain decimals ("20", "-3.5"): `2e1`, `0x14` or `inf` would be logged as typed and
+    // read back by R, pandas or SPSS as text or as another number.
+    let plain = {
+        let digits = value.strip_prefix('-').unwrap_or(value);
+        let mut parts = digits.splitn(2, '.');
+        let whole = parts.next().unwrap_or("");
+        let frac = parts.next();
+        !whole.is_empty()
+            && whole.bytes().all(|b| b.is_ascii_digit())
+            && frac.is_none_or(|f| !f.is_empty() && f.bytes().all(|b| b.is_ascii_digit()))
+    };
+    let number = || {
+        plain
+            .then(|| value.parse::<f64>().ok())
+            .flatten()
+            .filter(|x| x.is_finite())
+    };
     match &item.kind {
         FieldKind::Likert { .. } => match value.parse::<u8>() {
             Ok(v) if (1..=scale).contains(&v) => Ok(()),
             _ => Err(format!("must be from 1 to {scale}")),
         },
         FieldKind::Number { min, max } => match number() {
-            None => Err("must be a number".into()),
+            None => Err("must be a number written with digits, such as 20 or 3.5".into()),
             Some(x) if x < *min || x > *max => Err(format!("must be between {min} and {max}")),
             Some(_) => Ok(()),
         },
@@ -241,7 +270,12 @@ pub fn check_answer(item: &SurveyItem, scale: u8, value: &str) -> Result<(), Str
             true => Ok(()),
             false => Err(format!("must be one of: {}", options.join(", "))),
         },
-        FieldKind::Multi { options, min, max } => check_multi(options, *min, *max, value),
+        FieldKind::Multi {
+            options,
+            min,
+            max,
+            exclusive,
+        } => check_multi(options, *min, *max, exclusive, value),
         FieldKind::Text => check_text(value, false, 0, 200),
         FieldKind::FreeText {
             multiline,
@@ -256,12 +290,25 @@ fn on_grid(x: f64, min: f64, step: f64) -> bool {
     (k - k.round()).abs() < 1e-6
 }
 
-fn check_multi(options: &[String], min: usize, max: usize, value: &str) -> Result<(), String> {
+fn check_multi(
+    options: &[String],
+    min: usize,
+    max: usize,
+    exclusive: &[String],
+    value: &str,
+) -> Result<(), String> {
     let picked: Vec<&str> = value.split(MULTI_SEPARATOR).collect();
     let known = picked.iter().all(|p| options.iter().any(|o| o == p));
     let distinct: std::collections::BTreeSet<&&str> = picked.iter().collect();
     if !known || distinct.len() < picked.len() {
         return Err(format!("must be some of: {}", options.join(", ")));
+    }
+    if picked.len() > 1
+        && let Some(x) = picked.iter().find(|p| exclusive.iter().any(|e| e == *p))
+    {
+        return Err(format!(
+            "'{x}' cannot be chosen together with another option"
+        ));
     }
     if picked.len() < min || picked.len() > max {
         return Err(if min == max {

@@ -18,8 +18,11 @@ pub struct HudInfo {
     pub result: Option<f64>,
     /// Small print at the bottom (input device, keys).
     pub footer: String,
-    /// The cars are touching: a banner for as long as the contact lasts.
+    /// The cars are touching, or touched in the last 1.5 s: a banner.
     pub collision: bool,
+    /// The participant's car is off the road (over a building, the island): a banner for as
+    /// long as it lasts (the score falls meanwhile).
+    pub off_road: bool,
     /// A line at the top centre (e.g. "Practice is over: the study begins").
     pub notice: Option<String>,
 }
@@ -102,6 +105,12 @@ pub fn draw_hud(ctx: &egui::Context, hud: &HudInfo) {
             "COLLISION".to_string(),
             Color32::from_rgb(220, 30, 30),
             34.0,
+        ))
+    } else if hud.off_road {
+        Some((
+            "OFF THE ROAD".to_string(),
+            Color32::from_rgb(200, 110, 0),
+            30.0,
         ))
     } else {
         hud.notice

@@ -96,6 +96,14 @@ pub fn draw_form(
     let max_h = (ctx.content_rect().height() - 230.0).max(200.0);
     card(ctx, &form.spec.title, |ui| {
         egui::ScrollArea::vertical()
+            // Each form its own scroll state: a form opens at its top, not where the last one
+            // was left (the second survey of a session opened scrolled to its bottom).
+            .id_salt((
+                "form",
+                &form.spec.name,
+                &form.condition,
+                form.shown_at.to_bits(),
+            ))
             .max_height(max_h)
             .auto_shrink([false, true])
             .show(ui, |ui| {
@@ -312,10 +320,11 @@ fn question(
     let same_question = i > 0 && form.spec.items[i - 1].text == item.text;
     let r = frame.show(ui, |ui| {
         ui.set_min_width(ui.available_width());
-        if !same_question {
-            let optional = if item.optional { "  (optional)" } else { "" };
-            ui.label(RichText::new(format!("{}{optional}", item.text)).size(18.0));
-        }
+        // Every question says what to choose; one that repeats the question above it (the
+        // TLX's 15 pairs) says it smaller, so the list stays readable.
+        let optional = if item.optional { "  (optional)" } else { "" };
+        let size = if same_question { 15.0 } else { 18.0 };
+        ui.label(RichText::new(format!("{}{optional}", item.text)).size(size));
         let before = out.len();
         answer_widget(ui, form, state, i, out);
         let clicked_here =

@@ -32,7 +32,7 @@ pub const OPERATOR_KEYS: &[(Operator, &str, &str)] = &[
     (
         Operator::Skip,
         "Ctrl+Shift+S",
-        "skip this screen or trial (a trial is logged as aborted)",
+        "skip this screen or trial, one at a time (a practice block's drives too, each press one; a trial is logged as aborted)",
     ),
     (
         Operator::Quit,
@@ -433,7 +433,9 @@ pub struct PauseView {
     pub how: String,
 }
 
-/// The scene dimmed behind a card without a title bar (the paused and Ready screens).
+/// The scene dimmed behind a card without a title bar (the paused and Ready screens), near the
+/// top: the follow cameras keep the participant's car in the middle and lower part, which the
+/// card must not cover.
 fn dimmed_card(ctx: &egui::Context, name: &str, body: impl FnOnce(&mut egui::Ui)) {
     let dim = egui::LayerId::new(egui::Order::Background, egui::Id::unique(name));
     ctx.layer_painter(dim)
@@ -442,7 +444,7 @@ fn dimmed_card(ctx: &egui::Context, name: &str, body: impl FnOnce(&mut egui::Ui)
         .title_bar(false)
         .collapsible(false)
         .resizable(false)
-        .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
+        .anchor(egui::Align2::CENTER_TOP, [0.0, 90.0])
         .default_width(640.0)
         .show(ctx, body);
 }

@@ -661,3 +661,62 @@ fn the_tlx_pairs_come_in_each_participants_own_order() {
         "another participant: another order"
     );
 }
+
+/// Issue 36, item 15: "None of these" can stand alone (`exclusive`), and a number is written
+/// with digits (a typed `2e1` was stored as `2e1`).
+#[test]
+fn an_exclusive_option_stands_alone_and_numbers_are_plain_decimals() {
+    let multi = r#"
+[[surveys.items]]
+id = "m"
+type = "multi"
+text = "Which?"
+options = ["x", "y", "None of these"]
+exclusive = ["None of these"]
+[[surveys.items]]
+id = "n"
+type = "number"
+text = "Number"
+min = 1
+max = 50
+"#;
+    let study = survey_with(multi).unwrap();
+    let mut f = SurveyForm::new(study.surveys[0].clone(), "c".into(), 0.0);
+    assert!(
+        f.set(0, "x|None of these", 1.0).is_err(),
+        "combined with another option"
+    );
+    f.set(0, "x|y", 1.0).unwrap();
+    // Ticking the exclusive option clears the others; ticking another clears it.
+    assert_eq!(f.toggled(0, 2), "None of these");
+    f.set(0, "None of these", 2.0).unwrap();
+    assert_eq!(f.toggled(0, 0), "x");
+    for bad in ["2e1", "0x14", "inf", "1.", ".5", "+3", "1,5"] {
+        assert!(f.set(1, bad, 3.0).is_err(), "{bad} was taken");
+    }
+    f.set(1, "20", 3.0).unwrap();
+    f.set(1, "-0", 3.0).err();
+    f.set(1, "12.5", 3.0).unwrap();
+    // Validated with a line and a fix.
+    let e = survey_with(&multi.replace(r#"exclusive = ["None of these"]"#, r#"exclusive = ["w"]"#))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'w' is not one of its options") && e.contains("fix:"),
+        "{e}"
+    );
+    let e = survey_with(&multi.replace(
+        r#"exclusive = ["None of these"]"#,
+        "exclusive = [\"None of these\"]\nmin_choices = 2",
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("min_choices"), "{e}");
+    let e = survey_with(&multi.replace(
+        "min = 1\nmax = 50",
+        "min = 1\nmax = 50\nexclusive = [\"x\"]",
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("takes no `exclusive`"), "{e}");
+}

@@ -105,6 +105,13 @@ impl StudyApp {
                     );
                     let key = s.step_key();
                     s.handle(f.now, Input::Tick { human });
+                    // A contact of one tick inside this frame's steps still shows its banner.
+                    if s.trial()
+                        .and_then(|t| t.ticks().last())
+                        .is_some_and(|t| t.contact)
+                    {
+                        self.contact_seen = Some(f.now);
+                    }
                     self.drain_notes(&key);
                 }
             }
@@ -130,7 +137,14 @@ impl StudyApp {
                 } else {
                     "arrows / WASD".into()
                 },
-                collision: v.state.in_contact,
+                collision: v.state.in_contact
+                    || self
+                        .contact_seen
+                        .is_some_and(|t| f.now - t < super::COLLISION_BANNER_S),
+                off_road: s
+                    .trial()
+                    .and_then(|t| t.ticks().last())
+                    .is_some_and(|t| t.tick > 0 && !t.human_on_road),
                 notice: (!v.practice
                     && v.trial_overall == 1
                     && !s.study().practice.is_empty()

@@ -38,6 +38,10 @@ mod tests;
 
 use labels::{overruns_logged, screen_kind, screen_name, trial_label};
 
+/// How long the collision banner stays up after the cars last touched (s): contacts of 0.05 to
+/// 0.2 s showed no banner a participant could read.
+pub const COLLISION_BANNER_S: f64 = 1.5;
+
 fn factory() -> (Box<dyn RobotFactory>, Receiver<PlannerNote>) {
     let (f, rx) = ThreadFactory::new();
     (Box::new(f), rx)
@@ -89,6 +93,11 @@ pub struct StudyApp {
     consent: ConsentState,
     /// The operator window's belief history for the trial on screen.
     beliefs: Option<operator::BeliefHistory>,
+    /// The wheel is the input in use (else the keyboard), from the last update.
+    wheel: bool,
+    /// When the cars last touched (window clock): the banner stays up for
+    /// [`COLLISION_BANNER_S`], so that a contact of a tick or two is seen.
+    contact_seen: Option<f64>,
     /// When the operator window's Resume was pressed: it waits for the participant's window to
     /// have the focus back (the click took it), [`operator::RESUME_WAIT_S`] at most.
     resume_asked: Option<f64>,
@@ -120,6 +129,8 @@ impl StudyApp {
             consent: ConsentState::default(),
             beliefs: None,
             resume_asked: None,
+            contact_seen: None,
+            wheel: false,
         };
         app.screen = app.screen_id();
         app
@@ -226,6 +237,16 @@ impl StudyApp {
     }
 }
 
+/// What the controls of the input in use do, for the participant.
+fn controls(wheel: bool) -> &'static str {
+    if wheel {
+        "Controls: steer with the wheel; the right pedal accelerates, the middle pedal brakes."
+    } else {
+        "Controls: Left and Right arrows (or A and D) steer; Up (or W) accelerates; Down (or S) \
+         brakes."
+    }
+}
+
 /// The participant's most recent unfinished session in `out_root`, over every study.
 fn unfinished_of(out_root: &Path, participant: &str) -> Option<PathBuf> {
     let studies = std::fs::read_dir(out_root).ok()?;
@@ -239,6 +260,7 @@ fn unfinished_of(out_root: &Path, participant: &str) -> Option<PathBuf> {
 impl Activity for StudyApp {
     fn update(&mut self, f: &mut Frame<'_>) {
         self.now = self.now.max(f.now);
+        self.wheel = f.input.uses_wheel();
         self.input_line = match f.input.block() {
             Some(b) => format!("Input: {}", b.message()),
             None if f.input.uses_wheel() => format!(
@@ -326,7 +348,10 @@ impl Activity for StudyApp {
                         draw_form(ctx, f, &mut self.form, keys)
                     }
                     Screen::Text { title, text } => {
-                        screens::draw_text(ctx, title, text, "Continue", keys)
+                        // Every text screen (instructions, a practice's or condition's text)
+                        // says what the controls of the input in use do.
+                        let text = format!("{text}\n\n{}", controls(self.wheel));
+                        screens::draw_text(ctx, title, &text, "Continue", keys)
                     }
                     Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
                         draw_hud(ctx, &self.hud);
@@ -419,5 +444,20 @@ impl Activity for StudyApp {
             Stage::Launcher { .. } => "launcher".into(),
             Stage::Session(s) => format!("session {}", s.step_key()),
         }
+    }
+
+    fn title(&self) -> Option<String> {
+        Some(match &self.stage {
+            Stage::Launcher { .. } => "influence-sim - launcher".into(),
+            Stage::Session(s) => {
+                let study = &s.study().title;
+                let study = if study.is_empty() {
+                    &s.study().name
+                } else {
+                    study
+                };
+                format!("influence-sim - {study} - {}", s.ids().participant)
+            }
+        })
     }
 }

@@ -52,7 +52,13 @@ impl StudyApp {
         if AutoPause::operator_may_resume(self.cause.as_ref()) {
             self.resume_asked = None;
             self.actions_for = self.screen;
-            self.actions.push(Action::Operator(Operator::Pause));
+            // On the Ready card after a resume, Resume is the operator's Ready: it starts the
+            // trial's countdown (an unpause alone would be paused again to wait for Ready).
+            self.actions.push(if self.await_ready {
+                Action::Ready
+            } else {
+                Action::Operator(Operator::Pause)
+            });
         } else if now - asked > RESUME_WAIT_S {
             self.resume_asked = None;
             tracing::info!("Resume gave up: the participant's window has not got the focus back");
@@ -91,7 +97,9 @@ impl StudyApp {
                 view.planner = Some(PlannerStatus {
                     name: planner.name.clone(),
                     stats: robot.stats(),
-                    on_fallback: robot.last_source() == crate::trial::Source::SafeDefault,
+                    // Before the first tick (a countdown) nothing has driven the robot yet.
+                    on_fallback: run.ticks().len() > 1
+                        && robot.last_source() == crate::trial::Source::SafeDefault,
                     belief: robot.belief(),
                     history,
                 });

@@ -248,6 +248,9 @@ pub enum FieldKind {
         options: Vec<String>,
         min: usize,
         max: usize,
+        /// Options that stand alone ("None of these"): chosen, nothing else is.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        exclusive: Vec<String>,
     },
     /// Free text of `min_chars` to `max_chars` characters, on several lines if `multiline`.
     FreeText {

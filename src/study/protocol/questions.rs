@@ -123,7 +123,7 @@ impl Validator<'_> {
     /// Refuses the fields type `kind` does not use (a `step` on a choice is a mistake that
     /// would otherwise pass unnoticed).
     fn only(&self, i: &RawItem, allowed: &[&str], kind: &str) -> V<()> {
-        let set: [(&str, bool); 13] = [
+        let set: [(&str, bool); 14] = [
             ("left", i.left.is_some()),
             ("right", i.right.is_some()),
             ("scale", i.scale.is_some()),
@@ -133,6 +133,7 @@ impl Validator<'_> {
             ("options", i.options.is_some()),
             ("min_choices", i.min_choices.is_some()),
             ("max_choices", i.max_choices.is_some()),
+            ("exclusive", i.exclusive.is_some()),
             ("multiline", i.multiline.is_some()),
             ("min_chars", i.min_chars.is_some()),
             ("max_chars", i.max_chars.is_some()),
@@ -173,7 +174,11 @@ impl Validator<'_> {
                 }
             }
             ItemType::Multi => {
-                self.only(i, &["options", "min_choices", "max_choices"], "multi")?;
+                self.only(
+                    i,
+                    &["options", "min_choices", "max_choices", "exclusive"],
+                    "multi",
+                )?;
                 let options = self.options(i, id, true)?;
                 let n = options.len() as i64;
                 let min = i.min_choices.as_ref().map_or(1, |v| *v.get_ref());
@@ -191,10 +196,12 @@ impl Validator<'_> {
                         format!("use 1 <= min_choices <= max_choices <= {n}"),
                     ));
                 }
+                let exclusive = self.exclusive(i, id, &options, min)?;
                 FieldKind::Multi {
                     options,
                     min: min as usize,
                     max: max as usize,
+                    exclusive,
                 }
             }
             ItemType::Text => {
@@ -293,6 +300,36 @@ impl Validator<'_> {
 
     /// The options of a choice (2 to [`limits::LIST`], distinct, none empty); a multi's may not
     /// hold the separator its answers are logged with.
+    /// A multi question's `exclusive` options: each one of its options, and only where one
+    /// choice may be the whole answer (`min_choices` 1).
+    fn exclusive(&self, i: &RawItem, id: &str, options: &[String], min: i64) -> V<Vec<String>> {
+        let Some(ex) = &i.exclusive else {
+            return Ok(Vec::new());
+        };
+        let list: Vec<String> = ex.get_ref().iter().map(|s| s.trim().to_string()).collect();
+        if let Some(bad) = list.iter().find(|x| !options.contains(x)) {
+            return Err(self.err(
+                ex.span(),
+                format!("question '{id}': exclusive option '{bad}' is not one of its options"),
+                format!(
+                    "list options of this question that stand alone, e.g. exclusive = [\"{}\"]",
+                    options.last().map_or("None of these", String::as_str)
+                ),
+            ));
+        }
+        if !list.is_empty() && min != 1 {
+            return Err(self.err(
+                ex.span(),
+                format!(
+                    "question '{id}': an exclusive option is a whole answer, but min_choices is \
+                     {min}"
+                ),
+                "remove min_choices (or set it to 1), or remove exclusive".to_string(),
+            ));
+        }
+        Ok(list)
+    }
+
     fn options(&self, i: &RawItem, id: &str, multi: bool) -> V<Vec<String>> {
         let span = i.options.as_ref().map_or(i.id.span(), |o| o.span());
         let options: Vec<String> = i

@@ -126,6 +126,7 @@ pub(super) struct RawItem {
     pub(super) options: Option<Spanned<Vec<String>>>,
     pub(super) min_choices: Option<Spanned<i64>>,
     pub(super) max_choices: Option<Spanned<i64>>,
+    pub(super) exclusive: Option<Spanned<Vec<String>>>,
     pub(super) multiline: Option<bool>,
     pub(super) min_chars: Option<Spanned<i64>>,
     pub(super) max_chars: Option<Spanned<i64>>,
