@@ -67,6 +67,11 @@ pub struct Analysis {
     pub decay_k: usize,
     pub likert_test: LikertTest,
     pub results: Vec<EnvironmentResult>,
+    /// A design crossing conditions with environments (planner x scene): the two-way
+    /// repeated-measures ANOVA of each measure ([`super::design`]).
+    pub two_way: Vec<super::design::TwoWayResult>,
+    /// Each measure across the positions the conditions came in (an order effect).
+    pub order: Vec<super::design::OrderCheck>,
     pub likert: Vec<LikertItemResult>,
     /// Slider and number questions, per item, analysed as the Likert items are.
     pub sliders: Vec<LikertItemResult>,
@@ -327,6 +332,8 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         })
         .collect();
     let display = DisplayNames::of(&data.files);
+    let two_way = super::design::two_way(data, &measures);
+    let order = super::design::order_checks(data, &measures);
     Analysis {
         data_dir: data_dir.display().to_string(),
         kind: data.kind,
@@ -343,6 +350,8 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         decay_k: options.decay_k,
         likert_test: options.likert_test,
         results,
+        two_way,
+        order,
         likert: analyse_items(&data.likert, options.likert_test),
         sliders: analyse_items(&data.numeric, options.likert_test),
         choices: super::questions::choice_counts(&data.choices),

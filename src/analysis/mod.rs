@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod beliefs;
 pub mod csv_out;
 pub mod demographics;
+pub mod design;
 pub mod glyphs;
 pub mod plots;
 pub mod power;

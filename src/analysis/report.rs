@@ -182,6 +182,7 @@ pub fn markdown(a: &Analysis) -> String {
     for env in &a.results {
         environment_section(&mut s, env, a.decay_k);
     }
+    design_sections(&mut s, a);
     if !a.likert.is_empty() {
         likert_section(&mut s, a);
     }
@@ -542,4 +543,61 @@ fn sources_section(s: &mut String, src: &super::sources::Sources) {
         }
     }
     let _ = writeln!(s);
+}
+
+/// The crossed design's two-way ANOVA and the order check ([`super::design`]).
+fn design_sections(s: &mut String, a: &Analysis) {
+    if !a.two_way.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Conditions x environments (two-way repeated-measures ANOVA)\n\nEach subject's \
+             mean per condition and environment; sphericity assumed (as statsmodels' `AnovaRM`). \
+             Subjects missing a cell are left out.\n\n| measure | effect | test | partial η² |\n\
+             |---|---|---|---|"
+        );
+        for r in &a.two_way {
+            let label = super::table::measure_label(&r.measure);
+            match &r.test {
+                Some(t) => {
+                    for (name, e) in [
+                        ("condition", t.a),
+                        ("environment", t.b),
+                        ("condition x environment", t.ab),
+                    ] {
+                        let _ = writeln!(
+                            s,
+                            "| {label} | {name} (n = {}) | {} | {:.3} |",
+                            r.n_subjects,
+                            format_f(e.f, e.df1, e.df2, e.p),
+                            e.eta2_partial
+                        );
+                    }
+                }
+                None => {
+                    let _ = writeln!(s, "| {label} | (not computed) | {} | |", r.notes.join("; "));
+                }
+            }
+            if !r.left_out.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "| {label} | left out (a cell missing) | {} | |",
+                    r.left_out.join(", ")
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
+    if !a.order.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Order check (condition_position)\n\nThe same measures by the position each \
+             condition came in, whatever the condition: a difference here is an order effect \
+             (practice, fatigue), which counterbalancing spreads over the conditions.\n\n| measure \
+             | test | result |\n|---|---|---|"
+        );
+        for o in &a.order {
+            comparison_rows(s, super::table::measure_label(&o.measure), &o.comparison);
+        }
+        let _ = writeln!(s);
+    }
 }

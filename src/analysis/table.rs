@@ -56,6 +56,9 @@ pub struct Observation {
     pub environment: String,
     /// Trial within its block (study) or interaction number (simulation).
     pub index: i64,
+    /// Where the condition came in the participant's order (study sessions'
+    /// `condition_position`, 1-based), for the order check.
+    pub position: Option<i64>,
     /// Measure column -> value; a blank cell leaves the measure out.
     pub measures: BTreeMap<String, f64>,
 }
@@ -388,6 +391,7 @@ fn read_observations(
     let condition = require(&headers, &["condition", "method"], file)?;
     let index = require(&headers, &["trial_in_block", "interaction"], file)?;
     let environment = column(&headers, &["environment"]);
+    let position = column(&headers, &["condition_position"]);
     let status = column(&headers, &["status"]);
     let measures: Vec<(String, usize)> = MEASURES
         .iter()
@@ -455,6 +459,7 @@ fn read_observations(
             condition: record[condition].to_string(),
             environment: if env.is_empty() { "all" } else { env }.to_string(),
             index: index_value,
+            position: position.and_then(|p| record[p].parse().ok()),
             measures: values,
         });
     }

@@ -284,3 +284,135 @@ fn power_from_simulated_participants_says_so_and_withholds_made_up_answers() {
         "response times {times:?}"
     );
 }
+
+/// Issue 36, item 8: a planner x scene design gets the two-way repeated-measures ANOVA of each
+/// subject's cell means (the statistic itself is checked against statsmodels in
+/// analysis_stats.rs) and an order check over condition_position.
+#[test]
+fn a_crossed_design_gets_the_two_way_anova_and_an_order_check() {
+    let protocol = r#"
+[study]
+name = "crossed"
+seed = 5
+[defaults]
+dt = 0.05
+steps = 20
+[counterbalance]
+conditions = "latin_square"
+blocks = "fixed"
+[session]
+countdown_s = 0.0
+[[conditions]]
+name = "a"
+planner = "hold_lane"
+[[conditions.blocks]]
+name = "a_highway"
+scene = "highway"
+trials = 2
+[[conditions.blocks]]
+name = "a_intersection"
+scene = "intersection"
+trials = 2
+[[conditions]]
+name = "b"
+planner = "hold_lane"
+[[conditions.blocks]]
+name = "b_highway"
+scene = "highway"
+trials = 2
+[[conditions.blocks]]
+name = "b_intersection"
+scene = "intersection"
+trials = 2
+"#;
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("crossed.toml");
+    std::fs::write(&p, protocol).unwrap();
+    let data = tmp.path().join("data");
+    let o = Command::new(BIN)
+        .args(["headless", "--protocol"])
+        .arg(&p)
+        .args([
+            "--participants",
+            "P01-P04",
+            "--human",
+            "lane_keeper",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = tmp.path().join("analysis");
+    let o = analyze(&data, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let st = stats(&out);
+    let lp = st["two_way"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["measure"] == "lane_progress")
+        .expect("a two-way row for lane progress")
+        .clone();
+    assert_eq!(lp["n_subjects"], 4, "{lp}");
+    // The same test from trials.csv by hand: each subject's mean per (condition, scene).
+    let rows = influence_sim::study::log::read_trials(&only_session(&data, "P01")).unwrap();
+    assert!(!rows.is_empty());
+    let mut cells: std::collections::BTreeMap<String, [[Vec<f64>; 2]; 2]> = Default::default();
+    for id in ["P01", "P02", "P03", "P04"] {
+        for r in influence_sim::study::log::read_trials(&only_session(&data, id)).unwrap() {
+            let a = (r.condition == "b") as usize;
+            let b = (r.environment == "intersection") as usize;
+            cells.entry(id.into()).or_default()[a][b].push(r.lane_progress);
+        }
+    }
+    let matrix: Vec<Vec<Vec<f64>>> = cells
+        .values()
+        .map(|c| {
+            c.iter()
+                .map(|row| {
+                    row.iter()
+                        .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let t = influence_sim::analysis::stats::rm_anova_two_way(&matrix).unwrap();
+    let got = &lp["test"];
+    for (key, e) in [("a", t.a), ("b", t.b), ("ab", t.ab)] {
+        let f = got[key]["f"].as_f64().unwrap();
+        assert!(
+            (f - e.f).abs() <= 1e-9 * e.f.abs().max(1.0),
+            "{key}: {f} vs {}",
+            e.f
+        );
+        assert_eq!(got[key]["df2"], 3.0);
+    }
+    let order = st["order"].as_array().unwrap();
+    let lp_order = order
+        .iter()
+        .find(|o| o["measure"] == "lane_progress")
+        .unwrap();
+    assert_eq!(
+        lp_order["comparison"]["conditions"],
+        serde_json::json!(["position 1", "position 2"])
+    );
+    assert!(lp_order["comparison"]["paired_t"].is_object(), "{lp_order}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("two-way repeated-measures ANOVA"),
+        "{report}"
+    );
+    assert!(report.contains("## Order check"), "{report}");
+}
+
+fn only_session(data: &Path, id: &str) -> PathBuf {
+    let dir = data.join("crossed").join(id);
+    std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.join("manifest.json").is_file())
+        .unwrap()
+}

@@ -392,3 +392,51 @@ fn rm_anova_with_two_subjects_and_three_conditions_leaves_hf_undefined() {
     );
     assert!(a.eps_hf.is_nan() && a.p_hf.is_nan(), "{a:?}");
 }
+
+// --- two-way repeated-measures ANOVA --------------------------------------------------------
+
+/// The formula data of tests/reference/anova2_reference.py: 8 subjects x 3 planners x 2 scenes.
+fn planner_scene() -> Vec<Vec<Vec<f64>>> {
+    (0..8)
+        .map(|s| {
+            let s = s as f64;
+            (0..3)
+                .map(|a| {
+                    let a = a as f64;
+                    (0..2)
+                        .map(|b| {
+                            let b = b as f64;
+                            200.0 + 15.0 * a - 8.0 * b
+                                + 6.0 * a * b
+                                + 10.0 * (1.7 * s + a).sin()
+                                + 4.0 * (2.3 * s * (b + 1.0)).cos()
+                                + s
+                                + 3.0 * (1.1 * s * (a + 1.0) * (b + 2.0) + 0.4 * a).sin()
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// statsmodels 0.15.0 `AnovaRM(df, "y", "subject", within=["planner", "scene"])`.
+#[test]
+fn two_way_rm_anova_matches_statsmodels() {
+    let t = influence_sim::analysis::stats::rm_anova_two_way(&planner_scene()).unwrap();
+    let want = [
+        (t.a, 67.34090770171748, 2.0, 14.0, 6.562831643584586e-08),
+        (t.b, 0.9098014819489906, 1.0, 7.0, 0.3719358070335753),
+        (t.ab, 42.290736985462694, 2.0, 14.0, 1.1650085114033062e-06),
+    ];
+    for (e, f, df1, df2, p) in want {
+        close(e.f, f);
+        assert_eq!((e.df1, e.df2), (df1, df2));
+        close(e.p, p);
+    }
+    assert_eq!((t.n_subjects, t.levels_a, t.levels_b), (8, 3, 2));
+    // Ragged data are an error, not a number.
+    let mut ragged = planner_scene();
+    ragged[3][1].pop();
+    assert!(influence_sim::analysis::stats::rm_anova_two_way(&ragged).is_err());
+}

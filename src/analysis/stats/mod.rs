@@ -8,6 +8,7 @@ pub mod friedman;
 pub mod power;
 pub mod rank;
 pub mod rm_anova;
+pub mod rm_anova2;
 pub mod ttest;
 pub mod wilcoxon;
 
@@ -17,6 +18,7 @@ pub use describe::{Describe, describe, mean, sd, se};
 pub use friedman::{Friedman, friedman};
 pub use power::{PowerPlan, cohens_f, paired_t_power, rm_anova_power};
 pub use rm_anova::{RmAnova, Sphericity, rm_anova};
+pub use rm_anova2::{TwoWay, rm_anova_two_way};
 pub use ttest::{TTest, one_sample_t, paired_t};
 pub use wilcoxon::{Wilcoxon, WilcoxonMethod, wilcoxon_one_sample, wilcoxon_signed_rank};
 
