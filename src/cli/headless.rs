@@ -27,8 +27,17 @@ pub struct HeadlessArgs {
     pub jobs: Option<usize>,
     /// Simulated human: the built-in `lane_keeper`, a spec file with kind = "lane_keeper", or
     /// simulation 1's role-switching driver (e.g. humans/role_switching.toml).
+    #[arg(
+        long,
+        required_unless_present = "population",
+        conflicts_with = "population"
+    )]
+    pub human: Option<String>,
+    /// Draw each participant from a population of role-switching drivers (e.g.
+    /// humans/population_sim1.toml): participant number N is human N, drawn with the session's
+    /// seed, as `simulate --population` draws them; the manifest names the draw.
     #[arg(long)]
-    pub human: String,
+    pub population: Option<PathBuf>,
     /// Where session data is written; an unfinished session of the participant here is resumed.
     #[arg(long, default_value = "data")]
     pub out: PathBuf,
@@ -54,11 +63,12 @@ pub fn run(args: &HeadlessArgs) -> anyhow::Result<()> {
     let options = HeadlessOptions {
         protocol: args.protocol.clone(),
         participant: args.participant.clone().unwrap_or_default(),
-        human: args.human.clone(),
+        human: args.human.clone().unwrap_or_default(),
         out: args.out.clone(),
         seed: args.seed,
         planner: args.planner.clone(),
         new_session: args.new_session,
+        population: args.population.clone(),
     };
     let Some(list) = &args.participants else {
         let report = headless::run(&options)?;

@@ -23,6 +23,9 @@ pub struct HeadlessOptions {
     pub planner: Option<String>,
     /// Start a second session of a participant who completed the study ([`NewSession::new_session`]).
     pub new_session: bool,
+    /// Draw each participant from this population instead of `human` (participant number N is
+    /// human N of a run seeded with the session's seed, as `simulate --population` draws them).
+    pub population: Option<PathBuf>,
 }
 
 /// The machine-readable summary the CLI prints.
@@ -36,7 +39,11 @@ pub struct HeadlessReport {
 
 /// Runs (or resumes) the participant's session to its end.
 pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
-    let human = SimulatedParticipant::load(&opts.human)?;
+    let spec = match &opts.population {
+        Some(p) => drawn_spec(opts, p)?,
+        None => opts.human.clone(),
+    };
+    let human = SimulatedParticipant::load(&spec)?;
     let mut session = Session::open(
         &NewSession {
             out_root: opts.out.clone(),
@@ -57,6 +64,25 @@ pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
         trials_logged: super::log::read_trials(session.dir())?.len(),
         ticks_simulated: ticks,
     })
+}
+
+/// The participant's name in the population `p`: human N for participant number N, drawn with
+/// the session's seed (`--seed`, else the protocol's).
+fn drawn_spec(opts: &HeadlessOptions, p: &std::path::Path) -> anyhow::Result<String> {
+    let n = super::counterbalance::participant_number(&opts.participant).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--population draws human N for participant number N, and {} has no number\n  fix: \
+             use IDs that end in a number (P01, P02, ...)",
+            opts.participant
+        )
+    })?;
+    let seed = match opts.seed {
+        Some(s) => s,
+        None => super::protocol::load(&opts.protocol)?.seed,
+    };
+    // Check it now, so that a bad population is one error, not one per participant.
+    crate::humans::population::Population::load(p)?;
+    Ok(super::participant::drawn_name(p, seed, n as usize))
 }
 
 /// Advances the simulated clock, staying on a grid of 1/1024 s so that every difference of clock

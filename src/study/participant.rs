@@ -108,10 +108,20 @@ pub struct SimulatedParticipant {
     pub answers: Answers,
 }
 
+/// The name a participant drawn from a population carries (in the manifest, so that resume and
+/// replay draw it again): `FILE#seed=S,human=N`, human N of a run with seed S
+/// ([`crate::humans::population::Population::draw`]).
+pub fn drawn_name(population: &Path, seed: u64, human: usize) -> String {
+    format!("{}#seed={seed},human={human}", population.display())
+}
+
 impl SimulatedParticipant {
     pub fn load(spec: &str) -> anyhow::Result<Self> {
         if spec == "lane_keeper" {
             return Ok(Self::lane_keeper(spec.into(), LaneKeeperSpec::default()));
+        }
+        if let Some((file, draw)) = spec.rsplit_once("#seed=") {
+            return Self::drawn(spec, file, draw);
         }
         let path = Path::new(spec);
         let text = crate::study::protocol::read_text(path).map_err(|(e, fix)| {
@@ -153,14 +163,46 @@ impl SimulatedParticipant {
             lk.validate().map_err(|e| anyhow::anyhow!("{spec}: {e}"))?;
             return Ok(Self::lane_keeper(name, lk));
         }
+        if crate::humans::population::Population::parse(&text).is_ok_and(|p| !p.columns.is_empty())
+        {
+            anyhow::bail!(
+                "{spec} is a population (its values are distributions to draw from), not one \
+                 human\n  fix: pass it as `--population {spec}`: each participant is then drawn \
+                 from it, as `simulate --population` draws each human"
+            );
+        }
+        Self::from_text(name, spec, &text)
+    }
+
+    /// Participant `draw` ("S,human=N") of the population in `file` ([`drawn_name`]).
+    fn drawn(spec: &str, file: &str, draw: &str) -> anyhow::Result<Self> {
+        let bad = || {
+            anyhow::anyhow!(
+                "{spec}: a drawn participant is named FILE#seed=S,human=N\n  fix: start it with \
+                 `headless --population FILE`, which names it"
+            )
+        };
+        let (seed, human) = draw.split_once(",human=").ok_or_else(bad)?;
+        let (seed, human): (u64, usize) = (
+            seed.parse().map_err(|_| bad())?,
+            human.parse().map_err(|_| bad())?,
+        );
+        let pop = crate::humans::population::Population::load(Path::new(file))?;
+        let drawn = pop.draw(seed, human)?;
+        Self::from_text(spec.to_string(), spec, &drawn.text)
+    }
+
+    /// A participant from a spec's text (`spec` names it in errors).
+    fn from_text(name: String, spec: &str, text: &str) -> anyhow::Result<Self> {
         // A humans:: spec: validated there, so that its own errors show.
-        match HumanSpec::parse(&text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))? {
+        match HumanSpec::parse(text).map_err(|e| anyhow::anyhow!("{spec}: {e:#}"))? {
             HumanSpec::RoleSwitching(rs) if rs.merge == MergeRule::CutIn => anyhow::bail!(
                 "{spec}: merge = \"cut_in\" needs where the cars ended in earlier trials, which \
                  trials.csv does not keep (a headless session rebuilds its driver from the log \
                  every trial, so that a resumed session drives as an uninterrupted one)\n  fix: \
-                 use merge = \"ahead_at_end\" or \"robot_first\" for a headless study, or run \
-                 this spec with `influence-sim simulate sim1 --human`"
+                 use merge = \"ahead_at_end\" or \"robot_first\" for a headless study (for a \
+                 population, leave cut_in out of its merge choices), or run this spec with \
+                 `influence-sim simulate sim1 --human`"
             ),
             HumanSpec::RoleSwitching(rs) => Ok(SimulatedParticipant {
                 name,

@@ -19,6 +19,7 @@ fn session(out: &Path) -> PathBuf {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap()
     .session_dir

@@ -619,6 +619,7 @@ fn figures_and_the_report_use_the_protocols_display_names() {
             seed: None,
             planner: None,
             new_session: false,
+            population: None,
         })
         .unwrap();
     }
@@ -668,6 +669,7 @@ fn a_five_point_survey_is_drawn_on_its_scale_and_off_scale_answers_are_reported(
                 seed: None,
                 planner: None,
                 new_session: false,
+                population: None,
             })
             .unwrap();
         dirs.push(r.session_dir);

@@ -136,6 +136,7 @@ fn record_quit_resume(name: &str) {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap_or_else(|e| panic!("resuming golden {name} ({}): {e:#}", protocol.display()));
     install(name, out.path());

@@ -21,6 +21,7 @@ fn headless_session(out: &Path, planner: Option<&str>) -> PathBuf {
         seed: None,
         planner: planner.map(String::from),
         new_session: false,
+        population: None,
     })
     .unwrap();
     report.session_dir

@@ -27,6 +27,7 @@ fn headless_session(out: &Path, id: &str) -> PathBuf {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap()
     .session_dir
@@ -246,6 +247,7 @@ fn resume(out: &Path, id: &str) {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap();
 }
@@ -297,6 +299,7 @@ fn bytes_no_line_announced_are_not_chained_by_a_resume() {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .expect_err("a row added by hand is refused");
     let e = format!("{e:#}");

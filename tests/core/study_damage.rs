@@ -36,6 +36,7 @@ fn opts(out: &Path, participant: &str) -> HeadlessOptions {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     }
 }
 

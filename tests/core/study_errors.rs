@@ -136,6 +136,7 @@ fn opts(out: &Path, planner: Option<&str>) -> HeadlessOptions {
         seed: None,
         planner: planner.map(str::to_string),
         new_session: false,
+        population: None,
     }
 }
 

@@ -21,6 +21,7 @@ fn driving_study_headless_writes_180_rows_in_the_manifest_order() {
         // are what is under test here.
         planner: Some("hold_lane".into()),
         new_session: false,
+        population: None,
     })
     .unwrap();
     assert!(!report.resumed);
@@ -129,6 +130,7 @@ fn role_session(dir: &std::path::Path, k: usize, m: usize) -> (Vec<log::TrialRow
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap();
     let roles = log::read_events(&report.session_dir)
@@ -202,6 +204,7 @@ fn resuming_a_session_with_other_columns_is_refused() {
         seed: None,
         planner: Some("hold_lane".into()),
         new_session: false,
+        population: None,
     };
     let session = headless::run(&opts).unwrap().session_dir;
     // Make it an unfinished session of an older version: no end event, no new column.
@@ -338,4 +341,67 @@ fn many_participants_in_one_command_write_what_their_own_runs_write() {
     for id in ["P01", "P02", "P03"] {
         session_files(&many, "golden_two_planners", id);
     }
+}
+
+/// Issue 36, item 7: `headless --population FILE` draws each participant from a population as
+/// `simulate` does (participant number N is human N), the manifest names the draw, and replay
+/// draws it again; a population passed as `--human` is refused with that fix.
+#[test]
+fn a_pilot_draws_its_participants_from_a_population() {
+    let bin = env!("CARGO_BIN_EXE_influence-sim");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let small = root.join("tests/fixtures/protocols/small.toml");
+    let out = tempfile::tempdir().unwrap();
+    // The shipped population without `cut_in`, which a headless session cannot drive.
+    let population = out.path().join("population.toml");
+    let text = std::fs::read_to_string(root.join("humans/population_sim1.toml")).unwrap();
+    let text = text.replace(
+        r#"merge = { choice = ["ahead_at_end", "robot_first", "cut_in"], weights = [2, 1, 1] }"#,
+        r#"merge = { choice = ["ahead_at_end", "robot_first"], weights = [2, 1] }"#,
+    );
+    assert!(!text.contains("cut_in\""));
+    std::fs::write(&population, text).unwrap();
+    let o = std::process::Command::new(bin)
+        .args(["headless", "--protocol"])
+        .arg(&small)
+        .args(["--participants", "P01-P02", "--quiet", "--population"])
+        .arg(&population)
+        .arg("--out")
+        .arg(out.path().join("data"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut names = Vec::new();
+    for (id, n) in [("P01", 1), ("P02", 2)] {
+        let report: serde_json::Value = serde_json::from_str(
+            String::from_utf8_lossy(&o.stdout)
+                .lines()
+                .find(|l| l.contains(&format!("/{id}/")))
+                .unwrap(),
+        )
+        .unwrap();
+        let dir = PathBuf::from(report["session_dir"].as_str().unwrap());
+        let m = log::read_manifest(&dir).unwrap();
+        let name = m.simulated_human.unwrap();
+        assert!(name.ends_with(&format!("#seed=99,human={n}")), "{name}");
+        names.push(name);
+        let r = influence_sim::replay::replay_session(&dir).unwrap();
+        assert!(r.ok && r.controls_recomputed, "{r:?}");
+    }
+    assert_ne!(names[0], names[1]);
+    let o = std::process::Command::new(bin)
+        .args(["headless", "--protocol"])
+        .arg(&small)
+        .args(["--participant", "P03", "--human"])
+        .arg(&population)
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is a population") && err.contains("--population"),
+        "{err}"
+    );
 }

@@ -74,6 +74,7 @@ fn a_trial_cut_off_by_a_crash_is_logged_as_interrupted_and_attempts_count_on() {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     })
     .unwrap();
     assert!(r.resumed);

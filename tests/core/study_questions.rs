@@ -405,6 +405,7 @@ fn a_multi_line_answer_is_logged_whole_and_read_back() {
         seed: None,
         planner: None,
         new_session: false,
+        population: None,
     };
     // Run the trial headless up to the survey, then answer it by hand.
     let mut s = Session::open(
@@ -461,6 +462,7 @@ fn the_workload_protocol_runs_replays_and_analyses_with_the_tlx_per_condition() 
             seed: None,
             planner: Some("hold_lane".into()),
             new_session: false,
+            population: None,
         })
         .unwrap();
         dirs.push(r.session_dir);
@@ -631,6 +633,7 @@ fn the_tlx_pairs_come_in_each_participants_own_order() {
             seed: None,
             planner: Some("hold_lane".into()),
             new_session: false,
+            population: None,
         })
         .unwrap();
         log::read_surveys(&r.session_dir)

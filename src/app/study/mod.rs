@@ -456,7 +456,7 @@ impl Activity for StudyApp {
                 } else {
                     study
                 };
-                format!("influence-sim - {study} - {}", s.ids().participant)
+                format!("influence-sim - {} - {study}", s.ids().participant)
             }
         })
     }
