@@ -1,6 +1,6 @@
 //! influence-sim: a driving simulator for studies of robots that influence humans over long-term
-//! interaction (Sagheb, Mehta, Losey et al., "Towards Robots that Influence Humans over Long-Term
-//! Interaction").
+//! interaction (Sagheb, Parekh, Pandya, Mun, Driggs-Campbell, Bajcsy and Losey, "A Unified
+//! Framework for Robots that Influence Humans over Long-Term Interaction").
 //!
 //! The core (`world`, `influence`, `solver`, `planners`, `humans`, `toys`, `study`, `analysis`)
 //! never imports the windowed parts (`render`, `ui`, `input`, `app`), so that headless runs,

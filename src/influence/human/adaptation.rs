@@ -55,8 +55,11 @@ pub enum Rule {
 }
 
 impl Rule {
-    /// The rule of the paper's simulation 1: leader after more than 3 merges in front in the last
-    /// 6 interactions, follower again after a crash.
+    /// The rule of the paper's simulation 1 as its text states it: leader after more than 3
+    /// merges in front (at any time) in the last 6 interactions, follower again after a crash.
+    /// The authors' code counts the robot being ahead at the end instead (`switch:3:6:revert:end`),
+    /// and that is the default simulated driver (humans/role_switching.toml), which
+    /// docs/unified.md calls the paper's simulated human.
     pub const PAPER: Rule = Rule::Switch {
         k: 3,
         m: 6,

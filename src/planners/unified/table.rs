@@ -55,9 +55,11 @@ pub fn yield_intent(scene: &Scene, state: &State) -> Intent {
     Intent::constant(free.unwrap_or(0.0), brake)
 }
 
-/// The best candidate of `eval` for `style` under the belief `pz` over z (all candidates when
-/// none fits the style). For merging, the manoeuvres that get in front of a follower in the
-/// look-ahead come first.
+/// The best candidate of `eval` for `style` under the belief `pz` over z: the highest expected
+/// R_R among the candidates whose manoeuvre fits the style ([`fits`]: on the highway a lane
+/// change into the human's lane or a block for merging; elsewhere not braking), all candidates
+/// when none fits. There is no further ordering: which fitting candidate gets in front of a
+/// follower is left to the expected reward.
 pub fn best_for_style(kind: SceneKind, eval: &RoleEvaluation, style: Style, pz: [f64; 2]) -> usize {
     let fitting: Vec<usize> = (0..eval.robot.len())
         .filter(|&i| fits(kind, &eval.robot[i], style))
