@@ -532,14 +532,16 @@ pub fn mend(dir: &Path) -> std::io::Result<Vec<String>> {
             if held.as_deref() == Some(last.data_sha256.as_str()) {
                 return Ok(Vec::new());
             }
-            // What the file held before: the previous whole write of it, or nothing.
+            // What the file held before: its previous whole write, or nothing (never written,
+            // or a kill's earlier mend cut it to nothing).
             let before = entries[..entries.len() - 1]
                 .iter()
                 .rev()
-                .find(|e| e.file == last.file && e.kind == Kind::Whole);
+                .find(|e| e.file == last.file && matches!(e.kind, Kind::Whole | Kind::Cut));
+            let held_nothing = before.is_none_or(|e| e.kind == Kind::Cut && e.end == 0);
             match (&bytes, before) {
-                (None, None) => record(dir, &last.file, Kind::Cut, 0, b"")?,
-                (Some(b), Some(prev)) if sha(b) == prev.data_sha256 => {
+                (None, _) if held_nothing => record(dir, &last.file, Kind::Cut, 0, b"")?,
+                (Some(b), Some(prev)) if prev.kind == Kind::Whole && sha(b) == prev.data_sha256 => {
                     record(dir, &last.file, Kind::Whole, 0, b)?
                 }
                 _ => return Ok(Vec::new()),

@@ -1,0 +1,213 @@
+//! The rows a session writes for its trials and forms: trials.csv rows (from the plan's slot,
+//! with the trial's measures), beliefs.csv rows, survey answers, and the seeds every row
+//! repeats.
+
+use super::*;
+
+impl Session {
+    /// Appends a submitted form's answers to surveys.csv (durably, before the screen moves on)
+    /// and leaves the step.
+    pub(super) fn log_answers(
+        &mut self,
+        answers: Vec<Answer>,
+        block: String,
+        condition: String,
+        condition_position: usize,
+    ) -> Result<Response, LogError> {
+        let rows: Vec<SurveyRow> = answers
+            .into_iter()
+            .map(|a| SurveyRow {
+                participant: self.ids.participant.clone(),
+                session: self.ids.session.clone(),
+                block: block.clone(),
+                condition: condition.clone(),
+                condition_position,
+                item: a.item,
+                response: a.response,
+                response_time_s: a.response_time_s,
+            })
+            .collect();
+        self.log.append_surveys(&rows)?;
+        self.finish_step()?;
+        Ok(Response::Accepted)
+    }
+
+    /// A trials.csv row that says which trial it is (measures zero).
+    pub(super) fn slot_row(
+        &self,
+        block: &Block,
+        slot: &TrialSlot,
+        seed: u64,
+        attempt: u32,
+        status: Status,
+    ) -> TrialRow {
+        TrialRow {
+            participant: self.ids.participant.clone(),
+            session: self.ids.session.clone(),
+            block: block.name.clone(),
+            condition: block.condition.clone(),
+            environment: block.scene.name().into(),
+            trial_in_block: slot.trial_in_block,
+            trial_overall: slot.trial_overall,
+            seed,
+            status,
+            robot_ahead_at_end: Some(false),
+            planner: block
+                .planner
+                .as_ref()
+                .map_or("none".into(), |p| p.name.clone()),
+            condition_position: slot.condition_position,
+            block_position: slot.block_position,
+            attempt,
+            dt: block.dt,
+            steps: block.steps,
+            ..TrialRow::default()
+        }
+    }
+
+    /// The row of the trial `run` as it stands.
+    pub(super) fn trial_row(
+        &self,
+        run: &TrialRun,
+        status: Status,
+        reason: &str,
+        tick_file: String,
+    ) -> TrialRow {
+        let slot = run.slot.expect("recorded trial");
+        let m = run.measures();
+        let events = run.events();
+        TrialRow {
+            ticks: m.ticks,
+            lane_progress: m.lane_progress,
+            collisions: m.collisions,
+            robot_reward: m.robot_reward,
+            human_score: m.human_score,
+            min_distance: m.min_distance,
+            off_road_ticks: m.off_road_ticks,
+            planner_overruns: run.overruns(),
+            robot_first: events.robot_first,
+            robot_ahead_at_end: Some(events.robot_ahead_at_end),
+            abort_reason: reason.into(),
+            tick_file,
+            end_reason: run.end().map_or("", TrialEnd::as_str).into(),
+            ..self.slot_row(&run.block, &slot, run.seed, run.attempt, status)
+        }
+    }
+
+    pub(super) fn finish_trial(&mut self) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
+        if run.practice {
+            self.log.event(
+                self.now,
+                "practice_done",
+                &format!(
+                    "{} trial {} score {}",
+                    run.block.name,
+                    run.trial_in_block,
+                    run.measures().human_score
+                ),
+            )?;
+            return self.finish_step();
+        }
+        let slot = run.slot.expect("recorded trial");
+        let file = format!("{}/trial_{:03}.csv", log::TICKS, slot.trial_overall);
+        self.log.write_ticks(&file, run.ticks())?;
+        let row = self.trial_row(run, Status::Completed, "", file);
+        self.log_belief(&row)?;
+        self.log.append_trial(&row)?;
+        if row.planner_overruns > 0 {
+            self.log.event(
+                self.now,
+                "planner_overruns",
+                &format!(
+                    "trial {} count {}",
+                    slot.trial_overall, row.planner_overruns
+                ),
+            )?;
+        }
+        self.histories
+            .entry(row.block.clone())
+            .or_default()
+            .push(events_of(&row));
+        self.tick_files
+            .entry(row.block.clone())
+            .or_default()
+            .push(row.tick_file.clone());
+        self.finish_step()
+    }
+
+    /// Appends the robot's belief at the end of the attempt of `row` to beliefs.csv, before the
+    /// row itself (the row is what says the attempt was logged, as for its tick file). A
+    /// threaded planner that does not answer within [`BELIEF_WAIT`] leaves a `belief_missing`
+    /// event instead.
+    pub(super) fn log_belief(&mut self, row: &TrialRow) -> Result<(), LogError> {
+        let Phase::Trial(run) = &mut self.phase else {
+            return Ok(());
+        };
+        if !self.log.keeps_beliefs() || !run.robot_present {
+            return Ok(());
+        }
+        match run.trial.final_belief(BELIEF_WAIT) {
+            Some(belief) if belief.is_empty() => Ok(()),
+            Some(belief) => self.log.append_beliefs(&BeliefRow::of(row, &belief)),
+            None => self.log.event(
+                self.now,
+                "belief_missing",
+                &format!(
+                    "trial {} attempt {}: the planner did not give its belief within {} s",
+                    row.trial_overall,
+                    row.attempt,
+                    BELIEF_WAIT.as_secs_f64()
+                ),
+            ),
+        }
+    }
+
+    /// Logs the trial in progress as aborted (its tick file and row).
+    pub(super) fn abort_trial(&mut self, reason: &str) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
+        let Some(slot) = run.slot else {
+            return Ok(()); // practice: nothing recorded
+        };
+        let file = format!(
+            "{}/trial_{:03}_aborted_{}.csv",
+            log::TICKS,
+            slot.trial_overall,
+            run.attempt
+        );
+        self.log.write_ticks(&file, run.ticks())?;
+        let row = self.trial_row(run, Status::Aborted, reason, file);
+        self.log_belief(&row)?;
+        self.log.append_trial(&row)?;
+        self.attempts.insert(slot.trial_overall, row.attempt);
+        Ok(())
+    }
+}
+
+/// The seed of recorded trial `trial_overall` (1-based): start-pose jitter, and the root of the
+/// planner's and the simulated human's seeds. A redo gets the same seed.
+pub fn trial_seed(study_seed: u64, participant: &str, trial_overall: usize) -> u64 {
+    derive_seed(study_seed, participant, Stream::Trial, trial_overall as u64)
+}
+
+/// The seed of the planner of the trial with seed `trial_seed` (replay rebuilds it from this).
+pub fn planner_seed(study_seed: u64, participant: &str, trial_seed: u64) -> u64 {
+    derive_seed(study_seed, participant, Stream::Planner, trial_seed)
+}
+
+/// The InteractionEvents a completed trial leaves in the history, from its row, so that a resumed
+/// session (which reads rows back) gets bit-identical history.
+pub fn events_of(row: &TrialRow) -> InteractionEvents {
+    InteractionEvents {
+        index: row.trial_in_block - 1,
+        robot_first: row.robot_first,
+        collision: row.collisions > 0,
+        lane_progress: row.lane_progress,
+        // A session of a version before the column never counted "ahead at the end".
+        robot_ahead_at_end: row.robot_ahead_at_end.unwrap_or(false),
+    }
+}
