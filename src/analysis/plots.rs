@@ -761,7 +761,8 @@ pub fn beliefs(
         if panels.is_empty() {
             continue;
         }
-        let name = format!("belief_phi_{who}.png");
+        // A pooled subject is `study/participant`: one file name, not a folder.
+        let name = format!("belief_phi_{}.png", who.replace(['/', '\\'], "_"));
         lines_with_bands(
             &out.join(&name),
             &format!("Participant {who}: the robot's P(phi) after each trial"),

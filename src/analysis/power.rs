@@ -186,7 +186,7 @@ pub fn markdown(s: &mut String, rows: &[PowerRow], a: &Analysis) {
     {
         let _ = writeln!(
             s,
-            "**These participants were simulated ({}).** Every effect below is the simulator's: \
+            "**These participants were {}.** Every effect below is the simulator's: \
              a simulated driver repeats its rule with little noise, so its effects are far \
              larger than people's and the n far smaller than a study of people needs. Rows for \
              answers a simulated participant makes up (Likert items, sliders, the TLX) are \

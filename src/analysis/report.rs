@@ -521,12 +521,23 @@ fn sources_section(s: &mut String, src: &super::sources::Sources) {
         .iter()
         .filter_map(|x| x.planner_override.as_deref())
         .collect();
+    let total = src.sessions.len();
     for p in overrides {
+        let n = src
+            .sessions
+            .iter()
+            .filter(|x| x.planner_override.as_deref() == Some(p))
+            .count();
+        let whose = if n == total {
+            "every session".to_string()
+        } else {
+            format!("{n} of the {total} sessions (the others ran the protocol's planners)")
+        };
         let _ = writeln!(
             s,
-            "- **Planner `{p}` replaced the protocol's in every block** (`--planner`): the \
-             conditions below are the protocol's names for what ran as one planner, so they \
-             differ only in name and order"
+            "- **Planner `{p}` replaced the protocol's in every block of {whose}** (`--planner`): \
+             in those sessions the conditions are the protocol's names for what ran as one \
+             planner, so they differ only in name and order"
         );
     }
     if src.excluded.is_empty() {

@@ -456,7 +456,10 @@ fn check_file(
             problems.push(problem(
                 Some(row),
                 ProblemKind::Changed,
-                format!("changed since it was written (line {row})"),
+                format!(
+                    "changed since it was written (line {row}: a byte edited there, or a row \
+                     removed, added or moved)"
+                ),
             ));
             return Ok(());
         }

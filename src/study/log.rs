@@ -379,7 +379,7 @@ impl SessionLog {
         }
         log.ensure_headers()?;
         if !mended.is_empty() {
-            log.event(0.0, "chain_mended", &mended.join("; "))?;
+            log.event(last_clock(dir), "chain_mended", &mended.join("; "))?;
         }
         Ok(log)
     }
@@ -531,6 +531,15 @@ impl SessionLog {
         let line = format!("{}\t{clock_s:.3}\t{kind}\t{detail}\n", utc_now());
         self.append(EVENTS, line.as_bytes())
     }
+}
+
+/// Where the session clock stood at events.log's last line (0 for none): lines written outside
+/// a running session (a mend on resume, `repair`) continue its clock.
+pub fn last_clock(dir: &Path) -> f64 {
+    read_events(dir)
+        .ok()
+        .and_then(|e| e.last().map(|l| l.clock_s))
+        .unwrap_or(0.0)
 }
 
 fn sync_dir(dir: &Path) -> std::io::Result<()> {

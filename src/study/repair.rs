@@ -125,7 +125,7 @@ fn chain_problems(dir: &Path, rechain: bool, report: &mut RepairReport) -> anyho
     log::SessionLog {
         dir: dir.to_path_buf(),
     }
-    .event(0.0, "rechained", &detail)?;
+    .event(log::last_clock(dir), "rechained", &detail)?;
     report
         .rebuilt
         .push(format!("chain.csv, from the files as they are ({detail})"));

@@ -323,7 +323,7 @@ fn question(
         // Every question says what to choose; one that repeats the question above it (the
         // TLX's 15 pairs) says it smaller, so the list stays readable.
         let optional = if item.optional { "  (optional)" } else { "" };
-        let size = if same_question { 15.0 } else { 18.0 };
+        let size = if same_question { 16.0 } else { 18.0 };
         ui.label(RichText::new(format!("{}{optional}", item.text)).size(size));
         let before = out.len();
         answer_widget(ui, form, state, i, out);

@@ -68,8 +68,10 @@ fn two_studies_are_refused_unless_pooled_and_then_kept_apart() {
     let data = tmp.path().join("data");
     let a = tmp.path().join("small.toml");
     let b = tmp.path().join("other.toml");
-    std::fs::write(&a, small()).unwrap();
-    std::fs::write(&b, small().replace("name = \"small\"", "name = \"other\"")).unwrap();
+    // Latent keeps a belief: pooled subjects (study/participant) get belief figures too.
+    let latent = small().replace("planner = \"hold_lane\"", "planner = \"latent\"");
+    std::fs::write(&a, &latent).unwrap();
+    std::fs::write(&b, latent.replace("name = \"small\"", "name = \"other\"")).unwrap();
     headless(&a, "P01", &data, &[]);
     headless(&a, "P02", &data, &[]);
     headless(&b, "P01", &data, &[]);
@@ -78,6 +80,10 @@ fn two_studies_are_refused_unless_pooled_and_then_kept_apart() {
     let o = analyze(&data, &out, &["--pool"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(subjects(&out), ["other/P01", "small/P01", "small/P02"]);
+    assert!(
+        out.join("belief_phi_other_P01.png").is_file(),
+        "a file, not a folder per study"
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("Study `other`") && report.contains("Study `small`"),
@@ -204,9 +210,17 @@ fn a_planner_override_is_said_in_the_report() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        report.contains("Planner `hold_lane` replaced the protocol's"),
+        report.contains(
+            "Planner `hold_lane` replaced the protocol's in every block of every session"
+        ),
         "{report}"
     );
+    // One more participant with the protocol's planners: the report counts the sessions.
+    headless(&p, "P02", &data, &[]);
+    let o = analyze(&data, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("of 1 of the 2 sessions"), "{report}");
 }
 
 /// Issue 36, item 7: power from a simulated pilot says so in every row, withholds the rows of

@@ -231,6 +231,8 @@ impl StudyApp {
         if id != self.screen {
             self.screen = id;
             self.gate.new_screen(self.now);
+            // A contact at the end of one drive is not shown over the next one's countdown.
+            self.contact_seen = None;
             self.form = FormState::default();
             self.consent = ConsentState::default();
         }
