@@ -372,7 +372,10 @@ mod window {
         let (img, stdout) = shoot(session, "9", "12", &png);
         let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON");
         assert_eq!(summary["label"], "trial 9 tick 12", "{summary}");
-        assert_eq!(summary["frames"], 20, "{summary}");
+        // The screenshot is the first complete frame from the 20th on (window::ShotGate): on a
+        // loaded machine egui may still be settling at the 20th, and the frame after it is taken.
+        let frames = summary["frames"].as_u64().unwrap();
+        assert!((20..60).contains(&frames), "{summary}");
         assert_eq!(
             leading_bar_pixels(&img),
             0,
