@@ -58,15 +58,12 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
 
 fn verdict(report: &Report) -> anyhow::Result<()> {
     if let Some(p) = report.chain.problems.first() {
-        let row = p.row.map(|r| format!(" line {r}")).unwrap_or_default();
         anyhow::bail!(
-            "{}: {}{row}: {}\n  The session's files were changed after it wrote them (its hash \
-             chain, chain.csv, says so; {} problem(s) in all, listed in the JSON above). Restore \
-             the files from a backup; `influence-sim repair SESSION_DIR --rechain` accepts the \
-             files as they are now, and logs that it did.",
+            "{}: {p}\n  The session's files were changed after it wrote them (its hash chain, \
+             chain.csv, says so; {} problem(s) in all, listed in the JSON above). Restore the \
+             files from a backup; `influence-sim repair SESSION_DIR --rechain` accepts the files \
+             as they are now, and logs that it did.",
             report.session_dir.display(),
-            p.file,
-            p.what,
             report.chain.problems.len()
         );
     }

@@ -265,6 +265,17 @@ pub struct Problem {
     pub what: String,
 }
 
+impl std::fmt::Display for Problem {
+    /// "surveys.csv line 3: changed since it was written ...", as every report of it reads.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(r) = self.row {
+            write!(f, " line {r}")?;
+        }
+        write!(f, ": {}", self.what)
+    }
+}
+
 /// What [`verify`] found.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ChainReport {
@@ -592,14 +603,7 @@ pub fn refuse_changed(dir: &Path) -> anyhow::Result<()> {
     if found.problems.is_empty() {
         return Ok(());
     }
-    let list: Vec<String> = found
-        .problems
-        .iter()
-        .map(|p| {
-            let row = p.row.map(|r| format!(" line {r}")).unwrap_or_default();
-            format!("{}{row}: {}", p.file, p.what)
-        })
-        .collect();
+    let list: Vec<String> = found.problems.iter().map(Problem::to_string).collect();
     anyhow::bail!(
         "{}: its files were changed after the session wrote them (chain.csv): {}\n  fix: \
          restore the files from a backup, or accept them as they are now with `influence-sim \

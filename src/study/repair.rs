@@ -101,10 +101,7 @@ fn chain_problems(dir: &Path, rechain: bool, report: &mut RepairReport) -> anyho
     let list: Vec<String> = found
         .problems
         .iter()
-        .map(|p| {
-            let row = p.row.map(|r| format!(" line {r}")).unwrap_or_default();
-            format!("{}{row}: {}", p.file, p.what)
-        })
+        .map(chain::Problem::to_string)
         .collect();
     if !rechain {
         report.problems.extend(list.iter().map(|p| {
