@@ -56,8 +56,12 @@ fn main() {
         Some(Command::Calibrate(a)) => calibrate::run(a),
     };
     if let Err(err) = result {
-        // Status 1 for every error; clap's own usage errors exit with 2.
+        // Status 1 for every error; usage errors (clap's, and UsageError) exit with 2.
         eprintln!("error: {err:#}");
-        std::process::exit(1);
+        // A flag that does not apply (cli::UsageError) is a usage error, like clap's.
+        let usage = err
+            .downcast_ref::<influence_sim::cli::UsageError>()
+            .is_some();
+        std::process::exit(if usage { 2 } else { 1 });
     }
 }

@@ -11,3 +11,9 @@ pub mod run;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;
+
+/// A flag that does not apply to what was asked for: the program exits with status 2, as for
+/// clap's own usage errors, instead of running with the flag ignored.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);

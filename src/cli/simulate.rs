@@ -57,7 +57,8 @@ pub struct SimulateArgs {
     /// which the robot knows the human's long-term dynamics g_l.
     #[arg(long, value_delimiter = ',')]
     pub methods: Vec<String>,
-    /// POMCPOW tree queries per decision (sim2: per interaction).
+    /// POMCPOW tree queries per decision: sim1, Unified's interaction-level search (the same as
+    /// --param queries=N); sim2, per interaction.
     #[arg(long)]
     pub queries: Option<usize>,
     /// sim2: Unified's particles.
@@ -330,10 +331,37 @@ pub fn sim1_config(args: &SimulateArgs) -> Result<sim1::Sim1Config> {
     if !args.methods.is_empty() {
         bail!("--methods is for simulation 2; simulation 1 always runs unified and stackelberg");
     }
+    // Simulation 2's flags are refused, not ignored: a run must be what its command says.
+    for (given, flag) in [
+        (args.particles.is_some(), "--particles"),
+        (args.depth.is_some(), "--depth"),
+        (args.value_depth.is_some(), "--value-depth"),
+        (args.leaf.is_some(), "--leaf"),
+        (!args.envs.is_empty(), "--envs"),
+    ] {
+        if given {
+            return Err(super::UsageError(format!(
+                "{flag} is for simulation 2; simulation 1 takes Unified's settings as --param \
+                 KEY=VALUE (e.g. --param depth=6, --param particles=500; docs/unified.md)"
+            ))
+            .into());
+        }
+    }
+    let mut unified_params = parse_params(&args.params)?;
+    // --queries is Unified's tree queries per interaction-level decision, as --param queries.
+    if let Some(q) = args.queries {
+        if unified_params.contains_key("queries") {
+            return Err(super::UsageError(
+                "--queries and --param queries=... both given: give one".into(),
+            )
+            .into());
+        }
+        unified_params.insert("queries".into(), toml::Value::Integer(q as i64));
+    }
     let (humans, shard) = humans_and_shard(args, 10)?;
     let (population, spec_text) = population_or(args, spec_text)?;
     let settings = sim1::Sim1Settings {
-        unified_params: parse_params(&args.params)?,
+        unified_params,
         ..Default::default()
     };
     // An unknown or out-of-range parameter is an error now, not after the first human.

@@ -235,3 +235,65 @@ fn bad_methods_are_clear_errors() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("--methods is for simulation 2"), "{err}");
 }
+
+/// Issue 41, item 1: `simulate sim1 --queries N` was accepted and ignored, as were simulation
+/// 2's flags. Now --queries is Unified's queries (recorded in run.json, and changing the run),
+/// and sim2's flags are refused with status 2.
+#[test]
+fn sim1_applies_queries_and_refuses_sim2_flags() {
+    let bin = env!("CARGO_BIN_EXE_influence-sim");
+    let sim1 = |extra: &[&str]| {
+        let out = tempfile::tempdir().unwrap();
+        let o = std::process::Command::new(bin)
+            .args([
+                "simulate",
+                "sim1",
+                "--humans",
+                "1",
+                "--interactions",
+                "2",
+                "--quiet",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(out.path())
+            .output()
+            .unwrap();
+        let csv = std::fs::read_to_string(out.path().join("interactions.csv")).unwrap_or_default();
+        let json = std::fs::read_to_string(out.path().join("run.json")).unwrap_or_default();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+            csv,
+            json,
+        )
+    };
+    for flag in [
+        &["--particles", "5"][..],
+        &["--depth", "3"],
+        &["--value-depth", "2"],
+        &["--leaf", "rollout"],
+        &["--envs", "circle"],
+    ] {
+        let (code, err, _, _) = sim1(flag);
+        assert_eq!(code, Some(2), "{flag:?}: {err}");
+        assert!(
+            err.contains("is for simulation 2") && err.contains("--param"),
+            "{err}"
+        );
+    }
+    let (code, err, _, _) = sim1(&["--queries", "3", "--param", "queries=4"]);
+    assert_eq!(code, Some(2), "{err}");
+    let (code, err, default_rows, _) = sim1(&[]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, err, few, json) = sim1(&["--queries", "3"]);
+    assert_eq!(code, Some(0), "{err}");
+    let run: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(run["settings"]["unified_params"]["queries"], 3, "{json}");
+    assert_ne!(
+        few, default_rows,
+        "3 queries instead of 10 000 changed nothing"
+    );
+    let (_, _, param, _) = sim1(&["--param", "queries=3"]);
+    assert_eq!(few, param, "--queries N is --param queries=N");
+}
