@@ -89,6 +89,10 @@ pub fn repair(opts: &RepairOptions) -> anyhow::Result<RepairReport> {
         report
             .problems
             .push(super::resume::damaged_trials_message(dir, &p));
+    } else if let Err(e) = super::resume::Progress::read(dir, &manifest, &steps) {
+        // Everything a resume checks beyond the rows: surveys.csv against the forms (an answer
+        // off its scale), every attempt's tick file there and whole.
+        report.problems.push(format!("{e:#}"));
     }
     Ok(report)
 }

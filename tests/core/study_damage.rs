@@ -492,3 +492,52 @@ fn the_binary_refuses_option_like_ids_and_repair_says_what_it_needs() {
     assert_eq!(report["problems"].as_array().unwrap().len(), 0, "{report}");
     assert!(dir.join(log::MANIFEST).is_file());
 }
+
+/// Issue 41, item 2: `repair` said a damaged session was fine (`"problems":[]`) when a tick file
+/// was deleted or cut, or a Likert answer was off its scale; it now reports what resume and
+/// replay would refuse (and the hash chain's view of it).
+#[test]
+fn repair_reports_what_resume_would_refuse() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = partial(out.path(), "P11", 12);
+    let opts = RepairOptions {
+        session_dir: dir.clone(),
+        protocol: None,
+        seed: None,
+        planner: None,
+        rechain: false,
+    };
+    assert!(
+        repair::repair(&opts).unwrap().problems.is_empty(),
+        "a whole session is fine"
+    );
+    let tick = dir.join("ticks/trial_002.csv");
+    let whole = std::fs::read_to_string(&tick).unwrap();
+    std::fs::remove_file(&tick).unwrap();
+    let problems = repair::repair(&opts).unwrap().problems.join("\n");
+    assert!(problems.contains("tick file of trial 2"), "{problems}");
+    let cut: String = whole.lines().take(10).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&tick, cut).unwrap();
+    let problems = repair::repair(&opts).unwrap().problems.join("\n");
+    assert!(problems.contains("tick file of trial 2"), "{problems}");
+    std::fs::write(&tick, &whole).unwrap();
+    let surveys = dir.join(log::SURVEYS);
+    let text = std::fs::read_to_string(&surveys).unwrap();
+    let off_scale: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let mut c: Vec<String> = l.split(',').map(str::to_string).collect();
+            if c.get(5).is_some_and(|i| i == "predictable") {
+                c[6] = "9".into();
+            }
+            c.join(",")
+        })
+        .collect();
+    std::fs::write(&surveys, off_scale.join("\n") + "\n").unwrap();
+    let problems = repair::repair(&opts).unwrap().problems.join("\n");
+    assert!(problems.contains("1 to 7"), "{problems}");
+    assert!(
+        problems.contains("chain.csv") || problems.contains("surveys.csv line"),
+        "{problems}"
+    );
+}
