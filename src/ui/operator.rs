@@ -38,8 +38,11 @@ pub struct PlannerStatus {
     pub stats: DriverStats,
     /// This tick's control came from the safe default, not a plan.
     pub on_fallback: bool,
-    /// The belief as of the last plan (empty for planners without one).
+    /// The belief as of the last plan (empty for planners without one, and before the first
+    /// plan of a trial of one that keeps one).
     pub belief: Vec<Hypothesis>,
+    /// The planner keeps a belief over the human ([`crate::trial::RobotDriver::carries_belief`]).
+    pub keeps_belief: bool,
     /// The belief at the end of each earlier trial of this block: (trial in block, belief).
     pub history: Vec<(usize, Vec<Hypothesis>)>,
 }
@@ -122,7 +125,11 @@ fn planner(ui: &mut egui::Ui, p: &PlannerStatus, overruns_session: u32) {
         s.plans, s.overruns, s.panics, s.fallback_ticks, overruns_session
     ));
     if p.belief.is_empty() {
-        ui.label("This planner keeps no belief over the human.");
+        ui.label(if p.keeps_belief {
+            "Belief: not reported yet (the trial's first plan brings it)."
+        } else {
+            "This planner keeps no belief over the human."
+        });
         return;
     }
     ui.add_space(6.0);

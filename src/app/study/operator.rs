@@ -101,6 +101,7 @@ impl StudyApp {
                     on_fallback: run.ticks().len() > 1
                         && robot.last_source() == crate::trial::Source::SafeDefault,
                     belief: robot.belief(),
+                    keeps_belief: robot.carries_belief(),
                     history,
                 });
             }

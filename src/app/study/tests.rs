@@ -498,3 +498,38 @@ fn time_on_the_launcher_counts_in_no_session_clock_or_response_time() {
         "step_done at {done} s of the session clock (the launcher was open {start} s)\n{log}"
     );
 }
+
+/// The operator window told the operator that Unified "keeps no belief" during each countdown
+/// (before the trial's first plan): it keeps one, not reported yet.
+#[test]
+fn the_operator_view_knows_a_belief_is_coming_before_the_first_plan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut app = new_session(tmp.path(), "B1");
+    let mut seen = 0;
+    for k in 0..400 {
+        let unified = app.session().unwrap().trial().is_some_and(|t| {
+            t.block
+                .planner
+                .as_ref()
+                .is_some_and(|p| p.name == "unified")
+        });
+        if unified {
+            let view = app.operator_state().unwrap();
+            let p = view.planner.expect("the robot's planner is shown");
+            assert!(p.keeps_belief, "Unified keeps a belief");
+            seen += 1;
+            break;
+        }
+        if let Some(t) = app.session().unwrap().trial()
+            && t.block
+                .planner
+                .as_ref()
+                .is_some_and(|p| p.name == "stackelberg")
+        {
+            let p = app.operator_state().unwrap().planner.unwrap();
+            assert!(!p.keeps_belief, "Stackelberg keeps none");
+        }
+        app.apply(k as f64 * 0.01, Action::Operator(Operator::Skip));
+    }
+    assert_eq!(seen, 1, "no Unified trial reached");
+}
