@@ -61,11 +61,7 @@ struct Pilot {
 pub fn plans(a: &Analysis) -> Vec<PowerRow> {
     let pilot = Pilot {
         who: a.sources.participants(),
-        simulated: a
-            .sources
-            .sessions
-            .iter()
-            .any(|s| s.simulated_human.is_some()),
+        simulated: a.sources.any_simulated(),
         orders: a.sources.orders(),
     };
     let mut out = Vec::new();
@@ -179,11 +175,7 @@ pub fn markdown(s: &mut String, rows: &[PowerRow], a: &Analysis) {
          to a whole number of counterbalancing cycles ({} condition orders).\n",
         a.sources.orders()
     );
-    if a.sources
-        .sessions
-        .iter()
-        .any(|x| x.simulated_human.is_some())
-    {
+    if a.sources.any_simulated() {
         let _ = writeln!(
             s,
             "**These participants were {}.** Every effect below is the simulator's: \

@@ -103,9 +103,9 @@ impl Sources {
         }
     }
 
-    /// True when every session was run by a simulated participant.
-    pub fn all_simulated(&self) -> bool {
-        !self.sessions.is_empty() && self.sessions.iter().all(|s| s.simulated_human.is_some())
+    /// True when any session was run by a simulated participant (its answers are made up).
+    pub fn any_simulated(&self) -> bool {
+        self.sessions.iter().any(|s| s.simulated_human.is_some())
     }
 }
 

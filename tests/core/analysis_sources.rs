@@ -32,6 +32,25 @@ fn headless(protocol: &Path, participant: &str, out: &Path, extra: &[&str]) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// A headless pilot of participants P01-P04 of `protocol` in one command, all lane keepers.
+fn pilot(protocol: &Path, out: &Path) {
+    let o = Command::new(BIN)
+        .args(["headless", "--protocol"])
+        .arg(protocol)
+        .args([
+            "--participants",
+            "P01-P04",
+            "--human",
+            "lane_keeper",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 fn analyze(dir: &Path, out: &Path, extra: &[&str]) -> Output {
     Command::new(BIN)
         .arg("analyze")
@@ -232,21 +251,7 @@ fn power_from_simulated_participants_says_so_and_withholds_made_up_answers() {
     let data = tmp.path().join("data");
     let p = tmp.path().join("small.toml");
     std::fs::write(&p, small()).unwrap();
-    let o = Command::new(BIN)
-        .args(["headless", "--protocol"])
-        .arg(&p)
-        .args([
-            "--participants",
-            "P01-P04",
-            "--human",
-            "lane_keeper",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&data)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    pilot(&p, &data);
     let out = tmp.path().join("analysis");
     let o = analyze(&data, &out, &["--power"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -343,21 +348,7 @@ trials = 2
     let p = tmp.path().join("crossed.toml");
     std::fs::write(&p, protocol).unwrap();
     let data = tmp.path().join("data");
-    let o = Command::new(BIN)
-        .args(["headless", "--protocol"])
-        .arg(&p)
-        .args([
-            "--participants",
-            "P01-P04",
-            "--human",
-            "lane_keeper",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&data)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    pilot(&p, &data);
     let out = tmp.path().join("analysis");
     let o = analyze(&data, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

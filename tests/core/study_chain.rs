@@ -18,8 +18,10 @@ fn small() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/protocols/small.toml")
 }
 
-fn headless_session(out: &Path, id: &str) -> PathBuf {
-    headless::run(&HeadlessOptions {
+/// The headless run of participant `id` of small.toml with the lane keeper (a new session, or
+/// the resume of an unfinished one).
+fn opts(out: &Path, id: &str) -> HeadlessOptions {
+    HeadlessOptions {
         protocol: small(),
         participant: id.into(),
         human: "lane_keeper".into(),
@@ -28,9 +30,11 @@ fn headless_session(out: &Path, id: &str) -> PathBuf {
         planner: None,
         new_session: false,
         population: None,
-    })
-    .unwrap()
-    .session_dir
+    }
+}
+
+fn headless_session(out: &Path, id: &str) -> PathBuf {
+    headless::run(&opts(out, id)).unwrap().session_dir
 }
 
 /// A session driven as the window drives it (no simulated human: nothing in it can be
@@ -239,17 +243,7 @@ fn stopped_after(out: &Path, id: &str, n: usize) -> PathBuf {
 }
 
 fn resume(out: &Path, id: &str) {
-    headless::run(&HeadlessOptions {
-        protocol: small(),
-        participant: id.into(),
-        human: "lane_keeper".into(),
-        out: out.to_path_buf(),
-        seed: None,
-        planner: None,
-        new_session: false,
-        population: None,
-    })
-    .unwrap();
+    headless::run(&opts(out, id)).unwrap();
 }
 
 #[test]
@@ -291,17 +285,7 @@ fn bytes_no_line_announced_are_not_chained_by_a_resume() {
     let trials = std::fs::read_to_string(dir.join(log::TRIALS)).unwrap();
     let last = trials.lines().last().unwrap();
     std::fs::write(dir.join(log::TRIALS), format!("{trials}{last}\n")).unwrap();
-    let e = headless::run(&HeadlessOptions {
-        protocol: small(),
-        participant: "A1".into(),
-        human: "lane_keeper".into(),
-        out: out.path().to_path_buf(),
-        seed: None,
-        planner: None,
-        new_session: false,
-        population: None,
-    })
-    .expect_err("a row added by hand is refused");
+    let e = headless::run(&opts(out.path(), "A1")).expect_err("a row added by hand is refused");
     let e = format!("{e:#}");
     assert!(e.contains("trials.csv"), "{e}");
     assert_eq!(problems(&dir)[0].kind, ProblemKind::Added);
