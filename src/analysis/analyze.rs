@@ -4,27 +4,18 @@
 //! Greenhouse-Geisser, and Bonferroni pairs), the first-vs-last comparisons (influence decay) and
 //! the Likert items, then write stats.json, stats.csv, report.md and the plots.
 
-use super::stats::{
-    Friedman, RmAnova, TTest, Wilcoxon, describe, first_vs_last, friedman, paired_t,
-    pairwise_paired_t, rm_anova, wilcoxon_signed_rank,
+use super::compare::{compare, summary, too_few};
+pub use super::results::LikertTest;
+use super::results::{
+    Analysis, Decay, DisplayNames, EnvironmentResult, IndexSummary, LikertItemResult,
+    MeasureResult, POOLED,
 };
+use super::stats::{describe, first_vs_last, wilcoxon_signed_rank};
 use super::table::{self, Dataset, SourceKind, measure_label};
 use super::{csv_out, plots, report};
-use crate::study::protocol::FieldKind;
 use anyhow::{Context, Result};
-use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-
-/// Which omnibus test the Likert items get (the paper used RM-ANOVA; Friedman is the rank-based
-/// alternative for ordinal ratings).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LikertTest {
-    Friedman,
-    RmAnova,
-    Both,
-}
 
 #[derive(Debug, Clone)]
 pub struct Options {
@@ -40,212 +31,6 @@ pub struct Options {
     pub power: bool,
     /// Which sessions to read and what may be pooled ([`super::sources`]).
     pub selection: super::sources::Selection,
-}
-
-/// The label the pooled environment gets when the data hold more than one.
-pub const POOLED: &str = "all environments";
-
-/// Everything `analyze` computed; serialised as stats.json.
-#[derive(Debug, Clone, Serialize)]
-pub struct Analysis {
-    pub data_dir: String,
-    pub kind: SourceKind,
-    /// Study sessions: the studies, protocol versions, participants and sessions read, and
-    /// the sessions left out with the reason ([`super::sources`]).
-    pub sources: super::sources::Sources,
-    pub files: Vec<String>,
-    pub n_observations: usize,
-    pub skipped_rows: usize,
-    /// Bad rows left out with --skip-bad-rows, each with its file, line and reason.
-    pub bad_rows: Vec<table::BadRow>,
-    /// Blank cells of a measure in completed rows, per measure ([`table::Dataset::missing_values`]).
-    pub missing_values: BTreeMap<String, usize>,
-    pub subjects: Vec<String>,
-    pub conditions: Vec<String>,
-    pub environments: Vec<String>,
-    pub measures: Vec<String>,
-    pub decay_k: usize,
-    pub likert_test: LikertTest,
-    pub results: Vec<EnvironmentResult>,
-    /// A design crossing conditions with environments (planner x scene): the two-way
-    /// repeated-measures ANOVA of each measure ([`super::design`]).
-    pub two_way: Vec<super::design::TwoWayResult>,
-    /// Each measure across the positions the conditions came in (an order effect).
-    pub order: Vec<super::design::OrderCheck>,
-    pub likert: Vec<LikertItemResult>,
-    /// Slider and number questions, per item, analysed as the Likert items are.
-    pub sliders: Vec<LikertItemResult>,
-    /// Choice and multi questions: how often each option was chosen, per condition.
-    pub choices: Vec<super::questions::ChoiceCounts>,
-    /// NASA-TLX raw (and weighted) scores per condition, with their tests.
-    pub tlx: Vec<super::questions::TlxResult>,
-    /// Free-text answers, exported to text_answers.csv (never averaged).
-    pub text_answers: usize,
-    /// The demographics form's answers, per field (study sessions with a form).
-    pub demographics: Vec<super::demographics::DemographicItem>,
-    /// The entropy of the robot's belief over the trials of each condition's blocks (study
-    /// sessions whose planners logged a belief, beliefs.csv).
-    pub belief_entropy: Vec<super::beliefs::EntropyPoint>,
-    /// What figures and report.md call conditions and Likert items: the protocol's condition
-    /// `label` and item `short`, from the sessions' manifests (the name or id where absent).
-    pub display: DisplayNames,
-    /// Likert responses outside their item's scale (1..=scale): counted, reported and drawn
-    /// clipped, never silently.
-    pub likert_off_scale: usize,
-    /// With `--power`: every comparison's effect and the n it needs (absent otherwise).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub power: Option<Vec<super::power::PowerRow>>,
-    /// PNG file names written beside stats.json.
-    pub plots: Vec<String>,
-}
-
-/// Display names of conditions and Likert items; see [`Analysis::display`].
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct DisplayNames {
-    pub conditions: BTreeMap<String, String>,
-    pub items: BTreeMap<String, String>,
-    /// Each Likert item's scale (points, 1..=scale), from its survey.
-    pub scales: BTreeMap<String, u8>,
-    /// Each slider's or number question's (min, max).
-    pub ranges: BTreeMap<String, (f64, f64)>,
-}
-
-impl DisplayNames {
-    /// From the manifest.json beside each trials.csv read (the first session's wins).
-    pub fn of(files: &[PathBuf]) -> DisplayNames {
-        let mut names = DisplayNames::default();
-        let dirs = files
-            .iter()
-            .filter(|f| f.ends_with(crate::study::log::TRIALS));
-        for dir in dirs.filter_map(|f| f.parent()) {
-            let Ok(m) = crate::study::log::read_manifest(dir) else {
-                continue;
-            };
-            for c in &m.resolved.conditions {
-                if let Some(l) = &c.label {
-                    names.conditions.entry(c.name.clone()).or_insert(l.clone());
-                }
-            }
-            for survey in &m.resolved.surveys {
-                for item in &survey.items {
-                    if let Some(short) = &item.short {
-                        names.items.entry(item.id.clone()).or_insert(short.clone());
-                    }
-                    match item.kind {
-                        FieldKind::Likert { .. } => {
-                            let scale = survey.scale_of(item);
-                            names.scales.entry(item.id.clone()).or_insert(scale);
-                        }
-                        FieldKind::Slider { min, max, .. } | FieldKind::Number { min, max } => {
-                            names.ranges.entry(item.id.clone()).or_insert((min, max));
-                        }
-                        _ => {}
-                    }
-                }
-            }
-        }
-        names
-    }
-
-    pub fn condition<'a>(&'a self, name: &'a str) -> &'a str {
-        self.conditions.get(name).map_or(name, String::as_str)
-    }
-
-    pub fn item<'a>(&'a self, id: &'a str) -> &'a str {
-        self.items.get(id).map_or(id, String::as_str)
-    }
-
-    /// The item's scale; 7 points (the protocol default) when no manifest names it.
-    pub fn scale(&self, id: &str) -> u8 {
-        self.scales.get(id).copied().unwrap_or(7)
-    }
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct EnvironmentResult {
-    pub environment: String,
-    /// True for the average over all environments.
-    pub pooled: bool,
-    pub measures: Vec<MeasureResult>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct MeasureResult {
-    pub measure: String,
-    pub label: String,
-    /// Mean and s.e. across subjects at each interaction index, per condition.
-    pub per_interaction: Vec<IndexSummary>,
-    /// Mean and s.e. across subjects of each subject's mean over all interactions.
-    pub overall: Vec<ConditionSummary>,
-    /// Mean and s.e. across subjects of each subject's total (e.g. success counts).
-    pub per_subject_total: Vec<ConditionSummary>,
-    pub comparison: Comparison,
-    pub decay: Vec<Decay>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct IndexSummary {
-    pub condition: String,
-    pub index: i64,
-    pub n: usize,
-    pub mean: f64,
-    pub se: f64,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct ConditionSummary {
-    pub condition: String,
-    pub n: usize,
-    pub mean: f64,
-    pub sd: f64,
-    pub se: f64,
-}
-
-/// A paired t-test with the direction of its difference spelled out.
-#[derive(Debug, Clone, Serialize)]
-pub struct NamedT {
-    /// "A - B": the t statistic is of mean(A - B).
-    pub comparison: String,
-    pub a: String,
-    pub b: String,
-    pub test: TTest,
-    /// Bonferroni-adjusted p (post hoc pairs only).
-    pub p_bonferroni: Option<f64>,
-}
-
-/// Tests between conditions on per-subject values (subjects with every condition).
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct Comparison {
-    pub conditions: Vec<String>,
-    pub n_subjects: usize,
-    pub paired_t: Option<NamedT>,
-    pub wilcoxon: Option<Wilcoxon>,
-    pub rm_anova: Option<RmAnova>,
-    pub friedman: Option<Friedman>,
-    pub pairwise: Vec<NamedT>,
-    /// Tests that could not be computed, and why.
-    pub notes: Vec<String>,
-}
-
-/// First k vs last k interactions of one condition (influence decay).
-#[derive(Debug, Clone, Serialize)]
-pub struct Decay {
-    pub condition: String,
-    pub k: usize,
-    pub n_subjects: usize,
-    pub first_mean: f64,
-    pub last_mean: f64,
-    /// Paired t of first - last: negative when the measure grew.
-    pub t: Option<TTest>,
-    pub wilcoxon: Option<Wilcoxon>,
-    pub notes: Vec<String>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct LikertItemResult {
-    pub item: String,
-    pub summary: Vec<ConditionSummary>,
-    pub comparison: Comparison,
 }
 
 /// Loads `data_dir`, computes everything and writes the output files.
@@ -399,17 +184,6 @@ fn series(by_index: &BTreeMap<i64, Vec<f64>>) -> Vec<(i64, f64)> {
         .collect()
 }
 
-pub(super) fn summary(condition: &str, xs: &[f64]) -> ConditionSummary {
-    let d = describe(xs);
-    ConditionSummary {
-        condition: condition.to_string(),
-        n: d.n,
-        mean: d.mean,
-        sd: d.sd,
-        se: d.se,
-    }
-}
-
 fn analyse_measure(measure: &str, cells: &Cells, conditions: &[String], k: usize) -> MeasureResult {
     let mut per_interaction = Vec::new();
     let mut overall = Vec::new();
@@ -529,90 +303,6 @@ fn analyse_decay(condition: &str, values: &[Vec<f64>], k: usize) -> Decay {
         wilcoxon,
         notes,
     }
-}
-
-/// The fewest subjects a test of this pipeline is computed for: with one, a t-test has no
-/// degrees of freedom and a signed-rank test can only say p = 1, which reads as a result.
-pub const MIN_SUBJECTS: usize = 2;
-
-/// Why no test is computed for `n` subjects, if it is not.
-fn too_few(n: usize) -> Option<String> {
-    (n < MIN_SUBJECTS)
-        .then(|| format!("not computed (n = {n}): a test needs at least {MIN_SUBJECTS} subjects"))
-}
-
-/// Tests between the columns of `matrix[subject][condition]`: paired t and Wilcoxon for two
-/// conditions; RM-ANOVA (if `rm`) and Bonferroni pairs for three or more; Friedman if asked.
-pub(super) fn compare(
-    conditions: &[String],
-    matrix: &[Vec<f64>],
-    rm: bool,
-    fried: bool,
-) -> Comparison {
-    let mut c = Comparison {
-        conditions: conditions.to_vec(),
-        n_subjects: matrix.len(),
-        ..Comparison::default()
-    };
-    let k = conditions.len();
-    if k < 2 {
-        c.notes
-            .push("only one condition: nothing to compare".to_string());
-        return c;
-    }
-    if let Some(why) = too_few(matrix.len()) {
-        c.notes.push(why);
-        return c;
-    }
-    let col = |j: usize| matrix.iter().map(|r| r[j]).collect::<Vec<f64>>();
-    let name = |a: usize, b: usize| format!("{} - {}", conditions[a], conditions[b]);
-    if k == 2 {
-        match paired_t(&col(0), &col(1)) {
-            Ok(test) => {
-                c.paired_t = Some(NamedT {
-                    comparison: name(0, 1),
-                    a: conditions[0].clone(),
-                    b: conditions[1].clone(),
-                    test,
-                    p_bonferroni: None,
-                })
-            }
-            Err(e) => c.notes.push(format!("paired t: {e}")),
-        }
-        match wilcoxon_signed_rank(&col(0), &col(1)) {
-            Ok(w) => c.wilcoxon = Some(w),
-            Err(e) => c.notes.push(format!("Wilcoxon: {e}")),
-        }
-    } else {
-        if rm {
-            match rm_anova(matrix) {
-                Ok(a) => c.rm_anova = Some(a),
-                Err(e) => c.notes.push(format!("RM-ANOVA: {e}")),
-            }
-        }
-        match pairwise_paired_t(matrix) {
-            Ok(pairs) => {
-                c.pairwise = pairs
-                    .into_iter()
-                    .map(|p| NamedT {
-                        comparison: name(p.a, p.b),
-                        a: conditions[p.a].clone(),
-                        b: conditions[p.b].clone(),
-                        test: p.test,
-                        p_bonferroni: Some(p.p_bonferroni),
-                    })
-                    .collect()
-            }
-            Err(e) => c.notes.push(format!("Bonferroni pairs: {e}")),
-        }
-    }
-    if fried {
-        match friedman(matrix) {
-            Ok(f) => c.friedman = Some(f),
-            Err(e) => c.notes.push(format!("Friedman: {e}")),
-        }
-    }
-    c
 }
 
 /// Per item: mean and s.e. per condition, and the omnibus test `test` (Likert items, and

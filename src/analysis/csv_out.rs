@@ -1,7 +1,8 @@
 //! stats.csv: every number of stats.json as one tidy row (one statistic per row), so that R,
 //! pandas or a spreadsheet can filter it without parsing JSON.
 
-use super::analyze::{Analysis, Comparison, ConditionSummary, NamedT};
+use super::compare::{Comparison, ConditionSummary, NamedT};
+use super::results::Analysis;
 use super::stats::{TTest, Wilcoxon};
 use anyhow::{Context, Result};
 use serde::Serialize;

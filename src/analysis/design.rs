@@ -4,7 +4,7 @@
 //! came in (`condition_position`), so that a researcher sees whether order, not the planner,
 //! moved it.
 
-use super::analyze::{Comparison, compare};
+use super::compare::{Comparison, compare};
 use super::stats::{TwoWay, mean, rm_anova_two_way};
 use super::table::Dataset;
 use serde::Serialize;

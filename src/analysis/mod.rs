@@ -7,7 +7,9 @@
 //! figures.
 
 pub mod analyze;
+pub mod apa;
 pub mod beliefs;
+pub mod compare;
 pub mod csv_out;
 pub mod demographics;
 pub mod design;
@@ -15,9 +17,9 @@ pub mod glyphs;
 pub mod plots;
 pub mod power;
 pub mod questions;
-mod questions_plots;
 pub mod report;
 mod report_questions;
+pub mod results;
 pub mod sources;
 pub mod stats;
 pub mod table;

@@ -9,43 +9,15 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context as _, Result};
-use serde::Serialize;
 
-use super::analyze::{Analysis, Comparison, NamedT};
+use super::compare::{Comparison, NamedT};
+use super::results::Analysis;
+pub use super::results::PowerRow;
 use super::stats::power::{PowerPlan, cohens_f, paired_t_power, plan, rm_anova_power};
 
 /// The study's significance level; post hoc pairs divide it by their number (Bonferroni), as
 /// the report's tests do.
 pub const ALPHA: f64 = 0.05;
-
-/// One comparison's plan.
-#[derive(Debug, Clone, Serialize)]
-pub struct PowerRow {
-    pub environment: String,
-    /// A measure, or `likert:<item>`.
-    pub measure: String,
-    /// `paired t`, `RM-ANOVA` or `pairwise t (Bonferroni)`.
-    pub test: String,
-    /// "A - B" for a pair, every condition for the ANOVA.
-    pub comparison: String,
-    /// `d_z` or `f`.
-    pub effect: &'static str,
-    pub effect_size: f64,
-    pub alpha: f64,
-    pub n_pilot: usize,
-    pub power_at_pilot_n: f64,
-    /// Smallest n with 80% power; blank (null) for a zero effect or more than `MAX_N`.
-    pub n_for_80: Option<usize>,
-    pub n_for_90: Option<usize>,
-    /// Condition orders in one counterbalancing cycle, and the n above rounded up to a whole
-    /// number of cycles (what a balanced study runs).
-    pub orders: usize,
-    pub n_for_80_balanced: Option<usize>,
-    pub n_for_90_balanced: Option<usize>,
-    /// Who the pilot's participants were: `people`, `simulated (SPEC)` or `mixed`. An effect
-    /// from simulated participants is the simulator's, not people's.
-    pub pilot: String,
-}
 
 /// Who took part and the counterbalancing cycle, as every row repeats them.
 #[derive(Debug, Clone)]

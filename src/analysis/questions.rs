@@ -4,7 +4,7 @@
 //! participant and condition with the tests of every other measure. Sliders and numbers are
 //! analysed as the Likert items are (in `analyze`), with their own figure.
 
-use super::analyze::{Comparison, ConditionSummary, compare, summary};
+use super::compare::{Comparison, ConditionSummary, compare, summary};
 use crate::study::protocol::{FieldKind, SurveySpec};
 use crate::study::tlx;
 use anyhow::{Context, Result};

@@ -2,9 +2,10 @@
 //! (as the Likert items), the NASA-TLX per condition with its tests, choices counted per
 //! condition, and where the free-text answers went.
 
-use super::analyze::{Analysis, ConditionSummary, LikertItemResult};
+use super::apa::{comparison_rows, format_mean_se};
+use super::compare::ConditionSummary;
 use super::questions::{ChoiceCounts, ScoreResult, TlxResult};
-use super::report::{comparison_rows, format_mean_se};
+use super::results::{Analysis, LikertItemResult};
 use std::fmt::Write;
 
 pub(super) fn sections(s: &mut String, a: &Analysis) {

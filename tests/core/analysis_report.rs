@@ -1,6 +1,6 @@
 //! APA formatting of the statistics (report.md's strings).
 
-use influence_sim::analysis::report::{
+use influence_sim::analysis::apa::{
     format_df, format_f, format_mean_se, format_p, format_stat, format_t, format_wilcoxon,
 };
 use influence_sim::analysis::stats::{TTest, Wilcoxon, WilcoxonMethod};

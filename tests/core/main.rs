@@ -16,6 +16,7 @@ mod cli_help;
 mod humans_population;
 mod humans_rules;
 mod humans_spec;
+mod module_graph;
 mod planners_baselines;
 mod planners_human_model;
 

@@ -1,7 +1,8 @@
 //! Bonferroni correction and the post hoc pairwise paired t-tests the paper reports after an
 //! RM-ANOVA ("Bonferroni post hoc tests revealed ...").
 
-use super::{StatsError, TTest, paired_t};
+use super::checks::StatsError;
+use super::ttest::{TTest, paired_t};
 use serde::Serialize;
 
 /// p * m, capped at 1 (R's `p.adjust(method = "bonferroni")`).

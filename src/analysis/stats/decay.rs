@@ -1,7 +1,9 @@
 //! Influence decay: does the human respond differently at the end than at the start? The paper
 //! compares the first and the final interaction (or the first and last 8) with a paired t-test.
 
-use super::{StatsError, TTest, describe::mean, paired_t};
+use super::checks::StatsError;
+use super::describe::mean;
+use super::ttest::{TTest, paired_t};
 use serde::Serialize;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -1,8 +1,8 @@
 //! Friedman's rank test for k related samples, with the tie correction (R's `friedman.test`,
 //! SciPy's `friedmanchisquare`). Used for the Likert items.
 
+use super::checks::{StatsError, check_matrix};
 use super::rank::{average_ranks, tie_sizes};
-use super::{StatsError, check_matrix};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 

@@ -3,7 +3,8 @@
 //!
 //! The data are a subjects x conditions matrix with no missing cells.
 
-use super::{StatsError, check_matrix, describe::mean};
+use super::checks::{StatsError, check_matrix};
+use super::describe::mean;
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
 

@@ -6,7 +6,8 @@
 //! `data[i][a][b]` is subject i's mean at level a of the first factor and level b of the second,
 //! with no missing cell.
 
-use super::{StatsError, describe::mean};
+use super::checks::{StatsError, check_finite};
+use super::describe::mean;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
@@ -71,7 +72,7 @@ pub fn rm_anova_two_way(data: &[Vec<Vec<f64>>]) -> Result<TwoWay, StatsError> {
         });
     }
     let all: Vec<f64> = data.iter().flatten().flatten().copied().collect();
-    super::check_finite(TEST, &all)?;
+    check_finite(TEST, &all)?;
     let g = mean(&all);
     let m_s: Vec<f64> = data.iter().map(|s| mean(&s.concat())).collect();
     let m_a: Vec<f64> = (0..la)

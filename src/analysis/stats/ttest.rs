@@ -1,7 +1,8 @@
 //! Student's t-tests: one-sample, and paired (a one-sample test on the differences). Two-sided
 //! p-values, as the paper reports them (e.g. "t(99) = -10.73, p < .001").
 
-use super::{StatsError, check_finite, check_paired, describe};
+use super::checks::{StatsError, check_finite, check_paired};
+use super::describe;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 

@@ -4,8 +4,8 @@
 //! no ties and no zeros, otherwise from the normal approximation with continuity and tie
 //! corrections.
 
+use super::checks::{StatsError, check_finite, check_paired};
 use super::rank::{average_ranks, tie_term};
-use super::{StatsError, check_finite, check_paired};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, Normal};
 

@@ -2,8 +2,9 @@
 //! and the six subscales, mean ± s.e. per condition, 0-100) and `sliders.png` (sliders and
 //! numbers, mean ± s.e., from the lowest to the highest end of their scales).
 
-use super::analyze::{Analysis, ConditionSummary};
-use super::plots::{BarSeries, grouped_bars};
+use super::figures::{BarSeries, grouped_bars};
+use crate::analysis::compare::ConditionSummary;
+use crate::analysis::results::Analysis;
 use anyhow::Result;
 use std::path::Path;
 
