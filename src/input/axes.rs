@@ -1,5 +1,6 @@
 //! Device events by evdev code (docs/references.md, "Logitech G29 on Linux"), independent of
-//! gilrs.
+//! gilrs. Written for Linux: gilrs on Windows and macOS packs other codes, which read as
+//! [`AxisCode::Other`] (docs/gui.md, "Wheel and pedals").
 
 /// evdev event type of absolute axes.
 pub const EV_ABS: u32 = 3;

@@ -14,7 +14,6 @@ use crate::influence::history::InteractionEvents;
 use crate::planners::{self, Hypothesis, Planner};
 use crate::study::log::{self, Manifest, Status, TickRow, TrialRow};
 use crate::study::protocol::Block;
-use crate::study::session::{self, events_of};
 use crate::trial::record::each_logged_tick;
 use crate::world::World;
 use anyhow::{Context, Result};
@@ -35,11 +34,6 @@ pub struct BeliefTrack {
     /// believed; otherwise they leave out what its planning changed.
     pub from_observations: bool,
     pub frames: Vec<Vec<Hypothesis>>,
-}
-
-/// The seed the session gave the planner of the trial with trial seed `trial_seed`.
-pub fn planner_seed(manifest: &Manifest, trial_seed: u64) -> u64 {
-    session::planner_seed(manifest.seed, &manifest.participant, trial_seed)
 }
 
 /// The block's completed trials logged before `rows[index]`, in file order: what the session's
@@ -80,7 +74,7 @@ pub fn reconstruct(
     let Some(spec) = &block.planner else {
         return Ok(None);
     };
-    let seed = planner_seed(manifest, row.seed);
+    let seed = crate::seed::planner(manifest.seed, &manifest.participant, row.seed);
     let mut planner = planners::build(&spec.name, &spec.params, seed).with_context(|| {
         format!(
             "cannot rebuild planner '{}' of block '{}' to show its belief; this program may be \
@@ -94,7 +88,7 @@ pub fn reconstruct(
     } else {
         Vec::new()
     };
-    let history: Vec<InteractionEvents> = earlier.iter().map(|r| events_of(r)).collect();
+    let history: Vec<InteractionEvents> = earlier.iter().map(|r| r.events()).collect();
     for (j, r) in earlier.iter().enumerate() {
         let path = session_dir.join(&r.tick_file);
         let earlier_ticks = log::read_ticks(&path).with_context(|| {

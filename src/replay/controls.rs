@@ -14,12 +14,11 @@ use super::fields::Value;
 use super::report::Mismatch;
 use crate::influence::history::InteractionEvents;
 use crate::planners::Hypothesis;
-use crate::study::counterbalance::{Stream, derive_seed};
+use crate::seed::{self, Stream};
 use crate::study::log::{self, Manifest, TickRow, TrialRow};
 use crate::study::participant::SimulatedParticipant;
 use crate::study::protocol::Block;
 use crate::study::robot::{RobotFactory, SyncFactory};
-use crate::study::session::planner_seed;
 use crate::trial::{self, Trial, TrialSpec};
 use crate::world::World;
 use anyhow::Result;
@@ -84,7 +83,7 @@ pub fn check(
     let seed = row.seed;
     let mut robot = SyncFactory.build(
         block,
-        planner_seed(manifest.seed, &manifest.participant, seed),
+        seed::planner(manifest.seed, &manifest.participant, seed),
     )?;
     if robot.carries_belief() {
         let read = |f: &String| log::read_ticks(&session_dir.join(f));
@@ -93,7 +92,7 @@ pub fn check(
     }
     let mut human = match &drivers.human {
         Some(p) if drivers.driven.contains(&(row.trial_overall, row.attempt)) => {
-            let hseed = derive_seed(manifest.seed, &manifest.participant, Stream::Human, seed);
+            let hseed = seed::stream(manifest.seed, &manifest.participant, Stream::Human, seed);
             let mut d = p.driver(hseed, history);
             d.begin_interaction(world, history);
             Some(d)

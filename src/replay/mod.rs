@@ -151,7 +151,7 @@ pub fn replay_session_with(session_dir: &Path, recompute_controls: bool) -> Resu
             histories
                 .entry(row.block.as_str())
                 .or_default()
-                .push(crate::study::session::events_of(row));
+                .push(row.events());
             earlier
                 .entry(row.block.as_str())
                 .or_default()

@@ -3,12 +3,13 @@
 //! robot ahead; the driver turns leader once the robot merged in front of it too often.
 
 use super::output::sort_rows;
-use super::{Row, RunMeta, Shard, derive_seed, run_jobs};
+use super::{Row, RunMeta, Shard, run_jobs};
 use crate::humans::HumanDriver;
 use crate::humans::RoleSwitchingDriver;
 use crate::humans::spec::RoleSwitchingSpec;
 use crate::influence::history::InteractionEvents;
 use crate::planners::{self, Hypothesis};
+use crate::seed::derive as derive_seed;
 use crate::trial::{RobotDriver, Trial, TrialSpec};
 use crate::world::{SceneKind, World};
 use anyhow::{Result, bail};

@@ -1,8 +1,9 @@
 //! Simulation 2: Unified vs Latent against the rule-based humans of Circle, Driving and Robot.
 
 use super::output::sort_rows;
-use super::{Row, RunMeta, Shard, derive_seed, run_jobs};
+use super::{Row, RunMeta, Shard, run_jobs};
 use crate::humans::{HumanSpec, toy_human};
+use crate::seed::derive as derive_seed;
 use crate::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
 use crate::toys::{RobotMemory, ToyKind, run_actions};
 use anyhow::Result;

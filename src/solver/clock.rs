@@ -54,10 +54,11 @@ impl Clock for TickClock {
     }
 }
 
-/// CPU time of the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`). On a machine shared with
-/// other work this measures what the search itself cost, so budgets and throughput figures mean
-/// "per core" rather than "per share of a busy core".
-/// Falls back to the wall clock if the system has no thread CPU clock.
+/// CPU time of the calling thread (`CLOCK_THREAD_CPUTIME_ID` on Linux and macOS). On a machine
+/// shared with other work this measures what the search itself cost, so budgets and throughput
+/// figures mean "per core" rather than "per share of a busy core".
+/// Falls back to the wall clock where the system has no thread CPU clock (Windows, or a call
+/// that fails).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ThreadCpuClock {
     fallback: WallClock,
@@ -65,15 +66,22 @@ pub struct ThreadCpuClock {
 
 impl Clock for ThreadCpuClock {
     fn now(&self) -> f64 {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `ts` is a valid, writable timespec; the call only writes into it.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-        if rc != 0 {
-            return self.fallback.now();
-        }
-        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+        thread_cpu_s().unwrap_or_else(|| self.fallback.now())
     }
+}
+
+#[cfg(unix)]
+fn thread_cpu_s() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the call only writes into it.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_s() -> Option<f64> {
+    None
 }

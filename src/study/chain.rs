@@ -29,7 +29,7 @@ use std::fs::{self, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
-pub const CHAIN: &str = "chain.csv";
+pub use super::files::CHAIN;
 const HEADER: &str = "seq,file,kind,start,end,data_sha256,rows,chain_sha256\n";
 /// The hash before the first line.
 const GENESIS: &str = "influence-sim session chain v1";
@@ -289,21 +289,21 @@ pub struct ChainReport {
 fn covered_files(dir: &Path) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
     for name in [
-        super::log::MANIFEST,
-        super::log::TRIALS,
-        super::log::SURVEYS,
-        super::log::EVENTS,
-        super::log::BELIEFS,
+        super::files::MANIFEST,
+        super::files::TRIALS,
+        super::files::SURVEYS,
+        super::files::EVENTS,
+        super::files::BELIEFS,
     ] {
         if dir.join(name).is_file() {
             out.insert(name.to_string());
         }
     }
-    if let Ok(rd) = fs::read_dir(dir.join(super::log::TICKS)) {
+    if let Ok(rd) = fs::read_dir(dir.join(super::files::TICKS)) {
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if name.ends_with(".csv") {
-                out.insert(format!("{}/{name}", super::log::TICKS));
+                out.insert(format!("{}/{name}", super::files::TICKS));
             }
         }
     }
@@ -629,7 +629,7 @@ pub fn rechain(dir: &Path) -> std::io::Result<String> {
     }
     for name in covered_files(dir) {
         let bytes = read_file(&dir.join(&name))?.unwrap_or_default();
-        let kind = if name == super::log::MANIFEST || name.starts_with(super::log::TICKS) {
+        let kind = if name == super::files::MANIFEST || name.starts_with(super::files::TICKS) {
             Kind::Whole
         } else {
             Kind::Append

@@ -9,7 +9,6 @@
 use super::log::{Status, SurveyRow, TrialRow};
 use super::plan::{Step, TrialSlot, block_of};
 use super::protocol::{Study, SurveyItem, SurveySpec};
-use super::session::trial_seed;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The first row that does not fit the plan.
@@ -138,7 +137,7 @@ pub fn check_rows(
             (
                 "seed",
                 row.seed.to_string(),
-                trial_seed(seed, participant, t).to_string(),
+                crate::seed::trial(seed, participant, t).to_string(),
             ),
             ("planner", row.planner.clone(), planner.into()),
         ];

@@ -1,12 +1,8 @@
 //! Condition orders: balanced Latin squares (Williams designs) by participant number, or a seeded
-//! random order, and the seed stream of a session.
-//!
-//! Seeds are derived, never drawn from a running RNG, so that a resumed session gets exactly the
-//! seeds the uninterrupted one would have: each trial's seed is a hash of (study seed,
-//! participant, stream, index).
+//! random order (seeded by `crate::seed`).
 
 use super::protocol::{Assignment, Ordering};
-use crate::seed::mix;
+use crate::seed::{self, Stream};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -88,33 +84,6 @@ pub fn validate_participant_id(id: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// FNV-1a: a stable hash of the participant ID (std's hasher may change between releases).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
-/// What a derived seed is for; different streams of the same index never share a seed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stream {
-    /// Start-pose jitter and the trial's own randomness.
-    Trial = 1,
-    Planner = 2,
-    Human = 3,
-    Survey = 4,
-    Order = 5,
-    Practice = 6,
-}
-
-/// The seed of item `index` of `stream` for this participant.
-pub fn derive_seed(study_seed: u64, participant: &str, stream: Stream, index: u64) -> u64 {
-    let mut h = mix(study_seed ^ crate::seed::GAMMA);
-    h = mix(h ^ fnv1a(participant.as_bytes()));
-    h = mix(h ^ (stream as u64).wrapping_mul(0xd6e8_feb8_6659_fd93));
-    mix(h ^ index)
-}
-
 /// An order of `n` items for a participant; `row` is the Latin-square row (for
 /// `Assignment::NextFreeSlot` the caller picks it with [`next_free_row`]).
 pub fn order(
@@ -132,7 +101,7 @@ pub fn order(
             rows[(row % rows.len() as u64) as usize].clone()
         }
         Ordering::Random => {
-            let seed = derive_seed(study_seed, participant, Stream::Order, salt);
+            let seed = seed::stream(study_seed, participant, Stream::Order, salt);
             let mut v: Vec<usize> = (0..n).collect();
             v.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
             v
@@ -178,16 +147,6 @@ mod tests {
         assert!(validate_participant_id("P 1").is_err());
         assert!(validate_participant_id("").is_err());
         assert!(validate_participant_id("P_01-a").is_ok());
-    }
-
-    #[test]
-    fn seeds_differ_by_stream_index_and_participant() {
-        let a = derive_seed(1, "P01", Stream::Trial, 3);
-        assert_ne!(a, derive_seed(1, "P01", Stream::Trial, 4));
-        assert_ne!(a, derive_seed(1, "P02", Stream::Trial, 3));
-        assert_ne!(a, derive_seed(1, "P01", Stream::Planner, 3));
-        assert_ne!(a, derive_seed(2, "P01", Stream::Trial, 3));
-        assert_eq!(a, derive_seed(1, "P01", Stream::Trial, 3));
     }
 
     #[test]

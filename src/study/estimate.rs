@@ -2,7 +2,7 @@
 //! tells the participant. Driving time is exact (trials end no later than their steps); the
 //! time people spend reading and answering is a rule of thumb, stated here.
 
-use super::plan::{Step, block_of};
+use super::plan::{Order, Step, block_of, steps};
 use super::protocol::{Block, Study};
 
 /// Seconds a participant spends on one text screen, one demographics field, one Likert item.
@@ -21,8 +21,11 @@ pub struct Estimate {
     pub total_s: f64,
 }
 
+/// The launcher's estimate: the sum of [`step_s`] over a session's steps (any participant's
+/// order has the same steps), so the operator's remaining time and the launcher agree by
+/// construction.
 pub fn estimate(study: &Study) -> Estimate {
-    let blocks: Vec<&Block> = study.conditions.iter().flat_map(|c| &c.blocks).collect();
+    let recorded: Vec<&Block> = study.conditions.iter().flat_map(|c| &c.blocks).collect();
     let trials = |bs: &[&Block]| bs.iter().map(|b| b.trials).sum::<usize>();
     let driving = |bs: &[&Block]| {
         bs.iter()
@@ -30,46 +33,17 @@ pub fn estimate(study: &Study) -> Estimate {
             .sum::<f64>()
     };
     let practice: Vec<&Block> = study.practice.iter().collect();
-    let all: Vec<&Block> = blocks.iter().chain(practice.iter()).copied().collect();
-    let set = &study.session;
-    let countdowns = if set.countdown_every_trial {
-        trials(&all)
-    } else {
-        all.len()
-    } as f64
-        * set.countdown_s;
-    let breaks = study.conditions.len().saturating_sub(1) as f64 * set.break_between_conditions_s;
-    let texts = study.instructions.len()
-        + usize::from(study.consent.is_some())
-        + all.iter().filter(|b| !b.text.is_empty()).count()
-        + study
-            .conditions
-            .iter()
-            .filter(|c| !c.text.is_empty())
-            .count();
-    let fields = study.demographics.as_ref().map_or(0, |d| d.fields.len());
-    let items: usize = study
-        .conditions
-        .iter()
-        .filter_map(|c| c.survey)
-        .map(|i| study.surveys[i].items.len())
-        .sum();
-    let driving_s = driving(&all);
+    let order = Order::for_participant(study, "P01", study.seed, 0);
     Estimate {
-        recorded_trials: trials(&blocks),
+        recorded_trials: trials(&recorded),
         practice_trials: trials(&practice),
-        driving_s,
-        total_s: driving_s
-            + countdowns
-            + breaks
-            + texts as f64 * READ_S
-            + fields as f64 * FIELD_S
-            + items as f64 * ITEM_S,
+        driving_s: driving(&recorded) + driving(&practice),
+        total_s: steps(study, &order).iter().map(|s| step_s(study, s)).sum(),
     }
 }
 
-/// Expected seconds of one step of a session, by the same rules as [`estimate`] (a trial at
-/// its full length with its countdown), for the operator's "expected remaining time".
+/// Expected seconds of one step of a session (a trial at its full length with its countdown):
+/// the operator's "expected remaining time" sums it over the steps left, the launcher over all.
 pub fn step_s(study: &Study, step: &Step) -> f64 {
     let set = &study.session;
     let trial = |b: &Block, first: bool| {
@@ -116,21 +90,24 @@ mod tests {
     }
 
     #[test]
-    fn the_steps_of_a_session_add_up_to_the_launchers_estimate() {
-        for file in [
-            "demo.toml",
-            "driving_study.toml",
-            "existing_methods_study.toml",
-        ] {
-            let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("study_protocols")
-                .join(file);
-            let study = crate::study::protocol::load(&p).unwrap();
-            let order = crate::study::plan::Order::for_participant(&study, "P01", 1, 0);
-            let steps = crate::study::plan::steps(&study, &order);
-            let sum: f64 = steps.iter().map(|s| step_s(&study, s)).sum();
-            let total = estimate(&study).total_s;
-            assert!((sum - total).abs() < 1e-6, "{file}: {sum} vs {total}");
-        }
+    fn a_session_estimate_counts_each_kind_of_step() {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("study_protocols/driving_study.toml");
+        let study = crate::study::protocol::load(&p).unwrap();
+        let e = estimate(&study);
+        let set = &study.session;
+        let blocks = study.conditions.iter().flat_map(|c| &c.blocks);
+        let first_countdowns = blocks.count() + study.practice.len();
+        let countdowns = if set.countdown_every_trial {
+            e.recorded_trials + e.practice_trials
+        } else {
+            first_countdowns
+        };
+        let least = e.driving_s
+            + countdowns as f64 * set.countdown_s
+            + (study.conditions.len() - 1) as f64 * set.break_between_conditions_s;
+        // Texts, forms and surveys come on top, at the rates above.
+        assert!(e.total_s > least, "{} <= {least}", e.total_s);
+        assert!(e.total_s < least + 3600.0, "{}", e.total_s);
     }
 }

@@ -2,12 +2,12 @@
 //! writes, through the same [`Session`] a windowed session uses. Run again with the same
 //! participant and output folder after a kill, it resumes the unfinished session.
 
-use super::counterbalance::{Stream, derive_seed};
 use super::participant::SimulatedParticipant;
 use super::protocol::FieldKind;
 use super::robot::SyncFactory;
 use super::session::{Input, NewSession, Response, Screen, Session};
 use crate::humans::HumanDriver;
+use crate::seed::{self, Stream};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -120,7 +120,7 @@ pub fn drive_while(
             let h = key
                 .bytes()
                 .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b as u64));
-            ChaCha8Rng::seed_from_u64(derive_seed(seed, &participant, Stream::Survey, h))
+            ChaCha8Rng::seed_from_u64(seed::stream(seed, &participant, Stream::Survey, h))
         };
         let input = match session.screen() {
             Screen::End { .. } | Screen::Declined { .. } | Screen::Quit { .. } => {
@@ -174,7 +174,7 @@ pub fn drive_while(
                 let run = session.trial().expect("a trial screen has a trial");
                 let fresh = !matches!(&driver, Some((k, a, _)) if *k == key && *a == run.attempt);
                 if fresh {
-                    let hseed = derive_seed(seed, &participant, Stream::Human, run.seed);
+                    let hseed = seed::stream(seed, &participant, Stream::Human, run.seed);
                     let mut d = human.driver(hseed, &run.history);
                     d.begin_interaction(&run.world, &run.history);
                     let (z, phi) = d.truth();

@@ -14,18 +14,14 @@
 //! back to the same bits and a trial can be re-simulated exactly from its tick file.
 
 use super::protocol::{Block, Study};
+use crate::influence::history::InteractionEvents;
 pub use crate::trial::TickRow;
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub const MANIFEST: &str = "manifest.json";
-pub const TRIALS: &str = "trials.csv";
-pub const SURVEYS: &str = "surveys.csv";
-pub const EVENTS: &str = "events.log";
-pub const TICKS: &str = "ticks";
-pub const BELIEFS: &str = "beliefs.csv";
+pub use super::files::{BELIEFS, EVENTS, MANIFEST, SURVEYS, TICKS, TRIALS};
 
 /// A write that failed: which file, and what to do. The session stops on it and keeps
 /// everything written before.
@@ -145,6 +141,21 @@ pub struct TrialRow {
     /// read from a session of a version before the column.
     #[serde(default)]
     pub end_reason: String,
+}
+
+impl TrialRow {
+    /// The InteractionEvents a completed trial leaves in the history, from its row, so that a
+    /// resumed session (which reads rows back) gets bit-identical history.
+    pub fn events(&self) -> InteractionEvents {
+        InteractionEvents {
+            index: self.trial_in_block - 1,
+            robot_first: self.robot_first,
+            collision: self.collisions > 0,
+            lane_progress: self.lane_progress,
+            // A session of a version before the column never counted "ahead at the end".
+            robot_ahead_at_end: self.robot_ahead_at_end.unwrap_or(false),
+        }
+    }
 }
 
 /// One row of surveys.csv.

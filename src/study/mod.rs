@@ -8,6 +8,7 @@ pub mod chain;
 pub mod check;
 pub mod counterbalance;
 pub mod estimate;
+pub mod files;
 pub mod headless;
 pub mod launcher;
 pub mod lock;

@@ -8,7 +8,6 @@
 use super::check::{self, RowProblem};
 use super::log::{self, Manifest, Status, SurveyRow};
 use super::plan::Step;
-use super::session::events_of;
 use crate::influence::history::InteractionEvents;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -129,7 +128,7 @@ impl Progress {
                 histories
                     .entry(row.block.clone())
                     .or_default()
-                    .push(events_of(row));
+                    .push(row.events());
                 tick_files
                     .entry(row.block.clone())
                     .or_default()

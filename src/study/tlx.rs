@@ -12,7 +12,7 @@
 //! rating is more workload. The pairs are shown in a random order of the participant's own
 //! ([`shuffle_pairs`]).
 
-use super::protocol::{FieldKind, SurveyItem, SurveySpec};
+use super::protocol::types::{FieldKind, SurveyItem, SurveySpec};
 use std::collections::BTreeMap;
 
 /// One subscale: its key (in item ids), name, the standard question and its anchors.

@@ -4,9 +4,10 @@
 
 use glam::DVec3;
 use influence_sim::humans::HumanSpec;
+use influence_sim::seed::derive as derive_seed;
+use influence_sim::sim::Shard;
 use influence_sim::sim::output::{self, CSV_NAME, SUMMARY_NAME};
 use influence_sim::sim::sim2::{Sim2Config, run};
-use influence_sim::sim::{Shard, derive_seed};
 use influence_sim::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
 use influence_sim::toys::{T, ToyKind, actions_to};
 use rand::{Rng, SeedableRng};

@@ -2,13 +2,11 @@
 //! `[[demographics.fields]]`): each type's fields, limits and defaults, and the NASA-TLX block
 //! expanded into its items (`study::tlx`). Every refusal names the question, its line and a fix.
 
+use super::checks::{V, Validator};
 use super::raw::{ItemType, RawItem};
-use super::validate::Validator;
-use super::*;
+use super::types::*;
 use std::collections::BTreeSet;
 use toml::Spanned;
-
-type V<T> = Result<T, ProtocolError>;
 
 /// Which form the questions belong to: defaults differ (a demographics text field is one line
 /// of at most 200 characters, as it was before the types; a survey's is a multi-line box), and

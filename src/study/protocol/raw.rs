@@ -1,7 +1,7 @@
 //! Stage 1 of reading a protocol: the TOML file as written, every value with its place in the
 //! file (for errors that name the line). Nothing here is checked yet: that is `validate`'s job.
 
-use super::{Assignment, Ordering};
+use super::types::{Assignment, Ordering};
 use crate::world::{Model, RewardWeights};
 use serde::Deserialize;
 use toml::Spanned;

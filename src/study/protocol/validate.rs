@@ -2,14 +2,13 @@
 //! validated [`Study`]: inheritance of settings (block > condition > [defaults]), ranges, names,
 //! planners. Every refusal names the field, its line and a fix.
 
+use super::checks::{V, Validator};
 use super::questions::Form;
 use super::raw::*;
-use super::*;
+use super::types::*;
 use crate::planners;
 use crate::world::{Model, RewardWeights, SceneKind};
 use std::collections::BTreeSet;
-use std::ops::Range;
-use std::path::Path;
 use toml::Spanned;
 
 /// A block's settings after inheritance: block > condition > [defaults] > built-in default.
@@ -23,29 +22,7 @@ pub(super) struct Inherited<'a> {
     vehicle: Option<Model>,
 }
 
-pub(super) struct Validator<'a> {
-    pub(super) text: &'a str,
-    pub(super) file: &'a Path,
-}
-
-type V<T> = Result<T, ProtocolError>;
-
 impl Validator<'_> {
-    pub(super) fn err(
-        &self,
-        span: Range<usize>,
-        message: impl Into<String>,
-        fix: impl Into<String>,
-    ) -> ProtocolError {
-        let line = (span != (0..0)).then(|| line_of(self.text, span.start));
-        ProtocolError {
-            file: self.file.to_path_buf(),
-            line,
-            message: message.into(),
-            fix: fix.into(),
-        }
-    }
-
     pub(super) fn study(&self, raw: RawProtocol) -> V<Study> {
         let name = self.identifier(&raw.study.name, "study name")?;
         let d = &raw.defaults;
@@ -155,23 +132,6 @@ impl Validator<'_> {
             surveys,
             conditions,
         })
-    }
-
-    /// Names become folder names and CSV values: keep them plain.
-    pub(super) fn identifier(&self, s: &Spanned<String>, what: &str) -> V<String> {
-        let v = s.get_ref();
-        let ok = !v.is_empty()
-            && v.len() <= 64
-            && v.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-        if !ok {
-            return Err(self.err(
-                s.span(),
-                format!("{what} '{v}' is empty or has characters other than letters, digits, '_' and '-'"),
-                format!("rename it, e.g. \"{}\"", sanitize(v)),
-            ));
-        }
-        Ok(v.clone())
     }
 
     fn session(&self, s: &RawSession) -> V<SessionSettings> {
@@ -295,23 +255,6 @@ impl Validator<'_> {
             "block names (practice and trial blocks) must be unique: they name the rows of \
              trials.csv; rename one",
         )
-    }
-
-    /// A valid identifier (see [`Self::identifier`]) not yet in `seen`, which it joins; a
-    /// repeated one is an error at its own line, since it would make two rows of the data files
-    /// indistinguishable.
-    pub(super) fn unique_identifier(
-        &self,
-        s: &Spanned<String>,
-        what: &str,
-        seen: &mut BTreeSet<String>,
-        fix: &str,
-    ) -> V<String> {
-        let v = self.identifier(s, what)?;
-        if !seen.insert(v.clone()) {
-            return Err(self.err(s.span(), format!("duplicate {what} '{v}'"), fix));
-        }
-        Ok(v)
     }
 
     fn scene(&self, s: &Spanned<String>) -> V<SceneKind> {
@@ -640,24 +583,5 @@ impl Validator<'_> {
             vehicle: b.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: b.text.clone(),
         })
-    }
-}
-
-fn sanitize(s: &str) -> String {
-    let out: String = s
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .take(64)
-        .collect();
-    if out.is_empty() {
-        "my_name".into()
-    } else {
-        out
     }
 }

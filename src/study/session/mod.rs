@@ -9,9 +9,9 @@
 //!
 //! By job: this file holds the state machine (screens, inputs, operator actions); `open`
 //! creates, locks and resumes a session; `steps` enters and finishes the plan's steps; `rows`
-//! writes the trials.csv, beliefs.csv and survey rows and derives their seeds.
+//! writes the trials.csv, beliefs.csv and survey rows.
 
-use super::counterbalance::{self, Stream, derive_seed, validate_participant_id};
+use super::counterbalance::{self, validate_participant_id};
 use super::lock::ParticipantLock;
 use super::log::{
     self, BeliefRow, LogError, Manifest, SessionLog, Status, SurveyRow, TickRow, TrialRow,
@@ -21,6 +21,7 @@ use super::protocol::{self, Block, Study};
 use super::robot::RobotFactory;
 use super::survey::{Answer, DemographicsForm, SurveyError, SurveyForm};
 use crate::influence::history::InteractionEvents;
+use crate::seed::{self, Stream};
 use crate::trial::{self, Trial, TrialSpec};
 use crate::world::{Control, State, TrialEnd, World};
 use rand::SeedableRng;
@@ -31,8 +32,6 @@ use std::path::{Path, PathBuf};
 mod open;
 mod rows;
 mod steps;
-
-pub use rows::{events_of, planner_seed, trial_seed};
 
 /// Operator actions, bound in the window to keys a participant will not press by accident
 /// (`ui::study::OPERATOR_KEYS`).

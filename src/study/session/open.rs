@@ -261,7 +261,7 @@ impl Session {
         };
         debug_assert_eq!(slot.trial_overall, trial);
         let block = plan::block_of(&self.study, &slot).clone();
-        let seed = trial_seed(self.ids.seed, &self.ids.participant, trial);
+        let seed = seed::trial(self.ids.seed, &self.ids.participant, trial);
         let row = self.slot_row(&block, &slot, seed, attempt, Status::Interrupted);
         self.log.append_trial(&row)?;
         self.log.event(

@@ -1,6 +1,5 @@
 //! The rows a session writes for its trials and forms: trials.csv rows (from the plan's slot,
-//! with the trial's measures), beliefs.csv rows, survey answers, and the seeds every row
-//! repeats.
+//! with the trial's measures), beliefs.csv rows and survey answers.
 
 use super::*;
 
@@ -130,7 +129,7 @@ impl Session {
         self.histories
             .entry(row.block.clone())
             .or_default()
-            .push(events_of(&row));
+            .push(row.events());
         self.tick_files
             .entry(row.block.clone())
             .or_default()
@@ -185,29 +184,5 @@ impl Session {
         self.log.append_trial(&row)?;
         self.attempts.insert(slot.trial_overall, row.attempt);
         Ok(())
-    }
-}
-
-/// The seed of recorded trial `trial_overall` (1-based): start-pose jitter, and the root of the
-/// planner's and the simulated human's seeds. A redo gets the same seed.
-pub fn trial_seed(study_seed: u64, participant: &str, trial_overall: usize) -> u64 {
-    derive_seed(study_seed, participant, Stream::Trial, trial_overall as u64)
-}
-
-/// The seed of the planner of the trial with seed `trial_seed` (replay rebuilds it from this).
-pub fn planner_seed(study_seed: u64, participant: &str, trial_seed: u64) -> u64 {
-    derive_seed(study_seed, participant, Stream::Planner, trial_seed)
-}
-
-/// The InteractionEvents a completed trial leaves in the history, from its row, so that a resumed
-/// session (which reads rows back) gets bit-identical history.
-pub fn events_of(row: &TrialRow) -> InteractionEvents {
-    InteractionEvents {
-        index: row.trial_in_block - 1,
-        robot_first: row.robot_first,
-        collision: row.collisions > 0,
-        lane_progress: row.lane_progress,
-        // A session of a version before the column never counted "ahead at the end".
-        robot_ahead_at_end: row.robot_ahead_at_end.unwrap_or(false),
     }
 }

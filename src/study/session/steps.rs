@@ -46,7 +46,7 @@ impl Session {
                 index,
             } => {
                 let b = self.study.practice[block].clone();
-                let seed = derive_seed(
+                let seed = seed::stream(
                     self.ids.seed,
                     &self.ids.participant,
                     Stream::Practice,
@@ -60,7 +60,7 @@ impl Session {
             }
             Step::Trial(slot) => {
                 let b = plan::block_of(&self.study, &slot).clone();
-                let seed = trial_seed(self.ids.seed, &self.ids.participant, slot.trial_overall);
+                let seed = seed::trial(self.ids.seed, &self.ids.participant, slot.trial_overall);
                 let attempt = self.attempts.get(&slot.trial_overall).copied().unwrap_or(0) + 1;
                 let first = slot.trial_in_block == 1 || self.resumed_here();
                 match self.start_run(b, seed, Some(slot), slot.trial_in_block, attempt, first) {
@@ -74,7 +74,7 @@ impl Session {
                 let mut spec = self.study.surveys[survey].clone();
                 // The TLX pairs in an order of the participant's own (the same on a resume).
                 let index = (1u64 << 40) | self.cursor as u64;
-                let seed = derive_seed(self.ids.seed, &self.ids.participant, Stream::Order, index);
+                let seed = seed::stream(self.ids.seed, &self.ids.participant, Stream::Order, index);
                 crate::study::tlx::shuffle_pairs(&mut spec, &mut ChaCha8Rng::seed_from_u64(seed));
                 let condition = self.study.conditions[condition].name.clone();
                 Phase::Survey(SurveyForm::new(spec, condition, now))
@@ -114,7 +114,7 @@ impl Session {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let start = world.start(block.jitter.then_some(&mut rng));
         let history = self.histories.get(&block.name).cloned().unwrap_or_default();
-        let planner_seed = planner_seed(self.ids.seed, &self.ids.participant, seed);
+        let planner_seed = seed::planner(self.ids.seed, &self.ids.participant, seed);
         let mut robot = self.factory.build(&block, planner_seed)?;
         if robot.carries_belief() {
             let earlier = self.earlier_ticks(&block.name)?;

@@ -1,0 +1,406 @@
+//! The validated protocol: a [`Study`] with its conditions, blocks, surveys and forms, every
+//! name resolved and every number checked, and the error a protocol that fails gives. What
+//! `raw` parses is turned into these by `validate` and `questions`; the rest of the program only
+//! ever sees these.
+
+use crate::planners;
+use crate::text::elide;
+use crate::world::{Model, RewardWeights, SceneKind, VehicleParams, World};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::PathBuf;
+
+/// Ticks between planning calls when a protocol does not say (2 ticks = 0.1 s at dt 0.05).
+pub const DEFAULT_PLANNING_PERIOD: u32 = 2;
+
+/// Planners the paper names that a protocol may use even when this build has not
+/// registered them yet; running one that is missing fails at the block with a clear message.
+pub const PAPER_PLANNERS: &[&str] = &["stackelberg", "noise", "one_step", "latent", "unified"];
+
+/// The range of every number in a protocol: wide enough for any real study, narrow enough that
+/// no protocol can exhaust memory or run for days (docs/protocols.md, "Ranges").
+pub mod limits {
+    /// Physics step, seconds.
+    pub const DT: (f64, f64) = (0.001, 1.0);
+    /// Ticks per trial.
+    pub const STEPS: i64 = 100_000;
+    /// Longest trial, seconds (steps x dt).
+    pub const TRIAL_S: f64 = 3600.0;
+    /// Trials per block (practice or recorded).
+    pub const TRIALS: i64 = 1000;
+    /// Ticks between planning calls.
+    pub const PLANNING_PERIOD: i64 = 1000;
+    /// Practice block duration, seconds.
+    pub const PRACTICE_S: f64 = 3600.0;
+    /// Countdown before a trial, seconds.
+    pub const COUNTDOWN_S: f64 = 60.0;
+    /// Break between conditions, seconds.
+    pub const BREAK_S: f64 = 3600.0;
+    /// Driving time of a whole session (every trial at full length, practice included), seconds.
+    pub const SESSION_S: f64 = 12.0 * 3600.0;
+    /// Absolute value of a reward weight.
+    pub const REWARD_WEIGHT: f64 = 1.0e6;
+    /// Conditions, blocks per condition, practice blocks, instructions screens, surveys, items
+    /// per survey, demographics fields, options per choice field.
+    pub const LIST: usize = 100;
+    /// Characters of a free-text answer.
+    pub const TEXT_CHARS: usize = 10_000;
+    /// Absolute value of a number or slider question's min and max.
+    pub const NUMBER: f64 = 1.0e9;
+    /// Positions of a slider ((max - min) / step).
+    pub const SLIDER_STEPS: f64 = 10_000.0;
+}
+
+/// A protocol that cannot be used, located in its file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProtocolError {
+    pub file: PathBuf,
+    /// 1-based line, when the problem is at a place in the file.
+    pub line: Option<usize>,
+    pub message: String,
+    pub fix: String,
+}
+
+impl fmt::Display for ProtocolError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = elide(&self.message);
+        match self.line {
+            Some(line) => write!(f, "{}:{line}: {message}", self.file.display())?,
+            None => write!(f, "{}: {message}", self.file.display())?,
+        }
+        write!(f, "\n  fix: {}", elide(&self.fix))
+    }
+}
+
+impl std::error::Error for ProtocolError {}
+
+// ---------------------------------------------------------------------------------------------
+// Stage 2: the validated study.
+
+/// How an ordered set (conditions, or the blocks of a condition) is ordered for a participant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ordering {
+    /// As written in the protocol.
+    Fixed,
+    /// A row of the balanced Latin square chosen by participant number.
+    LatinSquare,
+    /// A seeded shuffle per participant.
+    Random,
+}
+
+/// Which Latin-square row a participant gets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Assignment {
+    /// Row = participant number mod rows (P07 -> 7).
+    ParticipantNumber,
+    /// The least used row among completed sessions in the data folder (a slot counts as used
+    /// only when its session completes), ties to the lowest row.
+    NextFreeSlot,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Counterbalance {
+    pub conditions: Ordering,
+    pub blocks: Ordering,
+    pub assign: Assignment,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionSettings {
+    /// Countdown before the first trial of each block (and after a pause or redo).
+    pub countdown_s: f64,
+    /// Also count down before every trial (the paper started the next trial immediately).
+    pub countdown_every_trial: bool,
+    /// Minimum break between conditions; 0 = no break screen.
+    pub break_between_conditions_s: f64,
+    pub end_text: String,
+}
+
+/// A planner by registry name with its parameters (passed to `planners::build`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerSpec {
+    pub name: String,
+    pub params: toml::Table,
+}
+
+/// A block of trials: one scene, one robot, a number of trials of a fixed length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Block {
+    pub name: String,
+    /// The condition it belongs to ("" for practice).
+    pub condition: String,
+    pub scene: SceneKind,
+    pub trials: usize,
+    /// Ticks per trial.
+    pub steps: u32,
+    pub dt: f64,
+    /// None: no autonomous car (practice).
+    pub planner: Option<PlannerSpec>,
+    /// Ticks between planning calls; the robot executes the plan in between.
+    pub planning_period: u32,
+    pub reward: RewardWeights,
+    pub score_display: bool,
+    /// Jitter the start poses with the trial's seed.
+    pub jitter: bool,
+    /// The car model both cars drive (CARLO's point mass, as the paper's study did, or its
+    /// kinematic bicycle). Sessions of a version before the field drove the point mass.
+    #[serde(default = "point_mass")]
+    pub vehicle: Model,
+    /// Shown before the block's first trial (empty: nothing).
+    pub text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Condition {
+    pub name: String,
+    /// What figures and reports call it (e.g. "Unified (ours)"); the name when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    pub blocks: Vec<Block>,
+    /// Index into `Study::surveys`, asked after the condition's last block.
+    pub survey: Option<usize>,
+    pub text: String,
+}
+
+/// One question of a survey or of the demographics form. Every field a kind does not use is
+/// empty; the serde defaults read manifests of versions before the question types (a survey item
+/// without `kind` is a Likert item, a demographics field has no `left` and `right`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyItem {
+    pub id: String,
+    /// A few words for figures and reports (e.g. "Predictable"); the id when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub short: Option<String>,
+    pub text: String,
+    /// Labels of the two ends of a Likert scale or a slider.
+    #[serde(default)]
+    pub left: String,
+    #[serde(default)]
+    pub right: String,
+    /// May be left unanswered (logged as an empty response).
+    #[serde(default)]
+    pub optional: bool,
+    #[serde(default)]
+    pub kind: FieldKind,
+}
+
+/// The demographics form's fields are questions like a survey's.
+pub type DemographicField = SurveyItem;
+
+/// A NASA-TLX block of a survey (Hart & Staveland 1988): its six subscale items (and with
+/// `weights`, its 15 pairwise comparisons) are ordinary items of the survey, `<id>_<subscale>`
+/// and `<id>_pair_<a>_<b>`; this records which, so that `analyze` can score them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TlxBlock {
+    pub id: String,
+    pub weights: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveySpec {
+    pub name: String,
+    pub title: String,
+    /// Points of the Likert scale (1..=scale) of items without their own.
+    pub scale: u8,
+    pub items: Vec<SurveyItem>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tlx: Vec<TlxBlock>,
+}
+
+impl SurveySpec {
+    /// The Likert points of `item` (its own scale, or the survey's).
+    pub fn scale_of(&self, item: &SurveyItem) -> u8 {
+        match item.kind {
+            FieldKind::Likert { scale: Some(s) } => s,
+            _ => self.scale,
+        }
+    }
+}
+
+/// What kind of answer a question takes, and its limits. The names of the first three are those
+/// of the demographics form before the other types (so old manifests read back).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum FieldKind {
+    /// A number from `min` to `max`, typed.
+    Number { min: f64, max: f64 },
+    /// One of the options.
+    Choice { options: Vec<String> },
+    /// One line of at most 200 characters (the demographics form of versions before
+    /// [`FieldKind::FreeText`]; new protocols get `FreeText`).
+    Text,
+    /// 1..=scale between `left` and `right`; `None`: the survey's scale.
+    Likert { scale: Option<u8> },
+    /// Some of the options (logged joined by `|`, in the options' order), `min` to `max` of them.
+    Multi {
+        options: Vec<String>,
+        min: usize,
+        max: usize,
+        /// Options that stand alone ("None of these"): chosen, nothing else is.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        exclusive: Vec<String>,
+    },
+    /// Free text of `min_chars` to `max_chars` characters, on several lines if `multiline`.
+    FreeText {
+        multiline: bool,
+        min_chars: usize,
+        max_chars: usize,
+    },
+    /// A visual analogue scale from `min` to `max` in steps of `step`, between `left` and
+    /// `right`; no handle until the participant places it.
+    Slider { min: f64, max: f64, step: f64 },
+}
+
+impl Default for FieldKind {
+    fn default() -> Self {
+        FieldKind::Likert { scale: None }
+    }
+}
+
+impl FieldKind {
+    /// The protocol's name of the kind (`type = "..."`), as docs/protocols.md lists them.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FieldKind::Number { .. } => "number",
+            FieldKind::Choice { .. } => "choice",
+            FieldKind::Text | FieldKind::FreeText { .. } => "text",
+            FieldKind::Likert { .. } => "likert",
+            FieldKind::Multi { .. } => "multi",
+            FieldKind::Slider { .. } => "slider",
+        }
+    }
+}
+
+/// Separates the chosen options of a `multi` answer in surveys.csv.
+pub const MULTI_SEPARATOR: char = '|';
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Demographics {
+    pub title: String,
+    pub fields: Vec<DemographicField>,
+}
+
+impl Demographics {
+    /// The form as a survey named `demographics` (how it is shown, checked and logged).
+    pub fn as_survey(&self) -> SurveySpec {
+        SurveySpec {
+            name: "demographics".into(),
+            title: self.title.clone(),
+            scale: 7,
+            items: self.fields.clone(),
+            tlx: Vec::new(),
+        }
+    }
+}
+
+/// The consent screen, shown first: the participant ticks "I agree" before Continue, or
+/// declines, which ends the session with nothing but the decline recorded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Consent {
+    pub title: String,
+    pub text: String,
+    /// The tick box's label.
+    pub agree: String,
+    /// The end screen after declining.
+    pub declined_text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Instructions {
+    pub title: String,
+    pub text: String,
+}
+
+/// A validated protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    pub name: String,
+    pub title: String,
+    pub seed: u64,
+    pub counterbalance: Counterbalance,
+    pub session: SessionSettings,
+    /// Shown before everything else (versions before the field had none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consent: Option<Consent>,
+    pub demographics: Option<Demographics>,
+    pub instructions: Vec<Instructions>,
+    /// Practice blocks (condition ""), run before the conditions, never logged as trials.
+    pub practice: Vec<Block>,
+    pub surveys: Vec<SurveySpec>,
+    pub conditions: Vec<Condition>,
+}
+
+impl Study {
+    /// Number of recorded (non-practice) trials in the whole protocol.
+    pub fn total_trials(&self) -> usize {
+        self.conditions
+            .iter()
+            .flat_map(|c| &c.blocks)
+            .map(|b| b.trials)
+            .sum()
+    }
+
+    /// Replaces every block's planner (the `--planner` override); practice cars stay as written.
+    pub fn override_planner(&mut self, name: &str) -> anyhow::Result<()> {
+        let name = planners::canonical_name(name);
+        let name = name.as_str();
+        check_planner_name(name).map_err(|(msg, fix)| anyhow::anyhow!("{msg}\n  fix: {fix}"))?;
+        for block in self.conditions.iter_mut().flat_map(|c| c.blocks.iter_mut()) {
+            block.planner = Some(PlannerSpec {
+                name: name.to_string(),
+                params: toml::Table::new(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The world a block's trials run in (scene, dt and reward weights); what `replay` rebuilds.
+pub fn world_for(block: &Block) -> World {
+    let mut scene = block.scene.build();
+    if block.vehicle == Model::Bicycle {
+        // The scene's speeds and pedals; CARLO's bicycle steering limit (front wheel, rad) and
+        // friction (a constant deceleration).
+        let bicycle = |car: VehicleParams| VehicleParams {
+            model: Model::Bicycle,
+            max_steer: VehicleParams::default().max_steer,
+            friction: VehicleParams::default().friction,
+            ..car
+        };
+        scene.human_car = bicycle(scene.human_car);
+        scene.robot_car = bicycle(scene.robot_car);
+    }
+    World::new(scene, block.dt, block.reward)
+}
+
+fn point_mass() -> Model {
+    Model::PointMass
+}
+
+/// The line (from 1) of a byte offset in protocol text.
+pub(super) fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    // A span may start inside a multi-byte character only if toml is wrong; stay safe anyway.
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+pub(super) fn check_planner_name(name: &str) -> Result<(), (String, String)> {
+    if planners::NAMES.contains(&name) || PAPER_PLANNERS.contains(&name) {
+        return Ok(());
+    }
+    let mut known: Vec<&str> = planners::NAMES.to_vec();
+    known.extend(
+        PAPER_PLANNERS
+            .iter()
+            .filter(|n| !planners::NAMES.contains(n)),
+    );
+    Err((
+        format!("unknown planner '{name}'"),
+        format!("use one of: {}", known.join(", ")),
+    ))
+}
