@@ -66,9 +66,6 @@ impl Shard {
     }
 }
 
-/// A seed for one part of a run, mixed from the run's seed and the part's indices, so that
-/// human 7 is the same person whatever else runs ([`crate::seed::derive`]).
-
 /// What a run (or a shard) was: written to `run.json` beside the CSV so that `merge` can check
 /// that its inputs belong together.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
