@@ -14,6 +14,7 @@ pub mod interpolate;
 pub mod key_gate;
 pub mod lights;
 pub mod operator_window;
+mod paint;
 pub mod pause;
 pub mod study;
 pub mod watch;

@@ -77,7 +77,7 @@ impl OperatorWindow {
             .create_surface(window.clone())
             .context("creating the operator window's drawing surface")?;
         let (config, can_copy) =
-            super::window::surface_config(gpu, &surface, window.inner_size(), false)?;
+            super::paint::surface_config(gpu, &surface, window.inner_size(), false)?;
         surface.configure(&gpu.device, &config);
         let ctx = egui::Context::default();
         crate::ui::fonts::install(&ctx);
@@ -168,8 +168,8 @@ impl OperatorWindow {
             pixels_per_point: out.pixels_per_point,
         };
         let mut enc = gpu.device.create_command_encoder(&Default::default());
-        super::window::clear(&mut enc, &view);
-        let extra = super::window::paint_egui(
+        super::paint::clear(&mut enc, &view);
+        let extra = super::paint::paint_egui(
             &mut self.renderer,
             gpu,
             &mut enc,
