@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use influence_sim::cli::{
-    analyze, calibrate, headless, repair, replay, run, simulate, solve, sweep,
+    analyze, calibrate, check, headless, repair, replay, run, simulate, solve, sweep,
 };
 
 /// A driving simulator for studies of robots that influence humans over long-term interaction.
@@ -27,6 +27,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Re-simulate a logged session and verify every tick bit for bit.
     Replay(replay::ReplayArgs),
+    /// Validate a protocol and show its timeline, length, orders and balance, writing nothing.
+    Check(check::CheckArgs),
     /// Rebuild what a damaged session folder lost (its manifest.json) and report the rest.
     Repair(repair::RepairArgs),
     /// Statistics, report and plots from session or simulation data.
@@ -50,6 +52,7 @@ fn main() {
         Some(Command::Simulate(a)) => simulate::run(a),
         Some(Command::Sweep(a)) => sweep::run(a),
         Some(Command::Replay(a)) => replay::run(a),
+        Some(Command::Check(a)) => check::run(a),
         Some(Command::Repair(a)) => repair::run(a),
         Some(Command::Analyze(a)) => analyze::run(a),
         Some(Command::Solve(a)) => solve::run(a),

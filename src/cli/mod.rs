@@ -4,6 +4,7 @@
 
 pub mod analyze;
 pub mod calibrate;
+pub mod check;
 pub mod headless;
 pub mod repair;
 pub mod replay;

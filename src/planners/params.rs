@@ -176,10 +176,21 @@ impl<'a> Params<'a> {
         let unknown: Vec<&String> = self.table.keys().filter(|k| !used.contains(*k)).collect();
         if !unknown.is_empty() {
             let known: Vec<&String> = used.iter().collect();
+            let guesses: Vec<String> = unknown
+                .iter()
+                .filter_map(|u| {
+                    let best = known
+                        .iter()
+                        .min_by_key(|k| strsim::damerau_levenshtein(u, k))?;
+                    let close = strsim::damerau_levenshtein(u, best) <= 2.max(u.len() / 4);
+                    close.then(|| format!(" (did you mean '{best}' for '{u}'?)"))
+                })
+                .collect();
             bail!(
-                "planner '{}': unknown parameter(s) {:?}; known parameters: {:?}",
+                "planner '{}': unknown parameter(s) {:?}{}; known parameters: {:?}",
                 self.planner,
                 unknown,
+                guesses.concat(),
                 known
             );
         }

@@ -9,7 +9,7 @@ use crate::humans::RoleSwitchingDriver;
 use crate::humans::spec::RoleSwitchingSpec;
 use crate::influence::history::InteractionEvents;
 use crate::planners::{self, Hypothesis};
-use crate::seed::derive as derive_seed;
+use crate::seed;
 use crate::trial::{RobotDriver, Trial, TrialSpec};
 use crate::world::{SceneKind, World};
 use anyhow::{Result, bail};
@@ -101,8 +101,8 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
     let method_idx = cfg.methods.iter().position(|m| m == method).unwrap_or(0) as u64;
     // The human (and the starts) do not depend on the method: both robots meet the same person.
     let spec = cfg.spec_of(human)?;
-    let mut driver = RoleSwitchingDriver::new(&spec, derive_seed(cfg.seed, &[human as u64]));
-    let mut starts = ChaCha8Rng::seed_from_u64(derive_seed(cfg.seed, &[human as u64, 1]));
+    let mut driver = RoleSwitchingDriver::new(&spec, seed::derive(cfg.seed, &[human as u64]));
+    let mut starts = ChaCha8Rng::seed_from_u64(seed::derive(cfg.seed, &[human as u64, 1]));
     // Unified plans whole interactions: tell it how long one is.
     let mut params = toml::Table::new();
     if method == "unified" {
@@ -115,7 +115,7 @@ pub fn run_human(cfg: &Sim1Config, human: usize, method: &str) -> Result<Vec<Row
     let planner = planners::build(
         method,
         &params,
-        derive_seed(cfg.seed, &[human as u64, 1000 + method_idx]),
+        seed::derive(cfg.seed, &[human as u64, 1000 + method_idx]),
     )?;
     let mut robot = RobotDriver::sync(planner, world.clone(), st.plan_every as u32);
     let mut history: Vec<InteractionEvents> = Vec::with_capacity(cfg.interactions);

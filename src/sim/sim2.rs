@@ -3,7 +3,7 @@
 use super::output::sort_rows;
 use super::{Row, RunMeta, Shard, run_jobs};
 use crate::humans::{HumanSpec, toy_human};
-use crate::seed::derive as derive_seed;
+use crate::seed;
 use crate::toys::planners::{ToyObservation, ToyPlanner, ToyStep};
 use crate::toys::{RobotMemory, ToyKind, run_actions};
 use anyhow::Result;
@@ -59,12 +59,16 @@ pub fn run_human(
         .unwrap_or(0) as u64;
     // The human's seed does not depend on the method: both robots meet the same person.
     let spec = cfg.spec_of(human)?;
-    let mut person = toy_human(&spec, kind, derive_seed(cfg.seed, &[env_idx, human as u64]))?;
+    let mut person = toy_human(
+        &spec,
+        kind,
+        seed::derive(cfg.seed, &[env_idx, human as u64]),
+    )?;
     let mut planner = factory(
         kind,
         method,
         &spec,
-        derive_seed(cfg.seed, &[env_idx, human as u64, 1000 + method_idx]),
+        seed::derive(cfg.seed, &[env_idx, human as u64, 1000 + method_idx]),
     )?;
     let mut memory = RobotMemory::default();
     let mut rows = Vec::with_capacity(cfg.interactions);

@@ -10,8 +10,21 @@ const READ_S: f64 = 20.0;
 const FIELD_S: f64 = 10.0;
 const ITEM_S: f64 = 6.0;
 
+/// The rules of thumb behind an estimate, as `influence-sim check` states them.
+pub fn assumptions() -> Vec<String> {
+    vec![
+        "each trial and practice drive runs its full length (steps x dt), with its countdown"
+            .into(),
+        format!(
+            "a text screen (consent, instructions, a block's or condition's text) takes {READ_S} s"
+        ),
+        format!("a demographics field takes {FIELD_S} s, a survey item {ITEM_S} s"),
+        "a break between conditions takes the protocol's break_between_conditions_s".into(),
+    ]
+}
+
 /// What the launcher says about a protocol.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Estimate {
     pub recorded_trials: usize,
     pub practice_trials: usize,

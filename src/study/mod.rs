@@ -16,6 +16,7 @@ pub mod log;
 pub mod participant;
 pub mod pilot;
 pub mod plan;
+pub mod preview;
 pub mod protocol;
 pub mod repair;
 pub mod resume;

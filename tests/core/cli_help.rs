@@ -10,6 +10,8 @@ const SUBCOMMANDS: &[&str] = &[
     "analyze",
     "solve",
     "calibrate",
+    "check",
+    "repair",
 ];
 
 fn help(args: &[&str]) -> String {

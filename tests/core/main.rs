@@ -30,6 +30,7 @@ mod solver_search;
 mod solver_tiger;
 mod study_beliefs;
 mod study_chain;
+mod study_check;
 mod study_counterbalance;
 mod study_damage;
 mod study_errors;

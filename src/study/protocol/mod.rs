@@ -48,19 +48,27 @@ pub fn hash(text: &str) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// A toml/serde error with the most helpful fix we can name for its kind.
+/// A toml/serde error with the most helpful fix we can name for its kind, and its Rust type
+/// names (`i64`, `u64`) said as a person reads them.
 fn toml_error(e: &toml::de::Error, text: &str, file: &Path) -> ProtocolError {
-    let message = e.message().trim().to_string();
+    let message = plain_types(e.message().trim());
     let fix = if message.starts_with("missing field") {
         let field = message.split('`').nth(1).unwrap_or("the field");
-        format!(
-            "add `{field} = ...` to the table at this line (docs/protocols.md lists every field)"
-        )
+        missing_fix(field)
     } else if message.starts_with("unknown field") {
-        "remove or rename the field; the message lists the fields this table accepts".into()
-    } else if message.starts_with("invalid type") {
-        "write the value with the type the message expects (numbers without quotes, names in \
-         \"quotes\", lists in [brackets])"
+        let field = message.split('`').nth(1).unwrap_or("");
+        let top_level = message.contains("`study`, `defaults`");
+        if top_level && ["name", "title", "seed"].contains(&field) {
+            format!("`{field}` belongs in the [study] table: add the line [study] above it")
+        } else {
+            "remove or rename the field; the message lists the fields this table accepts".into()
+        }
+    } else if message.starts_with("invalid value") && message.contains("of 0 or more") {
+        "write a whole number of 0 or more (seeds and counts cannot be negative), e.g. 7".into()
+    } else if message.starts_with("invalid type") || message.starts_with("invalid value") {
+        "write the value the message expects: whole numbers without quotes or a decimal point \
+         (200), other numbers without quotes (0.05), names in \"quotes\", true or false, lists \
+         in [brackets]"
             .into()
     } else if message.starts_with("unknown variant") {
         "use one of the values the message lists".into()
@@ -82,6 +90,43 @@ fn toml_error(e: &toml::de::Error, text: &str, file: &Path) -> ProtocolError {
         line,
         message: elide(&message),
         fix,
+    }
+}
+
+/// serde's type names as a protocol's reader knows them.
+fn plain_types(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, plain) in [
+        ("expected u64", "expected a whole number of 0 or more"),
+        ("expected u32", "expected a whole number of 0 or more"),
+        ("expected usize", "expected a whole number of 0 or more"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+        ("floating point `", "decimal number `"),
+    ] {
+        m = m.replace(rust, plain);
+    }
+    m
+}
+
+/// What to add for a missing field: a table gets its header and fields, a key its line.
+fn missing_fix(field: &str) -> String {
+    match field {
+        "study" => "add a [study] table at the top, with its fields: name = \"my_study\", \
+                    title = \"...\" and seed = 1 (docs/protocols.md, \"[study]\")"
+            .into(),
+        "conditions" => "add at least one [[conditions]] table with its [[conditions.blocks]] \
+                         (docs/protocols.md, \"[[conditions]]\")"
+            .into(),
+        "blocks" => "add at least one [[conditions.blocks]] table under this condition \
+                     (docs/protocols.md, \"[[conditions.blocks]]\")"
+            .into(),
+        _ => format!(
+            "add `{field} = ...` to the table at this line (docs/protocols.md lists every field)"
+        ),
     }
 }
 

@@ -1,0 +1,306 @@
+//! What a protocol will do, before anyone runs it (`influence-sim check`): the timeline a
+//! participant sees with its durations, the session's estimated length and the rules behind it,
+//! the orders participants 1..N get, and whether each counterbalanced factor is balanced at N.
+//! Nothing is written: the orders are computed as a session computes them (`plan`,
+//! `counterbalance`), from participant IDs P01..PN.
+
+use super::counterbalance::{self, balanced_latin_square};
+use super::estimate::{self, Estimate, step_s};
+use super::plan::{self, Order, Step};
+use super::protocol::{Assignment, Ordering, Study};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One line of the timeline: a step, or a run of trials of one block, with its expected length.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimelineLine {
+    pub what: String,
+    /// Steps the line stands for (a block's trials, a practice block's drives), else 1.
+    pub count: usize,
+    pub seconds: f64,
+}
+
+/// The order one participant gets.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParticipantOrder {
+    pub participant: String,
+    /// The Latin-square row the session records (`latin_square_row` in the manifest: the
+    /// participant number, or the free slot), None when no factor uses a square.
+    pub row: Option<u64>,
+    /// The row of the condition order's square it picks (1-based), when conditions use one.
+    pub square_row: Option<usize>,
+    pub conditions: Vec<String>,
+    /// Per condition, in the participant's condition order: its blocks in order.
+    pub blocks: Vec<Vec<String>>,
+}
+
+/// How often each possible order of one factor comes up among participants 1..N.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Balance {
+    /// "condition order", or "block order in <condition>".
+    pub factor: String,
+    /// fixed, latin_square or random.
+    pub how: String,
+    /// Each order (names joined by " > ") and how many participants get it; for a Latin square
+    /// every row's order, used or not.
+    pub counts: Vec<(String, usize)>,
+    pub balanced: bool,
+    /// For a Latin square: the smallest N at which it is balanced (its number of rows).
+    pub balanced_every: Option<usize>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Preview {
+    pub study: String,
+    pub participants: usize,
+    pub timeline: Vec<TimelineLine>,
+    pub estimate: Estimate,
+    pub assumptions: Vec<String>,
+    pub orders: Vec<ParticipantOrder>,
+    pub balance: Vec<Balance>,
+    pub notes: Vec<String>,
+}
+
+/// The preview of `study` for participants P01..P`n`.
+pub fn preview(study: &Study, n: usize) -> Result<Preview, String> {
+    let ids = participant_ids(n);
+    let orders = orders(study, &ids)?;
+    let order_1 = match orders.first() {
+        Some((o, _)) => o.clone(),
+        None => {
+            return Err("check needs at least one participant (--participants 1 or more)".into());
+        }
+    };
+    let balance = balance(study, &orders);
+    let notes = notes(study, &orders);
+    Ok(Preview {
+        study: study.name.clone(),
+        participants: n,
+        timeline: timeline(study, &plan::steps(study, &order_1)),
+        estimate: estimate::estimate(study),
+        assumptions: estimate::assumptions(),
+        orders: orders.into_iter().map(|(_, o)| o).collect(),
+        balance,
+        notes,
+    })
+}
+
+/// P01..Pn, zero-padded to at least two digits, as the docs' examples number participants.
+fn participant_ids(n: usize) -> Vec<String> {
+    let width = n.to_string().len().max(2);
+    (1..=n).map(|i| format!("P{i:0width$}")).collect()
+}
+
+/// Each participant's order as a session would pick it, participants completing in turn (for
+/// `assign = "next_free_slot"`, the rows used before).
+fn orders(study: &Study, ids: &[String]) -> Result<Vec<(Order, ParticipantOrder)>, String> {
+    let n_rows = balanced_latin_square(study.conditions.len()).len();
+    let mut used: Vec<usize> = Vec::new();
+    let mut out = Vec::new();
+    for id in ids {
+        let row = counterbalance::row_for(study.counterbalance.assign, id, n_rows, &used)?;
+        if study.counterbalance.assign == Assignment::NextFreeSlot {
+            used.push(row as usize);
+        }
+        let order = Order::for_participant(study, id, study.seed, row);
+        let (conditions, blocks) = order.names(study);
+        let square = (study.counterbalance.conditions == Ordering::LatinSquare)
+            .then(|| (row % n_rows.max(1) as u64) as usize + 1);
+        let shown = ParticipantOrder {
+            participant: id.clone(),
+            row: order.latin_square_row,
+            square_row: square,
+            conditions,
+            blocks,
+        };
+        out.push((order, shown));
+    }
+    Ok(out)
+}
+
+/// The steps with each block's trials (and each practice block's drives) on one line.
+fn timeline(study: &Study, steps: &[Step]) -> Vec<TimelineLine> {
+    let mut out: Vec<TimelineLine> = Vec::new();
+    let mut last_group: Option<String> = None;
+    for step in steps {
+        let (group, what) = describe(study, step);
+        let seconds = step_s(study, step);
+        match (&group, out.last_mut()) {
+            (Some(g), Some(line)) if last_group.as_ref() == Some(g) => {
+                line.count += 1;
+                line.seconds += seconds;
+            }
+            _ => out.push(TimelineLine {
+                what,
+                count: 1,
+                seconds,
+            }),
+        }
+        last_group = group;
+    }
+    out
+}
+
+/// A step's line, and the group its repeats share (a block's trials).
+fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
+    match step {
+        Step::Consent => (None, "consent".into()),
+        Step::Demographics => {
+            let n = study.demographics.as_ref().map_or(0, |d| d.fields.len());
+            let fields = if n == 1 { "field" } else { "fields" };
+            (None, format!("demographics form ({n} {fields})"))
+        }
+        Step::Instructions(i) => (
+            None,
+            format!("instructions: {}", study.instructions[*i].title),
+        ),
+        Step::Text { title, .. } => (None, format!("text screen: {title}")),
+        Step::Practice { block, .. } => {
+            let b = &study.practice[*block];
+            let what = format!("practice '{}' ({}), drives", b.name, b.scene.name());
+            (Some(format!("practice:{block}")), what)
+        }
+        Step::Trial(slot) => {
+            let b = plan::block_of(study, slot);
+            let planner = b.planner.as_ref().map_or("no robot", |p| p.name.as_str());
+            let what = format!(
+                "condition '{}', block '{}' ({}, {planner}), trials",
+                study.conditions[slot.condition].name,
+                b.name,
+                b.scene.name()
+            );
+            (
+                Some(format!("trial:{}:{}", slot.condition, slot.block)),
+                what,
+            )
+        }
+        Step::Survey { survey, .. } => {
+            let s = &study.surveys[*survey];
+            (
+                None,
+                format!("survey '{}' ({} items)", s.name, s.items.len()),
+            )
+        }
+        Step::Break { .. } => (None, "break".into()),
+        Step::End => (None, "end".into()),
+    }
+}
+
+fn how(o: Ordering) -> &'static str {
+    match o {
+        Ordering::Fixed => "fixed",
+        Ordering::LatinSquare => "latin_square",
+        Ordering::Random => "random",
+    }
+}
+
+/// The balance of the condition order and of each condition's block order.
+fn balance(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<Balance> {
+    let cb = &study.counterbalance;
+    let names = |c: usize, idx: &[usize]| -> String {
+        idx.iter()
+            .map(|&b| study.conditions[c].blocks[b].name.as_str())
+            .collect::<Vec<_>>()
+            .join(" > ")
+    };
+    let cond_names = |idx: &[usize]| -> String {
+        idx.iter()
+            .map(|&c| study.conditions[c].name.as_str())
+            .collect::<Vec<_>>()
+            .join(" > ")
+    };
+    let mut out = vec![factor(
+        "condition order".into(),
+        cb.conditions,
+        study.conditions.len(),
+        orders.iter().map(|(o, _)| o.conditions.clone()).collect(),
+        &cond_names,
+    )];
+    for (c, cond) in study.conditions.iter().enumerate() {
+        if cond.blocks.len() > 1 {
+            out.push(factor(
+                format!("block order in {}", cond.name),
+                cb.blocks,
+                cond.blocks.len(),
+                orders.iter().map(|(o, _)| o.blocks[c].clone()).collect(),
+                &|idx| names(c, idx),
+            ));
+        }
+    }
+    out
+}
+
+fn factor(
+    name: String,
+    ordering: Ordering,
+    n_items: usize,
+    seen: Vec<Vec<usize>>,
+    label: &dyn Fn(&[usize]) -> String,
+) -> Balance {
+    let mut counts: BTreeMap<Vec<usize>, usize> = BTreeMap::new();
+    let square = balanced_latin_square(n_items);
+    if ordering == Ordering::LatinSquare {
+        for row in &square {
+            counts.insert(row.clone(), 0);
+        }
+    }
+    for o in seen {
+        *counts.entry(o).or_default() += 1;
+    }
+    let balanced = match ordering {
+        Ordering::Fixed => true,
+        Ordering::LatinSquare => {
+            let first = counts.values().next().copied();
+            counts.values().all(|&c| Some(c) == first)
+        }
+        Ordering::Random => false,
+    };
+    let mut counts: Vec<(String, usize)> =
+        counts.into_iter().map(|(k, v)| (label(&k), v)).collect();
+    if ordering == Ordering::LatinSquare {
+        // In the square's row order, as the manifest's rows count.
+        counts.sort_by_key(|(k, _)| square.iter().position(|r| label(r) == *k));
+    }
+    Balance {
+        factor: name,
+        how: how(ordering).into(),
+        counts,
+        balanced,
+        balanced_every: (ordering == Ordering::LatinSquare).then_some(square.len()),
+    }
+}
+
+/// What a researcher should know about the design that the counts alone do not say.
+fn notes(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<String> {
+    let cb = &study.counterbalance;
+    let mut out = Vec::new();
+    let blocks_vary = study.conditions.iter().any(|c| c.blocks.len() > 1);
+    if cb.conditions == Ordering::LatinSquare
+        && cb.blocks == Ordering::LatinSquare
+        && study.conditions.len() > 1
+        && blocks_vary
+    {
+        let joint: std::collections::BTreeSet<(&Vec<usize>, &Vec<Vec<usize>>)> = orders
+            .iter()
+            .map(|(o, _)| (&o.conditions, &o.blocks))
+            .collect();
+        let conds: std::collections::BTreeSet<&Vec<usize>> =
+            orders.iter().map(|(o, _)| &o.conditions).collect();
+        if joint.len() == conds.len() {
+            out.push(
+                "the block orders are tied to the condition order: one Latin-square row (the \
+                 participant's) picks both, so each condition order always comes with the same \
+                 block orders; make one of them random to separate them"
+                    .into(),
+            );
+        }
+    }
+    if cb.assign == Assignment::ParticipantNumber && cb.conditions == Ordering::LatinSquare {
+        out.push(
+            "the order is picked by participant number (P01, P02, ...): number participants \
+             without gaps for the counts above to hold"
+                .into(),
+        );
+    }
+    out
+}
