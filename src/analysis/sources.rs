@@ -277,13 +277,12 @@ fn refuse_mixed(
     Ok(())
 }
 
-/// Condition orders in one counterbalancing cycle of `study`.
+/// Orders in one counterbalancing cycle of `study` (crossed: pairs of condition and block
+/// orders).
 fn orders(study: &crate::study::protocol::Study) -> usize {
     use crate::study::protocol::Ordering;
     match study.counterbalance.conditions {
-        Ordering::LatinSquare => {
-            crate::study::counterbalance::balanced_latin_square(study.conditions.len()).len()
-        }
+        Ordering::LatinSquare => crate::study::counterbalance::cycle(study),
         Ordering::Fixed | Ordering::Random => 1,
     }
 }

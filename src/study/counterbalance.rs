@@ -1,7 +1,7 @@
 //! Condition orders: balanced Latin squares (Williams designs) by participant number, or a seeded
 //! random order (seeded by `crate::seed`).
 
-use super::protocol::{Assignment, Ordering};
+use super::protocol::{Assignment, Ordering, Study};
 use crate::seed::{self, Stream};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -107,6 +107,32 @@ pub fn order(
             v
         }
     }
+}
+
+/// The rows of one counterbalancing cycle: the condition order's square (R_c rows) or, with
+/// `crossed = true`, R_c times the least common multiple of the block squares' rows, so that
+/// every pair of condition order and block orders comes up once.
+pub fn cycle(study: &Study) -> usize {
+    let conditions = balanced_latin_square(study.conditions.len()).len().max(1);
+    if !study.counterbalance.crossed {
+        return conditions;
+    }
+    conditions * block_cycle(study)
+}
+
+/// The least common multiple of the block squares' rows (1 without crossing).
+pub fn block_cycle(study: &Study) -> usize {
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    study
+        .conditions
+        .iter()
+        .map(|c| balanced_latin_square(c.blocks.len()).len().max(1))
+        .fold(1, |l, r| l / gcd(l, r) * r)
 }
 
 /// The least used Latin-square row given the rows of completed sessions, lowest on ties.

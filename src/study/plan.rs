@@ -28,6 +28,15 @@ impl Order {
             participant,
             0,
         );
+        // Crossed: the block row is the participant row's quotient by the condition square's rows,
+        // so that it runs through its square independently of the condition row.
+        let block_row = if cb.crossed {
+            row / counterbalance::balanced_latin_square(study.conditions.len())
+                .len()
+                .max(1) as u64
+        } else {
+            row
+        };
         let blocks = study
             .conditions
             .iter()
@@ -36,7 +45,7 @@ impl Order {
                 counterbalance::order(
                     c.blocks.len(),
                     cb.blocks,
-                    row,
+                    block_row,
                     seed,
                     participant,
                     1 + i as u64,

@@ -14,7 +14,11 @@ use std::collections::BTreeMap;
 /// One line of the timeline: a step, or a run of trials of one block, with its expected length.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TimelineLine {
+    /// Seconds from the session's start.
+    pub starts_s: f64,
     pub what: String,
+    /// What the line repeats ("trial", "drive"), None for a single step.
+    pub unit: Option<String>,
     /// Steps the line stands for (a block's trials, a practice block's drives), else 1.
     pub count: usize,
     pub seconds: f64,
@@ -24,11 +28,10 @@ pub struct TimelineLine {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ParticipantOrder {
     pub participant: String,
-    /// The Latin-square row the session records (`latin_square_row` in the manifest: the
-    /// participant number, or the free slot), None when no factor uses a square.
+    /// The row the session records (`latin_square_row` in the manifest: the participant
+    /// number, or the free slot from 0), None when no factor uses a square; each square takes it
+    /// modulo its number of rows.
     pub row: Option<u64>,
-    /// The row of the condition order's square it picks (1-based), when conditions use one.
-    pub square_row: Option<usize>,
     pub conditions: Vec<String>,
     /// Per condition, in the participant's condition order: its blocks in order.
     pub blocks: Vec<Vec<String>>,
@@ -58,6 +61,8 @@ pub struct Preview {
     pub assumptions: Vec<String>,
     pub orders: Vec<ParticipantOrder>,
     pub balance: Vec<Balance>,
+    /// The smallest N at which every factor that can be balanced is (None: none can).
+    pub all_balanced_every: Option<usize>,
     pub notes: Vec<String>,
 }
 
@@ -72,6 +77,7 @@ pub fn preview(study: &Study, n: usize) -> Result<Preview, String> {
         }
     };
     let balance = balance(study, &orders);
+    let all_balanced_every = balance.iter().filter_map(|b| b.balanced_every).reduce(lcm);
     let notes = notes(study, &orders);
     Ok(Preview {
         study: study.name.clone(),
@@ -81,20 +87,29 @@ pub fn preview(study: &Study, n: usize) -> Result<Preview, String> {
         assumptions: estimate::assumptions(),
         orders: orders.into_iter().map(|(_, o)| o).collect(),
         balance,
+        all_balanced_every,
         notes,
     })
 }
 
-/// P01..Pn, zero-padded to at least two digits, as the docs' examples number participants.
+/// P01..Pn (P01..P99, then P100, ...), as the docs number participants; a random order is
+/// seeded by the exact ID, so P01's is not P1's or P001's.
 fn participant_ids(n: usize) -> Vec<String> {
-    let width = n.to_string().len().max(2);
-    (1..=n).map(|i| format!("P{i:0width$}")).collect()
+    (1..=n).map(|i| format!("P{i:02}")).collect()
+}
+
+fn lcm(a: usize, b: usize) -> usize {
+    let (mut x, mut y) = (a, b);
+    while y != 0 {
+        (x, y) = (y, x % y);
+    }
+    a / x.max(1) * b
 }
 
 /// Each participant's order as a session would pick it, participants completing in turn (for
 /// `assign = "next_free_slot"`, the rows used before).
 fn orders(study: &Study, ids: &[String]) -> Result<Vec<(Order, ParticipantOrder)>, String> {
-    let n_rows = balanced_latin_square(study.conditions.len()).len();
+    let n_rows = counterbalance::cycle(study);
     let mut used: Vec<usize> = Vec::new();
     let mut out = Vec::new();
     for id in ids {
@@ -104,12 +119,9 @@ fn orders(study: &Study, ids: &[String]) -> Result<Vec<(Order, ParticipantOrder)
         }
         let order = Order::for_participant(study, id, study.seed, row);
         let (conditions, blocks) = order.names(study);
-        let square = (study.counterbalance.conditions == Ordering::LatinSquare)
-            .then(|| (row % n_rows.max(1) as u64) as usize + 1);
         let shown = ParticipantOrder {
             participant: id.clone(),
             row: order.latin_square_row,
-            square_row: square,
             conditions,
             blocks,
         };
@@ -122,6 +134,7 @@ fn orders(study: &Study, ids: &[String]) -> Result<Vec<(Order, ParticipantOrder)
 fn timeline(study: &Study, steps: &[Step]) -> Vec<TimelineLine> {
     let mut out: Vec<TimelineLine> = Vec::new();
     let mut last_group: Option<String> = None;
+    let mut at = 0.0;
     for step in steps {
         let (group, what) = describe(study, step);
         let seconds = step_s(study, step);
@@ -131,11 +144,17 @@ fn timeline(study: &Study, steps: &[Step]) -> Vec<TimelineLine> {
                 line.seconds += seconds;
             }
             _ => out.push(TimelineLine {
+                starts_s: at,
                 what,
+                unit: group
+                    .as_ref()
+                    .and_then(|g| g.split(':').next())
+                    .map(|u| if u == "practice" { "drive" } else { "trial" }.to_string()),
                 count: 1,
                 seconds,
             }),
         }
+        at += seconds;
         last_group = group;
     }
     out
@@ -154,17 +173,29 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
             None,
             format!("instructions: {}", study.instructions[*i].title),
         ),
-        Step::Text { title, .. } => (None, format!("text screen: {title}")),
+        Step::Text { title, text, .. } => {
+            let first: String = text
+                .split_whitespace()
+                .take(8)
+                .collect::<Vec<_>>()
+                .join(" ");
+            let more = if text.split_whitespace().count() > 8 {
+                " ..."
+            } else {
+                ""
+            };
+            (None, format!("text screen '{title}': \"{first}{more}\""))
+        }
         Step::Practice { block, .. } => {
             let b = &study.practice[*block];
-            let what = format!("practice '{}' ({}), drives", b.name, b.scene.name());
+            let what = format!("practice '{}' ({})", b.name, b.scene.name());
             (Some(format!("practice:{block}")), what)
         }
         Step::Trial(slot) => {
             let b = plan::block_of(study, slot);
             let planner = b.planner.as_ref().map_or("no robot", |p| p.name.as_str());
             let what = format!(
-                "condition '{}', block '{}' ({}, {planner}), trials",
+                "condition '{}', block '{}' ({}, {planner})",
                 study.conditions[slot.condition].name,
                 b.name,
                 b.scene.name()
@@ -216,15 +247,23 @@ fn balance(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<Balance> 
         orders.iter().map(|(o, _)| o.conditions.clone()).collect(),
         &cond_names,
     )];
+    if cb.crossed {
+        out.push(crossed(study, orders));
+    }
     for (c, cond) in study.conditions.iter().enumerate() {
         if cond.blocks.len() > 1 {
-            out.push(factor(
+            let mut f = factor(
                 format!("block order in {}", cond.name),
                 cb.blocks,
                 cond.blocks.len(),
                 orders.iter().map(|(o, _)| o.blocks[c].clone()).collect(),
                 &|idx| names(c, idx),
-            ));
+            );
+            if cb.crossed {
+                // The block row steps once per cycle of the condition square.
+                f.balanced_every = Some(counterbalance::cycle(study));
+            }
+            out.push(f);
         }
     }
     out
@@ -247,6 +286,11 @@ fn factor(
     for o in seen {
         *counts.entry(o).or_default() += 1;
     }
+    let ordering = if n_items <= 1 {
+        Ordering::Fixed
+    } else {
+        ordering
+    };
     let balanced = match ordering {
         Ordering::Fixed => true,
         Ordering::LatinSquare => {
@@ -270,6 +314,54 @@ fn factor(
     }
 }
 
+/// A condition order and the block orders of each condition (by condition index).
+type Pair = (Vec<usize>, Vec<Vec<usize>>);
+
+/// The pairs of condition order and block orders of a crossed design: every pair of one cycle
+/// (counted from zero) against those participants get.
+fn crossed(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Balance {
+    let cycle = counterbalance::cycle(study);
+    let key = |o: &Order| (o.conditions.clone(), o.blocks.clone());
+    let mut counts: Vec<(Pair, usize)> = (0..cycle as u64)
+        .map(|row| {
+            (
+                key(&Order::for_participant(study, "P1", study.seed, row)),
+                0,
+            )
+        })
+        .collect();
+    for (o, _) in orders {
+        if let Some(slot) = counts.iter_mut().find(|(k, _)| *k == key(o)) {
+            slot.1 += 1;
+        }
+    }
+    let label = |(c, b): &Pair| {
+        let conds: Vec<&str> = c
+            .iter()
+            .map(|&i| study.conditions[i].name.as_str())
+            .collect();
+        let blocks: Vec<String> = c
+            .iter()
+            .map(|&i| {
+                let bs: Vec<&str> = b[i]
+                    .iter()
+                    .map(|&j| study.conditions[i].blocks[j].name.as_str())
+                    .collect();
+                bs.join(" > ")
+            })
+            .collect();
+        format!("{} | {}", conds.join(" > "), blocks.join("; "))
+    };
+    let first = counts.first().map(|(_, n)| *n);
+    Balance {
+        factor: "condition order x block orders".into(),
+        how: "crossed".into(),
+        balanced: counts.iter().all(|(_, n)| Some(*n) == first),
+        counts: counts.iter().map(|(k, n)| (label(k), *n)).collect(),
+        balanced_every: Some(cycle),
+    }
+}
+
 /// What a researcher should know about the design that the counts alone do not say.
 fn notes(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<String> {
     let cb = &study.counterbalance;
@@ -290,10 +382,25 @@ fn notes(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<String> {
             out.push(
                 "the block orders are tied to the condition order: one Latin-square row (the \
                  participant's) picks both, so each condition order always comes with the same \
-                 block orders; make one of them random to separate them"
+                 block orders; crossed = true in [counterbalance] crosses them"
                     .into(),
             );
         }
+    }
+    let random = cb.conditions == Ordering::Random || cb.blocks == Ordering::Random;
+    if random {
+        out.push(
+            "a random order is seeded by the exact participant ID: P01, P1 and P001 get \
+             different orders"
+                .into(),
+        );
+    }
+    if cb.assign == Assignment::NextFreeSlot {
+        out.push(
+            "next_free_slot: these orders assume an empty data folder and sessions that complete \
+             one after another; an unfinished session does not use up its slot"
+                .into(),
+        );
     }
     if cb.assign == Assignment::ParticipantNumber && cb.conditions == Ordering::LatinSquare {
         out.push(

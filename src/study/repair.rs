@@ -188,7 +188,7 @@ fn rebuild_manifest(opts: &RepairOptions, report: &mut RepairReport) -> anyhow::
     }
     let seed = opts.seed.unwrap_or(study.seed);
     let rows = log::read_trials(dir)?;
-    let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
+    let n_rows = counterbalance::cycle(&study);
     // The participant's own row first (what `participant_number` assignment gives), then the
     // others (`next_free_slot` depends on the data folder at the time).
     let mut candidates: Vec<u64> = participant_number(&participant).into_iter().collect();

@@ -90,6 +90,91 @@ fn next_free_slot_orders_fill_the_square_in_turn() {
     assert!(p.balance[0].balanced, "{:?}", p.balance[0]);
     let rows: Vec<Option<u64>> = p.orders.iter().map(|o| o.row).collect();
     assert_eq!(rows, vec![Some(0), Some(1), Some(0), Some(1)]);
+    assert!(
+        p.notes.iter().any(|n| n.contains("empty data folder")),
+        "{:?}",
+        p.notes
+    );
+}
+
+/// demo.toml with its blocks in Latin-square orders, crossed with the condition order.
+fn crossed_demo() -> String {
+    std::fs::read_to_string(root().join("study_protocols/demo.toml"))
+        .unwrap()
+        .replace(
+            "blocks = \"fixed\"\nassign = \"participant_number\"",
+            "blocks = \"latin_square\"\nassign = \"participant_number\"\ncrossed = true",
+        )
+}
+
+#[test]
+fn a_crossed_design_gives_every_pair_of_orders_once_per_cycle() {
+    let text = crossed_demo();
+    assert!(text.contains("crossed = true"));
+    let study = protocol::parse(&text, Path::new("crossed.toml")).unwrap();
+    assert_eq!(influence_sim::study::counterbalance::cycle(&study), 4);
+    let p = preview(&study, 4).unwrap();
+    let pairs: std::collections::BTreeSet<_> = p
+        .orders
+        .iter()
+        .map(|o| (o.conditions.clone(), o.blocks.clone()))
+        .collect();
+    assert_eq!(pairs.len(), 4, "{:?}", p.orders);
+    let joint = p.balance.iter().find(|b| b.how == "crossed").unwrap();
+    assert!(
+        joint.balanced && joint.counts.iter().all(|(_, n)| *n == 1),
+        "{joint:?}"
+    );
+    assert!(!p.notes.iter().any(|n| n.contains("tied")), "{:?}", p.notes);
+    // Without crossing, the same square row picks both: two of the four pairs only.
+    let tied = text.replace("crossed = true\n", "");
+    let p = preview(&protocol::parse(&tied, Path::new("tied.toml")).unwrap(), 4).unwrap();
+    let pairs: std::collections::BTreeSet<_> = p
+        .orders
+        .iter()
+        .map(|o| (o.conditions.clone(), o.blocks.clone()))
+        .collect();
+    assert_eq!(pairs.len(), 2);
+    assert!(p.notes.iter().any(|n| n.contains("tied")), "{:?}", p.notes);
+}
+
+#[test]
+fn crossed_needs_two_latin_squares() {
+    let text = crossed_demo().replace("blocks = \"latin_square\"", "blocks = \"random\"");
+    let err = protocol::parse(&text, Path::new("c.toml")).unwrap_err();
+    assert!(
+        err.line.is_some() && err.to_string().contains("latin_square"),
+        "{err}"
+    );
+}
+
+#[test]
+fn crossed_sessions_run_the_orders_check_shows() {
+    use influence_sim::study::headless::{self, HeadlessOptions};
+    use influence_sim::study::log;
+    let dir = tempfile::tempdir().unwrap();
+    let protocol = dir.path().join("crossed.toml");
+    let text = crossed_demo().replace("trials = 3", "trials = 1");
+    std::fs::write(&protocol, &text).unwrap();
+    let study = protocol::load(&protocol).unwrap();
+    let p = preview(&study, 4).unwrap();
+    for shown in &p.orders {
+        let report = headless::run(&HeadlessOptions {
+            protocol: protocol.clone(),
+            participant: shown.participant.clone(),
+            human: "lane_keeper".into(),
+            out: dir.path().join("data"),
+            seed: None,
+            planner: Some("hold_lane".into()),
+            new_session: false,
+            population: None,
+        })
+        .unwrap();
+        let m = log::read_manifest(&report.session_dir).unwrap();
+        assert_eq!(m.condition_order, shown.conditions, "{}", shown.participant);
+        assert_eq!(m.block_order, shown.blocks, "{}", shown.participant);
+        assert_eq!(m.latin_square_row, shown.row);
+    }
 }
 
 #[test]

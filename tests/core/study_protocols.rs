@@ -86,7 +86,7 @@ const CASES: &[(&str, usize, &str, &str)] = &[
         "broken_wrong_type.toml",
         16,
         "invalid type",
-        "type the message expects",
+        "the value the message expects",
     ),
     (
         "broken_unknown_planner.toml",

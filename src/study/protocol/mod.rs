@@ -106,6 +106,8 @@ fn plain_types(message: &str) -> String {
         ("expected f32", "expected a number"),
         ("expected a boolean", "expected true or false"),
         ("floating point `", "decimal number `"),
+        // toml reads a number too large for 64 bits as a 128-bit one before refusing it.
+        ("` as i128", "` (too large)"),
     ] {
         m = m.replace(rust, plain);
     }

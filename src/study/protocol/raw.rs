@@ -54,6 +54,7 @@ pub(super) struct RawCounterbalance {
     pub(super) conditions: Option<Ordering>,
     pub(super) blocks: Option<Ordering>,
     pub(super) assign: Option<Assignment>,
+    pub(super) crossed: Option<Spanned<bool>>,
 }
 
 #[derive(Deserialize, Debug, Default)]

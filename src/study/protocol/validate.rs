@@ -102,17 +102,7 @@ impl Validator<'_> {
             name,
             title: raw.study.title.clone(),
             seed: raw.study.seed,
-            counterbalance: Counterbalance {
-                conditions: raw
-                    .counterbalance
-                    .conditions
-                    .unwrap_or(Ordering::LatinSquare),
-                blocks: raw.counterbalance.blocks.unwrap_or(Ordering::Fixed),
-                assign: raw
-                    .counterbalance
-                    .assign
-                    .unwrap_or(Assignment::ParticipantNumber),
-            },
+            counterbalance: self.counterbalance(&raw.counterbalance, &conditions)?,
             session: self.session(&raw.session)?,
             consent: raw.consent.as_ref().map(|c| self.consent(c)).transpose()?,
             demographics: raw
@@ -132,6 +122,37 @@ impl Validator<'_> {
             surveys,
             conditions,
         })
+    }
+
+    fn counterbalance(&self, c: &RawCounterbalance, conditions: &[Condition]) -> V<Counterbalance> {
+        let out = Counterbalance {
+            conditions: c.conditions.unwrap_or(Ordering::LatinSquare),
+            blocks: c.blocks.unwrap_or(Ordering::Fixed),
+            assign: c.assign.unwrap_or(Assignment::ParticipantNumber),
+            crossed: c.crossed.as_ref().is_some_and(|x| *x.get_ref()),
+        };
+        let Some(crossed) = c.crossed.as_ref().filter(|x| *x.get_ref()) else {
+            return Ok(out);
+        };
+        let squares =
+            out.conditions == Ordering::LatinSquare && out.blocks == Ordering::LatinSquare;
+        if !squares {
+            return Err(self.err(
+                crossed.span(),
+                "crossed = true crosses two Latin squares, but conditions or blocks is not \
+                 latin_square",
+                "set conditions = \"latin_square\" and blocks = \"latin_square\", or remove crossed",
+            ));
+        }
+        if conditions.len() < 2 || conditions.iter().all(|c| c.blocks.len() < 2) {
+            return Err(self.err(
+                crossed.span(),
+                "crossed = true needs two conditions or more and a condition with two blocks or \
+                 more: with one order on either side there is nothing to cross",
+                "remove crossed, or add the conditions or blocks to cross",
+            ));
+        }
+        Ok(out)
     }
 
     fn session(&self, s: &RawSession) -> V<SessionSettings> {

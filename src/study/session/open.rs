@@ -50,7 +50,7 @@ impl Session {
         crate::study::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
         let repeat_of = refuse_completed(cfg, &study.name)?;
         let seed = cfg.seed_override.unwrap_or(study.seed);
-        let n_rows = counterbalance::balanced_latin_square(study.conditions.len()).len();
+        let n_rows = counterbalance::cycle(&study);
         let completed = crate::study::resume::completed_rows(&cfg.out_root, &study.name);
         let row = counterbalance::row_for(
             study.counterbalance.assign,
