@@ -60,6 +60,10 @@ pub struct Manifest {
     pub seed: u64,
     /// The Latin-square row used, when the order came from one.
     pub latin_square_row: Option<u64>,
+    /// Each square's own row (from 0), for a crossed design (`[counterbalance] crossed`), where
+    /// `latin_square_row` (the participant number or free slot) picks two: absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub square_rows: Option<SquareRows>,
     /// Condition names in the order this participant meets them.
     pub condition_order: Vec<String>,
     /// For each condition in `condition_order`, its block names in order.
@@ -71,6 +75,15 @@ pub struct Manifest {
     /// The validated study (every block's scene, dt, steps, reward weights, planner), so that
     /// `replay` can rebuild each trial's World without re-reading the protocol.
     pub resolved: Study,
+}
+
+/// The rows of a crossed design's two squares that a participant's order came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SquareRows {
+    /// Row of the condition order's square.
+    pub conditions: u64,
+    /// Row of the block squares (each block square takes it modulo its own rows).
+    pub blocks: u64,
 }
 
 impl Manifest {

@@ -61,6 +61,21 @@ impl Order {
         }
     }
 
+    /// Each square's row of a crossed design (None without crossing): the condition row is the
+    /// participant row modulo the condition square's rows, the block row its quotient.
+    pub fn square_rows(study: &Study, row: u64) -> Option<crate::study::log::SquareRows> {
+        let rows = counterbalance::balanced_latin_square(study.conditions.len())
+            .len()
+            .max(1) as u64;
+        study
+            .counterbalance
+            .crossed
+            .then_some(crate::study::log::SquareRows {
+                conditions: row % rows,
+                blocks: row / rows,
+            })
+    }
+
     /// Condition names in order, and each one's block names in order (for the manifest).
     pub fn names(&self, study: &Study) -> (Vec<String>, Vec<Vec<String>>) {
         let conds = self

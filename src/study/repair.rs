@@ -263,6 +263,7 @@ fn rebuild_manifest(opts: &RepairOptions, report: &mut RepairReport) -> anyhow::
         created_at,
         seed,
         latin_square_row: uses_square.then_some(row),
+        square_rows: Order::square_rows(&study, row),
         condition_order,
         block_order,
         planner_override: opts.planner.clone(),

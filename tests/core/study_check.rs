@@ -174,6 +174,11 @@ fn crossed_sessions_run_the_orders_check_shows() {
         assert_eq!(m.condition_order, shown.conditions, "{}", shown.participant);
         assert_eq!(m.block_order, shown.blocks, "{}", shown.participant);
         assert_eq!(m.latin_square_row, shown.row);
+        let row = shown.row.unwrap();
+        let rows = m
+            .square_rows
+            .expect("a crossed session records each square's row");
+        assert_eq!((rows.conditions, rows.blocks), (row % 2, row / 2));
     }
 }
 

@@ -77,6 +77,7 @@ impl Session {
             created_at: log::utc_now(),
             seed,
             latin_square_row: order.latin_square_row,
+            square_rows: Order::square_rows(&study, row),
             condition_order,
             block_order,
             planner_override,
