@@ -189,6 +189,11 @@ fn a_broken_protocol_fails_with_its_line_and_fix() {
     let cases = [
         ("seed = 7", "seed = -1", "whole number of 0 or more"),
         ("steps = 200", "steps = \"200\"", "expected a whole number"),
+        (
+            "steps = 200",
+            "steps = 72000",
+            "the longest block, 'unified_",
+        ),
         ("[study]\n", "", "belongs in the [study] table"),
         (
             "[study]\nname = \"demo\"\ntitle = \"Demo: driving alongside an autonomous car\"\nseed = 7\n",
@@ -218,8 +223,10 @@ fn a_misspelt_planner_parameter_gets_a_suggestion() {
         1,
     );
     assert!(text.contains("acel_sd"));
-    let err = protocol::parse(&text, Path::new("p.toml"))
-        .unwrap_err()
-        .to_string();
+    let err = protocol::parse(&text, Path::new("p.toml")).unwrap_err();
+    let line = text.lines().position(|l| l.starts_with("acel_sd")).unwrap() + 1;
+    assert_eq!(err.line, Some(line), "blamed on the parameter's own line");
+    let err = err.to_string();
     assert!(err.contains("did you mean 'accel_sd'"), "{err}");
+    assert_eq!(err.matches("planner 'noise'").count(), 1, "{err}");
 }

@@ -9,6 +9,7 @@ use super::types::*;
 use crate::planners;
 use crate::world::{Model, RewardWeights, SceneKind};
 use std::collections::BTreeSet;
+use std::ops::Range;
 use toml::Spanned;
 
 /// A block's settings after inheritance: block > condition > [defaults] > built-in default.
@@ -87,15 +88,32 @@ impl Validator<'_> {
             .map(|b| b.trials as f64 * b.steps as f64 * b.dt)
             .sum();
         if driving_s > limits::SESSION_S {
+            // The sum has no line of its own: name the block that drives longest.
+            let longest = practice
+                .iter()
+                .chain(conditions.iter().flat_map(|c| &c.blocks))
+                .map(|b| (b.trials as f64 * b.steps as f64 * b.dt, b))
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            let longest = longest.map_or(String::new(), |(s, b)| {
+                format!(
+                    "; the longest block, '{}', drives {:.1} hours ({} trials x {} steps x dt {})",
+                    b.name,
+                    s / 3600.0,
+                    b.trials,
+                    b.steps,
+                    b.dt
+                )
+            });
             return Err(self.err(
                 raw.conditions.span(),
                 format!(
                     "the session drives {:.1} hours (every trial's steps x dt, practice \
-                     included), more than {} hours",
+                     included), more than {} hours{longest}",
                     driving_s / 3600.0,
                     limits::SESSION_S / 3600.0
                 ),
-                "lower trials or steps, or split the study into several sessions (protocols)",
+                "lower trials or steps (a block's, or [defaults] steps, which every block \
+                 inherits), or split the study into several sessions (protocols)",
             ));
         }
         Ok(Study {
@@ -294,10 +312,13 @@ impl Validator<'_> {
         if planners::NAMES.contains(&n.as_str()) {
             // Building catches bad parameters now rather than in the middle of a session.
             planners::build(n, params, 0).map_err(|e| {
+                let e = format!("{e:#}");
+                let why = e.strip_prefix(&format!("planner '{n}': ")).unwrap_or(&e);
                 self.err(
-                    name.span(),
-                    format!("planner '{n}' rejects its parameters: {e:#}"),
-                    "fix planner_params (see the planner's documentation)",
+                    self.param_span(&e, params, name.span()),
+                    format!("planner '{n}' rejects its parameters: {why}"),
+                    "fix the parameter in planner_params: docs/planners.md lists each planner's \
+                     parameters, their defaults and ranges",
                 )
             })?;
         }
@@ -305,6 +326,35 @@ impl Validator<'_> {
             name: n.clone(),
             params: params.clone(),
         })
+    }
+
+    /// The span of the parameter an error names (the first `key = ` line after the planner's,
+    /// for a key of `params` the message quotes), else `fallback`: planner_params is a plain
+    /// table, without spans of its own.
+    fn param_span(
+        &self,
+        message: &str,
+        params: &toml::Table,
+        fallback: Range<usize>,
+    ) -> Range<usize> {
+        let Some(key) = params
+            .keys()
+            .find(|k| message.contains(&format!("'{k}'")) || message.contains(&format!("\"{k}\"")))
+        else {
+            return fallback;
+        };
+        let mut offset = fallback.start;
+        for line in self.text[fallback.start.min(self.text.len())..].split_inclusive('\n') {
+            let t = line.trim_start();
+            if t.strip_prefix(key.as_str())
+                .is_some_and(|r| r.trim_start().starts_with('='))
+            {
+                let at = offset + (line.len() - t.len());
+                return at..at + key.len();
+            }
+            offset += line.len();
+        }
+        fallback
     }
 
     fn dt(&self, v: Option<&Spanned<f64>>) -> V<f64> {
