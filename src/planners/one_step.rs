@@ -200,7 +200,9 @@ impl Planner for OneStep {
             .iter()
             .zip(&self.human_belief)
             .map(|(s, &p)| Hypothesis {
-                name: format!("human believes robot {}", s.name),
+                // beliefs.csv splits at '=': variable `robot_style` (what the human is believed
+                // to believe of the robot), value the style.
+                name: format!("robot_style={}", s.name),
                 probability: p,
             })
             .collect()

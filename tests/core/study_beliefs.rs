@@ -111,6 +111,11 @@ fn a_planner_whose_belief_moves_when_it_plans_is_checked_where_replay_plans() {
     let dir = headless_session(tmp.path(), Some("one_step"));
     let beliefs = log::read_beliefs(&dir).unwrap().unwrap();
     assert!(!beliefs.is_empty());
+    // Its variable and value are apart, as Unified's are (docs/protocols.md, beliefs.csv).
+    for b in &beliefs {
+        assert_eq!(b.variable, "robot_style", "{b:?}");
+        assert!(b.value.starts_with("radius "), "{b:?}");
+    }
     let full = replay_session(&dir).unwrap();
     assert!(full.ok, "{:?}", full.first_mismatch);
     assert_eq!(full.belief_rows_checked, beliefs.len());
