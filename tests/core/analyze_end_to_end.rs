@@ -394,3 +394,80 @@ fn a_simulate_sim2_output_analyzes_into_a_report() {
         assert!(files.contains(plot), "{plot} missing: {files}");
     }
 }
+
+/// The entry of a stats.json list whose `key` is `name` (docs/analysis.md, "Output files":
+/// lists of objects, each naming what it is for).
+fn entry<'a>(list: &'a serde_json::Value, key: &str, name: &str) -> &'a serde_json::Value {
+    list.as_array()
+        .unwrap_or_else(|| panic!("{key}: not a list: {list}"))
+        .iter()
+        .find(|e| e[key] == name)
+        .unwrap_or_else(|| panic!("no entry with {key} = {name}"))
+}
+
+#[test]
+fn stats_json_reads_as_docs_analysis_md_describes_it() {
+    let (_keep, dir) = workdir("stats_json");
+    let protocol =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("study_protocols/workload_study.toml");
+    let data = dir.join("data");
+    let out = run(
+        &[
+            "headless",
+            "--participants",
+            "P01-P02",
+            "--human",
+            "lane_keeper",
+            "--planner",
+        ],
+        &[
+            Path::new("hold_lane"),
+            Path::new("--protocol"),
+            &protocol,
+            Path::new("--out"),
+            &data,
+            Path::new("--quiet"),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let analysis = dir.join("analysis");
+    analyze(&data.join("workload_study"), &analysis);
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(analysis.join("stats.json")).unwrap())
+            .unwrap();
+    let highway = entry(&stats["results"], "environment", "highway");
+    let lp = entry(&highway["measures"], "measure", "lane_progress");
+    for field in [
+        "per_interaction",
+        "overall",
+        "per_subject_total",
+        "comparison",
+        "decay",
+    ] {
+        assert!(!lp[field].is_null(), "lane_progress has no {field}");
+    }
+    for (list, key) in [
+        ("likert", "item"),
+        ("sliders", "item"),
+        ("choices", "item"),
+        ("tlx", "tlx"),
+    ] {
+        let first = &stats[list][0];
+        assert!(first[key].is_string(), "{list}[0].{key}: {first}");
+    }
+    let tlx = &stats["tlx"][0];
+    for field in ["raw", "weighted", "subscales", "weights"] {
+        assert!(!tlx[field].is_null(), "tlx has no {field}");
+    }
+    // Free text is counted here; the answers stay in surveys.csv.
+    assert!(
+        stats["text_answers"].as_u64().is_some_and(|n| n > 0),
+        "{}",
+        stats["text_answers"]
+    );
+    assert!(stats["missing_values"].is_object());
+}
