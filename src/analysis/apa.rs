@@ -8,7 +8,10 @@ use std::fmt::Write;
 
 /// "p < .001" below .001, otherwise "p = .036" (three decimals, no leading zero).
 pub fn format_p(p: f64) -> String {
-    if p < 0.001 {
+    if p.is_nan() {
+        // Not 1.000: an undefined test has no p (min(1.0) would turn NaN into 1).
+        "p undefined".to_string()
+    } else if p < 0.001 {
         "p < .001".to_string()
     } else {
         format!("p = {}", strip_leading_zero(&format!("{:.3}", p.min(1.0))))
@@ -48,6 +51,13 @@ pub fn format_wilcoxon(w: &Wilcoxon) -> String {
 
 /// "F(2, 38) = 12.30, p < .001" with the uncorrected degrees of freedom.
 pub fn format_f(f: f64, df1: f64, df2: f64, p: f64) -> String {
+    if !f.is_finite() {
+        return format!(
+            "F({}, {}) not computed (no variance left in its error term)",
+            format_df(df1),
+            format_df(df2)
+        );
+    }
     format!(
         "F({}, {}) = {}, {}",
         format_df(df1),

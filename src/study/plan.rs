@@ -28,15 +28,7 @@ impl Order {
             participant,
             0,
         );
-        // Crossed: the block row is the participant row's quotient by the condition square's rows,
-        // so that it runs through its square independently of the condition row.
-        let block_row = if cb.crossed {
-            row / counterbalance::balanced_latin_square(study.conditions.len())
-                .len()
-                .max(1) as u64
-        } else {
-            row
-        };
+        let block_row = Self::block_row(study, row);
         let blocks = study
             .conditions
             .iter()
@@ -61,18 +53,35 @@ impl Order {
         }
     }
 
-    /// Each square's row of a crossed design (None without crossing): the condition row is the
-    /// participant row modulo the condition square's rows, the block row its quotient.
+    /// The row the block squares take. Crossed: the condition row (row mod R_c) plus the
+    /// cycle's turn (row div R_c), so that over R_b turns each condition row meets every block
+    /// row once, and within one turn the block rows still alternate (an incomplete cycle stays
+    /// near balance on both factors). Otherwise the participant row itself: tied to the
+    /// condition order.
+    fn block_row(study: &Study, row: u64) -> u64 {
+        if !study.counterbalance.crossed {
+            return row;
+        }
+        let rows = counterbalance::balanced_latin_square(study.conditions.len())
+            .len()
+            .max(1) as u64;
+        row % rows + row / rows
+    }
+
+    /// Each square's row of a crossed design, from 0 (None without crossing): the condition
+    /// square's, and the block squares' within one cycle (each block square takes it modulo its
+    /// own rows).
     pub fn square_rows(study: &Study, row: u64) -> Option<crate::study::log::SquareRows> {
         let rows = counterbalance::balanced_latin_square(study.conditions.len())
             .len()
             .max(1) as u64;
+        let blocks = counterbalance::block_cycle(study) as u64;
         study
             .counterbalance
             .crossed
             .then_some(crate::study::log::SquareRows {
                 conditions: row % rows,
-                blocks: row / rows,
+                blocks: Self::block_row(study, row) % blocks,
             })
     }
 

@@ -369,6 +369,7 @@ fn notes(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<String> {
     let blocks_vary = study.conditions.iter().any(|c| c.blocks.len() > 1);
     if cb.conditions == Ordering::LatinSquare
         && cb.blocks == Ordering::LatinSquare
+        && !cb.crossed
         && study.conditions.len() > 1
         && blocks_vary
     {

@@ -12,6 +12,8 @@ fn p_values_are_written_as_papers_do() {
     assert_eq!(format_p(0.003), "p = .003");
     assert_eq!(format_p(0.87), "p = .870");
     assert_eq!(format_p(1.0), "p = 1.000");
+    assert_eq!(format_p(f64::NAN), "p undefined");
+    assert!(format_f(f64::NAN, 2.0, 22.0, f64::NAN).contains("not computed"));
 }
 
 #[test]

@@ -439,4 +439,19 @@ fn two_way_rm_anova_matches_statsmodels() {
     let mut ragged = planner_scene();
     ragged[3][1].pop();
     assert!(influence_sim::analysis::stats::rm_anova_two_way(&ragged).is_err());
+    // Additive data (subject + condition + environment, no interaction): the interaction's error
+    // term is rounding noise, and its F undefined rather than 10^30 (as a crossed pilot gave).
+    let additive: Vec<Vec<Vec<f64>>> = (0..12)
+        .map(|s| {
+            (0..3)
+                .map(|a| {
+                    (0..2)
+                        .map(|b| 0.1 * s as f64 + 0.3 * a as f64 + 0.7 * b as f64)
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let t = influence_sim::analysis::stats::rm_anova_two_way(&additive).unwrap();
+    assert!(t.ab.f.is_nan() && t.ab.p.is_nan(), "{:?}", t.ab);
 }

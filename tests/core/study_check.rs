@@ -126,6 +126,13 @@ fn a_crossed_design_gives_every_pair_of_orders_once_per_cycle() {
         "{joint:?}"
     );
     assert!(!p.notes.iter().any(|n| n.contains("tied")), "{:?}", p.notes);
+    // Fewer participants than condition orders: still no advice to cross what is crossed.
+    let p1 = preview(&study, 1).unwrap();
+    assert!(
+        !p1.notes.iter().any(|n| n.contains("tied")),
+        "{:?}",
+        p1.notes
+    );
     // Without crossing, the same square row picks both: two of the four pairs only.
     let tied = text.replace("crossed = true\n", "");
     let p = preview(&protocol::parse(&tied, Path::new("tied.toml")).unwrap(), 4).unwrap();
@@ -178,7 +185,10 @@ fn crossed_sessions_run_the_orders_check_shows() {
         let rows = m
             .square_rows
             .expect("a crossed session records each square's row");
-        assert_eq!((rows.conditions, rows.blocks), (row % 2, row / 2));
+        assert_eq!(
+            (rows.conditions, rows.blocks),
+            (row % 2, (row % 2 + row / 2) % 2)
+        );
     }
 }
 

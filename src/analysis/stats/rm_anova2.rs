@@ -35,8 +35,16 @@ pub struct TwoWay {
     pub ab: Effect,
 }
 
-fn effect(ss: f64, ss_error: f64, df1: f64, df2: f64) -> Effect {
-    let f = (ss / df1) / (ss_error / df2);
+/// `total`: the data's sum of squares about the grand mean, the scale below which an error term
+/// is rounding noise.
+fn effect(ss: f64, ss_error: f64, df1: f64, df2: f64, total: f64) -> Effect {
+    // An error term that is rounding noise (1e-30 where the data vary by 1) has no variance: F
+    // is undefined, not 10^32 or whatever two noises divide to.
+    let f = if ss_error > 1e-12 * total {
+        (ss / df1) / (ss_error / df2)
+    } else {
+        f64::NAN
+    };
     let p = if f.is_finite() {
         FisherSnedecor::new(df1, df2).map_or(f64::NAN, |d| d.sf(f))
     } else {
@@ -116,14 +124,15 @@ pub fn rm_anova_two_way(data: &[Vec<Vec<f64>>]) -> Result<TwoWay, StatsError> {
             }
         }
     }
+    let total: f64 = all.iter().map(|&x| sq(x - g)).sum();
     let (da, db) = (af - 1.0, bf - 1.0);
     let ds = nf - 1.0;
     Ok(TwoWay {
         n_subjects: n,
         levels_a: la,
         levels_b: lb,
-        a: effect(ss_a, ss_as, da, da * ds),
-        b: effect(ss_b, ss_bs, db, db * ds),
-        ab: effect(ss_ab, ss_abs, da * db, da * db * ds),
+        a: effect(ss_a, ss_as, da, da * ds, total),
+        b: effect(ss_b, ss_bs, db, db * ds, total),
+        ab: effect(ss_ab, ss_abs, da * db, da * db * ds, total),
     })
 }

@@ -107,8 +107,8 @@ pub struct Counterbalance {
     pub assign: Assignment,
     /// Block orders from a Latin-square row of their own, crossed with the condition order's
     /// (`crossed = true`; both orders `latin_square`): participant row k takes condition row
-    /// k mod R_c and block row (k div R_c), so every pair of orders comes up equally often over
-    /// a cycle of R_c x R_b rows. Left out of the manifest when false, as sessions of a version
+    /// k mod R_c and block row k mod R_c + k div R_c, so every pair of orders comes up equally
+    /// often over a cycle of R_c x R_b rows. Left out of the manifest when false, as sessions of a version
     /// before the field wrote it.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub crossed: bool,

@@ -152,15 +152,28 @@ impl Validator<'_> {
         let Some(crossed) = c.crossed.as_ref().filter(|x| *x.get_ref()) else {
             return Ok(out);
         };
-        let squares =
-            out.conditions == Ordering::LatinSquare && out.blocks == Ordering::LatinSquare;
-        if !squares {
-            return Err(self.err(
-                crossed.span(),
-                "crossed = true crosses two Latin squares, but conditions or blocks is not \
-                 latin_square",
-                "set conditions = \"latin_square\" and blocks = \"latin_square\", or remove crossed",
-            ));
+        let name = |o: Ordering| match o {
+            Ordering::Fixed => "fixed",
+            Ordering::LatinSquare => "latin_square",
+            Ordering::Random => "random",
+        };
+        for (field, o, given) in [
+            ("conditions", out.conditions, c.conditions.is_some()),
+            ("blocks", out.blocks, c.blocks.is_some()),
+        ] {
+            if o != Ordering::LatinSquare {
+                let how = if given { "" } else { " (the default)" };
+                return Err(self.err(
+                    crossed.span(),
+                    format!(
+                        "crossed = true crosses two Latin squares, but {field} is \"{}\"{how}",
+                        name(o)
+                    ),
+                    format!(
+                        "set {field} = \"latin_square\" in [counterbalance], or remove crossed"
+                    ),
+                ));
+            }
         }
         if conditions.len() < 2 || conditions.iter().all(|c| c.blocks.len() < 2) {
             return Err(self.err(
