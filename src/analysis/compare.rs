@@ -89,6 +89,13 @@ pub fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool
             Err(e) => c.notes.push(format!("paired t: {e}")),
         }
         match wilcoxon_signed_rank(&col(0), &col(1)) {
+            // One difference left after the zeros: its only possible p is 1, which would read
+            // as a result (docs/analysis.md).
+            Ok(w) if w.n < 2 => c.notes.push(format!(
+                "Wilcoxon: not computed: {} non-zero difference ({} zero dropped); a signed-rank \
+                 test needs at least 2",
+                w.n, w.zeros
+            )),
             Ok(w) => c.wilcoxon = Some(w),
             Err(e) => c.notes.push(format!("Wilcoxon: {e}")),
         }

@@ -109,3 +109,21 @@ fn a_test_with_one_subject_is_not_computed_and_says_why() {
     assert!(report.contains("not computed (n = 1)"), "{report}");
     assert!(!report.contains("p = 1.000"), "{report}");
 }
+
+#[test]
+fn no_wilcoxon_on_a_single_non_zero_difference() {
+    use influence_sim::analysis::compare::compare;
+    let names = vec!["a".to_string(), "b".to_string()];
+    // Three subjects, two of them with no difference: one difference is left.
+    let matrix = vec![vec![1.0, 1.0], vec![2.0, 2.0], vec![3.0, 3.5]];
+    let c = compare(&names, &matrix, false, false);
+    assert!(c.wilcoxon.is_none(), "{:?}", c.wilcoxon);
+    assert!(
+        c.notes.iter().any(|n| n.contains("1 non-zero difference")),
+        "{:?}",
+        c.notes
+    );
+    // Two left: it runs.
+    let matrix = vec![vec![1.0, 1.0], vec![2.0, 2.7], vec![3.0, 3.5]];
+    assert!(compare(&names, &matrix, false, false).wilcoxon.is_some());
+}
