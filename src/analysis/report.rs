@@ -410,12 +410,16 @@ fn design_sections(s: &mut String, a: &Analysis) {
                         ("environment", t.b),
                         ("condition x environment", t.ab),
                     ] {
+                        let eta = if e.eta2_partial.is_finite() {
+                            format!("{:.3}", e.eta2_partial)
+                        } else {
+                            "NA".into()
+                        };
                         let _ = writeln!(
                             s,
-                            "| {label} | {name} (n = {}) | {} | {:.3} |",
+                            "| {label} | {name} (n = {}) | {} | {eta} |",
                             r.n_subjects,
                             format_f(e.f, e.df1, e.df2, e.p),
-                            e.eta2_partial
                         );
                     }
                 }

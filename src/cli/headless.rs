@@ -97,7 +97,21 @@ pub fn run(args: &HeadlessArgs) -> anyhow::Result<()> {
         eprintln!("note: {n}");
     }
     let mut failed = Vec::new();
-    for (id, r) in pilot.reports {
+    let mut reports = pilot.reports.into_iter().peekable();
+    for id in &ids {
+        // A participant skipped as complete has its line too, in the order given.
+        if let Some((_, dir)) = pilot.skipped.iter().find(|(s, _)| s == id) {
+            let line = serde_json::json!({
+                "participant": id,
+                "skipped": "completed before",
+                "session_dir": dir,
+            });
+            println!("{line}");
+            continue;
+        }
+        let Some((id, r)) = reports.next_if(|(r, _)| r == id) else {
+            continue;
+        };
         match r {
             Ok(report) => println!("{}", serde_json::to_string(&report)?),
             Err(e) => {

@@ -58,6 +58,8 @@ fn split_number(id: &str) -> Option<(&str, u64, usize)> {
 /// what the operator should know (participants left alone, sessions run one at a time).
 pub struct Pilot {
     pub reports: Vec<(String, anyhow::Result<HeadlessReport>)>,
+    /// Participants left alone because they had completed the study: their completed session.
+    pub skipped: Vec<(String, std::path::PathBuf)>,
     pub notes: Vec<String>,
 }
 
@@ -83,9 +85,18 @@ pub fn run(
                 .to_string(),
         );
     }
-    let (done_before, to_run): (Vec<&String>, Vec<&String>) = participants.iter().partition(|id| {
-        !template.new_session && find_completed(&template.out, &study.name, id).is_some()
-    });
+    let completed = |id: &str| {
+        (!template.new_session)
+            .then(|| find_completed(&template.out, &study.name, id))
+            .flatten()
+    };
+    let skipped: Vec<(String, std::path::PathBuf)> = participants
+        .iter()
+        .filter_map(|id| completed(id).map(|dir| (id.clone(), dir)))
+        .collect();
+    let (done_before, to_run): (Vec<&String>, Vec<&String>) = participants
+        .iter()
+        .partition(|id| skipped.iter().any(|(s, _)| s == *id));
     if !done_before.is_empty() {
         let ids: Vec<&str> = done_before.iter().map(|s| s.as_str()).collect();
         notes.push(format!(
@@ -112,7 +123,11 @@ pub fn run(
             })
             .collect()
     });
-    Ok(Pilot { reports, notes })
+    Ok(Pilot {
+        reports,
+        skipped,
+        notes,
+    })
 }
 
 #[cfg(test)]

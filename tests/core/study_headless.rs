@@ -337,6 +337,18 @@ fn many_participants_in_one_command_write_what_their_own_runs_write() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // Each skipped participant still has its line on stdout, in the order given.
+    let lines: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for (line, id) in lines.iter().zip(["P01", "P02", "P03"]) {
+        assert_eq!(line["participant"], id);
+        assert_eq!(line["skipped"], "completed before");
+        assert!(line["session_dir"].as_str().unwrap().contains(id), "{line}");
+    }
     // session_files asserts that each participant still has exactly one session.
     for id in ["P01", "P02", "P03"] {
         session_files(&many, "golden_two_planners", id);
