@@ -119,6 +119,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
     let display = DisplayNames::of(&data.files);
     let two_way = super::design::two_way(data, &measures);
     let order = super::design::order_checks(data, &measures);
+    let block_order = super::design::block_order_checks(data, &measures);
     Analysis {
         data_dir: data_dir.display().to_string(),
         kind: data.kind,
@@ -137,6 +138,7 @@ pub fn compute(data_dir: &Path, data: &Dataset, options: &Options) -> Analysis {
         results,
         two_way,
         order,
+        block_order,
         likert: analyse_items(&data.likert, options.likert_test),
         sliders: analyse_items(&data.numeric, options.likert_test),
         choices: super::questions::choice_counts(&data.choices),

@@ -102,11 +102,31 @@ pub fn two_way(data: &Dataset, measures: &[String]) -> Vec<TwoWayResult> {
 
 /// The order check of every measure, for study sessions with two or more condition positions.
 pub fn order_checks(data: &Dataset, measures: &[String]) -> Vec<OrderCheck> {
-    let positions: BTreeSet<i64> = data
-        .observations
-        .iter()
-        .filter_map(|o| o.position)
-        .collect();
+    position_checks(data, measures, |o| o.position)
+}
+
+/// The same check by the position a block came in its condition (`block_position`), where an
+/// environment's block came at different positions (blocks in a Latin-square or random order,
+/// crossed or not); with blocks in a fixed order position is the environment, and it is left out.
+pub fn block_order_checks(data: &Dataset, measures: &[String]) -> Vec<OrderCheck> {
+    let mut at: BTreeMap<&str, BTreeSet<i64>> = BTreeMap::new();
+    for o in &data.observations {
+        if let Some(p) = o.block_position {
+            at.entry(&o.environment).or_default().insert(p);
+        }
+    }
+    if !at.values().any(|ps| ps.len() > 1) {
+        return Vec::new();
+    }
+    position_checks(data, measures, |o| o.block_position)
+}
+
+fn position_checks(
+    data: &Dataset,
+    measures: &[String],
+    position: impl Fn(&super::table::Observation) -> Option<i64>,
+) -> Vec<OrderCheck> {
+    let positions: BTreeSet<i64> = data.observations.iter().filter_map(&position).collect();
     if positions.len() < 2 {
         return Vec::new();
     }
@@ -116,7 +136,7 @@ pub fn order_checks(data: &Dataset, measures: &[String]) -> Vec<OrderCheck> {
         .map(|m| {
             let mut by: BTreeMap<&str, BTreeMap<i64, Vec<f64>>> = BTreeMap::new();
             for o in &data.observations {
-                if let (Some(p), Some(&v)) = (o.position, o.measures.get(m)) {
+                if let (Some(p), Some(&v)) = (position(o), o.measures.get(m)) {
                     by.entry(&o.subject)
                         .or_default()
                         .entry(p)

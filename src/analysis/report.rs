@@ -450,4 +450,17 @@ fn design_sections(s: &mut String, a: &Analysis) {
         }
         let _ = writeln!(s);
     }
+    if !a.block_order.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Order check (block_position)\n\nThe same measures by the position each block \
+             came in its condition, whatever its environment: a difference here is an order effect \
+             within conditions, which counterbalancing the blocks spreads over the environments.\n\n\
+             | measure | test | result |\n|---|---|---|"
+        );
+        for o in &a.block_order {
+            comparison_rows(s, super::table::measure_label(&o.measure), &o.comparison);
+        }
+        let _ = writeln!(s);
+    }
 }

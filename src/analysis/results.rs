@@ -50,6 +50,10 @@ pub struct Analysis {
     pub two_way: Vec<super::design::TwoWayResult>,
     /// Each measure across the positions the conditions came in (an order effect).
     pub order: Vec<super::design::OrderCheck>,
+    /// Each measure across the positions blocks came in their condition, where those vary
+    /// (absent from stats.json otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub block_order: Vec<super::design::OrderCheck>,
     pub likert: Vec<LikertItemResult>,
     /// Slider and number questions, per item, analysed as the Likert items are.
     pub sliders: Vec<LikertItemResult>,

@@ -59,6 +59,9 @@ pub struct Observation {
     /// Where the condition came in the participant's order (study sessions'
     /// `condition_position`, 1-based), for the order check.
     pub position: Option<i64>,
+    /// Where the block came in its condition (`block_position`, 1-based), for the block-order
+    /// check.
+    pub block_position: Option<i64>,
     /// Measure column -> value; a blank cell leaves the measure out.
     pub measures: BTreeMap<String, f64>,
 }
@@ -392,6 +395,7 @@ fn read_observations(
     let index = require(&headers, &["trial_in_block", "interaction"], file)?;
     let environment = column(&headers, &["environment"]);
     let position = column(&headers, &["condition_position"]);
+    let block_position = column(&headers, &["block_position"]);
     let status = column(&headers, &["status"]);
     let measures: Vec<(String, usize)> = MEASURES
         .iter()
@@ -460,6 +464,7 @@ fn read_observations(
             environment: if env.is_empty() { "all" } else { env }.to_string(),
             index: index_value,
             position: position.and_then(|p| record[p].parse().ok()),
+            block_position: block_position.and_then(|p| record[p].parse().ok()),
             measures: values,
         });
     }

@@ -190,6 +190,29 @@ fn crossed_sessions_run_the_orders_check_shows() {
             (row % 2, (row % 2 + row / 2) % 2)
         );
     }
+    // analyze checks the block order too, since each scene came at both positions.
+    use influence_sim::analysis::analyze::{self, LikertTest, Options};
+    let a = analyze::run(
+        &dir.path().join("data/demo"),
+        &Options {
+            out: dir.path().join("analysis"),
+            decay_k: 1,
+            likert_test: LikertTest::Friedman,
+            skip_bad_rows: false,
+            power: false,
+            selection: Default::default(),
+        },
+    )
+    .unwrap();
+    assert!(!a.block_order.is_empty());
+    let lp = a
+        .block_order
+        .iter()
+        .find(|o| o.measure == "lane_progress")
+        .unwrap();
+    assert_eq!(lp.comparison.n_subjects, 4);
+    let report = std::fs::read_to_string(dir.path().join("analysis/report.md")).unwrap();
+    assert!(report.contains("## Order check (block_position)"));
 }
 
 #[test]
