@@ -113,26 +113,34 @@ pub fn order(
 /// `crossed = true`, R_c times the least common multiple of the block squares' rows, so that
 /// every pair of condition order and block orders comes up once.
 pub fn cycle(study: &Study) -> usize {
-    let conditions = balanced_latin_square(study.conditions.len()).len().max(1);
+    let conditions = condition_rows(study);
     if !study.counterbalance.crossed {
         return conditions;
     }
     conditions * block_cycle(study)
 }
 
-/// The least common multiple of the block squares' rows (1 without crossing).
+/// The rows of the condition order's balanced Latin square (R_c), at least 1.
+pub fn condition_rows(study: &Study) -> usize {
+    balanced_latin_square(study.conditions.len()).len().max(1)
+}
+
+/// The least common multiple of the block squares' rows (R_b).
 pub fn block_cycle(study: &Study) -> usize {
-    let gcd = |mut a: usize, mut b: usize| {
-        while b != 0 {
-            (a, b) = (b, a % b);
-        }
-        a
-    };
     study
         .conditions
         .iter()
         .map(|c| balanced_latin_square(c.blocks.len()).len().max(1))
-        .fold(1, |l, r| l / gcd(l, r) * r)
+        .fold(1, lcm)
+}
+
+/// The least common multiple of `a` and `b` (both at least 1).
+pub fn lcm(a: usize, b: usize) -> usize {
+    let (mut x, mut y) = (a, b);
+    while y != 0 {
+        (x, y) = (y, x % y);
+    }
+    a / x.max(1) * b
 }
 
 /// The least used Latin-square row given the rows of completed sessions, lowest on ties.

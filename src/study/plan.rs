@@ -62,9 +62,7 @@ impl Order {
         if !study.counterbalance.crossed {
             return row;
         }
-        let rows = counterbalance::balanced_latin_square(study.conditions.len())
-            .len()
-            .max(1) as u64;
+        let rows = counterbalance::condition_rows(study) as u64;
         row % rows + row / rows
     }
 
@@ -72,9 +70,7 @@ impl Order {
     /// square's, and the block squares' within one cycle (each block square takes it modulo its
     /// own rows).
     pub fn square_rows(study: &Study, row: u64) -> Option<crate::study::log::SquareRows> {
-        let rows = counterbalance::balanced_latin_square(study.conditions.len())
-            .len()
-            .max(1) as u64;
+        let rows = counterbalance::condition_rows(study) as u64;
         let blocks = counterbalance::block_cycle(study) as u64;
         study
             .counterbalance

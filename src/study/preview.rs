@@ -77,7 +77,10 @@ pub fn preview(study: &Study, n: usize) -> Result<Preview, String> {
         }
     };
     let balance = balance(study, &orders);
-    let all_balanced_every = balance.iter().filter_map(|b| b.balanced_every).reduce(lcm);
+    let all_balanced_every = balance
+        .iter()
+        .filter_map(|b| b.balanced_every)
+        .reduce(counterbalance::lcm);
     let notes = notes(study, &orders);
     Ok(Preview {
         study: study.name.clone(),
@@ -96,14 +99,6 @@ pub fn preview(study: &Study, n: usize) -> Result<Preview, String> {
 /// seeded by the exact ID, so P01's is not P1's or P001's.
 fn participant_ids(n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("P{i:02}")).collect()
-}
-
-fn lcm(a: usize, b: usize) -> usize {
-    let (mut x, mut y) = (a, b);
-    while y != 0 {
-        (x, y) = (y, x % y);
-    }
-    a / x.max(1) * b
 }
 
 /// Each participant's order as a session would pick it, participants completing in turn (for
@@ -217,14 +212,6 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
     }
 }
 
-fn how(o: Ordering) -> &'static str {
-    match o {
-        Ordering::Fixed => "fixed",
-        Ordering::LatinSquare => "latin_square",
-        Ordering::Random => "random",
-    }
-}
-
 /// The balance of the condition order and of each condition's block order.
 fn balance(study: &Study, orders: &[(Order, ParticipantOrder)]) -> Vec<Balance> {
     let cb = &study.counterbalance;
@@ -307,7 +294,7 @@ fn factor(
     }
     Balance {
         factor: name,
-        how: how(ordering).into(),
+        how: ordering.as_str().into(),
         counts,
         balanced,
         balanced_every: (ordering == Ordering::LatinSquare).then_some(square.len()),

@@ -89,6 +89,17 @@ pub enum Ordering {
     Random,
 }
 
+impl Ordering {
+    /// The name a protocol writes (`fixed`, `latin_square`, `random`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Ordering::Fixed => "fixed",
+            Ordering::LatinSquare => "latin_square",
+            Ordering::Random => "random",
+        }
+    }
+}
+
 /// Which Latin-square row a participant gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -152,11 +152,6 @@ impl Validator<'_> {
         let Some(crossed) = c.crossed.as_ref().filter(|x| *x.get_ref()) else {
             return Ok(out);
         };
-        let name = |o: Ordering| match o {
-            Ordering::Fixed => "fixed",
-            Ordering::LatinSquare => "latin_square",
-            Ordering::Random => "random",
-        };
         for (field, o, given) in [
             ("conditions", out.conditions, c.conditions.is_some()),
             ("blocks", out.blocks, c.blocks.is_some()),
@@ -167,7 +162,7 @@ impl Validator<'_> {
                     crossed.span(),
                     format!(
                         "crossed = true crosses two Latin squares, but {field} is \"{}\"{how}",
-                        name(o)
+                        o.as_str()
                     ),
                     format!(
                         "set {field} = \"latin_square\" in [counterbalance], or remove crossed"
