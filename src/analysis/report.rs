@@ -378,7 +378,16 @@ fn sources_section(s: &mut String, src: &super::sources::Sources) {
     if src.excluded.is_empty() {
         let _ = writeln!(s, "- Left out: none");
     } else {
-        let _ = writeln!(s, "- Left out ({}):", src.excluded.len());
+        let screened = src
+            .excluded
+            .iter()
+            .filter(|e| e.reason.starts_with("screened out"))
+            .count();
+        let screened = match screened {
+            0 => String::new(),
+            n => format!("; {n} screened out"),
+        };
+        let _ = writeln!(s, "- Left out ({}{screened}):", src.excluded.len());
         for e in &src.excluded {
             let who = if e.participant.is_empty() {
                 "?"

@@ -135,6 +135,8 @@ pub fn choose(trials: &[PathBuf], sel: &Selection) -> Result<(Vec<Chosen>, Sourc
             sources
                 .excluded
                 .push(leave_out(format!("excluded: {reason}")));
+        } else if let Some(why) = screened_out(dir) {
+            sources.excluded.push(leave_out(why));
         } else if has_events(dir) && !resume::is_complete(dir) {
             let why = "unfinished (no session_complete in events.log)".to_string();
             sources.excluded.push(leave_out(why));
@@ -180,6 +182,14 @@ pub fn choose(trials: &[PathBuf], sel: &Selection) -> Result<(Vec<Chosen>, Sourc
         );
     }
     Ok((chosen, sources))
+}
+
+/// Why a session is left out as screened out (a failed screening or practice short of its
+/// criterion: its events.log line), or None.
+fn screened_out(dir: &Path) -> Option<String> {
+    let events = crate::study::log::read_events(dir).ok()?;
+    let e = events.iter().find(|e| e.kind == "screened_out")?;
+    Some(format!("screened out ({})", e.detail))
 }
 
 /// A participant with several completed sessions of one study: refused, or the last kept

@@ -8,7 +8,7 @@
 
 use super::log::{Status, SurveyRow, TrialRow};
 use super::plan::{Step, TrialSlot, block_of};
-use super::protocol::{Study, SurveyItem, SurveySpec};
+use super::protocol::{SCREENING, Study, SurveyItem, SurveySpec};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The first row that does not fit the plan.
@@ -226,8 +226,8 @@ pub fn check_surveys(
     session: &str,
     rows: &[SurveyRow],
 ) -> Option<SurveyProblem> {
-    let mut seen: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
-    let mut last_line: BTreeMap<(String, String), usize> = BTreeMap::new();
+    let mut seen: BTreeMap<(String, String, usize), BTreeSet<String>> = BTreeMap::new();
+    let mut last_line: BTreeMap<(String, String, usize), usize> = BTreeMap::new();
     for (i, row) in rows.iter().enumerate() {
         let line = i + 2;
         let problem = |field: &str, logged: &str, expected: String, message: String| {
@@ -263,7 +263,25 @@ pub fn check_surveys(
                 "not a response time".into(),
             );
         }
-        let valid: Result<(), String> = if row.block == "demographics" {
+        let valid: Result<(), String> = if row.block == SCREENING {
+            match &study.screening {
+                None => Err("the protocol has no screening form".into()),
+                Some(_) if !row.condition.is_empty() => {
+                    Err("a screening answer belongs to no condition".into())
+                }
+                Some(sc) if !(1..=1 + sc.retries as usize).contains(&row.condition_position) => {
+                    Err(format!(
+                        "a screening answer's condition_position is its try, 1 to {}, not {}",
+                        1 + sc.retries,
+                        row.condition_position
+                    ))
+                }
+                Some(sc) => match sc.questions.iter().find(|q| q.id == row.item) {
+                    None => Err(format!("the screening form has no question '{}'", row.item)),
+                    Some(q) => answer_ok(&sc.as_survey(), q, &row.response),
+                },
+            }
+        } else if row.block == "demographics" {
             match &study.demographics {
                 None => Err("the protocol has no demographics form".into()),
                 Some(_) if !row.condition.is_empty() || row.condition_position != 0 => {
@@ -305,7 +323,7 @@ pub fn check_surveys(
                 message,
             );
         }
-        let key = (row.block.clone(), row.condition.clone());
+        let key = form_key(row);
         if !seen
             .entry(key.clone())
             .or_default()
@@ -320,8 +338,15 @@ pub fn check_surveys(
         }
         last_line.insert(key, line);
     }
-    for ((block, condition), items) in &seen {
-        let expected: Vec<&str> = if block == "demographics" {
+    for (key, items) in &seen {
+        let (block, condition, _) = key;
+        let expected: Vec<&str> = if block == SCREENING {
+            study
+                .screening
+                .iter()
+                .flat_map(|s| s.questions.iter().map(|q| q.id.as_str()))
+                .collect()
+        } else if block == "demographics" {
             study
                 .demographics
                 .iter()
@@ -337,7 +362,7 @@ pub fn check_surveys(
         };
         if let Some(missing) = expected.iter().find(|id| !items.contains(**id)) {
             return Some(SurveyProblem {
-                line: last_line[&(block.clone(), condition.clone())],
+                line: last_line[key],
                 field: "item".into(),
                 logged: format!("{} of {} answers", items.len(), expected.len()),
                 expected: format!("{} answers", expected.len()),
@@ -370,4 +395,14 @@ fn answer_ok(form: &SurveySpec, item: &SurveyItem, response: &str) -> Result<(),
             item.id, form.name
         )
     })
+}
+
+/// The form a survey row belongs to: (survey block, condition, try), the try only for the
+/// screening form, whose tries share a block and condition.
+pub fn form_key(r: &SurveyRow) -> (String, String, usize) {
+    let attempt = match r.block == SCREENING {
+        true => r.condition_position,
+        false => 0,
+    };
+    (r.block.clone(), r.condition.clone(), attempt)
 }

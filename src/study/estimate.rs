@@ -20,6 +20,10 @@ pub fn assumptions() -> Vec<String> {
         ),
         format!("a demographics field takes {FIELD_S} s, a survey item {ITEM_S} s"),
         "a break between conditions takes the protocol's break_between_conditions_s".into(),
+        "screening is passed at the first try (each retry adds its note, the instructions and \
+         the questions again)"
+            .into(),
+        "practice to a criterion drives its most drives (trials): an upper bound".into(),
     ]
 }
 
@@ -67,7 +71,13 @@ pub fn step_s(study: &Study, step: &Step) -> f64 {
         };
         b.steps as f64 * b.dt + countdown
     };
+    if step.is_retry() {
+        return 0.0;
+    }
     match step {
+        Step::Screening { .. } => {
+            study.screening.as_ref().map_or(0, |s| s.questions.len()) as f64 * FIELD_S
+        }
         Step::Demographics => {
             study.demographics.as_ref().map_or(0, |d| d.fields.len()) as f64 * FIELD_S
         }

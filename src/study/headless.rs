@@ -3,7 +3,7 @@
 //! participant and output folder after a kill, it resumes the unfinished session.
 
 use super::participant::SimulatedParticipant;
-use super::protocol::FieldKind;
+use super::protocol::{FieldKind, SCREENING};
 use super::robot::SyncFactory;
 use super::session::{Input, NewSession, Response, Screen, Session};
 use crate::humans::HumanDriver;
@@ -123,7 +123,10 @@ pub fn drive_while(
             ChaCha8Rng::seed_from_u64(seed::stream(seed, &participant, Stream::Survey, h))
         };
         let input = match session.screen() {
-            Screen::End { .. } | Screen::Declined { .. } | Screen::Quit { .. } => {
+            Screen::End { .. }
+            | Screen::Declined { .. }
+            | Screen::ScreenedOut { .. }
+            | Screen::Quit { .. } => {
                 return Ok(ticks);
             }
             Screen::Stopped { message } => anyhow::bail!("{message}"),
@@ -148,6 +151,16 @@ pub fn drive_while(
                 Input::DemographicsSubmit
             }
             Screen::Consent(_) => Input::ConsentAgree,
+            Screen::Survey(form) if form.spec.name == SCREENING => {
+                let mut rng = rng_for(&key);
+                let spec = form.spec.clone();
+                for (i, item) in spec.items.iter().enumerate() {
+                    let value = human.screening_answer(item, &mut rng);
+                    advance(&mut now, rng.random_range(1024..6144) as f64 / 1024.0);
+                    session.handle(now, Input::SurveySet { item: i, value });
+                }
+                Input::SurveySubmit
+            }
             Screen::Survey(form) => {
                 let mut rng = rng_for(&key);
                 let spec = form.spec.clone();

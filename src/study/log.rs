@@ -7,6 +7,8 @@
 //! - `surveys.csv`, one row per answered item, a screen's rows in one append;
 //! - `beliefs.csv`, the robot's belief at the end of each trial attempt, one append just before
 //!   the attempt's trials.csv row;
+//! - `practice.csv`, one row appended the moment a practice drive ends (the file, with its
+//!   header, from the first one: a protocol without practice has none);
 //! - `events.log`, tab-separated: wall clock, session clock, kind, detail.
 //!
 //! Each append opens the file, writes one buffer and syncs it, so a kill loses at most the trial
@@ -21,7 +23,7 @@ use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use super::files::{BELIEFS, EVENTS, MANIFEST, SURVEYS, TICKS, TRIALS};
+pub use super::files::{BELIEFS, EVENTS, MANIFEST, PRACTICE, SURVEYS, TICKS, TRIALS};
 
 /// A write that failed: which file, and what to do. The session stops on it and keeps
 /// everything written before.
@@ -185,6 +187,31 @@ pub struct SurveyRow {
     pub response_time_s: f64,
 }
 
+/// One row of practice.csv: a practice drive, so that a paper can report how long participants
+/// practised and whether they reached the criterion.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PracticeRow {
+    pub participant: String,
+    pub session: String,
+    pub block: String,
+    pub environment: String,
+    /// 1-based, within the block.
+    pub drive: usize,
+    pub seed: u64,
+    pub ticks: u32,
+    pub human_score: f64,
+    pub lane_progress: f64,
+    pub collisions: u32,
+    pub off_road_ticks: u32,
+    /// Session clock (s) at the drive's first tick and at its end.
+    pub start_s: f64,
+    pub end_s: f64,
+    /// Whether the drive met the block's criterion (empty without one).
+    pub criterion_met: Option<bool>,
+    /// Drives in a row that met it, this one included (empty without a criterion).
+    pub in_a_row: Option<usize>,
+}
+
 /// One row of beliefs.csv: the probability the robot's planner gave one value of one variable
 /// about the human (the paper's z, the short-term strategy, or phi, the adaptation rule) at the
 /// end of a trial attempt. Every value the planner holds is a row, so a trial's rows of one
@@ -275,6 +302,15 @@ pub fn read_beliefs(session_dir: &Path) -> anyhow::Result<Option<Vec<BeliefRow>>
         return Ok(None);
     }
     read_csv(&path).map(Some)
+}
+
+/// practice.csv's rows (none when the session has driven no practice yet).
+pub fn read_practice(session_dir: &Path) -> anyhow::Result<Vec<PracticeRow>> {
+    let path = session_dir.join(PRACTICE);
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    read_csv(&path)
 }
 
 pub fn read_manifest(session_dir: &Path) -> anyhow::Result<Manifest> {
@@ -391,7 +427,7 @@ impl SessionLog {
         // the last line announced and a kill cut off is cut back and chained as cut.
         log.truncate_partial_line(&dir.join(super::chain::CHAIN))?;
         let mended = super::chain::mend(dir).map_err(|e| log.error(dir, e))?;
-        for name in [TRIALS, SURVEYS, EVENTS, BELIEFS] {
+        for name in [TRIALS, SURVEYS, EVENTS, BELIEFS, PRACTICE] {
             log.truncate_partial_line(&dir.join(name))?;
         }
         if let Ok(entries) = fs::read_dir(dir.join(TICKS)) {
@@ -536,6 +572,15 @@ impl SessionLog {
         self.append(BELIEFS, &bytes)
     }
 
+    /// One practice drive's row; the header with the first.
+    pub fn append_practice(&self, row: &PracticeRow) -> Result<(), LogError> {
+        let path = self.dir.join(PRACTICE);
+        let fresh = fs::metadata(&path).map_or(true, |m| m.len() == 0);
+        let bytes = to_csv(std::slice::from_ref(row), fresh)
+            .map_err(|e| self.error(&path, std::io::Error::other(e)))?;
+        self.append(PRACTICE, &bytes)
+    }
+
     pub fn append_surveys(&self, rows: &[SurveyRow]) -> Result<(), LogError> {
         let bytes = to_csv(rows, false)
             .map_err(|e| self.error(&self.dir.join(SURVEYS), std::io::Error::other(e)))?;
@@ -551,9 +596,21 @@ impl SessionLog {
 
     /// One line of events.log.
     pub fn event(&self, clock_s: f64, kind: &str, detail: &str) -> Result<(), LogError> {
-        let detail = detail.replace(['\n', '\t'], " ");
-        let line = format!("{}\t{clock_s:.3}\t{kind}\t{detail}\n", utc_now());
-        self.append(EVENTS, line.as_bytes())
+        self.events(clock_s, &[(kind, detail.to_string())])
+    }
+
+    /// Lines of events.log in one write (a decision and the steps it finishes and passes over:
+    /// a kill leaves all of them or none).
+    pub fn events(&self, clock_s: f64, lines: &[(&str, String)]) -> Result<(), LogError> {
+        let now = utc_now();
+        let text: String = lines
+            .iter()
+            .map(|(kind, detail)| {
+                let detail = detail.replace(['\n', '\t'], " ");
+                format!("{now}\t{clock_s:.3}\t{kind}\t{detail}\n")
+            })
+            .collect();
+        self.append(EVENTS, text.as_bytes())
     }
 }
 

@@ -42,6 +42,14 @@ pub struct LaneKeeperSpec {
     pub adapt: f64,
     #[serde(default = "default_answers")]
     pub answers: Answers,
+    /// The chance of answering each screening question with a correct answer right (1: always,
+    /// 0: never, so that a pilot can try a protocol's screened-out path).
+    #[serde(default = "default_screening")]
+    pub screening_accuracy: f64,
+}
+
+fn default_screening() -> f64 {
+    1.0
 }
 
 fn default_speed() -> [f64; 2] {
@@ -63,6 +71,13 @@ impl LaneKeeperSpec {
                  in m/s, both from 0 to 60, e.g. speed = [20, 28]"
             );
         }
+        if !(0.0..=1.0).contains(&self.screening_accuracy) {
+            anyhow::bail!(
+                "screening_accuracy = {} is not a probability\n  fix: use 0 (every screening \
+                 answer wrong) to 1 (every one right, the default)",
+                self.screening_accuracy
+            );
+        }
         if !(self.adapt.is_finite() && (-10.0..=10.0).contains(&self.adapt)) {
             anyhow::bail!(
                 "adapt = {} is out of range\n  fix: use -10 to 10 m/s per earlier trial where \
@@ -80,6 +95,7 @@ impl Default for LaneKeeperSpec {
             speed: default_speed(),
             adapt: 0.5,
             answers: Answers::Random,
+            screening_accuracy: 1.0,
         }
     }
 }
@@ -106,6 +122,8 @@ pub struct SimulatedParticipant {
     pub name: String,
     pub driver: DriverSpec,
     pub answers: Answers,
+    /// [`LaneKeeperSpec::screening_accuracy`] (1 for simulation 1's drivers).
+    pub screening_accuracy: f64,
 }
 
 /// The name a participant drawn from a population carries (in the manifest, so that resume and
@@ -208,6 +226,7 @@ impl SimulatedParticipant {
                 name,
                 driver: DriverSpec::RoleSwitching(rs),
                 answers: Answers::Random,
+                screening_accuracy: 1.0,
             }),
             other => anyhow::bail!(
                 "{spec}: a '{}' human lives in simulation 2's toy environments and cannot drive \
@@ -222,6 +241,7 @@ impl SimulatedParticipant {
         SimulatedParticipant {
             name,
             answers: spec.answers,
+            screening_accuracy: spec.screening_accuracy,
             driver: DriverSpec::LaneKeeper(spec),
         }
     }
@@ -269,6 +289,32 @@ impl SimulatedParticipant {
             FieldKind::Choice { options } => options[rng.random_range(0..options.len())].clone(),
             FieldKind::Text => "simulated".into(),
             _ => self.answer(field, 7, rng),
+        }
+    }
+
+    /// An answer to a screening question: one with a correct answer is answered right with
+    /// probability [`Self::screening_accuracy`], else wrongly; the others as any question.
+    pub fn screening_answer(&self, item: &SurveyItem, rng: &mut ChaCha8Rng) -> String {
+        let Some(correct) = &item.correct else {
+            return self.answer(item, 7, rng);
+        };
+        if rng.random::<f64>() < self.screening_accuracy {
+            return correct.clone();
+        }
+        let other = |options: &[String]| {
+            options
+                .iter()
+                .find(|o| !item.is_correct(o))
+                .cloned()
+                .unwrap_or_default()
+        };
+        match &item.kind {
+            FieldKind::Choice { options } | FieldKind::Multi { options, .. } => other(options),
+            FieldKind::Number { min, max } => match item.is_correct(&min.to_string()) {
+                true => max.to_string(),
+                false => min.to_string(),
+            },
+            _ => "I am not sure".into(),
         }
     }
 

@@ -170,6 +170,10 @@ pub enum Step {
         title: String,
         text: String,
     },
+    /// Try `attempt` (1-based) of the screening form.
+    Screening {
+        attempt: u32,
+    },
     /// Practice trial `trial` (1-based) of practice block `block`; `index` counts all practice
     /// trials (for seeds).
     Practice {
@@ -196,6 +200,7 @@ impl Step {
             Step::Consent => "consent".into(),
             Step::Demographics => "demographics".into(),
             Step::Instructions(i) => format!("instructions:{i}"),
+            Step::Screening { attempt } => format!("screening:{attempt}"),
             Step::Text { key, .. } => key.clone(),
             Step::Practice { block, trial, .. } => {
                 format!("practice:{}:{trial}", study.practice[*block].name)
@@ -209,6 +214,46 @@ impl Step {
             ),
             Step::Break { after_position } => format!("break:{after_position}"),
             Step::End => "end".into(),
+        }
+    }
+}
+
+/// The screening form's tries: before each retry, a note and the instructions again (each
+/// with a key of its own, so that resume knows which showing was finished). The session skips
+/// the retries of a participant who passed.
+fn screening_steps(study: &Study, out: &mut Vec<Step>) {
+    let Some(s) = &study.screening else {
+        return;
+    };
+    for attempt in 1..=1 + s.retries {
+        if attempt > 1 {
+            out.push(Step::Text {
+                key: format!("screening:retry:{attempt}"),
+                title: s.title.clone(),
+                text: s.retry_text.clone(),
+            });
+            for (i, ins) in study.instructions.iter().enumerate() {
+                out.push(Step::Text {
+                    key: format!("instructions:{i}:attempt:{attempt}"),
+                    title: ins.title.clone(),
+                    text: ins.text.clone(),
+                });
+            }
+        }
+        out.push(Step::Screening { attempt });
+    }
+}
+
+impl Step {
+    /// A step of a screening retry (its note, the instructions again, the form again): run
+    /// only for a participant who failed the try before.
+    pub fn is_retry(&self) -> bool {
+        match self {
+            Step::Screening { attempt } => *attempt > 1,
+            Step::Text { key, .. } => {
+                key.starts_with("screening:retry:") || key.contains(":attempt:")
+            }
+            _ => false,
         }
     }
 }
@@ -227,6 +272,7 @@ pub fn steps(study: &Study, order: &Order) -> Vec<Step> {
         out.push(Step::Demographics);
     }
     out.extend((0..study.instructions.len()).map(Step::Instructions));
+    screening_steps(study, &mut out);
     let mut practice_index = 0;
     for (p, block) in study.practice.iter().enumerate() {
         if !block.text.is_empty() {

@@ -143,8 +143,12 @@ fn timeline(study: &Study, steps: &[Step]) -> Vec<TimelineLine> {
                 what,
                 unit: group
                     .as_ref()
-                    .and_then(|g| g.split(':').next())
-                    .map(|u| if u == "practice" { "drive" } else { "trial" }.to_string()),
+                    .and_then(|g| match g.split(':').next() {
+                        Some("practice") => Some("drive"),
+                        Some("trial") => Some("trial"),
+                        _ => None,
+                    })
+                    .map(str::to_string),
                 count: 1,
                 seconds,
             }),
@@ -163,6 +167,38 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
             let n = study.demographics.as_ref().map_or(0, |d| d.fields.len());
             let fields = if n == 1 { "field" } else { "fields" };
             (None, format!("demographics form ({n} {fields})"))
+        }
+        Step::Screening { attempt } => {
+            let s = study
+                .screening
+                .as_ref()
+                .expect("a screening step has a screening");
+            let what = format!(
+                "screening questions ({} of {} right to pass)",
+                s.pass,
+                s.scored()
+            );
+            match attempt {
+                1 => (None, what),
+                a => (
+                    Some(format!("retry:{a}")),
+                    format!("if failed: try {a} (a note, the instructions again, the {what})"),
+                ),
+            }
+        }
+        Step::Text { key, .. } if step.is_retry() => {
+            let a = key.rsplit(':').next().unwrap_or_default();
+            let s = study
+                .screening
+                .as_ref()
+                .expect("a retry step has a screening");
+            let what = format!(
+                "if failed: try {a} (a note, the instructions again, the screening questions \
+                 ({} of {} right to pass))",
+                s.pass,
+                s.scored()
+            );
+            (Some(format!("retry:{a}")), what)
         }
         Step::Instructions(i) => (
             None,
@@ -183,7 +219,11 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
         }
         Step::Practice { block, .. } => {
             let b = &study.practice[*block];
-            let what = format!("practice '{}' ({})", b.name, b.scene.name());
+            let until = b
+                .criterion
+                .as_ref()
+                .map_or(String::new(), |c| format!(", until {}", c.describe()));
+            let what = format!("practice '{}' ({}{until})", b.name, b.scene.name());
             (Some(format!("practice:{block}")), what)
         }
         Step::Trial(slot) => {

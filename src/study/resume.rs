@@ -5,9 +5,10 @@
 //! other step when events.log says `step_done`. The session continues at the step after the last
 //! finished one, so nothing is run twice and nothing is skipped.
 
-use super::check::{self, RowProblem};
+use super::check::{self, RowProblem, form_key};
 use super::log::{self, Manifest, Status, SurveyRow};
 use super::plan::Step;
+use super::protocol::SCREENING;
 use crate::influence::history::InteractionEvents;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -50,11 +51,14 @@ impl Progress {
             .filter(|e| e.kind == "trial_start")
             .filter_map(|e| parse_trial_start(&e.detail))
             .collect();
+        // A step passed over (a passed screening's retries, practice drives after a criterion
+        // was met) is as finished as one done.
         let done_keys: BTreeSet<String> = events
             .into_iter()
-            .filter(|e| e.kind == "step_done")
+            .filter(|e| e.kind == "step_done" || e.kind == "step_skipped")
             .map(|e| e.detail)
             .collect();
+        let practice = log::read_practice(dir)?;
         if let Some(p) = check::check_rows(
             study,
             steps,
@@ -142,7 +146,11 @@ impl Progress {
                 survey, condition, ..
             } => {
                 let spec = &study.surveys[*survey];
-                let key = (spec.name.clone(), study.conditions[*condition].name.clone());
+                let key = (
+                    spec.name.clone(),
+                    study.conditions[*condition].name.clone(),
+                    0,
+                );
                 done_keys.contains(&step.key(study))
                     || answered
                         .get(&key)
@@ -150,7 +158,23 @@ impl Progress {
             }
             Step::Demographics => {
                 done_keys.contains("demographics")
-                    || answered.contains_key(&("demographics".to_string(), String::new()))
+                    || answered.contains_key(&("demographics".to_string(), String::new(), 0))
+            }
+            // Its answers logged: the decision they make is made again (Session::settle).
+            Step::Screening { attempt } => {
+                done_keys.contains(&step.key(study))
+                    || answered.contains_key(&(
+                        SCREENING.to_string(),
+                        String::new(),
+                        *attempt as usize,
+                    ))
+            }
+            // Its row logged: the drive is over (the criterion's decision, Session::settle).
+            Step::Practice { block, trial, .. } => {
+                done_keys.contains(&step.key(study))
+                    || practice
+                        .iter()
+                        .any(|r| r.block == study.practice[*block].name && r.drive == *trial)
             }
             other => done_keys.contains(&other.key(study)),
         };
@@ -197,10 +221,12 @@ pub fn drop_incomplete_last_form(
     let tail = rows
         .iter()
         .rev()
-        .take_while(|r| r.block == last.block && r.condition == last.condition)
+        .take_while(|r| form_key(r) == form_key(last))
         .count();
     let expected = if last.block == "demographics" {
         study.demographics.as_ref().map_or(0, |d| d.fields.len())
+    } else if last.block == SCREENING {
+        study.screening.as_ref().map_or(0, |s| s.questions.len())
     } else {
         study
             .surveys
@@ -210,6 +236,8 @@ pub fn drop_incomplete_last_form(
     };
     let key = if last.block == "demographics" {
         "demographics".to_string()
+    } else if last.block == SCREENING {
+        format!("screening:{}", last.condition_position)
     } else {
         format!("survey:{}:{}", last.block, last.condition)
     };
@@ -324,6 +352,14 @@ pub fn is_complete(session_dir: &Path) -> bool {
     has_event(session_dir, "session_complete")
 }
 
+/// The participant was screened out in this session (a failed screening, or practice short of
+/// its criterion with `on_fail = "end"`): it is over (nothing to resume) and uses no
+/// Latin-square slot, but starting the participant again needs the operator's confirmation, as
+/// for a completed session.
+pub fn is_screened_out(session_dir: &Path) -> bool {
+    has_event(session_dir, "screened_out")
+}
+
 /// The participant declined consent in this session: it is over (nothing to resume) but not
 /// completed (it uses no Latin-square slot and needs no confirmation to start again).
 pub fn is_declined(session_dir: &Path) -> bool {
@@ -356,16 +392,17 @@ pub fn find_unfinished(out_root: &Path, study: &str, participant: &str) -> Optio
     sessions(out_root, study, participant)
         .into_iter()
         .rev()
-        .find(|d| !is_complete(d) && !is_declined(d))
+        .find(|d| !is_complete(d) && !is_declined(d) && !is_screened_out(d))
 }
 
-/// The participant's most recent completed session of this study, if any: starting another
-/// needs the operator's explicit confirmation (a second session for one ID is rarely intended).
+/// The participant's most recent completed (or screened-out) session of this study, if any:
+/// starting another needs the operator's explicit confirmation (a second session for one ID is
+/// rarely intended).
 pub fn find_completed(out_root: &Path, study: &str, participant: &str) -> Option<PathBuf> {
     sessions(out_root, study, participant)
         .into_iter()
         .rev()
-        .find(|d| is_complete(d))
+        .find(|d| is_complete(d) || is_screened_out(d))
 }
 
 /// Latin-square rows of the study's completed sessions (a slot counts as used only when its
@@ -386,13 +423,12 @@ pub fn completed_rows(out_root: &Path, study: &str) -> Vec<usize> {
         .collect()
 }
 
-/// Items already answered, by (survey block, condition), for resume.
-fn answered_items(rows: &[SurveyRow]) -> BTreeMap<(String, String), BTreeSet<String>> {
-    let mut out: BTreeMap<(String, String), BTreeSet<String>> = BTreeMap::new();
+/// Items already answered, by form: (survey block, condition, try) with the try only for the
+/// screening form (its `condition_position`; 0 for every other form).
+fn answered_items(rows: &[SurveyRow]) -> BTreeMap<(String, String, usize), BTreeSet<String>> {
+    let mut out: BTreeMap<(String, String, usize), BTreeSet<String>> = BTreeMap::new();
     for r in rows {
-        out.entry((r.block.clone(), r.condition.clone()))
-            .or_default()
-            .insert(r.item.clone());
+        out.entry(form_key(r)).or_default().insert(r.item.clone());
     }
     out
 }

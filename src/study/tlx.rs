@@ -111,6 +111,7 @@ pub fn items(block: &str, weights: bool, optional: bool) -> Vec<SurveyItem> {
                 max: 100.0,
                 step: 5.0,
             },
+            correct: None,
         })
         .collect();
     if weights {
@@ -124,6 +125,7 @@ pub fn items(block: &str, weights: bool, optional: bool) -> Vec<SurveyItem> {
             kind: FieldKind::Choice {
                 options: vec![SUBSCALES[a].name.into(), SUBSCALES[b].name.into()],
             },
+            correct: None,
         }));
     }
     out

@@ -41,6 +41,7 @@ mod study_kill;
 mod study_lock;
 mod study_protocols;
 mod study_questions;
+mod study_screening;
 mod study_session;
 mod study_threaded;
 mod study_trial_end;

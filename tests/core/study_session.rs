@@ -42,6 +42,7 @@ fn kind(s: &Session) -> &'static str {
         Screen::Stopped { .. } => "stopped",
         Screen::Consent(_) => "consent",
         Screen::Declined { .. } => "declined",
+        Screen::ScreenedOut { .. } => "screened_out",
     }
 }
 

@@ -15,6 +15,7 @@ pub(super) fn screen_kind(s: &Screen<'_>) -> u8 {
         Screen::Stopped { .. } => 9,
         Screen::Consent(_) => 10,
         Screen::Declined { .. } => 11,
+        Screen::ScreenedOut { .. } => 12,
     }
 }
 
@@ -43,6 +44,7 @@ pub(super) fn screen_name(screen: &Screen<'_>) -> String {
     match screen {
         Screen::Consent(_) => "consent screen".into(),
         Screen::Declined { .. } => "consent declined; the session is over".into(),
+        Screen::ScreenedOut { .. } => "screened out; the session is over".into(),
         Screen::Demographics(_) => "demographics form".into(),
         Screen::Text { title, .. } => format!("text screen \"{title}\""),
         Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {
@@ -54,6 +56,9 @@ pub(super) fn screen_name(screen: &Screen<'_>) -> String {
                 .map_or("no robot", |p| p.name.as_str());
             let paused = if v.paused { ", paused" } else { "" };
             format!("{what} ({}, {robot}{paused})", v.block.scene.name())
+        }
+        Screen::Survey(f) if f.spec.name == crate::study::protocol::SCREENING => {
+            format!("screening questions \"{}\"", f.spec.title)
         }
         Screen::Survey(f) => format!("survey \"{}\"", f.spec.title),
         Screen::Break { .. } => "break".into(),

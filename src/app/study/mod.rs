@@ -370,7 +370,9 @@ impl Activity for StudyApp {
                         }
                     }
                     Screen::Break { remaining_s } => screens::draw_break(ctx, remaining_s, keys),
-                    Screen::End { text } | Screen::Declined { text } => {
+                    Screen::End { text }
+                    | Screen::Declined { text }
+                    | Screen::ScreenedOut { text } => {
                         close(screens::draw_text(ctx, "Thank you", text, "Close", keys))
                     }
                     Screen::Quit { dir } => close(screens::draw_text(

@@ -13,6 +13,7 @@ use std::path::Path;
 mod checks;
 mod questions;
 mod raw;
+mod screening;
 pub mod types;
 mod validate;
 

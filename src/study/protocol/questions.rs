@@ -15,6 +15,8 @@ use toml::Spanned;
 pub(super) enum Form {
     Survey,
     Demographics,
+    /// The screening form: as the demographics form, and its questions may have a `correct`.
+    Screening,
 }
 
 impl Validator<'_> {
@@ -32,7 +34,9 @@ impl Validator<'_> {
             let kind = self.item_type(i, name, form)?;
             let fix = match form {
                 Form::Survey => format!("give every item of {name} its own id"),
-                Form::Demographics => "give every field its own id".to_string(),
+                Form::Demographics | Form::Screening => {
+                    "give every question its own id".to_string()
+                }
             };
             if kind == ItemType::Tlx {
                 let id = self.identifier(&i.id, "TLX id")?;
@@ -49,6 +53,7 @@ impl Validator<'_> {
             let what = match form {
                 Form::Survey => "survey item id",
                 Form::Demographics => "demographics field id",
+                Form::Screening => "screening question id",
             };
             let id = self.unique_identifier(&i.id, what, &mut ids, &fix)?;
             if i.text.trim().is_empty() {
@@ -59,6 +64,7 @@ impl Validator<'_> {
                 ));
             }
             let field_kind = self.kind(i, &id, kind, form)?;
+            let correct = self.correct(i, &id, &field_kind, form)?;
             let ends = matches!(kind, ItemType::Likert | ItemType::Slider);
             items.push(SurveyItem {
                 short: i.short.clone().filter(|s| !s.trim().is_empty()),
@@ -75,6 +81,7 @@ impl Validator<'_> {
                 },
                 optional: i.optional,
                 kind: field_kind,
+                correct,
                 id,
             });
         }
@@ -85,7 +92,7 @@ impl Validator<'_> {
         let kind = match (&i.kind, form) {
             (Some(k), _) => *k.get_ref(),
             (None, Form::Survey) => ItemType::Likert,
-            (None, Form::Demographics) => {
+            (None, Form::Demographics | Form::Screening) => {
                 return Err(self.err(
                     i.id.span(),
                     format!("field '{}' of {name} has no kind", i.id.get_ref()),
@@ -94,10 +101,10 @@ impl Validator<'_> {
                 ));
             }
         };
-        if kind == ItemType::Tlx && form == Form::Demographics {
+        if kind == ItemType::Tlx && form != Form::Survey {
             return Err(self.err(
                 i.kind.as_ref().map_or(i.id.span(), |k| k.span()),
-                "the NASA-TLX block belongs in a survey, not the demographics form",
+                format!("the NASA-TLX block belongs in a survey, not {name}"),
                 "move it to a [[surveys]] table asked after a condition",
             ));
         }
@@ -160,7 +167,7 @@ impl Validator<'_> {
                 self.only(i, &["left", "right", "scale"], "likert")?;
                 let scale = match &i.scale {
                     Some(s) => Some(self.likert_scale(s, id)?),
-                    None if form == Form::Demographics => Some(7),
+                    None if form != Form::Survey => Some(7),
                     None => None,
                 };
                 FieldKind::Likert { scale }
@@ -206,7 +213,7 @@ impl Validator<'_> {
                 self.only(i, &["multiline", "min_chars", "max_chars"], "text")?;
                 let (multiline, max) = match form {
                     Form::Survey => (true, 1000),
-                    Form::Demographics => (false, 200),
+                    Form::Demographics | Form::Screening => (false, 200),
                 };
                 let lim = limits::TEXT_CHARS as i64;
                 let min_chars = i.min_chars.as_ref().map_or(0, |v| *v.get_ref());
@@ -263,6 +270,88 @@ impl Validator<'_> {
             }
             ItemType::Tlx => unreachable!("expanded by the caller"),
         })
+    }
+
+    /// A screening question's `correct`, as surveys.csv would log that answer; refused
+    /// outside the screening form, and where it is not an answer the question accepts.
+    fn correct(&self, i: &RawItem, id: &str, kind: &FieldKind, form: Form) -> V<Option<String>> {
+        let Some(c) = &i.correct else {
+            return Ok(None);
+        };
+        if form != Form::Screening {
+            return Err(self.err(
+                c.span(),
+                format!("question '{id}' has a correct answer, but only screening questions do"),
+                "move the question to [[screening.questions]] (asked after the instructions), \
+                 or remove `correct`",
+            ));
+        }
+        let bad = |what: String| -> V<Option<String>> {
+            Err(self.err(
+                c.span(),
+                format!("question '{id}': correct = {} {what}", c.get_ref()),
+                match kind {
+                    FieldKind::Choice { options } => {
+                        format!("use one of its options, e.g. correct = {:?}", options[0])
+                    }
+                    FieldKind::Multi { options, .. } => format!(
+                        "list the options that make the right answer, e.g. correct = [{:?}]",
+                        options[0]
+                    ),
+                    FieldKind::Number { min, max } => {
+                        format!("use a number from {min} to {max}")
+                    }
+                    _ => "write the expected text, e.g. correct = \"yield\"".into(),
+                },
+            ))
+        };
+        let text = |v: &toml::Value| v.as_str().map(|s| s.trim().to_string());
+        match (kind, c.get_ref()) {
+            (FieldKind::Choice { options }, v) => match text(v) {
+                Some(s) if options.contains(&s) => Ok(Some(s)),
+                _ => bad("is not one of its options".into()),
+            },
+            (
+                FieldKind::Multi {
+                    options, min, max, ..
+                },
+                v,
+            ) => {
+                let listed: Option<Vec<String>> = match v {
+                    toml::Value::Array(a) => a.iter().map(text).collect(),
+                    other => text(other).map(|s| vec![s]),
+                };
+                let Some(listed) = listed else {
+                    return bad("is not a list of its options".into());
+                };
+                if listed.iter().any(|x| !options.contains(x))
+                    || !(*min..=*max).contains(&listed.len())
+                {
+                    return bad(format!("is not {min} to {max} of its options"));
+                }
+                let chosen: Vec<&str> = options
+                    .iter()
+                    .filter(|o| listed.contains(o))
+                    .map(String::as_str)
+                    .collect();
+                Ok(Some(chosen.join(&MULTI_SEPARATOR.to_string())))
+            }
+            (FieldKind::Number { min, max }, v) => {
+                let x = v.as_float().or(v.as_integer().map(|n| n as f64));
+                match x {
+                    Some(x) if x.is_finite() && *min <= x && x <= *max => Ok(Some(x.to_string())),
+                    _ => bad(format!("is not a number from {min} to {max}")),
+                }
+            }
+            (FieldKind::Text | FieldKind::FreeText { .. }, v) => match text(v) {
+                Some(s) if !s.is_empty() => Ok(Some(s)),
+                _ => bad("is not a text".into()),
+            },
+            (FieldKind::Likert { .. } | FieldKind::Slider { .. }, _) => bad(format!(
+                "is on a {} question, which has no right answer",
+                kind.name()
+            )),
+        }
     }
 
     fn likert_scale(&self, s: &Spanned<i64>, id: &str) -> V<u8> {

@@ -20,6 +20,7 @@ pub(super) struct RawProtocol {
     pub(super) demographics: Option<RawDemographics>,
     #[serde(default)]
     pub(super) instructions: Vec<RawInstructions>,
+    pub(super) screening: Option<Spanned<RawScreening>>,
     #[serde(default)]
     pub(super) practice: Vec<RawPractice>,
     #[serde(default)]
@@ -134,6 +135,32 @@ pub(super) struct RawItem {
     pub(super) weights: Option<bool>,
     #[serde(default)]
     pub(super) optional: bool,
+    /// Screening questions only: the correct answer.
+    pub(super) correct: Option<Spanned<toml::Value>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScreening {
+    pub(super) title: Option<String>,
+    /// "all", or a whole number of correct answers.
+    pub(super) pass: Option<Spanned<toml::Value>>,
+    pub(super) retries: Option<Spanned<i64>>,
+    pub(super) retry_text: Option<String>,
+    pub(super) failed_text: Option<String>,
+    pub(super) questions: Spanned<Vec<RawItem>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCriterion {
+    pub(super) score: Option<Spanned<f64>>,
+    pub(super) lane_progress: Option<Spanned<f64>>,
+    pub(super) no_collision: Option<bool>,
+    pub(super) in_a_row: Option<Spanned<i64>>,
+    pub(super) max_minutes: Option<Spanned<f64>>,
+    pub(super) on_fail: Option<super::types::OnFail>,
+    pub(super) failed_text: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -160,6 +187,7 @@ pub(super) struct RawPractice {
     pub(super) vehicle: Option<Model>,
     #[serde(default)]
     pub(super) text: String,
+    pub(super) criterion: Option<Spanned<RawCriterion>>,
 }
 
 pub(super) fn default_practice_robot() -> Spanned<String> {

@@ -168,6 +168,82 @@ pub struct Block {
     pub vehicle: Model,
     /// Shown before the block's first trial (empty: nothing).
     pub text: String,
+    /// Practice only: drive until this is met (`trials` is then the most drives).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub criterion: Option<Criterion>,
+}
+
+/// Practice to a criterion (the paper's participants practised "until they were able to
+/// consistently reach expert-level scores"): a drive meets it when every bound given holds;
+/// the block ends once `in_a_row` drives in a row met it, or after its last drive (`trials`)
+/// or `max_minutes`, whichever comes first, and then `on_fail` says what follows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Criterion {
+    /// The drive's score (eq. U2, what the participant sees) at least this.
+    pub score: Option<f64>,
+    /// Lane progress (m) at least this.
+    pub lane_progress: Option<f64>,
+    /// No collision in the drive.
+    pub no_collision: bool,
+    pub in_a_row: usize,
+    /// Practice time (session clock from the block's first drive) after which no new drive
+    /// starts.
+    pub max_minutes: Option<f64>,
+    pub on_fail: OnFail,
+    /// Shown when the session ends because the criterion was not met.
+    pub failed_text: String,
+}
+
+impl Criterion {
+    /// Whether a drive with measures `m` meets the criterion.
+    pub fn met(&self, m: &crate::world::TrialMeasures) -> bool {
+        self.score.is_none_or(|s| m.human_score >= s)
+            && self.lane_progress.is_none_or(|l| m.lane_progress >= l)
+            && (!self.no_collision || m.collisions == 0)
+    }
+
+    /// The criterion with what follows in words: "score >= 150 and no collision in 3 drives in
+    /// a row (at most 10 minutes; if not met, the session ends)", without the most drives (the
+    /// block's trials).
+    pub fn describe(&self) -> String {
+        let minutes = self
+            .max_minutes
+            .map_or(String::new(), |m| format!("at most {m} minutes; "));
+        let then = match self.on_fail {
+            OnFail::Continue => "if not met, the session goes on",
+            OnFail::End => "if not met, the session ends",
+        };
+        format!("{} ({minutes}{then})", self.rule())
+    }
+
+    /// The criterion alone: "score >= 150 and no collision in 3 drives in a row".
+    pub fn rule(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(s) = self.score {
+            parts.push(format!("score >= {s}"));
+        }
+        if let Some(l) = self.lane_progress {
+            parts.push(format!("lane progress >= {l} m"));
+        }
+        if self.no_collision {
+            parts.push("no collision".into());
+        }
+        let row = match self.in_a_row {
+            1 => "in one drive".to_string(),
+            n => format!("in {n} drives in a row"),
+        };
+        format!("{} {row}", parts.join(" and "))
+    }
+}
+
+/// What follows practice whose criterion was not met.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnFail {
+    /// The session goes on (practice.csv and events.log say the criterion was not met).
+    Continue,
+    /// The session ends, as a failed screening does (`screened_out`).
+    End,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -202,6 +278,42 @@ pub struct SurveyItem {
     pub optional: bool,
     #[serde(default)]
     pub kind: FieldKind,
+    /// A screening question's correct answer, as surveys.csv logs it (an option; a multi's
+    /// options joined by `|` in the options' order; a number; text, compared trimmed and
+    /// without case). Only [`Screening`] questions have one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correct: Option<String>,
+}
+
+impl SurveyItem {
+    /// Whether `response` (as logged) is this question's correct answer; false for a question
+    /// without one.
+    pub fn is_correct(&self, response: &str) -> bool {
+        let Some(correct) = &self.correct else {
+            return false;
+        };
+        match &self.kind {
+            FieldKind::Number { .. } | FieldKind::Slider { .. } => {
+                match (response.trim().parse::<f64>(), correct.parse::<f64>()) {
+                    (Ok(a), Ok(b)) => (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                    _ => false,
+                }
+            }
+            FieldKind::Multi { .. } => {
+                let set = |s: &str| -> std::collections::BTreeSet<String> {
+                    s.split(MULTI_SEPARATOR)
+                        .map(|x| x.trim().to_string())
+                        .filter(|x| !x.is_empty())
+                        .collect()
+                };
+                set(response) == set(correct)
+            }
+            FieldKind::Text | FieldKind::FreeText { .. } => {
+                response.trim().to_lowercase() == correct.trim().to_lowercase()
+            }
+            FieldKind::Choice { .. } | FieldKind::Likert { .. } => response.trim() == correct,
+        }
+    }
 }
 
 /// The demographics form's fields are questions like a survey's.
@@ -312,6 +424,63 @@ impl Demographics {
     }
 }
 
+/// Qualifying questions (the paper's first study screened its participants with them, section
+/// 4.2): asked after the instructions, passed with `pass` correct answers among the questions
+/// that have one, tried again up to `retries` times with the instructions shown again between.
+/// A participant who fails the last try is screened out: the session ends with `failed_text`,
+/// logged `screened_out`, over (not resumable) without using a counterbalancing slot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Screening {
+    pub title: String,
+    pub questions: Vec<SurveyItem>,
+    /// Correct answers needed (every scored question's, when the protocol says "all").
+    pub pass: usize,
+    pub retries: u32,
+    /// Shown before the instructions are shown again.
+    pub retry_text: String,
+    pub failed_text: String,
+}
+
+impl Screening {
+    /// The form as a survey named `screening` (how it is shown, checked and logged).
+    pub fn as_survey(&self) -> SurveySpec {
+        SurveySpec {
+            name: SCREENING.into(),
+            title: self.title.clone(),
+            scale: 7,
+            items: self.questions.clone(),
+            tlx: Vec::new(),
+        }
+    }
+
+    /// Questions that have a correct answer.
+    pub fn scored(&self) -> usize {
+        self.questions
+            .iter()
+            .filter(|q| q.correct.is_some())
+            .count()
+    }
+
+    /// How many of `answers` ((question id, response as logged)) are correct, and the ids of
+    /// the scored questions answered wrongly, in the form's order.
+    pub fn score(&self, answers: &[(String, String)]) -> (usize, Vec<String>) {
+        let mut wrong = Vec::new();
+        let mut right = 0;
+        for q in self.questions.iter().filter(|q| q.correct.is_some()) {
+            let given = answers.iter().find(|(id, _)| *id == q.id);
+            match given {
+                Some((_, r)) if q.is_correct(r) => right += 1,
+                _ => wrong.push(q.id.clone()),
+            }
+        }
+        (right, wrong)
+    }
+}
+
+/// The survey name (surveys.csv `block`) of the screening form's answers; their
+/// `condition_position` holds the attempt (1, 2, ...).
+pub const SCREENING: &str = "screening";
+
 /// The consent screen, shown first: the participant ticks "I agree" before Continue, or
 /// declines, which ends the session with nothing but the decline recorded.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -343,6 +512,9 @@ pub struct Study {
     pub consent: Option<Consent>,
     pub demographics: Option<Demographics>,
     pub instructions: Vec<Instructions>,
+    /// Qualifying questions after the instructions (versions before the field had none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screening: Option<Screening>,
     /// Practice blocks (condition ""), run before the conditions, never logged as trials.
     pub practice: Vec<Block>,
     pub surveys: Vec<SurveySpec>,

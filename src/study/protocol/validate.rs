@@ -136,6 +136,11 @@ impl Validator<'_> {
                     text: i.text.clone(),
                 })
                 .collect(),
+            screening: raw
+                .screening
+                .as_ref()
+                .map(|s| self.screening(s))
+                .transpose()?,
             practice,
             surveys,
             conditions,
@@ -411,7 +416,7 @@ impl Validator<'_> {
     }
 
     /// A whole number in `1..=max` (`what` names the field, `fix` says what it means).
-    fn count(
+    pub(super) fn count(
         &self,
         v: Option<&Spanned<i64>>,
         default: i64,
@@ -434,7 +439,7 @@ impl Validator<'_> {
     }
 
     /// A list no longer than `max` (conditions, blocks, items...).
-    fn at_most<T>(&self, list: &Spanned<Vec<T>>, max: usize, what: &str) -> V<()> {
+    pub(super) fn at_most<T>(&self, list: &Spanned<Vec<T>>, max: usize, what: &str) -> V<()> {
         let n = list.get_ref().len();
         if n > max {
             return Err(self.err(
@@ -523,6 +528,11 @@ impl Validator<'_> {
             "none" => None,
             _ => Some(self.planner(&p.robot, &p.robot_params)?),
         };
+        let criterion = p
+            .criterion
+            .as_ref()
+            .map(|c| self.criterion(c, &name))
+            .transpose()?;
         Ok(Block {
             name,
             condition: String::new(),
@@ -543,6 +553,7 @@ impl Validator<'_> {
             jitter: d.jitter.unwrap_or(true),
             vehicle: p.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: p.text.clone(),
+            criterion,
         })
     }
 
@@ -661,6 +672,7 @@ impl Validator<'_> {
             jitter: b.jitter.or(d.jitter).unwrap_or(true),
             vehicle: b.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: b.text.clone(),
+            criterion: None,
         })
     }
 }

@@ -29,6 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+mod gates;
 mod open;
 mod rows;
 mod steps;
@@ -133,6 +134,11 @@ pub enum Screen<'a> {
     Declined {
         text: &'a str,
     },
+    /// A failed screening or practice short of its criterion ended the session (the protocol's
+    /// text); it is over and cannot be resumed.
+    ScreenedOut {
+        text: &'a str,
+    },
     /// The operator quit; the session can be resumed.
     Quit {
         dir: &'a Path,
@@ -155,6 +161,8 @@ pub struct TrialRun {
     pub robot_present: bool,
     pub paused: bool,
     pub countdown_until: Option<f64>,
+    /// The session clock at the drive's first tick.
+    pub started_s: Option<f64>,
     trial: Trial,
 }
 
@@ -168,6 +176,7 @@ impl std::ops::Deref for TrialRun {
 enum Phase {
     Consent,
     Declined,
+    ScreenedOut(String),
     Demographics(DemographicsForm),
     Text { title: String, text: String },
     Trial(Box<TrialRun>),
@@ -220,6 +229,8 @@ pub struct Session {
     tick_files: BTreeMap<String, Vec<String>>,
     /// Highest attempt logged per trial_overall.
     attempts: BTreeMap<usize, u32>,
+    /// practice.csv's rows (what a practice criterion counts).
+    practice: Vec<log::PracticeRow>,
     now: f64,
     /// Added to the front end's clock: where the session clock stood when it was resumed (0
     /// for a new session), so that events.log has one clock across resumes.
@@ -285,7 +296,7 @@ impl Session {
     pub fn is_finished(&self) -> bool {
         matches!(
             self.phase,
-            Phase::End | Phase::Declined | Phase::Quit | Phase::Stopped(_)
+            Phase::End | Phase::Declined | Phase::ScreenedOut(_) | Phase::Quit | Phase::Stopped(_)
         )
     }
 
@@ -305,6 +316,7 @@ impl Session {
                     .as_ref()
                     .map_or("", |c| c.declined_text.as_str()),
             },
+            Phase::ScreenedOut(text) => Screen::ScreenedOut { text },
             Phase::Demographics(f) => Screen::Demographics(f),
             Phase::Text { title, text } => Screen::Text { title, text },
             Phase::Trial(run) => {
@@ -385,7 +397,7 @@ impl Session {
         }
         if matches!(
             self.phase,
-            Phase::Stopped(_) | Phase::Quit | Phase::Declined
+            Phase::Stopped(_) | Phase::Quit | Phase::Declined | Phase::ScreenedOut(_)
         ) {
             return Response::Ignored;
         }
@@ -429,6 +441,7 @@ impl Session {
                 let Phase::Trial(run) = &mut self.phase else {
                     unreachable!("the phase is a trial");
                 };
+                run.started_s.get_or_insert(now);
                 if run.trial.tick(human).is_some() {
                     self.finish_trial()?;
                 }
@@ -531,7 +544,13 @@ impl Session {
             (Phase::End, Operator::Skip) => return Ok(Response::Ignored),
             (_, Operator::Skip) => {
                 self.log.event(now, "skip", &key)?;
-                self.finish_step()?;
+                // Skipping the screening lets the participant through: its retries go too.
+                match self.steps.get(self.cursor) {
+                    Some(Step::Screening { .. }) => {
+                        self.finish_step_skipping(None, Step::is_retry)?
+                    }
+                    _ => self.finish_step()?,
+                }
             }
             _ => return Ok(Response::Ignored),
         }
@@ -550,6 +569,7 @@ impl Session {
             Some(Step::Survey {
                 condition_position, ..
             }) => *condition_position,
+            Some(&Step::Screening { attempt }) => return self.submit_screening(attempt),
             _ => 0,
         };
         let (block, condition) = (form.spec.name.clone(), form.condition.clone());

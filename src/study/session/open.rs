@@ -114,6 +114,7 @@ impl Session {
             histories: BTreeMap::new(),
             tick_files: BTreeMap::new(),
             attempts: BTreeMap::new(),
+            practice: Vec::new(),
             now: 0.0,
             clock_offset: 0.0,
             resumed: false,
@@ -186,6 +187,14 @@ impl Session {
                 dir.display()
             );
         }
+        if crate::study::resume::is_screened_out(dir) {
+            anyhow::bail!(
+                "{}: the participant was screened out in this session (events.log, \
+                 screened_out), so there is nothing to resume\n  fix: pass --new-session to \
+                 start them again on purpose",
+                dir.display()
+            );
+        }
         validate_participant_id(&manifest.participant).map_err(|e| {
             anyhow::anyhow!(
                 "{} names participant {:?}: {e}\n  fix: the manifest was edited; restore it or \
@@ -241,6 +250,7 @@ impl Session {
             histories: progress.histories,
             tick_files: progress.tick_files,
             attempts: progress.attempts,
+            practice: log::read_practice(dir)?,
             now: clock,
             clock_offset: clock,
             resumed: true,
@@ -250,7 +260,9 @@ impl Session {
         if let Some((trial, attempt)) = progress.interrupted {
             s.log_interrupted(trial, attempt)?;
         }
-        s.enter_step();
+        if !s.settle()? {
+            s.enter_step();
+        }
         Ok(s)
     }
 
@@ -283,6 +295,16 @@ fn refuse_completed(cfg: &NewSession, study: &str) -> anyhow::Result<Option<Path
     else {
         return Ok(None);
     };
+    if !cfg.new_session && crate::study::resume::is_screened_out(&done) {
+        anyhow::bail!(
+            "participant {} was screened out of study {} (session {})\n  fix: use another \
+             participant ID, or pass --new-session to start them again on purpose (logged as \
+             repeat_participant; the launcher's \"Start a second session\" does the same)",
+            cfg.participant,
+            study,
+            done.display()
+        );
+    }
     if !cfg.new_session {
         anyhow::bail!(
             "participant {} has already completed study {} (session {})\n  fix: use another \

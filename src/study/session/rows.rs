@@ -13,7 +13,21 @@ impl Session {
         condition: String,
         condition_position: usize,
     ) -> Result<Response, LogError> {
-        let rows: Vec<SurveyRow> = answers
+        let rows = self.survey_rows(answers, block, condition, condition_position);
+        self.log.append_surveys(&rows)?;
+        self.finish_step()?;
+        Ok(Response::Accepted)
+    }
+
+    /// A form's answers as surveys.csv rows.
+    pub(super) fn survey_rows(
+        &self,
+        answers: Vec<Answer>,
+        block: String,
+        condition: String,
+        condition_position: usize,
+    ) -> Vec<SurveyRow> {
+        answers
             .into_iter()
             .map(|a| SurveyRow {
                 participant: self.ids.participant.clone(),
@@ -25,10 +39,7 @@ impl Session {
                 response: a.response,
                 response_time_s: a.response_time_s,
             })
-            .collect();
-        self.log.append_surveys(&rows)?;
-        self.finish_step()?;
-        Ok(Response::Accepted)
+            .collect()
     }
 
     /// A trials.csv row that says which trial it is (measures zero).
@@ -98,17 +109,7 @@ impl Session {
             return Ok(());
         };
         if run.practice {
-            self.log.event(
-                self.now,
-                "practice_done",
-                &format!(
-                    "{} trial {} score {}",
-                    run.block.name,
-                    run.trial_in_block,
-                    run.measures().human_score
-                ),
-            )?;
-            return self.finish_step();
+            return self.finish_practice();
         }
         let slot = run.slot.expect("recorded trial");
         let file = format!("{}/trial_{:03}.csv", log::TICKS, slot.trial_overall);

@@ -6,9 +6,29 @@ use super::*;
 impl Session {
     /// Marks the current step done in events.log and enters the next one.
     pub(super) fn finish_step(&mut self) -> Result<(), LogError> {
-        let key = self.step_key();
-        self.log.event(self.now, "step_done", &key)?;
+        self.finish_step_skipping(None, |_| false)
+    }
+
+    /// [`Session::finish_step`] after the decision `decided` (an event: a screening passed, a
+    /// practice criterion met), passing over the steps right after it that `skip` names (the
+    /// passed screening's retries, the block's other drives), each logged `step_skipped` so
+    /// that a resume passes over them too. The lines go to events.log in one write, so a kill
+    /// leaves the decision whole or not made.
+    pub(super) fn finish_step_skipping(
+        &mut self,
+        decided: Option<(&str, String)>,
+        skip: impl Fn(&Step) -> bool,
+    ) -> Result<(), LogError> {
+        let mut lines: Vec<(&str, String)> = decided.into_iter().collect();
+        lines.push(("step_done", self.step_key()));
         self.cursor += 1;
+        while let Some(step) = self.steps.get(self.cursor)
+            && skip(step)
+        {
+            lines.push(("step_skipped", step.key(&self.study)));
+            self.cursor += 1;
+        }
+        self.log.events(self.now, &lines)?;
         self.enter_step();
         if matches!(self.phase, Phase::End) {
             self.log.event(self.now, "session_complete", "")?;
@@ -32,6 +52,13 @@ impl Session {
                     text: String::new(),
                 },
             },
+            Step::Screening { .. } => {
+                let spec = self.study.screening.as_ref().map(|s| s.as_survey());
+                match spec {
+                    Some(spec) => Phase::Survey(SurveyForm::new(spec, String::new(), now)),
+                    None => Phase::Stopped("the plan has a screening the protocol lacks".into()),
+                }
+            }
             Step::Instructions(i) => {
                 let ins = &self.study.instructions[i];
                 Phase::Text {
@@ -136,6 +163,7 @@ impl Session {
             trial_in_block,
             robot_present: robot.present(),
             paused: false,
+            started_s: None,
             trial: Trial::start(world, start, spec, history, robot),
             block,
         })

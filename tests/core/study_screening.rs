@@ -1,0 +1,429 @@
+//! Screening (qualifying questions with correct answers, a pass rule and retries) and practice
+//! to a criterion, through the real session state machine and its files: who passes, who is
+//! screened out (over, not resumable, no slot used), what practice.csv holds, and a resume
+//! that finds a decision cut off by a kill makes it again.
+
+use influence_sim::study::log::{self, PracticeRow, SessionLog, SurveyRow};
+use influence_sim::study::resume;
+use influence_sim::study::robot::SyncFactory;
+use influence_sim::study::session::{Input, NewSession, Response, Screen, Session};
+use influence_sim::world::Control;
+use std::path::{Path, PathBuf};
+
+fn fixture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/protocols/screening.toml")
+}
+
+/// The fixture with `from` replaced by `to` (asserted present), written into `dir`.
+fn variant(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture()).unwrap();
+    assert!(text.contains(from), "the fixture has no {from:?}");
+    let path = dir.join("variant.toml");
+    std::fs::write(&path, text.replace(from, to)).unwrap();
+    path
+}
+
+fn cfg(out: &Path, protocol: &Path, participant: &str) -> NewSession {
+    NewSession {
+        out_root: out.to_path_buf(),
+        protocol_path: protocol.to_path_buf(),
+        participant: participant.into(),
+        ..Default::default()
+    }
+}
+
+fn open(out: &Path, protocol: &Path, participant: &str) -> anyhow::Result<Session> {
+    Session::open(&cfg(out, protocol, participant), Box::new(SyncFactory))
+}
+
+fn events(s: &Session) -> Vec<(String, String)> {
+    log::read_events(s.dir())
+        .unwrap()
+        .into_iter()
+        .map(|e| (e.kind, e.detail))
+        .collect()
+}
+
+fn has(s: &Session, kind: &str, detail_starts: &str) -> bool {
+    events(s)
+        .iter()
+        .any(|(k, d)| k == kind && d.starts_with(detail_starts))
+}
+
+/// Answers the screening form on screen: `right` answers every scored question correctly,
+/// else only the first (one of the two needed).
+fn answer_screening(s: &mut Session, now: f64, right: bool) -> Response {
+    let Screen::Survey(f) = s.screen() else {
+        panic!("not on the screening form");
+    };
+    assert_eq!(f.spec.name, "screening");
+    let answers = [
+        "Reach the end safely",
+        if right { "Arrow keys|W A S D" } else { "Mouse" },
+        if right { "2" } else { "3" },
+    ];
+    for (i, a) in answers.iter().enumerate() {
+        let r = s.handle(
+            now,
+            Input::SurveySet {
+                item: i,
+                value: a.to_string(),
+            },
+        );
+        assert_eq!(r, Response::Accepted, "answer {a}");
+    }
+    s.handle(now, Input::SurveySubmit)
+}
+
+/// Drives the trial or practice drive on screen to its end with acceleration `throttle` (1 moves
+/// on; -8, the hardest brake, falls short of the criterion's lane progress); clears countdowns and text screens on the way.
+fn drive(s: &mut Session, now: &mut f64, throttle: f64) {
+    let start = screen_name(s);
+    assert!(
+        start.starts_with("practice:") || start.starts_with("trial:"),
+        "{start}"
+    );
+    while screen_name(s) == start {
+        let input = match s.screen() {
+            Screen::Countdown { remaining_s, .. } => {
+                *now += remaining_s;
+                Input::Time
+            }
+            _ => {
+                *now += 0.05;
+                Input::Tick {
+                    human: Control::new(0.0, throttle),
+                }
+            }
+        };
+        s.handle(*now, input);
+    }
+}
+
+fn screen_name(s: &Session) -> String {
+    match s.screen() {
+        Screen::Text { title, .. } => format!("text:{title}"),
+        Screen::Survey(f) => format!("survey:{}", f.spec.name),
+        Screen::Trial(v) | Screen::Countdown { trial: v, .. } if v.practice => {
+            format!("practice:{}", v.trial_in_block)
+        }
+        Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+            format!("trial:{}", v.trial_overall)
+        }
+        Screen::ScreenedOut { .. } => "screened_out".into(),
+        Screen::End { .. } => "end".into(),
+        _ => "other".into(),
+    }
+}
+
+#[test]
+fn a_participant_who_answers_right_passes_at_once_and_skips_the_retry() {
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P01").unwrap();
+    assert_eq!(screen_name(&s), "text:How to drive");
+    s.handle(0.0, Input::Continue);
+    assert_eq!(answer_screening(&mut s, 1.0, true), Response::Accepted);
+    assert_eq!(screen_name(&s), "practice:1");
+    assert!(has(&s, "screening_passed", "try 1: 3 of 3 right, 2 needed"));
+    // The retry's note, instructions and form are passed over, each logged.
+    for key in [
+        "screening:retry:2",
+        "instructions:0:attempt:2",
+        "screening:2",
+    ] {
+        assert!(
+            has(&s, "step_skipped", key),
+            "{key} not skipped: {:?}",
+            events(&s)
+        );
+    }
+    let rows = log::read_surveys(s.dir()).unwrap();
+    assert_eq!(rows.len(), 4, "every question, the unscored one too");
+    assert!(
+        rows.iter()
+            .all(|r| r.block == "screening" && r.condition_position == 1)
+    );
+}
+
+#[test]
+fn a_wrong_first_try_shows_the_instructions_again_and_a_right_second_passes() {
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P02").unwrap();
+    s.handle(0.0, Input::Continue);
+    answer_screening(&mut s, 1.0, false);
+    assert!(has(
+        &s,
+        "screening_failed",
+        "try 1: 1 of 3 right, 2 needed; wrong: keys, lanes"
+    ));
+    assert_eq!(screen_name(&s), "text:Check your understanding");
+    s.handle(2.0, Input::Continue);
+    assert_eq!(
+        screen_name(&s),
+        "text:How to drive",
+        "the instructions again"
+    );
+    s.handle(3.0, Input::Continue);
+    answer_screening(&mut s, 4.0, true);
+    assert!(has(&s, "screening_passed", "try 2:"));
+    assert_eq!(screen_name(&s), "practice:1");
+    let tries: Vec<usize> = log::read_surveys(s.dir())
+        .unwrap()
+        .iter()
+        .map(|r| r.condition_position)
+        .collect();
+    assert_eq!(tries, [1, 1, 1, 1, 2, 2, 2, 2]);
+}
+
+#[test]
+fn failing_every_try_screens_out_for_good_without_using_a_slot() {
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P03").unwrap();
+    s.handle(0.0, Input::Continue);
+    answer_screening(&mut s, 1.0, false);
+    s.handle(2.0, Input::Continue);
+    s.handle(3.0, Input::Continue);
+    answer_screening(&mut s, 4.0, false);
+    assert_eq!(screen_name(&s), "screened_out");
+    assert!(s.is_finished());
+    assert!(has(&s, "screened_out", "try 2: 1 of 3 right"));
+    assert!(!has(&s, "session_complete", ""));
+    // Inputs change nothing now.
+    assert_eq!(s.handle(5.0, Input::Continue), Response::Ignored);
+    let dir = s.dir().to_path_buf();
+    drop(s);
+    assert!(resume::is_screened_out(&dir));
+    assert_eq!(resume::find_unfinished(out.path(), "screened", "P03"), None);
+    assert!(resume::completed_rows(out.path(), "screened").is_empty());
+    // Opening the participant again is refused, naming why and the flag.
+    let e = open(out.path(), &fixture(), "P03")
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("was screened out") && e.contains("--new-session"),
+        "{e}"
+    );
+    let e = Session::resume(&dir, Box::new(SyncFactory))
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("nothing to resume"), "{e}");
+    let again = Session::open(
+        &NewSession {
+            new_session: true,
+            ..cfg(out.path(), &fixture(), "P03")
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
+    assert_ne!(again.dir(), dir);
+}
+
+fn past_screening(out: &Path, protocol: &Path, id: &str) -> (Session, f64) {
+    let mut s = open(out, protocol, id).unwrap();
+    s.handle(0.0, Input::Continue);
+    answer_screening(&mut s, 1.0, true);
+    (s, 1.0)
+}
+
+fn practice_rows(s: &Session) -> Vec<PracticeRow> {
+    log::read_practice(s.dir()).unwrap()
+}
+
+#[test]
+fn practice_ends_once_the_criterion_is_met_in_a_row() {
+    let out = tempfile::tempdir().unwrap();
+    let (mut s, mut now) = past_screening(out.path(), &fixture(), "P04");
+    drive(&mut s, &mut now, 1.0);
+    assert_eq!(screen_name(&s), "practice:2");
+    drive(&mut s, &mut now, 1.0);
+    assert_eq!(
+        screen_name(&s),
+        "trial:1",
+        "met twice in a row: practice is over"
+    );
+    let rows = practice_rows(&s);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows.iter().map(|r| r.drive).collect::<Vec<_>>(), [1, 2]);
+    assert_eq!(
+        rows.iter().map(|r| r.in_a_row).collect::<Vec<_>>(),
+        [Some(1), Some(2)]
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r.criterion_met == Some(true) && r.lane_progress >= 1.0)
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r.ticks == 20 && r.environment == "highway")
+    );
+    assert!(rows[0].end_s > rows[0].start_s && rows[1].start_s >= rows[0].end_s);
+    assert!(has(&s, "practice_criterion_met", "warmup after 2 drives"));
+    assert!(has(&s, "step_skipped", "practice:warmup:3"));
+    assert!(has(&s, "step_skipped", "practice:warmup:4"));
+}
+
+#[test]
+fn a_miss_restarts_the_run_and_the_most_drives_end_practice_unmet() {
+    let out = tempfile::tempdir().unwrap();
+    let (mut s, mut now) = past_screening(out.path(), &fixture(), "P05");
+    for throttle in [1.0, -8.0, 1.0, -8.0] {
+        drive(&mut s, &mut now, throttle);
+    }
+    let rows = practice_rows(&s);
+    let met: Vec<Option<bool>> = rows.iter().map(|r| r.criterion_met).collect();
+    assert_eq!(
+        met,
+        [Some(true), Some(false), Some(true), Some(false)],
+        "{rows:?}"
+    );
+    assert_eq!(
+        rows.iter().map(|r| r.in_a_row).collect::<Vec<_>>(),
+        [Some(1), Some(0), Some(1), Some(0)]
+    );
+    assert!(has(
+        &s,
+        "practice_criterion_not_met",
+        "warmup after 4 drives"
+    ));
+    // on_fail defaults to continue: the trials follow.
+    assert_eq!(screen_name(&s), "trial:1");
+}
+
+#[test]
+fn practice_short_of_its_criterion_ends_the_session_when_the_protocol_says_so() {
+    let out = tempfile::tempdir().unwrap();
+    let p = variant(
+        out.path(),
+        "in_a_row = 2",
+        "in_a_row = 2\non_fail = \"end\"\nfailed_text = \"Sorry.\"",
+    );
+    let (mut s, mut now) = past_screening(out.path(), &p, "P06");
+    for _ in 0..4 {
+        drive(&mut s, &mut now, -8.0);
+    }
+    assert_eq!(screen_name(&s), "screened_out");
+    assert!(matches!(s.screen(), Screen::ScreenedOut { text: "Sorry." }));
+    assert!(has(&s, "screened_out", "practice warmup after 4 drives"));
+    assert_eq!(practice_rows(&s).len(), 4);
+}
+
+#[test]
+fn max_minutes_ends_practice_before_its_last_drive() {
+    let out = tempfile::tempdir().unwrap();
+    let p = variant(
+        out.path(),
+        "in_a_row = 2",
+        "in_a_row = 2\nmax_minutes = 0.1",
+    );
+    let (mut s, mut now) = past_screening(out.path(), &p, "P07");
+    drive(&mut s, &mut now, -8.0);
+    assert_eq!(screen_name(&s), "practice:2");
+    now += 10.0; // 1 s driven, then a long pause before the next drive: over 6 s in all
+    drive(&mut s, &mut now, -8.0);
+    assert!(has(
+        &s,
+        "practice_criterion_not_met",
+        "warmup after 2 drives"
+    ));
+    assert_eq!(screen_name(&s), "trial:1");
+}
+
+#[test]
+fn a_resumed_session_counts_the_practice_drives_before_the_kill() {
+    let out = tempfile::tempdir().unwrap();
+    let (mut s, mut now) = past_screening(out.path(), &fixture(), "P08");
+    drive(&mut s, &mut now, 1.0);
+    drop(s);
+    let mut s = open(out.path(), &fixture(), "P08").unwrap();
+    assert!(s.was_resumed());
+    assert_eq!(
+        screen_name(&s),
+        "practice:2",
+        "neither the form nor drive 1 again"
+    );
+    let mut now = s.now();
+    drive(&mut s, &mut now, 1.0);
+    assert_eq!(
+        screen_name(&s),
+        "trial:1",
+        "drive 1 before the resume counted"
+    );
+}
+
+#[test]
+fn a_screening_decision_cut_off_by_a_kill_is_made_on_resume() {
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P09").unwrap();
+    s.handle(0.0, Input::Continue);
+    let dir = s.dir().to_path_buf();
+    let session = s.ids().session.clone();
+    drop(s);
+    // What a kill right after the answers' append leaves: the rows, no decision.
+    let row = |item: &str, response: &str| SurveyRow {
+        participant: "P09".into(),
+        session: session.clone(),
+        block: "screening".into(),
+        condition: String::new(),
+        condition_position: 1,
+        item: item.into(),
+        response: response.into(),
+        response_time_s: 1.0,
+    };
+    let rows = [
+        row("goal", "Reach the end safely"),
+        row("keys", "Mouse"),
+        row("lanes", "3"),
+        row("unclear", ""),
+    ];
+    SessionLog { dir: dir.clone() }
+        .append_surveys(&rows)
+        .unwrap();
+    let s = open(out.path(), &fixture(), "P09").unwrap();
+    assert!(has(&s, "screening_failed", "try 1: 1 of 3 right"));
+    assert_eq!(
+        screen_name(&s),
+        "text:Check your understanding",
+        "the retry follows"
+    );
+    assert_eq!(
+        log::read_surveys(&dir).unwrap().len(),
+        4,
+        "nothing asked twice"
+    );
+}
+
+#[test]
+fn a_practice_decision_cut_off_by_a_kill_is_made_on_resume() {
+    let out = tempfile::tempdir().unwrap();
+    let (mut s, mut now) = past_screening(out.path(), &fixture(), "P10");
+    drive(&mut s, &mut now, 1.0);
+    let dir = s.dir().to_path_buf();
+    let first = practice_rows(&s)[0].clone();
+    drop(s);
+    // A second drive that met the criterion, logged, and killed before its decision.
+    let second = PracticeRow {
+        drive: 2,
+        in_a_row: Some(2),
+        start_s: first.end_s + 1.0,
+        end_s: first.end_s + 2.0,
+        ..first
+    };
+    SessionLog { dir: dir.clone() }
+        .append_practice(&second)
+        .unwrap();
+    let s = open(out.path(), &fixture(), "P10").unwrap();
+    assert!(has(&s, "practice_criterion_met", "warmup after 2 drives"));
+    assert_eq!(screen_name(&s), "trial:1");
+}
+
+#[test]
+fn operator_skip_on_the_screening_form_lets_the_participant_through() {
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P11").unwrap();
+    s.handle(0.0, Input::Continue);
+    use influence_sim::study::session::Operator;
+    s.handle(1.0, Input::Operator(Operator::Skip));
+    assert_eq!(screen_name(&s), "practice:1");
+    assert!(has(&s, "step_skipped", "screening:2"));
+}
