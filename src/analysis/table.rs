@@ -513,6 +513,11 @@ fn read_surveys(file: &Path, policy: BadRows, data: &mut Dataset) -> Result<usiz
         let block = block.map_or("", |b| &record[b]);
         let (subject, condition) = (&record[subject], &record[condition]);
         let (item, cell) = (&record[item], &record[response]);
+        if block == crate::study::protocol::SCREENING {
+            // Qualifying answers: they decided who took part (a screened-out session is left
+            // out whole); they are no condition's measure.
+            continue;
+        }
         if block == "demographics" {
             data.demographics.push(Demographic {
                 subject: subject.to_string(),

@@ -35,6 +35,10 @@ pub struct HeadlessReport {
     pub resumed: bool,
     pub trials_logged: usize,
     pub ticks_simulated: u64,
+    /// The participant failed the screening (or practice short of its criterion ended the
+    /// session); absent otherwise.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub screened_out: bool,
 }
 
 /// Runs (or resumes) the participant's session to its end.
@@ -63,6 +67,7 @@ pub fn run(opts: &HeadlessOptions) -> anyhow::Result<HeadlessReport> {
         resumed,
         trials_logged: super::log::read_trials(session.dir())?.len(),
         ticks_simulated: ticks,
+        screened_out: matches!(session.screen(), Screen::ScreenedOut { .. }),
     })
 }
 

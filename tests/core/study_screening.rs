@@ -427,3 +427,196 @@ fn operator_skip_on_the_screening_form_lets_the_participant_through() {
     assert_eq!(screen_name(&s), "practice:1");
     assert!(has(&s, "step_skipped", "screening:2"));
 }
+
+/// The fixture with `from` replaced by `to`, parsed: the error, with the line `to` starts on.
+fn refused(from: &str, to: &str) -> (influence_sim::study::protocol::ProtocolError, usize) {
+    let text = std::fs::read_to_string(fixture()).unwrap();
+    assert!(text.contains(from), "the fixture has no {from:?}");
+    let edited = text.replacen(from, to, 1);
+    let at = edited[..edited.find(to).unwrap()].matches('\n').count() + 1;
+    let e =
+        influence_sim::study::protocol::parse(&edited, Path::new("p.toml")).expect_err("refused");
+    (e, at)
+}
+
+#[test]
+fn screening_fields_out_of_range_are_refused_at_their_line_with_a_fix() {
+    let cases: &[(&str, &str, &str, &str)] = &[
+        (
+            "pass = 2",
+            "pass = 4",
+            "pass = 4 is not a pass rule for 3",
+            "1 to 3",
+        ),
+        (
+            "pass = 2",
+            "pass = \"most\"",
+            "is not a pass rule",
+            "\"all\"",
+        ),
+        (
+            "retries = 1",
+            "retries = 11",
+            "retries = 11 is out of range",
+            "0 (one try) to 10",
+        ),
+        (
+            "retries = 1",
+            "retries = -1",
+            "retries = -1 is out of range",
+            "0 (one try)",
+        ),
+        (
+            "correct = \"Reach the end safely\"",
+            "correct = \"Win\"",
+            "correct = \"Win\" is not one of its options",
+            "correct = \"Get ahead",
+        ),
+        (
+            "correct = [\"W A S D\", \"Arrow keys\"]",
+            "correct = [\"Keyboard\"]",
+            "is not 1 to 3 of its options",
+            "list the options",
+        ),
+        (
+            "correct = 2",
+            "correct = 11",
+            "is not a number from 0 to 10",
+            "from 0 to 10",
+        ),
+        (
+            "correct = 2",
+            "correct = \"two\"",
+            "is not a number",
+            "from 0 to 10",
+        ),
+        (
+            "lane_progress = 22.0",
+            "lane_progress = -1.0",
+            "lane_progress = -1 is out of range",
+            "from 0",
+        ),
+        (
+            "in_a_row = 2",
+            "in_a_row = 0",
+            "in_a_row = 0 is out of range",
+            "1 to 1000",
+        ),
+        (
+            "in_a_row = 2",
+            "max_minutes = 0\nin_a_row = 2",
+            "max_minutes = 0 is out of range",
+            "0.1 to 240",
+        ),
+    ];
+    for (from, to, message, fix) in cases {
+        let (e, line) = refused(from, to);
+        assert!(e.message.contains(message), "{to}: {e}");
+        assert!(e.fix.contains(fix), "{to}: {e}");
+        assert_eq!(e.line, Some(line), "{to}: {e}");
+    }
+}
+
+#[test]
+fn a_correct_answer_outside_screening_or_on_a_scale_is_refused() {
+    let small = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/protocols/small.toml"),
+    )
+    .unwrap();
+    let from = "options = [\"left\", \"right\"]";
+    let text = small.replacen(from, &format!("{from}\ncorrect = \"left\""), 1);
+    let e = influence_sim::study::protocol::parse(&text, Path::new("p.toml")).unwrap_err();
+    assert!(e.message.contains("only screening questions do"), "{e}");
+    assert!(e.fix.contains("[[screening.questions]]"), "{e}");
+    let (e, _) = refused(
+        "type = \"text\"\ntext = \"Was anything unclear?\"",
+        "type = \"likert\"\ntext = \"Was anything unclear?\"\nleft = \"no\"\nright = \"yes\"\ncorrect = 3",
+    );
+    assert!(
+        e.message
+            .contains("likert question, which has no right answer"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_screening_without_a_scored_question_or_a_criterion_without_a_bound_is_refused() {
+    let text = std::fs::read_to_string(fixture()).unwrap();
+    let unscored: String = text
+        .lines()
+        .filter(|l| !l.starts_with("correct") && !l.starts_with("pass"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let e = influence_sim::study::protocol::parse(&unscored, Path::new("p.toml")).unwrap_err();
+    assert!(
+        e.message
+            .contains("no screening question has a correct answer"),
+        "{e}"
+    );
+    let (e, _) = refused("lane_progress = 22.0\n", "");
+    assert!(
+        e.message.contains("the criterion sets nothing to reach"),
+        "{e}"
+    );
+    assert!(e.fix.contains("no_collision = true"), "{e}");
+}
+
+#[test]
+fn headless_pilots_screen_by_their_accuracy_and_analyze_leaves_the_screened_out_out() {
+    use std::process::Command;
+    let bin = env!("CARGO_BIN_EXE_influence-sim");
+    let tmp = tempfile::tempdir().unwrap();
+    let (data, report) = (tmp.path().join("data"), tmp.path().join("report"));
+    let guesser = tmp.path().join("guesser.toml");
+    std::fs::write(
+        &guesser,
+        "kind = \"lane_keeper\"\nscreening_accuracy = 0.0\n",
+    )
+    .unwrap();
+    let headless = |id: &str, human: &Path| {
+        let out = Command::new(bin)
+            .args(["headless", "--protocol"])
+            .arg(fixture())
+            .args(["--participant", id, "--human"])
+            .arg(human)
+            .arg("--out")
+            .arg(&data)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    for id in ["P01", "P02"] {
+        let r = headless(id, Path::new("lane_keeper"));
+        assert_eq!(r["trials_logged"], 2, "{r}");
+        assert!(r.get("screened_out").is_none(), "{r}");
+    }
+    let r = headless("P03", &guesser);
+    assert_eq!(r["screened_out"], true, "{r}");
+    assert_eq!(r["trials_logged"], 0, "{r}");
+    let out = Command::new(bin)
+        .arg("analyze")
+        .arg(&data)
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["subjects"], 2, "{summary}");
+    assert_eq!(summary["excluded"], 1, "{summary}");
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains("- Left out (1; 1 screened out):"), "{md}");
+    assert!(
+        md.contains("P03, session") && md.contains("screened out (try 2: 0 of 3 right"),
+        "{md}"
+    );
+}
