@@ -1055,3 +1055,132 @@ fn gui_session_operator_window_shows_the_live_belief() {
     });
     assert!(a > 300 && b > 30 && c > 30, "belief colours: {a} {b} {c}");
 }
+
+/// One qualifying question and practice until a drive without a collision, for the screening
+/// walk.
+const SCREENING_PROTOCOL: &str = r#"
+[study]
+name = "screen_gui"
+seed = 3
+
+[defaults]
+dt = 0.05
+steps = 20
+
+[session]
+countdown_s = 0.5
+
+[[instructions]]
+title = "Read this"
+text = "Reach the end of the road safely."
+
+[screening]
+title = "One question"
+failed_text = "Thank you; the study ends here."
+
+[[screening.questions]]
+id = "goal"
+type = "choice"
+text = "What is your goal?"
+options = ["Crash into the other car", "Reach the end safely"]
+correct = "Reach the end safely"
+
+[[practice]]
+name = "warmup"
+scene = "highway"
+trials = 3
+
+[practice.criterion]
+no_collision = true
+
+[[conditions]]
+name = "cruise"
+planner = "hold_lane"
+[[conditions.blocks]]
+name = "cruise_highway"
+scene = "highway"
+trials = 1
+"#;
+
+/// Issue 38 parts 3 and 4 from the keyboard: a participant who answers the qualifying question
+/// right practises until the criterion (one drive here) and drives the trial; one who answers
+/// it wrong sees the protocol's closing text, and the session is screened out.
+#[test]
+fn gui_session_screening_passes_one_participant_and_screens_out_another() {
+    let test = "gui_session_screening_passes_one_participant_and_screens_out_another";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = project_with("screen.toml", SCREENING_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
+    let kinds = |dir: &Path| -> Vec<(String, String)> {
+        log::read_events(dir)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|e| (e.kind, e.detail))
+            .collect()
+    };
+    for (id, answer) in [
+        ("S1", &["Right", "Right", "Tab", "Return"][..]),
+        ("S2", &["Right", "Tab", "Return"][..]),
+    ] {
+        let args = [
+            "run",
+            "--protocol",
+            "study_protocols/screen.toml",
+            "--participant",
+            id,
+        ];
+        let (mut w, wid) = open_window(spawner(tmp.path(), &args, &out, &stderr), "influence-sim");
+        xdotool(&["windowfocus", "--sync", &wid]);
+        wait_for(&mut w, "the session folder", || {
+            sessions_of(&out, "screen_gui", id).len() == 1
+        });
+        let dir = sessions_of(&out, "screen_gui", id).remove(0);
+        keys(&["Return"]);
+        done(&mut w, &dir, "instructions:0");
+        keys(answer);
+        wait_for(&mut w, "the screening's decision", || {
+            kinds(&dir)
+                .iter()
+                .any(|(k, _)| k == "screening_passed" || k == "screened_out")
+        });
+        if id == "S1" {
+            done(&mut w, &dir, "trial:1");
+        }
+        keys(&["Return"]);
+        closes(&mut w);
+        let ev = kinds(&dir);
+        let has = |k: &str| ev.iter().any(|(kind, _)| kind == k);
+        let answers = log::read_surveys(&dir).unwrap();
+        assert_eq!(answers.len(), 1, "{answers:?}");
+        assert_eq!(answers[0].block, "screening");
+        if id == "S1" {
+            assert_eq!(answers[0].response, "Reach the end safely");
+            assert!(
+                has("practice_criterion_met") && has("session_complete"),
+                "{ev:?}"
+            );
+            let skipped: Vec<&str> = ev
+                .iter()
+                .filter(|(k, _)| k == "step_skipped")
+                .map(|(_, d)| d.as_str())
+                .collect();
+            assert_eq!(
+                skipped,
+                ["practice:warmup:2", "practice:warmup:3"],
+                "{ev:?}"
+            );
+            let practice = log::read_practice(&dir).unwrap();
+            assert_eq!(practice.len(), 1);
+            assert_eq!(practice[0].criterion_met, Some(true));
+            assert_eq!(log::read_trials(&dir).unwrap().len(), 1);
+        } else {
+            assert_eq!(answers[0].response, "Crash into the other car");
+            assert!(has("screened_out") && !has("session_complete"), "{ev:?}");
+            assert!(log::read_practice(&dir).unwrap().is_empty());
+            assert!(log::read_trials(&dir).unwrap().is_empty());
+        }
+    }
+}
