@@ -145,7 +145,7 @@ impl Session {
             )
         };
         if streak >= c.in_a_row {
-            let d = detail(format!("met {}", c.rule()));
+            let d = detail(format!("met: {}", c.rule()));
             return self.finish_step_skipping(Some(("practice_criterion_met", d)), this_block);
         }
         let out_of_time = c.max_minutes.is_some_and(|m| minutes >= m);
