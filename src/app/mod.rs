@@ -8,6 +8,7 @@
 pub mod activity;
 pub mod clock;
 pub mod drive;
+pub mod exit_note;
 pub mod frame_phases;
 pub mod frame_times;
 pub mod interpolate;

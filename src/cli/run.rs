@@ -183,8 +183,11 @@ fn study(args: &RunArgs) -> anyhow::Result<()> {
         operator_screenshot: args.operator_screenshot.clone(),
         ..Default::default()
     };
-    let summary = app::window::run(Box::new(activity), input, opts)?;
-    finish(args, &summary)
+    let summary =
+        app::exit_note::catch_display_loss(|| app::window::run(Box::new(activity), input, opts));
+    // The window returned: whatever follows is the program's own exit (app::exit_note).
+    app::exit_note::disarm();
+    finish(args, &summary?)
 }
 
 #[cfg(feature = "gui")]

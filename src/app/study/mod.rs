@@ -308,6 +308,7 @@ impl Activity for StudyApp {
         // from here.
         if let Stage::Session(s) = &mut self.stage {
             s.shown(f.now);
+            super::exit_note::watch((!s.is_finished()).then(|| s.dir()));
         }
     }
 
