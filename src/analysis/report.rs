@@ -397,6 +397,20 @@ fn sources_section(s: &mut String, src: &super::sources::Sources) {
             let _ = writeln!(s, "  - {who}, session {}: {}", e.session, e.reason);
         }
     }
+    if !src.flagged.is_empty() {
+        let _ = writeln!(
+            s,
+            "- Kept, with a note on their screening ({}):",
+            src.flagged.len()
+        );
+        for e in &src.flagged {
+            let _ = writeln!(
+                s,
+                "  - {}, session {}: {}",
+                e.participant, e.session, e.reason
+            );
+        }
+    }
     let _ = writeln!(s);
 }
 

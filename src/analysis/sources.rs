@@ -56,6 +56,10 @@ pub struct Excluded {
 pub struct Sources {
     pub sessions: Vec<SessionInfo>,
     pub excluded: Vec<Excluded>,
+    /// Sessions kept that a reader of the paper should hear about: the operator skipped the
+    /// screening, or the session is a second one after the participant was screened out.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub flagged: Vec<Excluded>,
     /// `--pool` joined what differs (studies, protocol versions or sessions of one participant).
     pub pooled: bool,
 }
@@ -141,6 +145,9 @@ pub fn choose(trials: &[PathBuf], sel: &Selection) -> Result<(Vec<Chosen>, Sourc
             let why = "unfinished (no session_complete in events.log)".to_string();
             sources.excluded.push(leave_out(why));
         } else {
+            if let Some(why) = screening_note(dir) {
+                sources.flagged.push(leave_out(why));
+            }
             kept.push((file.clone(), info));
         }
     }
@@ -170,15 +177,24 @@ pub fn choose(trials: &[PathBuf], sel: &Selection) -> Result<(Vec<Chosen>, Sourc
     sources.sessions = kept.into_iter().map(|(_, i)| i).collect();
     if sources.sessions.is_empty() {
         bail!(
-            "no session is left to analyse: {} left out ({})\n  fix: finish or resume the \
-             unfinished sessions, or change the exclusions",
+            "no session is left to analyse: {} left out ({})\n  fix: {}",
             sources.excluded.len(),
             sources
                 .excluded
                 .iter()
                 .map(|e| format!("{} {}: {}", e.participant, e.session, e.reason))
                 .collect::<Vec<_>>()
-                .join("; ")
+                .join("; "),
+            match sources
+                .excluded
+                .iter()
+                .all(|e| e.reason.starts_with("screened out"))
+            {
+                true =>
+                    "every session was screened out, which leaves no trials to analyse; \
+                         run participants who pass the screening",
+                false => "finish or resume the unfinished sessions, or change the exclusions",
+            }
         );
     }
     Ok((chosen, sources))
@@ -190,6 +206,30 @@ fn screened_out(dir: &Path) -> Option<String> {
     let events = crate::study::log::read_events(dir).ok()?;
     let e = events.iter().find(|e| e.kind == "screened_out")?;
     Some(format!("screened out ({})", e.detail))
+}
+
+/// Why a kept session's screening is worth a note: the operator skipped the form (the
+/// participant was let through unscreened), or it follows a session in which the participant
+/// was screened out.
+fn screening_note(dir: &Path) -> Option<String> {
+    let events = log::read_events(dir).ok()?;
+    let mut why = Vec::new();
+    if events
+        .iter()
+        .any(|e| e.kind == "skip" && e.detail.starts_with("screening:"))
+    {
+        why.push("the operator skipped the screening".to_string());
+    }
+    let earlier = events.iter().find(|e| e.kind == "repeat_participant");
+    if let Some(e) = earlier
+        && e.detail.contains("the screened-out one is")
+    {
+        why.push(format!(
+            "a second session after a screened-out one ({})",
+            e.detail
+        ));
+    }
+    (!why.is_empty()).then(|| why.join("; "))
 }
 
 /// A participant with several completed sessions of one study: refused, or the last kept

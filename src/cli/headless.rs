@@ -103,7 +103,11 @@ pub fn run(args: &HeadlessArgs) -> anyhow::Result<()> {
         if let Some((_, dir)) = pilot.skipped.iter().find(|(s, _)| s == id) {
             let line = serde_json::json!({
                 "participant": id,
-                "skipped": "completed before",
+                "skipped": if crate::study::resume::is_screened_out(dir) {
+                    "screened out before"
+                } else {
+                    "completed before"
+                },
                 "session_dir": dir,
             });
             println!("{line}");

@@ -92,9 +92,9 @@ impl LauncherForm {
         protocol::load(p).map_err(|e| e.to_string())?;
         if let Some(done) = self.completed.as_ref().filter(|_| !self.repeat_confirmed) {
             return Err(format!(
-                "participant {} has already completed this study ({}); confirm to start a second \
-                 session",
+                "participant {} {} this study ({}); confirm to start a second session",
                 self.participant,
+                super::resume::ended_as(done),
                 done.display()
             ));
         }

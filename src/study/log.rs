@@ -197,6 +197,11 @@ pub struct PracticeRow {
     pub environment: String,
     /// 1-based, within the block.
     pub drive: usize,
+    /// `completed`, or `aborted` by the operator (the measures of the part driven).
+    pub status: Status,
+    /// For an aborted drive: `redo` (driven again as the same drive), `skip` (not driven again;
+    /// it breaks a criterion's run) or `quit` (driven again on resume).
+    pub abort_reason: String,
     pub seed: u64,
     pub ticks: u32,
     pub human_score: f64,

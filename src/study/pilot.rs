@@ -97,13 +97,25 @@ pub fn run(
     let (done_before, to_run): (Vec<&String>, Vec<&String>) = participants
         .iter()
         .partition(|id| skipped.iter().any(|(s, _)| s == *id));
-    if !done_before.is_empty() {
-        let ids: Vec<&str> = done_before.iter().map(|s| s.as_str()).collect();
-        notes.push(format!(
-            "{} already completed this study under {} and were left as they are",
-            ids.join(", "),
-            template.out.display()
-        ));
+    let screened = |id: &&String| {
+        skipped
+            .iter()
+            .any(|(s, dir)| s == *id && super::resume::is_screened_out(dir))
+    };
+    let (out_before, done_before): (Vec<&String>, Vec<&String>) =
+        done_before.into_iter().partition(screened);
+    for (ids, what) in [
+        (done_before, "already completed"),
+        (out_before, "were screened out of"),
+    ] {
+        if !ids.is_empty() {
+            let ids: Vec<&str> = ids.iter().map(|s| s.as_str()).collect();
+            notes.push(format!(
+                "{} {what} this study under {} and were left as they are",
+                ids.join(", "),
+                template.out.display()
+            ));
+        }
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)

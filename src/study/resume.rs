@@ -172,9 +172,11 @@ impl Progress {
             // Its row logged: the drive is over (the criterion's decision, Session::settle).
             Step::Practice { block, trial, .. } => {
                 done_keys.contains(&step.key(study))
-                    || practice
-                        .iter()
-                        .any(|r| r.block == study.practice[*block].name && r.drive == *trial)
+                    || practice.iter().any(|r| {
+                        r.block == study.practice[*block].name
+                            && r.drive == *trial
+                            && (r.status == Status::Completed || r.abort_reason == "skip")
+                    })
             }
             other => done_keys.contains(&other.key(study)),
         };
@@ -358,6 +360,15 @@ pub fn is_complete(session_dir: &Path) -> bool {
 /// for a completed session.
 pub fn is_screened_out(session_dir: &Path) -> bool {
     has_event(session_dir, "screened_out")
+}
+
+/// How an ended session of [`find_completed`] ended, as a sentence's verb: "has already
+/// completed" or "was screened out of" (followed by the study).
+pub fn ended_as(session_dir: &Path) -> &'static str {
+    match is_screened_out(session_dir) {
+        true => "was screened out of",
+        false => "has already completed",
+    }
 }
 
 /// The participant declined consent in this session: it is over (nothing to resume) but not

@@ -317,8 +317,9 @@ pub fn draw_launcher(
             ui.colored_label(
                 ERROR,
                 RichText::new(format!(
-                    "Participant {} has already completed this study ({}).",
+                    "Participant {} {} this study ({}).",
                     form.participant,
+                    crate::study::resume::ended_as(done),
                     done.display()
                 ))
                 .size(16.0),

@@ -212,7 +212,9 @@ fn belief(ui: &mut egui::Ui, b: &BeliefView) {
             .color(Color32::LIGHT_GRAY),
     );
     ui.add_space(4.0);
-    bars(ui, "watch-phi", &b.phi);
+    // The leading rules only: Unified's family holds 315, which no panel at 1280x720 shows
+    // whole, and the z section below must stay on screen.
+    bars(ui, "watch-phi", &leading(&b.phi, super::operator::SHOWN));
     if !b.other.is_empty() {
         ui.add_space(6.0);
         ui.label(
@@ -228,6 +230,19 @@ fn belief(ui: &mut egui::Ui, b: &BeliefView) {
             .size(12.0)
             .color(Color32::from_white_alpha(180)),
     );
+}
+
+/// The `n` most probable of `items`, most probable first (ties in the planner's order), and one
+/// row for the rest ("N others") with their total, when there are any.
+pub fn leading(items: &[(String, f64)], n: usize) -> Vec<(String, f64)> {
+    let mut sorted = items.to_vec();
+    sorted.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let rest = sorted.split_off(sorted.len().min(n));
+    if !rest.is_empty() {
+        let total = rest.iter().map(|r| r.1).sum();
+        sorted.push((format!("{} others", rest.len()), total));
+    }
+    sorted
 }
 
 /// One row per hypothesis: its name, a bar and the probability; the most probable highlighted.
@@ -265,6 +280,24 @@ fn bars(ui: &mut egui::Ui, id: &str, items: &[(String, f64)]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn leading_keeps_the_most_probable_and_sums_the_rest() {
+        let items: Vec<(String, f64)> = (0..315)
+            .map(|i| (format!("rule{i}"), if i == 200 { 0.5 } else { 0.5 / 314.0 }))
+            .collect();
+        let rows = leading(&items, 6);
+        assert_eq!(rows.len(), 7);
+        assert_eq!(rows[0], ("rule200".to_string(), 0.5));
+        assert_eq!(rows[6].0, "309 others");
+        let total: f64 = rows.iter().map(|r| r.1).sum();
+        assert!((total - 1.0).abs() < 1e-9, "{total}");
+        assert_eq!(
+            leading(&items[..3], 6).len(),
+            3,
+            "no 'others' row when all fit"
+        );
+    }
 
     #[test]
     fn speed_text_has_no_trailing_zeros() {

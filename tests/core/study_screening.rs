@@ -60,7 +60,7 @@ fn answer_screening(s: &mut Session, now: f64, right: bool) -> Response {
     let answers = [
         "Reach the end safely",
         if right { "Arrow keys|W A S D" } else { "Mouse" },
-        if right { "2" } else { "3" },
+        if right { "3" } else { "4" },
     ];
     for (i, a) in answers.iter().enumerate() {
         let r = s.handle(
@@ -373,7 +373,7 @@ fn a_screening_decision_cut_off_by_a_kill_is_made_on_resume() {
     let rows = [
         row("goal", "Reach the end safely"),
         row("keys", "Mouse"),
-        row("lanes", "3"),
+        row("lanes", "4"),
         row("unclear", ""),
     ];
     SessionLog { dir: dir.clone() }
@@ -479,13 +479,13 @@ fn screening_fields_out_of_range_are_refused_at_their_line_with_a_fix() {
             "list the options",
         ),
         (
-            "correct = 2",
+            "correct = 3",
             "correct = 11",
             "is not a number from 0 to 10",
             "from 0 to 10",
         ),
         (
-            "correct = 2",
+            "correct = 3",
             "correct = \"two\"",
             "is not a number",
             "from 0 to 10",
@@ -617,6 +617,215 @@ fn headless_pilots_screen_by_their_accuracy_and_analyze_leaves_the_screened_out_
     assert!(md.contains("- Left out (1; 1 screened out):"), "{md}");
     assert!(
         md.contains("P03, session") && md.contains("screened out (try 2: 0 of 3 right"),
+        "{md}"
+    );
+}
+
+#[test]
+fn a_correct_answer_nobody_can_give_and_a_criterion_nobody_can_meet_are_refused() {
+    let cases: &[(&str, &str, &str)] = &[
+        // Longer than the question's one-line box of 200 characters.
+        (
+            "type = \"text\"\ntext = \"Was anything unclear?\"",
+            &format!(
+                "type = \"text\"\ntext = \"Was anything unclear?\"\ncorrect = \"{}\"",
+                "x".repeat(250)
+            ),
+            "is not an answer a participant can give",
+        ),
+        // An exclusive option with another.
+        (
+            "options = [\"Arrow keys\", \"Mouse\", \"W A S D\"]",
+            "options = [\"Arrow keys\", \"Mouse\", \"W A S D\"]\nexclusive = [\"Mouse\"]\ncorrect = [\"Mouse\", \"W A S D\"]",
+            "is not an answer a participant can give",
+        ),
+        (
+            "in_a_row = 2",
+            "in_a_row = 5",
+            "in_a_row = 5 drives, but the block has at most 4",
+        ),
+        (
+            "in_a_row = 2",
+            "max_minutes = 0.1\nin_a_row = 7",
+            "in_a_row = 7 drives, but the block has at most 4",
+        ),
+        (
+            "lane_progress = 22.0",
+            "lane_progress = 100.0",
+            "is more than any drive can make: at most 35",
+        ),
+    ];
+    for (from, to, message) in cases {
+        let text = std::fs::read_to_string(fixture()).unwrap();
+        assert!(text.contains(from), "{from}");
+        // Drop the fixture's own multi `correct` where the case writes its own.
+        let text = if to.contains("exclusive") {
+            text.replace("correct = [\"W A S D\", \"Arrow keys\"]\n", "")
+        } else {
+            text
+        };
+        let e =
+            influence_sim::study::protocol::parse(&text.replacen(from, to, 1), Path::new("p.toml"))
+                .expect_err("refused");
+        assert!(e.message.contains(message), "{e}");
+    }
+    // Too few minutes for the drives in a row: 2 drives of 1 s need 2 s.
+    let text = std::fs::read_to_string(fixture())
+        .unwrap()
+        .replacen("in_a_row = 2", "in_a_row = 2\nmax_minutes = 0.1", 1)
+        .replacen("steps = 20", "steps = 2000", 1);
+    let e = influence_sim::study::protocol::parse(&text, Path::new("p.toml")).expect_err("refused");
+    assert!(
+        e.message
+            .contains("ends the block before 2 drives of 100 s"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_skipped_practice_drive_is_a_row_and_breaks_the_run_a_redone_one_does_not() {
+    use influence_sim::study::session::Operator;
+    let out = tempfile::tempdir().unwrap();
+    let (mut s, mut now) = past_screening(out.path(), &fixture(), "P12");
+    drive(&mut s, &mut now, 1.0);
+    // Drive 2: redone part-way, then driven whole: still met in a row... after the skip below.
+    for _ in 0..5 {
+        now += 0.05;
+        s.handle(
+            now,
+            Input::Tick {
+                human: Control::new(0.0, 1.0),
+            },
+        );
+    }
+    s.handle(now, Input::Operator(Operator::AbortRedo));
+    assert_eq!(
+        screen_name(&s),
+        "practice:2",
+        "a redo drives the same drive again"
+    );
+    for _ in 0..5 {
+        now += 0.05;
+        s.handle(
+            now,
+            Input::Tick {
+                human: Control::new(0.0, 1.0),
+            },
+        );
+    }
+    s.handle(now, Input::Operator(Operator::Skip));
+    assert_eq!(screen_name(&s), "practice:3");
+    drive(&mut s, &mut now, 1.0);
+    assert_eq!(
+        screen_name(&s),
+        "practice:4",
+        "drive 1 and drive 3 are not two in a row"
+    );
+    drive(&mut s, &mut now, 1.0);
+    assert_eq!(screen_name(&s), "trial:1");
+    let rows = practice_rows(&s);
+    let shape: Vec<(usize, &str, Option<bool>, Option<usize>)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r.drive,
+                r.abort_reason.as_str(),
+                r.criterion_met,
+                r.in_a_row,
+            )
+        })
+        .collect();
+    assert_eq!(
+        shape,
+        [
+            (1, "", Some(true), Some(1)),
+            (2, "redo", None, None),
+            (2, "skip", Some(false), Some(0)),
+            (3, "", Some(true), Some(1)),
+            (4, "", Some(true), Some(2)),
+        ],
+        "{rows:?}"
+    );
+    assert!(has(&s, "practice_criterion_met", "warmup after 4 drives"));
+}
+
+/// Plays the session on to its end: texts continued, the screening answered right, every drive
+/// driven.
+fn to_the_end(s: &mut Session, now: &mut f64) {
+    for _ in 0..100 {
+        match screen_name(s).as_str() {
+            "end" => return,
+            n if n.starts_with("text:") => {
+                s.handle(*now, Input::Continue);
+            }
+            "survey:screening" => {
+                answer_screening(s, *now, true);
+            }
+            _ => drive(s, now, 1.0),
+        }
+    }
+    panic!("the session did not end: {}", screen_name(s));
+}
+
+#[test]
+fn analyze_notes_a_session_let_through_after_a_screen_out() {
+    use influence_sim::study::session::Operator;
+    let out = tempfile::tempdir().unwrap();
+    let mut now = 0.0;
+    let mut first = open(out.path(), &fixture(), "P01").unwrap();
+    to_the_end(&mut first, &mut now);
+    drop(first);
+    let mut failed = open(out.path(), &fixture(), "P02").unwrap();
+    failed.handle(0.0, Input::Continue);
+    answer_screening(&mut failed, 1.0, false);
+    failed.handle(2.0, Input::Continue);
+    failed.handle(3.0, Input::Continue);
+    answer_screening(&mut failed, 4.0, false);
+    assert_eq!(screen_name(&failed), "screened_out");
+    drop(failed);
+    let mut again = Session::open(
+        &NewSession {
+            new_session: true,
+            ..cfg(out.path(), &fixture(), "P02")
+        },
+        Box::new(SyncFactory),
+    )
+    .unwrap();
+    assert!(has(
+        &again,
+        "repeat_participant",
+        "a second session was asked for; the screened-out one is"
+    ));
+    let mut now = 0.0;
+    again.handle(now, Input::Continue);
+    again.handle(now, Input::Operator(Operator::Skip));
+    to_the_end(&mut again, &mut now);
+    drop(again);
+    let report = out.path().join("report");
+    let a = influence_sim::analysis::analyze::run(
+        &out.path().join("screened"),
+        &influence_sim::analysis::analyze::Options {
+            out: report.clone(),
+            decay_k: 1,
+            likert_test: influence_sim::analysis::analyze::LikertTest::Both,
+            skip_bad_rows: false,
+            power: false,
+            selection: Default::default(),
+        },
+    )
+    .unwrap();
+    assert_eq!(a.sources.sessions.len(), 2, "P01 and P02's second session");
+    assert_eq!(a.sources.excluded.len(), 1, "P02's screened-out session");
+    assert_eq!(a.sources.flagged.len(), 1);
+    let why = &a.sources.flagged[0].reason;
+    assert!(
+        why.contains("the operator skipped the screening")
+            && why.contains("a second session after a screened-out one"),
+        "{why}"
+    );
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(
+        md.contains("- Kept, with a note on their screening (1):"),
         "{md}"
     );
 }

@@ -127,6 +127,9 @@ fn missing_fix(field: &str) -> String {
         "blocks" => "add at least one [[conditions.blocks]] table under this condition \
                      (docs/protocols.md, \"[[conditions.blocks]]\")"
             .into(),
+        "questions" => "add at least one [[screening.questions]] table (id, type, text and a \
+                        correct answer) under [screening] (docs/protocols.md, \"[screening]\")"
+            .into(),
         _ => format!(
             "add `{field} = ...` to the table at this line (docs/protocols.md lists every field)"
         ),

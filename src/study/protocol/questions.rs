@@ -64,7 +64,9 @@ impl Validator<'_> {
                 ));
             }
             let field_kind = self.kind(i, &id, kind, form)?;
-            let correct = self.correct(i, &id, &field_kind, form)?;
+            if form != Form::Screening {
+                self.correct_value(i, &id, &field_kind, form)?;
+            }
             let ends = matches!(kind, ItemType::Likert | ItemType::Slider);
             items.push(SurveyItem {
                 short: i.short.clone().filter(|s| !s.trim().is_empty()),
@@ -81,9 +83,13 @@ impl Validator<'_> {
                 },
                 optional: i.optional,
                 kind: field_kind,
-                correct,
+                correct: None,
                 id,
             });
+            if form == Form::Screening {
+                let last = items.last_mut().expect("just pushed");
+                last.correct = self.correct(i, last)?;
+            }
         }
         Ok((items, tlx))
     }
@@ -273,8 +279,35 @@ impl Validator<'_> {
     }
 
     /// A screening question's `correct`, as surveys.csv would log that answer; refused
-    /// outside the screening form, and where it is not an answer the question accepts.
-    fn correct(&self, i: &RawItem, id: &str, kind: &FieldKind, form: Form) -> V<Option<String>> {
+    /// outside the screening form, and where it is not an answer the form accepts (one a
+    /// participant could not give would screen everyone out).
+    fn correct(&self, i: &RawItem, item: &SurveyItem) -> V<Option<String>> {
+        let Some(answer) = self.correct_value(i, &item.id, &item.kind, Form::Screening)? else {
+            return Ok(None);
+        };
+        if let Err(why) = crate::study::survey::check_answer(item, 7, &answer) {
+            let span = i.correct.as_ref().map_or(i.id.span(), |c| c.span());
+            return Err(self.err(
+                span,
+                format!(
+                    "question '{}': correct = {answer:?} is not an answer a participant can give: \
+                     it {why}",
+                    item.id
+                ),
+                "change `correct`, or the question's limits (max_chars, exclusive, \
+                 min_choices/max_choices), so that the right answer can be given",
+            ));
+        }
+        Ok(Some(answer))
+    }
+
+    fn correct_value(
+        &self,
+        i: &RawItem,
+        id: &str,
+        kind: &FieldKind,
+        form: Form,
+    ) -> V<Option<String>> {
         let Some(c) = &i.correct else {
             return Ok(None);
         };
@@ -347,9 +380,13 @@ impl Validator<'_> {
                 Some(s) if !s.is_empty() => Ok(Some(s)),
                 _ => bad("is not a text".into()),
             },
-            (FieldKind::Likert { .. } | FieldKind::Slider { .. }, _) => bad(format!(
-                "is on a {} question, which has no right answer",
-                kind.name()
+            (FieldKind::Likert { .. } | FieldKind::Slider { .. }, v) => Err(self.err(
+                c.span(),
+                format!(
+                    "question '{id}': correct = {v} is on a {} question, which has no right answer",
+                    kind.name()
+                ),
+                "make it type = \"choice\" with the answers as options, or remove `correct`",
             )),
         }
     }

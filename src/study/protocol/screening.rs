@@ -81,8 +81,65 @@ impl Validator<'_> {
         })
     }
 
-    /// A practice block's criterion; `trials` is the block's most drives.
-    pub(super) fn criterion(&self, raw: &Spanned<RawCriterion>, block: &str) -> V<Criterion> {
+    /// A practice block's criterion: a criterion no drive of the block could meet (more drives
+    /// in a row than the block has, too few minutes for them, more progress than the car can
+    /// make) is refused, as it would end every participant's practice unmet.
+    pub(super) fn criterion(&self, raw: &Spanned<RawCriterion>, block: &Block) -> V<Criterion> {
+        let c = self.criterion_fields(raw, &block.name)?;
+        let drive_s = block.steps as f64 * block.dt;
+        let top = block.scene.build().human_car.max_speed * drive_s;
+        let name = &block.name;
+        let at = |v: &Option<Spanned<f64>>| v.as_ref().map_or(raw.span(), |x| x.span());
+        let r = raw.get_ref();
+        if c.in_a_row > block.trials {
+            return Err(self.err(
+                r.in_a_row.as_ref().map_or(raw.span(), |x| x.span()),
+                format!(
+                    "practice '{name}': in_a_row = {} drives, but the block has at most {} \
+                     (trials)",
+                    c.in_a_row, block.trials
+                ),
+                "lower in_a_row, or raise the block's trials (its most drives)",
+            ));
+        }
+        if let Some(m) = c.max_minutes
+            && m * 60.0 < c.in_a_row as f64 * drive_s
+        {
+            return Err(self.err(
+                at(&r.max_minutes),
+                format!(
+                    "practice '{name}': max_minutes = {m} ends the block before {} drives of \
+                     {drive_s} s each could be driven",
+                    c.in_a_row
+                ),
+                format!(
+                    "allow at least {:.1} minutes, or lower in_a_row",
+                    c.in_a_row as f64 * drive_s / 60.0
+                ),
+            ));
+        }
+        for (what, bound, v) in [
+            ("score", c.score, &r.score),
+            ("lane_progress", c.lane_progress, &r.lane_progress),
+        ] {
+            if let Some(b) = bound
+                && b > top
+            {
+                return Err(self.err(
+                    at(v),
+                    format!(
+                        "practice '{name}': criterion {what} = {b} is more than any drive can \
+                         make: at most {top:.0} ({} m/s, the car's top speed, for {drive_s} s)",
+                        block.scene.build().human_car.max_speed
+                    ),
+                    format!("use at most {top:.0}, or longer drives (steps)"),
+                ));
+            }
+        }
+        Ok(c)
+    }
+
+    fn criterion_fields(&self, raw: &Spanned<RawCriterion>, block: &str) -> V<Criterion> {
         let c = raw.get_ref();
         let bound = |v: &Option<Spanned<f64>>, what: &str, lo: f64, hi: f64| -> V<Option<f64>> {
             match v {

@@ -528,12 +528,7 @@ impl Validator<'_> {
             "none" => None,
             _ => Some(self.planner(&p.robot, &p.robot_params)?),
         };
-        let criterion = p
-            .criterion
-            .as_ref()
-            .map(|c| self.criterion(c, &name))
-            .transpose()?;
-        Ok(Block {
+        let mut block = Block {
             name,
             condition: String::new(),
             scene,
@@ -553,8 +548,12 @@ impl Validator<'_> {
             jitter: d.jitter.unwrap_or(true),
             vehicle: p.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: p.text.clone(),
-            criterion,
-        })
+            criterion: None,
+        };
+        if let Some(c) = &p.criterion {
+            block.criterion = Some(self.criterion(c, &block)?);
+        }
+        Ok(block)
     }
 
     fn condition(

@@ -6,7 +6,7 @@
 //! decision makes it again, the same way ([`Session::settle`]).
 
 use super::*;
-use crate::study::log::PracticeRow;
+use crate::study::log::{PracticeRow, Status};
 use crate::study::protocol::{OnFail, SCREENING};
 
 impl Session {
@@ -70,16 +70,54 @@ impl Session {
         let Phase::Trial(run) = &self.phase else {
             return Ok(());
         };
+        let (block, drive, score) = (
+            run.block.clone(),
+            run.trial_in_block,
+            run.measures().human_score,
+        );
+        self.log.event(
+            self.now,
+            "practice_done",
+            &format!("{} trial {drive} score {score}", block.name),
+        )?;
+        self.log_practice(Status::Completed, "")?;
+        self.decide_practice(&block)
+    }
+
+    /// The practice drive in progress stopped by the operator (`redo`, `skip`, `quit`): its row
+    /// says so; a skipped one is then decided on as a drive that missed the criterion.
+    pub(super) fn abort_practice(&mut self, reason: &str) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
+        if run.ticks().len() <= 1 && reason != "skip" {
+            return Ok(()); // not begun, and driven again: nothing to record
+        }
+        self.log_practice(Status::Aborted, reason)
+    }
+
+    /// Appends the row of the practice drive on screen.
+    fn log_practice(&mut self, status: Status, reason: &str) -> Result<(), LogError> {
+        let Phase::Trial(run) = &self.phase else {
+            return Ok(());
+        };
         let m = *run.measures();
-        let (block, drive) = (run.block.clone(), run.trial_in_block);
+        let block = &run.block;
+        let counts = status == Status::Completed || reason == "skip";
+        let met = block
+            .criterion
+            .as_ref()
+            .filter(|_| counts)
+            .map(|c| status == Status::Completed && c.met(&m));
         let streak = self.streak(&block.name);
-        let met = block.criterion.as_ref().map(|c| c.met(&m));
         let row = PracticeRow {
             participant: self.ids.participant.clone(),
             session: self.ids.session.clone(),
             block: block.name.clone(),
             environment: block.scene.name().into(),
-            drive,
+            drive: run.trial_in_block,
+            status,
+            abort_reason: reason.into(),
             seed: run.seed,
             ticks: m.ticks,
             human_score: m.human_score,
@@ -91,29 +129,26 @@ impl Session {
             criterion_met: met,
             in_a_row: met.map(|met| if met { streak + 1 } else { 0 }),
         };
-        self.log.event(
-            self.now,
-            "practice_done",
-            &format!("{} trial {drive} score {}", block.name, m.human_score),
-        )?;
         self.log.append_practice(&row)?;
         self.practice.push(row);
-        self.decide_practice(&block)
+        Ok(())
     }
 
-    /// Drives in a row of practice block `block` that met its criterion, up to its last drive.
+    /// Drives in a row of practice block `block` that met its criterion, up to its last drive
+    /// (a redone or quit attempt is driven again and does not count; a skipped drive breaks the
+    /// run).
     fn streak(&self, block: &str) -> usize {
         self.practice
             .iter()
             .rev()
-            .filter(|r| r.block == block)
+            .filter(|r| r.block == block && r.criterion_met.is_some())
             .take_while(|r| r.criterion_met == Some(true))
             .count()
     }
 
     /// With the cursor on the block's drive just logged: the criterion met, or the block out of
     /// drives or minutes, ends the block; else the next drive follows.
-    fn decide_practice(&mut self, block: &Block) -> Result<(), LogError> {
+    pub(super) fn decide_practice(&mut self, block: &Block) -> Result<(), LogError> {
         let Some(c) = block.criterion.clone() else {
             return self.finish_step();
         };

@@ -526,10 +526,15 @@ impl Session {
                     run.countdown_until = Some(now + self.study.session.countdown_s);
                 }
             }
-            (Phase::Trial(_), Operator::Skip) => {
+            (Phase::Trial(run), Operator::Skip) => {
+                let practice = run.practice.then(|| run.block.clone());
                 self.log.event(now, "skip", &key)?;
                 self.abort_trial("skip")?;
-                self.finish_step()?;
+                match practice {
+                    // A criterion block decides on a skipped drive as on a missed one.
+                    Some(block) => self.decide_practice(&block)?,
+                    None => self.finish_step()?,
+                }
             }
             (Phase::Trial(_), Operator::Quit) => {
                 self.abort_trial("quit")?;

@@ -91,8 +91,12 @@ impl Session {
             &format!("participant {} seed {seed}", cfg.participant),
         )?;
         if let Some(done) = repeat_of {
+            let how = match crate::study::resume::is_screened_out(&done) {
+                true => "screened-out",
+                false => "completed",
+            };
             let detail = format!(
-                "a second session was asked for; the completed one is {}",
+                "a second session was asked for; the {how} one is {}",
                 done.display()
             );
             log.event(0.0, "repeat_participant", &detail)?;

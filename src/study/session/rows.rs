@@ -171,7 +171,7 @@ impl Session {
             return Ok(());
         };
         let Some(slot) = run.slot else {
-            return Ok(()); // practice: nothing recorded
+            return self.abort_practice(reason);
         };
         let file = format!(
             "{}/trial_{:03}_aborted_{}.csv",
