@@ -37,6 +37,7 @@ mod study_errors;
 mod study_fuzz;
 mod study_headless;
 mod study_interrupted;
+mod study_item_order;
 mod study_kill;
 mod study_lock;
 mod study_protocols;

@@ -202,6 +202,8 @@ pub(super) struct RawSurvey {
     pub(super) title: String,
     #[serde(default = "default_scale")]
     pub(super) scale: Spanned<i64>,
+    /// "fixed" (default) or "random".
+    pub(super) order: Option<super::types::ItemOrder>,
     pub(super) items: Spanned<Vec<RawItem>>,
 }
 

@@ -337,9 +337,45 @@ pub struct SurveySpec {
     pub items: Vec<SurveyItem>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tlx: Vec<TlxBlock>,
+    /// Items in a seeded order of each participant's own, each time the survey is asked
+    /// (`order = "random"`); a TLX block moves as one. Left out of the manifest when fixed, as
+    /// versions before the field wrote it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub random_order: bool,
+}
+
+/// How a survey's items are ordered (`order` of a `[[surveys]]` table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ItemOrder {
+    /// As written.
+    Fixed,
+    /// Shuffled per participant and showing, seeded (the order is logged).
+    Random,
 }
 
 impl SurveySpec {
+    /// Puts the items in a random order, a TLX block (its subscales, then its pairs) moving as
+    /// one unit where its first item stood.
+    pub fn shuffle_items(&mut self, rng: &mut impl rand::Rng) {
+        use rand::seq::SliceRandom;
+        let unit_of = |id: &str| {
+            self.tlx
+                .iter()
+                .find(|t| id.starts_with(&format!("{}_", t.id)))
+                .map(|t| t.id.clone())
+        };
+        let mut units: Vec<(Option<String>, Vec<SurveyItem>)> = Vec::new();
+        for item in &self.items {
+            let unit = unit_of(&item.id);
+            match units.last_mut() {
+                Some((u, items)) if unit.is_some() && *u == unit => items.push(item.clone()),
+                _ => units.push((unit, vec![item.clone()])),
+            }
+        }
+        units.shuffle(rng);
+        self.items = units.into_iter().flat_map(|(_, items)| items).collect();
+    }
     /// The Likert points of `item` (its own scale, or the survey's).
     pub fn scale_of(&self, item: &SurveyItem) -> u8 {
         match item.kind {
@@ -420,6 +456,7 @@ impl Demographics {
             scale: 7,
             items: self.fields.clone(),
             tlx: Vec::new(),
+            random_order: false,
         }
     }
 }
@@ -450,6 +487,7 @@ impl Screening {
             scale: 7,
             items: self.questions.clone(),
             tlx: Vec::new(),
+            random_order: false,
         }
     }
 

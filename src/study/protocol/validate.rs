@@ -257,6 +257,7 @@ impl Validator<'_> {
                     scale: scale as u8,
                     items,
                     tlx,
+                    random_order: s.order == Some(ItemOrder::Random),
                 })
             })
             .collect()

@@ -578,6 +578,15 @@ impl Session {
             _ => 0,
         };
         let (block, condition) = (form.spec.name.clone(), form.condition.clone());
+        // The order it was shown in (surveys.csv's rows follow it too).
+        let order = form.spec.random_order.then(|| {
+            let ids: Vec<&str> = form.spec.items.iter().map(|i| i.id.as_str()).collect();
+            ids.join(" ")
+        });
+        if let Some(order) = order {
+            let detail = format!("{}: {order}", self.step_key());
+            self.log.event(self.now, "survey_order", &detail)?;
+        }
         self.log_answers(answers, block, condition, cpos)
     }
 

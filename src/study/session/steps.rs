@@ -103,6 +103,13 @@ impl Session {
                 let index = (1u64 << 40) | self.cursor as u64;
                 let seed = seed::stream(self.ids.seed, &self.ids.participant, Stream::Order, index);
                 crate::study::tlx::shuffle_pairs(&mut spec, &mut ChaCha8Rng::seed_from_u64(seed));
+                if spec.random_order {
+                    // Its own stream, so that the TLX pairs stay as they were drawn.
+                    let index = (1u64 << 41) | self.cursor as u64;
+                    let seed =
+                        seed::stream(self.ids.seed, &self.ids.participant, Stream::Order, index);
+                    spec.shuffle_items(&mut ChaCha8Rng::seed_from_u64(seed));
+                }
                 let condition = self.study.conditions[condition].name.clone();
                 Phase::Survey(SurveyForm::new(spec, condition, now))
             }
