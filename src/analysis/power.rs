@@ -144,8 +144,14 @@ pub fn markdown(s: &mut String, rows: &[PowerRow], a: &Analysis) {
          post hoc pairs at .05 divided by their number). Paired tests: Cohen's d_z; RM-ANOVA: \
          Cohen's f over the error variance, sphericity assumed. A pilot's effect carries its own \
          sampling error, and small pilots overstate effects on average. \"balanced\" rounds n up \
-         to a whole number of counterbalancing cycles ({} condition orders).\n",
-        a.sources.orders()
+         to a whole number of counterbalancing cycles ({}).\n",
+        match a.sources.crossed() {
+            false => format!("{} condition orders", a.sources.orders()),
+            true => format!(
+                "{} participant orders: the condition orders crossed with the block orders",
+                a.sources.orders()
+            ),
+        }
     );
     if a.sources.any_simulated() {
         let _ = writeln!(

@@ -351,6 +351,9 @@ fn sources_section(s: &mut String, src: &super::sources::Sources) {
         ),
     };
     let _ = writeln!(s, "- Participants: {who}");
+    if let Some(note) = balance_note(src) {
+        let _ = writeln!(s, "{note}");
+    }
     let overrides: BTreeSet<&str> = src
         .sessions
         .iter()
@@ -486,4 +489,37 @@ fn design_sections(s: &mut String, a: &Analysis) {
         }
         let _ = writeln!(s);
     }
+}
+
+/// A line when the sessions are not a whole number of counterbalancing cycles: how often each
+/// participant order ran (manifest condition and block orders), so that a reader sees which
+/// orders the data over-represent. None when balanced, or when nothing is counterbalanced.
+fn balance_note(src: &super::sources::Sources) -> Option<String> {
+    let cycle = src.orders();
+    let n = src.sessions.len();
+    if cycle <= 1 || n % cycle == 0 || src.studies().len() > 1 {
+        return None;
+    }
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for s in &src.sessions {
+        let m = crate::study::log::read_manifest(std::path::Path::new(&s.dir)).ok()?;
+        let blocks: Vec<String> = m.block_order.iter().map(|b| b.join(" > ")).collect();
+        // The cycle balances the condition order, and with crossing the block orders too.
+        let order = match m.resolved.counterbalance.crossed {
+            false => m.condition_order.join(" > "),
+            true => format!("{} ({})", m.condition_order.join(" > "), blocks.join("; ")),
+        };
+        *counts.entry(order).or_default() += 1;
+    }
+    let ran: Vec<String> = counts.iter().map(|(o, k)| format!("{o}: {k}")).collect();
+    let balanced = match n / cycle {
+        0 => format!("{cycle} sessions would be"),
+        k => format!("{} or {} would be", k * cycle, (k + 1) * cycle),
+    };
+    Some(format!(
+        "- **Not balanced**: {n} sessions are not a whole number of counterbalancing cycles \
+         ({cycle} orders; {balanced}): {} of the {cycle} orders ran, {}",
+        counts.len(),
+        ran.join(", ")
+    ))
 }

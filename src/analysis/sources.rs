@@ -107,6 +107,14 @@ impl Sources {
         }
     }
 
+    /// Whether the sessions' protocol crosses the block orders with the condition order (then
+    /// a cycle counts pairs of orders, not condition orders).
+    pub fn crossed(&self) -> bool {
+        self.sessions.iter().any(|s| {
+            log::read_manifest(Path::new(&s.dir)).is_ok_and(|m| m.resolved.counterbalance.crossed)
+        })
+    }
+
     /// True when any session was run by a simulated participant (its answers are made up).
     pub fn any_simulated(&self) -> bool {
         self.sessions.iter().any(|s| s.simulated_human.is_some())

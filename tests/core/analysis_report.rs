@@ -127,3 +127,60 @@ fn no_wilcoxon_on_a_single_non_zero_difference() {
     let matrix = vec![vec![1.0, 1.0], vec![2.0, 2.7], vec![3.0, 3.5]];
     assert!(compare(&names, &matrix, false, false).wilcoxon.is_some());
 }
+
+/// Three participants of a two-order Latin square are not a whole cycle: the report says so and
+/// how often each order ran; two are, and it says nothing.
+#[test]
+fn an_incomplete_counterbalancing_cycle_is_reported_with_each_orders_count() {
+    use influence_sim::analysis::analyze::{self, LikertTest, Options};
+    use influence_sim::study::headless::{self, HeadlessOptions};
+    let tmp = tempfile::tempdir().unwrap();
+    let protocol = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/protocols/small.toml");
+    let data = tmp.path().join("data");
+    let report = |n: usize| {
+        for k in 1..=n {
+            let id = format!("P{k:02}");
+            if data.join("small").join(&id).exists() {
+                continue;
+            }
+            headless::run(&HeadlessOptions {
+                protocol: protocol.clone(),
+                participant: id,
+                human: "lane_keeper".into(),
+                out: data.clone(),
+                seed: None,
+                planner: None,
+                new_session: false,
+                population: None,
+            })
+            .unwrap();
+        }
+        let out = tmp.path().join(format!("report{n}"));
+        analyze::run(
+            &data,
+            &Options {
+                out: out.clone(),
+                decay_k: 1,
+                likert_test: LikertTest::Both,
+                skip_bad_rows: false,
+                power: false,
+                selection: Default::default(),
+            },
+        )
+        .unwrap();
+        std::fs::read_to_string(out.join("report.md")).unwrap()
+    };
+    let two = report(2);
+    assert!(!two.contains("Not balanced"), "{two}");
+    let three = report(3);
+    let line = three
+        .lines()
+        .find(|l| l.contains("Not balanced"))
+        .unwrap_or_else(|| panic!("{three}"));
+    assert!(
+        line.contains("3 sessions are not a whole number of counterbalancing cycles (2 orders; 2 or 4 would be): 2 of the 2 orders ran"),
+        "{line}"
+    );
+    assert!(line.contains(": 2") && line.contains(": 1"), "{line}");
+}
