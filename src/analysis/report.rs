@@ -497,7 +497,7 @@ fn design_sections(s: &mut String, a: &Analysis) {
 fn balance_note(src: &super::sources::Sources) -> Option<String> {
     let cycle = src.orders();
     let n = src.sessions.len();
-    if cycle <= 1 || n % cycle == 0 || src.studies().len() > 1 {
+    if cycle <= 1 || n.is_multiple_of(cycle) || src.studies().len() > 1 {
         return None;
     }
     let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
