@@ -148,8 +148,16 @@ fn operator_step(screen: &Screen<'_>) -> String {
             } else {
                 &v.block.condition
             };
+            let criterion = match (&v.block.criterion, v.practice_run) {
+                (Some(c), Some(run)) => format!(
+                    "\nPractice until {} ({run} so far; at most {} drives)",
+                    c.rule(),
+                    v.trials_in_block
+                ),
+                _ => String::new(),
+            };
             format!(
-                "{}, block {} ({condition}: {robot} / {}){paused}",
+                "{}, block {} ({condition}: {robot} / {}){paused}{criterion}",
                 trial_label(v),
                 v.block.name,
                 v.block.scene.name()

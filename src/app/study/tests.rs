@@ -533,3 +533,27 @@ fn the_operator_view_knows_a_belief_is_coming_before_the_first_plan() {
     }
     assert_eq!(seen, 1, "no Unified trial reached");
 }
+
+#[test]
+fn the_operator_sees_a_practice_criterion_and_the_run_so_far() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = NewSession {
+        out_root: tmp.path().to_path_buf(),
+        protocol_path: PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/protocols/screening.toml"),
+        participant: "C1".into(),
+        ..Default::default()
+    };
+    let mut app = StudyApp::start(&cfg).unwrap();
+    // The instructions, then the screening (skipped by the operator: let through).
+    app.apply(0.0, Action::Operator(Operator::Skip));
+    app.apply(0.1, Action::Operator(Operator::Skip));
+    assert!(app.session().unwrap().trial().is_some_and(|t| t.practice));
+    let step = app.operator_state().unwrap().step;
+    assert!(
+        step.contains(
+            "Practice until lane progress >= 22 m in 2 drives in a row (0 so far; at most 4 drives)"
+        ),
+        "{step}"
+    );
+}

@@ -63,6 +63,18 @@ impl Validator<'_> {
                     "add text = \"...\" (what the participant reads)",
                 ));
             }
+            let chars = i.text.chars().count();
+            if chars > limits::QUESTION_CHARS {
+                return Err(self.err(
+                    i.id.span(),
+                    format!("question '{id}' of {name} has a text of {chars} characters"),
+                    format!(
+                        "keep a question's text to at most {} characters; put longer material in \
+                         an [[instructions]] screen before the form",
+                        limits::QUESTION_CHARS
+                    ),
+                ));
+            }
             let field_kind = self.kind(i, &id, kind, form)?;
             if form != Form::Screening {
                 self.correct_value(i, &id, &field_kind, form)?;

@@ -45,6 +45,8 @@ pub mod limits {
     pub const LIST: usize = 100;
     /// Characters of a free-text answer.
     pub const TEXT_CHARS: usize = 10_000;
+    /// Characters of a question's text (what the participant reads above its answer).
+    pub const QUESTION_CHARS: usize = 5_000;
     /// Absolute value of a number or slider question's min and max.
     pub const NUMBER: f64 = 1.0e9;
     /// Positions of a slider ((max - min) / step).

@@ -137,7 +137,7 @@ impl Session {
     /// Drives in a row of practice block `block` that met its criterion, up to its last drive
     /// (a redone or quit attempt is driven again and does not count; a skipped drive breaks the
     /// run).
-    fn streak(&self, block: &str) -> usize {
+    pub(super) fn streak(&self, block: &str) -> usize {
         self.practice
             .iter()
             .rev()

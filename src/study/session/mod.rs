@@ -108,6 +108,8 @@ pub struct TrialView<'a> {
     pub score: f64,
     pub robot_present: bool,
     pub paused: bool,
+    /// A practice block with a criterion: its drives in a row so far that met it.
+    pub practice_run: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -332,6 +334,12 @@ impl Session {
                     score: run.measures().human_score,
                     robot_present: run.robot_present,
                     paused: run.paused,
+                    practice_run: run
+                        .block
+                        .criterion
+                        .as_ref()
+                        .filter(|_| run.practice)
+                        .map(|_| self.streak(&run.block.name)),
                 };
                 match run.countdown_until {
                     Some(until) => Screen::Countdown {
