@@ -829,3 +829,33 @@ fn analyze_notes_a_session_let_through_after_a_screen_out() {
         "{md}"
     );
 }
+
+#[test]
+fn the_criterions_bounds_follow_the_reward_weights_and_the_countdowns() {
+    let text = std::fs::read_to_string(fixture()).unwrap();
+    let parse = |t: &str| influence_sim::study::protocol::parse(t, Path::new("p.toml"));
+    let scored = text.replacen("lane_progress = 22.0", "score = 60.0", 1);
+    // 1 s drives at 35 m/s: 35 at the default weight, 105 at human_speed = 3.
+    let e = parse(&scored).expect_err("60 is more than 35");
+    assert!(e.message.contains("at most 35.0"), "{e}");
+    let weighted = scored.replacen(
+        "[defaults]\ndt = 0.05\nsteps = 30\n",
+        "[defaults]\ndt = 0.05\nsteps = 30\n\n[defaults.reward]\nhuman_speed = 3.0\n",
+        1,
+    );
+    assert_ne!(weighted, scored);
+    parse(&weighted).expect("60 is within 105 at human_speed = 3");
+    // Three 1 s drives in a row with a 10 s countdown before each: the second must end within
+    // max_minutes, 2 s of driving and one countdown, 12 s.
+    let timed = text
+        .replacen("in_a_row = 2", "in_a_row = 3\nmax_minutes = 0.2", 1)
+        .replacen(
+            "countdown_s = 0.0",
+            "countdown_s = 10.0\ncountdown_every_trial = true",
+            1,
+        );
+    let e = parse(&timed).expect_err("12 s is not less than 12 s");
+    assert!(e.message.contains("12 s with the countdowns"), "{e}");
+    assert!(e.fix.contains("at least 0.21 minutes"), "{e}");
+    parse(&timed.replacen("max_minutes = 0.2", "max_minutes = 0.21", 1)).expect("12.6 s will do");
+}

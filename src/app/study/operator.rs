@@ -150,9 +150,11 @@ fn operator_step(screen: &Screen<'_>) -> String {
             };
             let criterion = match (&v.block.criterion, v.practice_run) {
                 (Some(c), Some(run)) => format!(
-                    "\nPractice until {} ({run} so far; at most {} drives)",
+                    "\nPractice until {} ({run} so far; at most {} drives{})",
                     c.rule(),
-                    v.trials_in_block
+                    v.trials_in_block,
+                    c.max_minutes
+                        .map_or(String::new(), |m| format!(" or {m} minutes"))
                 ),
                 _ => String::new(),
             };

@@ -302,9 +302,9 @@ impl Validator<'_> {
             return Err(self.err(
                 span,
                 format!(
-                    "question '{}': correct = {answer:?} is not an answer a participant can give: \
-                     it {why}",
-                    item.id
+                    "question '{}': correct = {:?} is not an answer a participant can give ({why})",
+                    item.id,
+                    short(&answer)
                 ),
                 "change `correct`, or the question's limits (max_chars, exclusive, \
                  min_choices/max_choices), so that the right answer can be given",
@@ -334,7 +334,10 @@ impl Validator<'_> {
         let bad = |what: String| -> V<Option<String>> {
             Err(self.err(
                 c.span(),
-                format!("question '{id}': correct = {} {what}", c.get_ref()),
+                format!(
+                    "question '{id}': correct = {} {what}",
+                    short(&c.get_ref().to_string())
+                ),
                 match kind {
                     FieldKind::Choice { options } => {
                         format!("use one of its options, e.g. correct = {:?}", options[0])
@@ -499,5 +502,18 @@ impl Validator<'_> {
             )),
             None => Ok(options),
         }
+    }
+}
+
+/// A value as an error shows it: at most 60 characters, then how long it was (a correct answer
+/// may be a paragraph).
+fn short(value: &str) -> String {
+    let n = value.chars().count();
+    match n > 60 {
+        true => format!(
+            "{}...({n} characters)",
+            value.chars().take(40).collect::<String>()
+        ),
+        false => value.to_string(),
     }
 }

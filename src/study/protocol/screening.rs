@@ -84,7 +84,12 @@ impl Validator<'_> {
     /// A practice block's criterion: a criterion no drive of the block could meet (more drives
     /// in a row than the block has, too few minutes for them, more progress than the car can
     /// make) is refused, as it would end every participant's practice unmet.
-    pub(super) fn criterion(&self, raw: &Spanned<RawCriterion>, block: &Block) -> V<Criterion> {
+    pub(super) fn criterion(
+        &self,
+        raw: &Spanned<RawCriterion>,
+        block: &Block,
+        session: &SessionSettings,
+    ) -> V<Criterion> {
         let c = self.criterion_fields(raw, &block.name)?;
         let drive_s = block.steps as f64 * block.dt;
         let top = block.scene.build().human_car.max_speed * drive_s;
@@ -102,26 +107,46 @@ impl Validator<'_> {
                 "lower in_a_row, or raise the block's trials (its most drives)",
             ));
         }
+        // The block is out of time once, at the end of a drive, max_minutes have passed since
+        // its first drive began: the drive before the last of a run must end sooner, its
+        // countdowns between drives included.
+        let countdown = match session.countdown_every_trial {
+            true => session.countdown_s,
+            false => 0.0,
+        };
+        let n = c.in_a_row as f64;
+        let needed_s = (n - 1.0) * drive_s + (n - 2.0).max(0.0) * countdown;
         if let Some(m) = c.max_minutes
-            && m * 60.0 < c.in_a_row as f64 * drive_s
+            && m * 60.0 <= needed_s
         {
+            let least = ((needed_s / 60.0) * 100.0).floor() / 100.0 + 0.01;
             return Err(self.err(
                 at(&r.max_minutes),
                 format!(
                     "practice '{name}': max_minutes = {m} ends the block before {} drives of \
-                     {drive_s} s each could be driven",
+                     {drive_s} s in a row could be driven (the drive before the last must end \
+                     within it: {needed_s} s with the countdowns between drives)",
                     c.in_a_row
                 ),
-                format!(
-                    "allow at least {:.1} minutes, or lower in_a_row",
-                    c.in_a_row as f64 * drive_s / 60.0
-                ),
+                format!("allow at least {least:.2} minutes, or lower in_a_row"),
             ));
         }
-        for (what, bound, v) in [
-            ("score", c.score, &r.score),
-            ("lane_progress", c.lane_progress, &r.lane_progress),
-        ] {
+        // The most a drive can score: the speed term at top speed; the penalties only lower it
+        // (a protocol that rewards leaving the road or colliding gets no bound).
+        let w = &block.reward;
+        let score_top = (w.human_off_road <= 0.0 && w.human_collision <= 0.0)
+            .then(|| w.human_speed.max(0.0) * top);
+        let bounds = [
+            ("score", c.score, &r.score, score_top),
+            (
+                "lane_progress",
+                c.lane_progress,
+                &r.lane_progress,
+                Some(top),
+            ),
+        ];
+        for (what, bound, v, top) in bounds {
+            let Some(top) = top else { continue };
             if let Some(b) = bound
                 && b > top
             {
@@ -129,10 +154,14 @@ impl Validator<'_> {
                     at(v),
                     format!(
                         "practice '{name}': criterion {what} = {b} is more than any drive can \
-                         make: at most {top:.0} ({} m/s, the car's top speed, for {drive_s} s)",
-                        block.scene.build().human_car.max_speed
+                         make: at most {top:.1} ({} m/s, the car's top speed, for {drive_s} s{})",
+                        block.scene.build().human_car.max_speed,
+                        match what {
+                            "score" => format!(", x human_speed {}", w.human_speed),
+                            _ => String::new(),
+                        }
                     ),
-                    format!("use at most {top:.0}, or longer drives (steps)"),
+                    format!("use at most {top:.1}, or longer drives (steps)"),
                 ));
             }
         }

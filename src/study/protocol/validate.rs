@@ -55,10 +55,11 @@ impl Validator<'_> {
             }
         }
         let surveys = self.surveys(&raw.surveys)?;
+        let session = self.session(&raw.session)?;
         let practice = raw
             .practice
             .iter()
-            .map(|p| self.practice(p, &defaults, &mut names))
+            .map(|p| self.practice(p, &defaults, &mut names, &session))
             .collect::<V<Vec<_>>>()?;
         if raw.conditions.get_ref().is_empty() {
             return Err(self.err(
@@ -121,7 +122,7 @@ impl Validator<'_> {
             title: raw.study.title.clone(),
             seed: raw.study.seed,
             counterbalance: self.counterbalance(&raw.counterbalance, &conditions)?,
-            session: self.session(&raw.session)?,
+            session,
             consent: raw.consent.as_ref().map(|c| self.consent(c)).transpose()?,
             demographics: raw
                 .demographics
@@ -483,7 +484,13 @@ impl Validator<'_> {
         Ok(*w)
     }
 
-    fn practice(&self, p: &RawPractice, d: &Inherited, names: &mut BTreeSet<String>) -> V<Block> {
+    fn practice(
+        &self,
+        p: &RawPractice,
+        d: &Inherited,
+        names: &mut BTreeSet<String>,
+        session: &SessionSettings,
+    ) -> V<Block> {
         let name = self.unique_block_name(&p.name, names)?;
         let scene = self.scene(&p.scene)?;
         let dt = self.dt(p.dt.as_ref().or(d.dt))?;
@@ -552,7 +559,7 @@ impl Validator<'_> {
             criterion: None,
         };
         if let Some(c) = &p.criterion {
-            block.criterion = Some(self.criterion(c, &block)?);
+            block.criterion = Some(self.criterion(c, &block, session)?);
         }
         Ok(block)
     }
