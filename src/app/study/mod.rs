@@ -397,10 +397,17 @@ impl Activity for StudyApp {
                 };
                 acts.extend(more);
                 if self.legend {
+                    let criterion = match s.screen() {
+                        Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+                            operator::criterion_line(&v).map(|l| format!("\n{l}"))
+                        }
+                        _ => None,
+                    };
                     let status = format!(
-                        "Participant {}: {}\nPlanner overruns this session: {}",
+                        "Participant {}: {}{}\nPlanner overruns this session: {}",
                         s.ids().participant,
                         screen_name(&s.screen()),
+                        criterion.unwrap_or_default(),
                         self.overruns
                     );
                     screens::draw_operator_legend(ctx, &status);

@@ -148,16 +148,7 @@ fn operator_step(screen: &Screen<'_>) -> String {
             } else {
                 &v.block.condition
             };
-            let criterion = match (&v.block.criterion, v.practice_run) {
-                (Some(c), Some(run)) => format!(
-                    "\nPractice until {} ({run} so far; at most {} drives{})",
-                    c.rule(),
-                    v.trials_in_block,
-                    c.max_minutes
-                        .map_or(String::new(), |m| format!(" or {m} minutes"))
-                ),
-                _ => String::new(),
-            };
+            let criterion = criterion_line(v).map_or(String::new(), |l| format!("\n{l}"));
             format!(
                 "{}, block {} ({condition}: {robot} / {}){paused}{criterion}",
                 trial_label(v),
@@ -167,6 +158,19 @@ fn operator_step(screen: &Screen<'_>) -> String {
         }
         other => format!("On screen: {}", screen_name(other)),
     }
+}
+
+/// A practice drive of a block with a criterion: the criterion, the run so far and the limits
+/// (the operator's window and the in-window legend both show it).
+pub(super) fn criterion_line(v: &TrialView<'_>) -> Option<String> {
+    let (c, run) = (v.block.criterion.as_ref()?, v.practice_run?);
+    Some(format!(
+        "Practice until {} ({run} so far; at most {} drives{})",
+        c.rule(),
+        v.trials_in_block,
+        c.max_minutes
+            .map_or(String::new(), |m| format!(" or {m} minutes"))
+    ))
 }
 
 /// For each trial `first..last` (overall numbers), the belief of its last logged attempt, as
