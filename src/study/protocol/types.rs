@@ -357,6 +357,20 @@ pub enum ItemOrder {
 }
 
 impl SurveySpec {
+    /// A form of plain questions shown, checked and logged as a survey named `name` (the
+    /// demographics and screening forms): no TLX, items as written, 7-point Likert items unless
+    /// an item sets its own scale.
+    pub fn form(name: &str, title: &str, items: &[SurveyItem]) -> SurveySpec {
+        SurveySpec {
+            name: name.into(),
+            title: title.into(),
+            scale: 7,
+            items: items.to_vec(),
+            tlx: Vec::new(),
+            random_order: false,
+        }
+    }
+
     /// Puts the items in a random order, a TLX block (its subscales, then its pairs) moving as
     /// one unit where its first item stood.
     pub fn shuffle_items(&mut self, rng: &mut impl rand::Rng) {
@@ -452,14 +466,7 @@ pub struct Demographics {
 impl Demographics {
     /// The form as a survey named `demographics` (how it is shown, checked and logged).
     pub fn as_survey(&self) -> SurveySpec {
-        SurveySpec {
-            name: "demographics".into(),
-            title: self.title.clone(),
-            scale: 7,
-            items: self.fields.clone(),
-            tlx: Vec::new(),
-            random_order: false,
-        }
+        SurveySpec::form("demographics", &self.title, &self.fields)
     }
 }
 
@@ -483,14 +490,7 @@ pub struct Screening {
 impl Screening {
     /// The form as a survey named `screening` (how it is shown, checked and logged).
     pub fn as_survey(&self) -> SurveySpec {
-        SurveySpec {
-            name: SCREENING.into(),
-            title: self.title.clone(),
-            scale: 7,
-            items: self.questions.clone(),
-            tlx: Vec::new(),
-            random_order: false,
-        }
+        SurveySpec::form(SCREENING, &self.title, &self.questions)
     }
 
     /// Questions that have a correct answer.
