@@ -27,6 +27,9 @@ pub const MEASURES: &[(&str, &str)] = &[
     // how often the robot's influence worked, as a rate.
     ("robot_first", "Robot went first"),
     ("success", "Success rate"),
+    // Watch-and-choose trials (the paper's online arm): the participant chose to pass rather
+    // than yield, as a rate.
+    ("chose_pass", "Chose to pass"),
     ("belief_true_phi", "Belief in the true phi"),
 ];
 

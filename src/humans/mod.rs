@@ -25,6 +25,10 @@ pub trait HumanDriver: Send {
 
     /// The human's true short-term strategy z and adaptation rule phi, for logging.
     fn truth(&self) -> (String, String);
+
+    /// In a watch-and-choose trial (the paper's online arm), frozen at `state`: whether this
+    /// driver's rule tries to go first (pass the robot) rather than yield.
+    fn goes_first(&mut self, world: &World, state: &State) -> bool;
 }
 
 /// A simulation-2 human for one environment from a spec; `seed` picks its start rule and z (and

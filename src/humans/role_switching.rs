@@ -170,6 +170,11 @@ impl HumanDriver for RoleSwitchingDriver {
     fn truth(&self) -> (String, String) {
         (self.z.name().to_string(), self.phi.rule.to_string())
     }
+
+    /// A leader goes first, a follower yields: the role z this interaction's g_l gave.
+    fn goes_first(&mut self, _world: &World, _state: &State) -> bool {
+        self.z == Z::Leader
+    }
 }
 
 #[cfg(test)]

@@ -62,6 +62,37 @@ impl Drivers {
     }
 }
 
+/// The simulated participant asked again at the logged freeze state: its pick must be the
+/// logged choice.
+fn check_choice(
+    d: &mut dyn crate::humans::HumanDriver,
+    row: &TrialRow,
+    block: &Block,
+    choose: &crate::study::protocol::Choose,
+    world: &World,
+    ticks: &[TickRow],
+) -> Option<Mismatch> {
+    let freeze = choose.freeze_tick(block.dt);
+    let at = ticks.get(freeze as usize)?;
+    let pick = crate::study::choice::pick(&choose.options, d.goes_first(world, &at.state()));
+    let want = &choose.options[pick];
+    (want.id != row.choice).then(|| {
+        let pass = |m| Value::Flag(m == crate::study::protocol::Manoeuvre::Pass);
+        let logged = choose.options.iter().find(|o| o.id == row.choice);
+        Mismatch::new(
+            row,
+            Some(freeze),
+            "choice",
+            logged.map_or(Value::Flag(false), |o| pass(o.manoeuvre)),
+            pass(want.manoeuvre),
+        )
+        .with_note(format!(
+            "recomputed: the simulated participant rebuilt as the session built it picks '{}',              the log says '{}'",
+            want.id, row.choice
+        ))
+    })
+}
+
 /// Re-runs the trial's robot (and simulated human) over its logged ticks, which the physics
 /// check has already verified; with the re-run robot's belief at the end when all agreed. `history` and `earlier` are the block's completed trials before
 /// this one: their events and tick files.
@@ -114,6 +145,14 @@ pub fn check(
     let note = "recomputed: the planner (or simulated human) rebuilt as the session built it \
                 gives another control, so the logged one was edited, or the planner changed since \
                 the session was recorded";
+    if let (Some(d), Some(choose)) = (human.as_mut(), &block.choose) {
+        // The script drove the car (the physics check compared it); the choice was the
+        // simulated participant's.
+        if let Some(m) = check_choice(d.as_mut(), row, block, choose, world, ticks) {
+            return Ok((Some(m), None));
+        }
+        human = None;
+    }
     for (i, logged) in ticks.iter().enumerate().skip(1) {
         let tick = i as u32;
         let (logged_h, logged_r) = logged.controls();

@@ -8,9 +8,10 @@
 use super::fields::{Value, first_difference};
 use super::report::Mismatch;
 use crate::influence::history::EventRecorder;
+use crate::study::choice;
 use crate::study::log::{Manifest, Status, TickRow, TrialRow, read_ticks};
-use crate::study::protocol::{Block, world_for};
-use crate::world::{TrialEnd, TrialMeasures, World};
+use crate::study::protocol::{Block, ChoiceOption, Manoeuvre, world_for};
+use crate::world::{Control, State, TrialEnd, TrialMeasures, World};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -80,7 +81,11 @@ pub fn replay_trial(session_dir: &Path, manifest: &Manifest, row: &TrialRow) -> 
         )
     })?;
     let world = world_for(block);
-    let r = replay_ticks(&world, row, &ticks);
+    let script = match Script::of(block, row, &ticks) {
+        Ok(s) => s,
+        Err(m) => return Ok(TrialCheck::failed(0, m)),
+    };
+    let r = replay_ticks(&world, row, &ticks, script.as_ref());
     let mismatch = r
         .mismatch
         .or_else(|| check_measures(row, &r.measures, &r.events))
@@ -116,8 +121,60 @@ fn check_block(row: &TrialRow, block: &Block) -> Option<Mismatch> {
     None
 }
 
+/// A watch-and-choose trial's script ([`crate::study::choice`]): what the participant's car had
+/// to do on every tick, from the trial's start speed, freeze tick and logged choice.
+struct Script<'a> {
+    start_speed: f64,
+    freeze_tick: u32,
+    chosen: Option<&'a ChoiceOption>,
+}
+
+impl<'a> Script<'a> {
+    /// `None` for a driven trial; a mismatch when the logged choice is not one of the block's
+    /// options, or is missing though the trial went past its freeze.
+    fn of(block: &'a Block, row: &TrialRow, ticks: &[TickRow]) -> Result<Option<Self>, Mismatch> {
+        let Some(choose) = &block.choose else {
+            return Ok(None);
+        };
+        let freeze_tick = choose.freeze_tick(block.dt);
+        let chosen = choose.options.iter().find(|o| o.id == row.choice);
+        let past_freeze = ticks.len() > freeze_tick as usize + 1;
+        let flag = |b: bool| Value::Flag(b);
+        if chosen.is_none() && (past_freeze || !row.choice.is_empty()) {
+            let note = format!(
+                "trials.csv's choice '{}' is not an option of block '{}', and the trial ran past                  its freeze at tick {freeze_tick}",
+                row.choice, block.name
+            );
+            return Err(Mismatch::new(row, None, "choice", flag(false), flag(true)).with_note(note));
+        }
+        let pass = chosen.map(|o| o.manoeuvre == Manoeuvre::Pass);
+        if row.chose_pass != pass {
+            let note = "trials.csv's chose_pass against the manoeuvre of its choice";
+            let (l, r) = (row.chose_pass.unwrap_or(false), pass.unwrap_or(false));
+            return Err(Mismatch::new(row, None, "chose_pass", flag(l), flag(r)).with_note(note));
+        }
+        Ok(Some(Script {
+            start_speed: ticks.first().map_or(0.0, |t| t.human_speed),
+            freeze_tick,
+            chosen,
+        }))
+    }
+
+    /// The participant's control for the tick from `state`, the trial's events so far in `events`.
+    fn control(&self, world: &World, state: &State, events: &EventRecorder) -> Control {
+        let chosen = self.chosen.filter(|_| state.tick >= self.freeze_tick);
+        let first = events.events().robot_first;
+        choice::control(world, state, self.start_speed, chosen, first).sanitized()
+    }
+}
+
 /// Steps through the tick file, stopping at the first difference.
-fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay {
+fn replay_ticks(
+    world: &World,
+    row: &TrialRow,
+    ticks: &[TickRow],
+    script: Option<&Script>,
+) -> TickReplay {
     let mut r = TickReplay::new(world, row);
     let Some(first) = ticks.first() else {
         let m = Mismatch::new(row, Some(0), "tick", Value::Count(0), Value::Count(0))
@@ -138,6 +195,19 @@ fn replay_ticks(world: &World, row: &TrialRow, ticks: &[TickRow]) -> TickReplay 
     }
     for (i, logged) in ticks.iter().enumerate().skip(1) {
         let (human, robot) = logged.controls();
+        if let Some(script) = script {
+            let want = script.control(world, &state, &r.events);
+            let pairs = [
+                ("human_ctrl_steer", human.steer, want.steer),
+                ("human_ctrl_accel", human.accel, want.accel),
+            ];
+            if let Some((field, l, w)) = pairs.into_iter().find(|p| p.1.to_bits() != p.2.to_bits())
+            {
+                let m = Mismatch::new(row, Some(i as u32), field, Value::Float(l), Value::Float(w))
+                    .with_note("the watch-and-choose script's control for the logged choice");
+                return r.stop(m);
+            }
+        }
         let (next, tick) = match world.step(&state, human, robot) {
             Ok(stepped) => stepped,
             Err(e) => return r.stop(refused(row, i as u32, logged, &e.to_string())),

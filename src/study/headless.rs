@@ -188,6 +188,19 @@ pub fn drive_while(
                 }
                 Input::SurveySubmit
             }
+            Screen::Choice { choose, .. } => {
+                let run = session.trial().expect("a choice screen has a trial");
+                let d = &mut driver
+                    .as_mut()
+                    .expect("the trial's driver drove to the freeze")
+                    .2;
+                let first = d.goes_first(&run.world, run.state());
+                let option = super::choice::pick(&choose.options, first);
+                // A seeded response time, as every answer has (whole 1/1024 s).
+                let mut rng = rng_for(&format!("{key} attempt {} choice", run.attempt));
+                advance(&mut now, rng.random_range(1024..4096) as f64 / 1024.0);
+                Input::Choose { option }
+            }
             Screen::Trial(_) => {
                 let run = session.trial().expect("a trial screen has a trial");
                 let fresh = !matches!(&driver, Some((k, a, _)) if *k == key && *a == run.attempt);
@@ -201,7 +214,11 @@ pub fn drive_while(
                     session.note("simulated_human", &truth)?;
                 }
                 let d = &mut driver.as_mut().expect("driver built above").2;
-                let u = d.act(&run.world, run.state(), run.last_robot());
+                // A watch-and-choose trial's car follows its script (the session ignores this).
+                let u = match run.choice {
+                    Some(_) => crate::world::Control::ZERO,
+                    None => d.act(&run.world, run.state(), run.last_robot()),
+                };
                 ticks += 1;
                 advance(&mut now, run.block.dt);
                 Input::Tick { human: u }

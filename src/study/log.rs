@@ -156,6 +156,44 @@ pub struct TrialRow {
     /// read from a session of a version before the column.
     #[serde(default)]
     pub end_reason: String,
+    /// A watch-and-choose trial's choice: the option's id ("" when the trial ended before
+    /// one). These three columns are written only by a protocol with such trials
+    /// ([`Study::has_choices`]), after `end_reason`, so that every other protocol's trials.csv
+    /// keeps its columns ([`trial_csv`]).
+    #[serde(skip_serializing, default)]
+    pub choice: String,
+    /// The chosen option's manoeuvre was a pass (the paper's online dependent variable: the
+    /// participant chose not to yield); empty without a choice.
+    #[serde(skip_serializing, default)]
+    pub chose_pass: Option<bool>,
+    /// Seconds from the question's appearing to the choice.
+    #[serde(skip_serializing, default)]
+    pub choice_time_s: Option<f64>,
+}
+
+/// The columns a watch-and-choose protocol's trials.csv has after [`TrialRow`]'s others.
+pub const CHOICE_COLUMNS: [&str; 3] = ["choice", "chose_pass", "choice_time_s"];
+
+/// trials.csv bytes of `rows` (with the header line first when `header`), with the choice
+/// columns when `choices`. Without them the bytes are those of a version before the columns.
+pub fn trial_csv(rows: &[TrialRow], header: bool, choices: bool) -> csv::Result<Vec<u8>> {
+    if !choices {
+        return to_csv(rows, header);
+    }
+    let mut out = Vec::new();
+    if header {
+        let base = header_of(&TrialRow::default());
+        out.extend_from_slice(base.strip_suffix(b"\n").unwrap_or(&base));
+        out.extend_from_slice(format!(",{}\n", CHOICE_COLUMNS.join(",")).as_bytes());
+    }
+    for r in rows {
+        let base = to_csv(std::slice::from_ref(r), false)?;
+        let extra = to_csv(&[(&r.choice, r.chose_pass, r.choice_time_s)], false)?;
+        out.extend_from_slice(base.strip_suffix(b"\n").unwrap_or(&base));
+        out.push(b',');
+        out.extend_from_slice(&extra);
+    }
+    Ok(out)
 }
 
 impl TrialRow {
@@ -367,10 +405,12 @@ pub fn read_events(session_dir: &Path) -> anyhow::Result<Vec<EventLine>> {
         .collect())
 }
 
-/// The session's appended CSVs with the header this version writes.
-fn csv_headers() -> [(&'static str, Vec<u8>); 3] {
+/// The session's appended CSVs with the header this version writes (trials.csv's with the
+/// choice columns when `choices`).
+fn csv_headers(choices: bool) -> [(&'static str, Vec<u8>); 3] {
+    let trials = trial_csv(&[], true, choices).unwrap_or_default();
     [
-        (TRIALS, header_of(&TrialRow::default())),
+        (TRIALS, trials),
         (SURVEYS, header_of(&example_survey())),
         (BELIEFS, header_of(&BeliefRow::default())),
     ]
@@ -379,12 +419,15 @@ fn csv_headers() -> [(&'static str, Vec<u8>); 3] {
 /// Refuses a session folder whose CSVs have another header than this version writes: rows with
 /// other columns appended under it would not load in R or pandas.
 pub fn check_headers(dir: &Path) -> anyhow::Result<()> {
-    for (name, header) in csv_headers() {
+    let choices = csv_headers(true);
+    for (i, (name, header)) in csv_headers(false).into_iter().enumerate() {
         let Ok(bytes) = fs::read(dir.join(name)) else {
             continue;
         };
         let first = bytes.split_inclusive(|&b| b == b'\n').next().unwrap_or(&[]);
-        if first.ends_with(b"\n") && first != header.as_slice() {
+        // trials.csv has the choice columns in a watch-and-choose protocol's sessions.
+        let known = first == header.as_slice() || first == choices[i].1.as_slice();
+        if first.ends_with(b"\n") && !known {
             anyhow::bail!(
                 "{} was written by a version of influence-sim with other columns\n  fix: finish \
                  this session with that version, or move {} away to start a new session",
@@ -412,7 +455,7 @@ impl SessionLog {
         // Every write from here on is chained (super::chain).
         log.append(super::chain::CHAIN, b"")?;
         log.append(BELIEFS, b"")?;
-        log.ensure_headers()?;
+        log.ensure_headers(manifest.resolved.has_choices())?;
         log.append(EVENTS, b"")?;
         // The manifest lands last, in one rename: a folder without one is not a session (a kill
         // during creation leaves nothing that could be mistaken for one).
@@ -442,7 +485,8 @@ impl SessionLog {
                 }
             }
         }
-        log.ensure_headers()?;
+        let choices = read_manifest(dir).is_ok_and(|m| m.resolved.has_choices());
+        log.ensure_headers(choices)?;
         if !mended.is_empty() {
             log.event(last_clock(dir), "chain_mended", &mended.join("; "))?;
         }
@@ -485,8 +529,8 @@ impl SessionLog {
     /// Writes the CSV headers into files that are missing or empty; beliefs.csv only where it
     /// exists (a session begun by a version without it keeps without it, so that its trials are
     /// all alike).
-    fn ensure_headers(&self) -> Result<(), LogError> {
-        for (name, header) in csv_headers() {
+    fn ensure_headers(&self, choices: bool) -> Result<(), LogError> {
+        for (name, header) in csv_headers(choices) {
             if name == BELIEFS && !self.keeps_beliefs() {
                 continue;
             }
@@ -560,9 +604,21 @@ impl SessionLog {
     }
 
     pub fn append_trial(&self, row: &TrialRow) -> Result<(), LogError> {
-        let bytes = to_csv(std::slice::from_ref(row), false)
+        let bytes = trial_csv(std::slice::from_ref(row), false, self.has_choice_columns())
             .map_err(|e| self.error(&self.dir.join(TRIALS), std::io::Error::other(e)))?;
         self.append(TRIALS, &bytes)
+    }
+
+    /// Whether trials.csv's header has the choice columns (a watch-and-choose protocol's
+    /// session): its rows must have them too.
+    fn has_choice_columns(&self) -> bool {
+        use std::io::BufRead;
+        let Ok(f) = File::open(self.dir.join(TRIALS)) else {
+            return false;
+        };
+        let mut first = String::new();
+        let _ = std::io::BufReader::new(f).read_line(&mut first);
+        first.trim_end().ends_with(&CHOICE_COLUMNS.join(","))
     }
 
     /// Whether this session logs the robot's beliefs (beliefs.csv exists).

@@ -6,6 +6,7 @@
 
 pub mod chain;
 pub mod check;
+pub mod choice;
 pub mod counterbalance;
 pub mod estimate;
 pub mod files;

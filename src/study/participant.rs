@@ -418,6 +418,13 @@ impl HumanDriver for LaneKeeper {
         )
     }
 
+    /// Passes when its speed for this trial is in the upper half of its range: with `adapt`,
+    /// a robot that went first pushes it up, so that it passes more as the block goes on.
+    fn goes_first(&mut self, _world: &World, _state: &State) -> bool {
+        let [lo, hi] = self.spec.speed;
+        self.speed >= (lo + hi) / 2.0
+    }
+
     fn truth(&self) -> (String, String) {
         (
             format!("speed {:.2}", self.speed),

@@ -66,6 +66,10 @@ pub enum Action {
     ConfirmRepeat,
     /// The operator has the participant ready: a resumed trial counts down.
     Ready,
+    /// A watch-and-choose trial's option (0-based) was chosen.
+    Choose(usize),
+    /// The highlighted option of a watch-and-choose question moved (not yet chosen).
+    HighlightChoice(usize),
     Operator(Operator),
     /// Close the window (launcher, end and quit screens only).
     Close,
@@ -478,6 +482,63 @@ pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
                 .color(HINT),
         );
     });
+    out
+}
+
+/// A watch-and-choose trial frozen at its question: the scene stays in view (the card sits at
+/// the top, where the cameras keep no car) and nothing is chosen until the participant clicks an
+/// option or highlights one (arrows or its digit) and presses Enter, so that no option is a
+/// default and no key held while watching chooses.
+pub fn draw_choice(
+    ctx: &egui::Context,
+    prompt: &str,
+    labels: &[&str],
+    highlight: Option<usize>,
+    keys: Keys,
+) -> Vec<Action> {
+    let mut out = Vec::new();
+    let n = labels.len();
+    let moved = match (highlight, keys.digit) {
+        (_, Some(d)) if (d as usize) <= n => Some(d as usize - 1),
+        (None, _) if keys.down || keys.right => Some(0),
+        (None, _) if keys.up || keys.left => Some(n - 1),
+        (Some(h), _) if keys.down || keys.right => Some((h + 1) % n),
+        (Some(h), _) if keys.up || keys.left => Some((h + n - 1) % n),
+        _ => None,
+    };
+    if let Some(h) = moved {
+        out.push(Action::HighlightChoice(h));
+    }
+    let shown = moved.or(highlight);
+    egui::Window::new("Your choice")
+        .title_bar(false)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_TOP, [0.0, 60.0])
+        .default_width(640.0)
+        .show(ctx, |ui| {
+            ui.label(RichText::new(reflow(prompt)).size(24.0).strong());
+            ui.add_space(8.0);
+            for (i, label) in labels.iter().enumerate() {
+                let text = RichText::new(format!("{}   {label}", i + 1)).size(20.0);
+                let button = match shown == Some(i) {
+                    true => egui::Button::new(text.color(Color32::WHITE)).fill(CHOSEN),
+                    false => egui::Button::new(text),
+                };
+                if ui.add_sized([600.0, 40.0], button).clicked() {
+                    out.push(Action::Choose(i));
+                }
+            }
+            if keys.enter
+                && let Some(h) = shown
+            {
+                out.push(Action::Choose(h));
+            }
+            hint(
+                ui,
+                "Click an option, or press its number (or the arrows) and then Enter.",
+            );
+        });
     out
 }
 

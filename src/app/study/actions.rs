@@ -119,6 +119,11 @@ impl StudyApp {
                         }
                         Input::Operator(Operator::Unpause)
                     }
+                    Action::HighlightChoice(i) => {
+                        self.choice = Some(i);
+                        return;
+                    }
+                    Action::Choose(option) => Input::Choose { option },
                     Action::Operator(op) => Input::Operator(op),
                     Action::Close => {
                         if s.is_finished() {

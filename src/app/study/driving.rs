@@ -88,6 +88,8 @@ impl StudyApp {
                 s.handle(f.now, Input::Time);
                 self.clock.reset();
             }
+            // Frozen for a choice: the trial goes on from the next frame after it.
+            Screen::Choice { .. } => self.clock.reset(),
             Screen::Trial(v) if !v.paused => {
                 self.clock.dt = v.block.dt;
                 let steps = self.clock.advance(f.dt);
@@ -121,7 +123,9 @@ impl StudyApp {
             return;
         };
         self.hud = match s.screen() {
-            Screen::Trial(v) | Screen::Countdown { trial: v, .. } => HudInfo {
+            Screen::Trial(v)
+            | Screen::Countdown { trial: v, .. }
+            | Screen::Choice { trial: v, .. } => HudInfo {
                 score: if v.block.score_display { v.score } else { 0.0 },
                 speed_kmh: v.state.human.speed * 3.6,
                 trial_label: trial_label(&v),
@@ -132,7 +136,9 @@ impl StudyApp {
                 // A paused trial gets its own screen (drawn in `ui`).
                 message: None,
                 result: None,
-                footer: if f.input.uses_wheel() {
+                footer: if v.block.choose.is_some() {
+                    "watch: the car drives itself".into()
+                } else if f.input.uses_wheel() {
                     "wheel and pedals".into()
                 } else {
                     "arrows / WASD".into()

@@ -16,6 +16,7 @@ pub(super) fn screen_kind(s: &Screen<'_>) -> u8 {
         Screen::Consent(_) => 10,
         Screen::Declined { .. } => 11,
         Screen::ScreenedOut { .. } => 12,
+        Screen::Choice { .. } => 13,
     }
 }
 
@@ -57,6 +58,11 @@ pub(super) fn screen_name(screen: &Screen<'_>) -> String {
             let paused = if v.paused { ", paused" } else { "" };
             format!("{what} ({}, {robot}{paused})", v.block.scene.name())
         }
+        Screen::Choice { trial: v, .. } => format!(
+            "{} ({}): waiting for the participant's choice",
+            trial_label(v),
+            v.block.scene.name()
+        ),
         Screen::Survey(f) if f.spec.name == crate::study::protocol::SCREENING => {
             format!("screening questions \"{}\"", f.spec.title)
         }

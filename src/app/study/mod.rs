@@ -90,6 +90,8 @@ pub struct StudyApp {
     drawn: Option<ScreenId>,
     /// The form on display (highlight, typed text, a refused entry).
     form: FormState,
+    /// The highlighted option of a watch-and-choose question.
+    choice: Option<usize>,
     consent: ConsentState,
     /// The operator window's belief history for the trial on screen.
     beliefs: Option<operator::BeliefHistory>,
@@ -126,6 +128,7 @@ impl StudyApp {
             overruns: 0,
             drawn: None,
             form: FormState::default(),
+            choice: None,
             consent: ConsentState::default(),
             beliefs: None,
             resume_asked: None,
@@ -234,6 +237,7 @@ impl StudyApp {
             // A contact at the end of one drive is not shown over the next one's countdown.
             self.contact_seen = None;
             self.form = FormState::default();
+            self.choice = None;
             self.consent = ConsentState::default();
         }
     }
@@ -370,6 +374,12 @@ impl Activity for StudyApp {
                             Vec::new()
                         }
                     }
+                    Screen::Choice { choose, .. } => {
+                        draw_hud(ctx, &self.hud);
+                        let labels: Vec<&str> =
+                            choose.options.iter().map(|o| o.label.as_str()).collect();
+                        screens::draw_choice(ctx, &choose.prompt, &labels, self.choice, keys)
+                    }
                     Screen::Break { remaining_s } => screens::draw_break(ctx, remaining_s, keys),
                     Screen::End { text }
                     | Screen::Declined { text }
@@ -398,7 +408,9 @@ impl Activity for StudyApp {
                 acts.extend(more);
                 if self.legend {
                     let criterion = match s.screen() {
-                        Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+                        Screen::Trial(v)
+                        | Screen::Countdown { trial: v, .. }
+                        | Screen::Choice { trial: v, .. } => {
                             operator::criterion_line(&v).map(|l| format!("\n{l}"))
                         }
                         _ => None,
@@ -423,7 +435,9 @@ impl Activity for StudyApp {
     fn scene(&self) -> Option<SceneFrame<'_>> {
         let s = self.session()?;
         match s.screen() {
-            Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+            Screen::Trial(v)
+            | Screen::Countdown { trial: v, .. }
+            | Screen::Choice { trial: v, .. } => {
                 let (h, r) = s
                     .trial()
                     .and_then(|t| t.ticks().last())

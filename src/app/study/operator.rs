@@ -86,7 +86,10 @@ impl StudyApp {
             finished: s.is_finished(),
             ..Default::default()
         };
-        if let Screen::Trial(v) | Screen::Countdown { trial: v, .. } = screen {
+        if let Screen::Trial(v)
+        | Screen::Countdown { trial: v, .. }
+        | Screen::Choice { trial: v, .. } = screen
+        {
             view.in_trial = true;
             view.paused = v.paused;
             let history = belief_history(&mut self.beliefs, s, &v);
@@ -140,9 +143,13 @@ fn belief_history(
 /// participant's screen otherwise.
 fn operator_step(screen: &Screen<'_>) -> String {
     match screen {
-        Screen::Trial(v) | Screen::Countdown { trial: v, .. } => {
+        Screen::Trial(v) | Screen::Countdown { trial: v, .. } | Screen::Choice { trial: v, .. } => {
             let robot = v.block.planner.as_ref().map_or("no robot", |p| &p.name);
-            let paused = if v.paused { " - paused" } else { "" };
+            let paused = match screen {
+                _ if v.paused => " - paused",
+                Screen::Choice { .. } => " - waiting for the choice",
+                _ => "",
+            };
             let condition = if v.practice {
                 "practice"
             } else {

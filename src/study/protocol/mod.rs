@@ -11,6 +11,7 @@ pub use crate::text::{elide, read_text};
 use std::path::Path;
 
 mod checks;
+mod choose;
 mod questions;
 mod raw;
 mod screening;

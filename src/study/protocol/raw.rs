@@ -188,6 +188,24 @@ pub(super) struct RawPractice {
     #[serde(default)]
     pub(super) text: String,
     pub(super) criterion: Option<Spanned<RawCriterion>>,
+    pub(super) choose: Option<Spanned<RawChoose>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawChoose {
+    pub(super) freeze_s: Option<Spanned<f64>>,
+    pub(super) prompt: Option<String>,
+    pub(super) options: Option<Spanned<Vec<Spanned<RawChoiceOption>>>>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawChoiceOption {
+    pub(super) id: Spanned<String>,
+    pub(super) label: Option<String>,
+    pub(super) manoeuvre: Option<Spanned<String>>,
+    pub(super) speed: Option<Spanned<f64>>,
 }
 
 pub(super) fn default_practice_robot() -> Spanned<String> {
@@ -242,4 +260,5 @@ pub(super) struct RawBlock {
     pub(super) vehicle: Option<Model>,
     #[serde(default)]
     pub(super) text: String,
+    pub(super) choose: Option<Spanned<RawChoose>>,
 }

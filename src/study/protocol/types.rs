@@ -173,6 +173,63 @@ pub struct Block {
     /// Practice only: drive until this is met (`trials` is then the most drives).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub criterion: Option<Criterion>,
+    /// Watch and choose (the paper's online arm): the participant watches the start, then
+    /// chooses a manoeuvre that the car carries out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choose: Option<Choose>,
+}
+
+/// A watch-and-choose trial (the paper's online arm, section 4.2: participants "first watched an
+/// animated video of the start of the interaction, and then selected their behavior from a
+/// multiple choice menu"). The participant's car drives its route at its starting speed until
+/// `freeze_s`, the scene freezes and the participant chooses one of `options`; the rest of the
+/// interaction plays with the car carrying out the chosen manoeuvre ([`crate::study::choice`])
+/// and the robot's planner responding.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Choose {
+    /// Seconds into the trial at which the scene freezes (a whole number of ticks).
+    pub freeze_s: f64,
+    pub prompt: String,
+    pub options: Vec<ChoiceOption>,
+}
+
+impl Choose {
+    /// The tick the scene freezes at: the choice is asked for before the tick from this state.
+    pub fn freeze_tick(&self, dt: f64) -> u32 {
+        (self.freeze_s / dt).round().max(1.0) as u32
+    }
+}
+
+/// One answer of a watch-and-choose trial: what the participant reads and what the car does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChoiceOption {
+    /// Logged in trials.csv's `choice` column.
+    pub id: String,
+    pub label: String,
+    pub manoeuvre: Manoeuvre,
+    /// The speed (m/s) the manoeuvre drives to; `None`: its default
+    /// ([`crate::study::choice::target_speed`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+}
+
+/// What the participant's car does after a choice: the paper's two answers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Manoeuvre {
+    /// Slow down and let the autonomous car go first.
+    Yield,
+    /// Speed up and try to pass (go first).
+    Pass,
+}
+
+impl Manoeuvre {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Manoeuvre::Yield => "yield",
+            Manoeuvre::Pass => "pass",
+        }
+    }
 }
 
 /// Practice to a criterion (the paper's participants practised "until they were able to
@@ -562,6 +619,15 @@ pub struct Study {
 }
 
 impl Study {
+    /// Whether any block is a watch-and-choose block: its sessions' trials.csv has the choice
+    /// columns ([`crate::study::log::CHOICE_COLUMNS`]).
+    pub fn has_choices(&self) -> bool {
+        self.conditions
+            .iter()
+            .flat_map(|c| &c.blocks)
+            .any(|b| b.choose.is_some())
+    }
+
     /// Number of recorded (non-practice) trials in the whole protocol.
     pub fn total_trials(&self) -> usize {
         self.conditions

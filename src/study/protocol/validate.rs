@@ -557,7 +557,16 @@ impl Validator<'_> {
             vehicle: p.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: p.text.clone(),
             criterion: None,
+            choose: None,
         };
+        if let Some(c) = &p.choose {
+            return Err(self.err(
+                c.span(),
+                format!("practice '{}' has a choose table", block.name),
+                "watch-and-choose trials are for a condition's blocks ([conditions.blocks.choose]); \
+                 practice is driven",
+            ));
+        }
         if let Some(c) = &p.criterion {
             block.criterion = Some(self.criterion(c, &block, session)?);
         }
@@ -659,7 +668,7 @@ impl Validator<'_> {
             )
         })?;
         let params = b.planner_params.as_ref().unwrap_or(&c.planner_params);
-        Ok(Block {
+        let mut block = Block {
             name,
             condition: cname.to_string(),
             scene,
@@ -680,6 +689,11 @@ impl Validator<'_> {
             vehicle: b.vehicle.or(d.vehicle).unwrap_or(Model::PointMass),
             text: b.text.clone(),
             criterion: None,
-        })
+            choose: None,
+        };
+        if let Some(c) = &b.choose {
+            block.choose = Some(self.choose(c, &block)?);
+        }
+        Ok(block)
     }
 }

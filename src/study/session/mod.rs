@@ -79,6 +79,10 @@ pub enum Input {
         value: String,
     },
     DemographicsSubmit,
+    /// The participant picked option `option` (0-based) of a watch-and-choose trial.
+    Choose {
+        option: usize,
+    },
     Operator(Operator),
 }
 
@@ -125,6 +129,11 @@ pub enum Screen<'a> {
         trial: TrialView<'a>,
     },
     Trial(TrialView<'a>),
+    /// A watch-and-choose trial frozen at its freeze time, asking for the participant's choice.
+    Choice {
+        trial: TrialView<'a>,
+        choose: &'a protocol::Choose,
+    },
     Survey(&'a SurveyForm),
     Break {
         remaining_s: f64,
@@ -165,7 +174,39 @@ pub struct TrialRun {
     pub countdown_until: Option<f64>,
     /// The session clock at the drive's first tick.
     pub started_s: Option<f64>,
+    /// A watch-and-choose trial's choice (`None` for a driven trial).
+    pub choice: Option<ChoiceRun>,
     trial: Trial,
+}
+
+/// Where a watch-and-choose trial stands ([`protocol::Choose`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChoiceRun {
+    /// The tick the scene freezes at.
+    pub freeze_tick: u32,
+    /// The participant's car's speed at the start: what it drives at until the choice.
+    pub start_speed: f64,
+    /// Session clock at which the scene froze (or, after a pause, the countdown ended).
+    pub asked_s: Option<f64>,
+    /// Session clock at which a front end first drew the question after that ([`Session::shown`]):
+    /// response times count from here, or from `asked_s` for a front end that draws nothing.
+    pub shown_s: Option<f64>,
+    /// The option picked (0-based) and the seconds it took.
+    pub chosen: Option<(usize, f64)>,
+}
+
+impl TrialRun {
+    /// Whether the trial is frozen waiting for its choice.
+    pub fn awaiting_choice(&self) -> bool {
+        self.choice
+            .is_some_and(|c| c.chosen.is_none() && self.state().tick >= c.freeze_tick)
+    }
+
+    /// The option chosen, once it has been.
+    pub fn chosen_option(&self) -> Option<&protocol::ChoiceOption> {
+        let (i, _) = self.choice?.chosen?;
+        self.block.choose.as_ref()?.options.get(i)
+    }
 }
 
 impl std::ops::Deref for TrialRun {
@@ -341,12 +382,18 @@ impl Session {
                         .filter(|_| run.practice)
                         .map(|_| self.streak(&run.block.name)),
                 };
-                match run.countdown_until {
-                    Some(until) => Screen::Countdown {
+                match (run.countdown_until, &run.block.choose) {
+                    (Some(until), _) => Screen::Countdown {
                         remaining_s: (until - self.now).max(0.0),
                         trial: view,
                     },
-                    None => Screen::Trial(view),
+                    (None, Some(choose)) if run.awaiting_choice() && !run.paused => {
+                        Screen::Choice {
+                            trial: view,
+                            choose,
+                        }
+                    }
+                    (None, _) => Screen::Trial(view),
                 }
             }
             Phase::Survey(f) => Screen::Survey(f),
@@ -388,6 +435,14 @@ impl Session {
             && now.is_finite()
         {
             form.shown(now.max(self.now));
+        }
+        if let Phase::Trial(run) = &mut self.phase
+            && now.is_finite()
+        {
+            let show = run.awaiting_choice() && !run.paused && run.countdown_until.is_none();
+            if let Some(c) = run.choice.as_mut().filter(|_| show) {
+                c.shown_s.get_or_insert(now.max(self.now));
+            }
         }
     }
 
@@ -449,10 +504,53 @@ impl Session {
                 let Phase::Trial(run) = &mut self.phase else {
                     unreachable!("the phase is a trial");
                 };
+                if run.awaiting_choice() {
+                    return Ok(Response::Ignored);
+                }
                 run.started_s.get_or_insert(now);
+                // A watch-and-choose trial drives the participant's car by its script.
+                let human = match run.choice {
+                    Some(c) => super::choice::control(
+                        &run.world,
+                        run.state(),
+                        c.start_speed,
+                        run.chosen_option(),
+                        run.events().robot_first,
+                    ),
+                    None => human,
+                };
                 if run.trial.tick(human).is_some() {
                     self.finish_trial()?;
+                } else if run.awaiting_choice() {
+                    if let Some(c) = run.choice.as_mut() {
+                        c.asked_s = Some(now);
+                    }
+                    let detail = self.choice_detail(None);
+                    self.log.event(now, "choice_shown", &detail)?;
                 }
+                Ok(Response::Accepted)
+            }
+            (Phase::Trial(run), Input::Choose { option }) => {
+                let Some(choose) = run.block.choose.as_ref() else {
+                    return Ok(Response::Ignored);
+                };
+                if !run.awaiting_choice() || run.paused || run.countdown_until.is_some() {
+                    return Ok(Response::Ignored);
+                }
+                if option >= choose.options.len() {
+                    return Ok(Response::Rejected(format!(
+                        "there are {} options",
+                        choose.options.len()
+                    )));
+                }
+                let c = run
+                    .choice
+                    .as_mut()
+                    .expect("a choose block's run has a choice");
+                let rt = now - c.shown_s.or(c.asked_s).unwrap_or(now);
+                c.chosen = Some((option, rt));
+                let detail = self.choice_detail(Some((option, rt)));
+                self.log.event(now, "choice", &detail)?;
                 Ok(Response::Accepted)
             }
             (Phase::Trial(run), Input::Time | Input::Continue) => {
@@ -524,6 +622,11 @@ impl Session {
                 }
                 run.paused = false;
                 run.countdown_until = Some(now + self.study.session.countdown_s);
+                // A choice's response time counts from when the question shows again.
+                if let Some(c) = run.choice.as_mut() {
+                    c.shown_s = None;
+                    c.asked_s = Some(now + self.study.session.countdown_s);
+                }
                 self.log.event(now, "unpause", &key)?;
             }
             (Phase::Trial(_), Operator::AbortRedo) => {

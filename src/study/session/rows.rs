@@ -42,6 +42,25 @@ impl Session {
             .collect()
     }
 
+    /// events.log's detail of a watch-and-choose trial's `choice_shown` (`chosen` is `None`) and
+    /// `choice` lines: "trial:N attempt A", then "pass (pass) after 1.25 s".
+    pub(super) fn choice_detail(&self, chosen: Option<(usize, f64)>) -> String {
+        let Phase::Trial(run) = &self.phase else {
+            return String::new();
+        };
+        let slot = run.slot.map_or(0, |s| s.trial_overall);
+        let head = super::super::resume::trial_start_detail(slot, run.attempt);
+        let option = chosen.and_then(|(i, rt)| {
+            let o = run.block.choose.as_ref()?.options.get(i)?;
+            Some(format!(
+                ": {} ({}) after {rt:.3} s",
+                o.id,
+                o.manoeuvre.as_str()
+            ))
+        });
+        format!("{head}{}", option.unwrap_or_default())
+    }
+
     /// A trials.csv row that says which trial it is (measures zero).
     pub(super) fn slot_row(
         &self,
@@ -86,7 +105,11 @@ impl Session {
         let slot = run.slot.expect("recorded trial");
         let m = run.measures();
         let events = run.events();
+        let chosen = run.chosen_option();
         TrialRow {
+            choice: chosen.map_or(String::new(), |o| o.id.clone()),
+            chose_pass: chosen.map(|o| o.manoeuvre == crate::study::protocol::Manoeuvre::Pass),
+            choice_time_s: run.choice.and_then(|c| c.chosen).map(|(_, rt)| rt),
             ticks: m.ticks,
             lane_progress: m.lane_progress,
             collisions: m.collisions,

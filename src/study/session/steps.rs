@@ -161,7 +161,15 @@ impl Session {
         };
         let countdown = (first_of_block || self.study.session.countdown_every_trial)
             && self.study.session.countdown_s > 0.0;
+        let choice = block.choose.as_ref().map(|c| ChoiceRun {
+            freeze_tick: c.freeze_tick(block.dt),
+            start_speed: start.human.speed,
+            asked_s: None,
+            shown_s: None,
+            chosen: None,
+        });
         Ok(TrialRun {
+            choice,
             countdown_until: countdown.then_some(self.now + self.study.session.countdown_s),
             seed,
             attempt,
