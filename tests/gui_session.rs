@@ -1184,3 +1184,94 @@ fn gui_session_screening_passes_one_participant_and_screens_out_another() {
         }
     }
 }
+
+const CHOOSE_PROTOCOL: &str = r#"
+[study]
+name = "choose_gui"
+seed = 4
+
+[defaults]
+dt = 0.05
+steps = 30
+
+[session]
+countdown_s = 0.5
+
+[[conditions]]
+name = "watch"
+planner = "hold_lane"
+
+[[conditions.blocks]]
+name = "watch_highway"
+scene = "highway"
+trials = 2
+
+[conditions.blocks.choose]
+freeze_s = 0.5
+prompt = "What do you do?"
+options = [
+  { id = "yield", label = "Let it go first", manoeuvre = "yield" },
+  { id = "pass", label = "Try to pass it", manoeuvre = "pass" },
+]
+"#;
+
+/// Watch-and-choose in the window, by keyboard: Enter with nothing highlighted chooses nothing,
+/// a digit then Enter chooses that option, Down then Enter the first; the driving keys move
+/// nothing. The choices land in trials.csv.
+#[test]
+fn gui_session_watch_and_choose_by_keyboard() {
+    let test = "gui_session_watch_and_choose_by_keyboard";
+    if !have_display(test) || !have_xdotool(test) {
+        return;
+    }
+    let _one = one_window();
+    let tmp = project_with("choose.toml", CHOOSE_PROTOCOL);
+    let (out, stderr) = (tmp.path().join("data"), tmp.path().join("stderr.txt"));
+    let args = [
+        "run",
+        "--protocol",
+        "study_protocols/choose.toml",
+        "--participant",
+        "C1",
+    ];
+    let (mut w, wid) = open_window(spawner(tmp.path(), &args, &out, &stderr), "influence-sim");
+    xdotool(&["windowfocus", "--sync", &wid]);
+    wait_for(&mut w, "the session folder", || {
+        sessions_of(&out, "choose_gui", "C1").len() == 1
+    });
+    let dir = sessions_of(&out, "choose_gui", "C1").remove(0);
+    let shown = |n: usize| {
+        log::read_events(&dir)
+            .unwrap_or_default()
+            .iter()
+            .filter(|e| e.kind == "choice_shown")
+            .count()
+            >= n
+    };
+    wait_for(&mut w, "the first question", || shown(1));
+    // Enter alone chooses nothing; 2 then Enter chooses "pass".
+    keys(&["Return", "Down", "Up", "Up"]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(log::read_trials(&dir).unwrap().is_empty());
+    assert!(
+        !log::read_events(&dir)
+            .unwrap()
+            .iter()
+            .any(|e| e.kind == "choice"),
+        "a choice was taken before Enter"
+    );
+    keys(&["2", "Return"]);
+    done(&mut w, &dir, "trial:1");
+    wait_for(&mut w, "the second question", || shown(2));
+    keys(&["Down", "Return"]);
+    done(&mut w, &dir, "trial:2");
+    keys(&["Return"]);
+    closes(&mut w);
+    let rows = log::read_trials(&dir).unwrap();
+    let choices: Vec<(&str, Option<bool>)> = rows
+        .iter()
+        .map(|r| (r.choice.as_str(), r.chose_pass))
+        .collect();
+    assert_eq!(choices, [("pass", Some(true)), ("yield", Some(false))]);
+    assert!(rows.iter().all(|r| r.choice_time_s.unwrap() > 0.5));
+}

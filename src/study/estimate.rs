@@ -9,6 +9,8 @@ use super::protocol::{Block, Study};
 const READ_S: f64 = 20.0;
 const FIELD_S: f64 = 10.0;
 const ITEM_S: f64 = 6.0;
+/// Seconds a participant takes to choose in a watch-and-choose trial.
+const CHOICE_S: f64 = 5.0;
 
 /// The rules of thumb behind an estimate, as `influence-sim check` states them.
 pub fn assumptions() -> Vec<String> {
@@ -24,6 +26,7 @@ pub fn assumptions() -> Vec<String> {
          the questions again)"
             .into(),
         "practice to a criterion drives its most drives (trials): an upper bound".into(),
+        format!("a watch-and-choose trial's choice takes {CHOICE_S} s"),
     ]
 }
 
@@ -69,7 +72,8 @@ pub fn step_s(study: &Study, step: &Step) -> f64 {
         } else {
             0.0
         };
-        b.steps as f64 * b.dt + countdown
+        let choice = if b.choose.is_some() { CHOICE_S } else { 0.0 };
+        b.steps as f64 * b.dt + countdown + choice
     };
     if step.is_retry() {
         return 0.0;

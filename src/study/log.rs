@@ -177,21 +177,28 @@ pub const CHOICE_COLUMNS: [&str; 3] = ["choice", "chose_pass", "choice_time_s"];
 /// trials.csv bytes of `rows` (with the header line first when `header`), with the choice
 /// columns when `choices`. Without them the bytes are those of a version before the columns.
 pub fn trial_csv(rows: &[TrialRow], header: bool, choices: bool) -> csv::Result<Vec<u8>> {
-    if !choices {
-        return to_csv(rows, header);
-    }
+    let line = |bytes: Vec<u8>| -> Vec<u8> {
+        match choices {
+            true => bytes.strip_suffix(b"\n").unwrap_or(&bytes).to_vec(),
+            false => bytes,
+        }
+    };
     let mut out = Vec::new();
     if header {
-        let base = header_of(&TrialRow::default());
-        out.extend_from_slice(base.strip_suffix(b"\n").unwrap_or(&base));
-        out.extend_from_slice(format!(",{}\n", CHOICE_COLUMNS.join(",")).as_bytes());
+        out.extend(line(header_of(&TrialRow::default())));
+        if choices {
+            out.extend_from_slice(format!(",{}\n", CHOICE_COLUMNS.join(",")).as_bytes());
+        }
     }
     for r in rows {
-        let base = to_csv(std::slice::from_ref(r), false)?;
-        let extra = to_csv(&[(&r.choice, r.chose_pass, r.choice_time_s)], false)?;
-        out.extend_from_slice(base.strip_suffix(b"\n").unwrap_or(&base));
-        out.push(b',');
-        out.extend_from_slice(&extra);
+        out.extend(line(to_csv(std::slice::from_ref(r), false)?));
+        if choices {
+            out.push(b',');
+            out.extend(to_csv(
+                &[(&r.choice, r.chose_pass, r.choice_time_s)],
+                false,
+            )?);
+        }
     }
     Ok(out)
 }
@@ -612,12 +619,13 @@ impl SessionLog {
     /// Whether trials.csv's header has the choice columns (a watch-and-choose protocol's
     /// session): its rows must have them too.
     fn has_choice_columns(&self) -> bool {
-        use std::io::BufRead;
+        use std::io::{BufRead, Read};
         let Ok(f) = File::open(self.dir.join(TRIALS)) else {
             return false;
         };
+        // The header is a few hundred bytes; a damaged file (or a device) is not read whole.
         let mut first = String::new();
-        let _ = std::io::BufReader::new(f).read_line(&mut first);
+        let _ = std::io::BufReader::new(f.take(4096)).read_line(&mut first);
         first.trim_end().ends_with(&CHOICE_COLUMNS.join(","))
     }
 

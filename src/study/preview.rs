@@ -229,8 +229,12 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
         Step::Trial(slot) => {
             let b = plan::block_of(study, slot);
             let planner = b.planner.as_ref().map_or("no robot", |p| p.name.as_str());
+            let choose = b.choose.as_ref().map_or(String::new(), |c| {
+                let ids: Vec<&str> = c.options.iter().map(|o| o.id.as_str()).collect();
+                format!(", watch and choose at {} s: {}", c.freeze_s, ids.join("/"))
+            });
             let what = format!(
-                "condition '{}', block '{}' ({}, {planner})",
+                "condition '{}', block '{}' ({}, {planner}{choose})",
                 study.conditions[slot.condition].name,
                 b.name,
                 b.scene.name()

@@ -31,6 +31,7 @@ mod solver_tiger;
 mod study_beliefs;
 mod study_chain;
 mod study_check;
+mod study_choice;
 mod study_counterbalance;
 mod study_damage;
 mod study_errors;

@@ -43,6 +43,7 @@ fn kind(s: &Session) -> &'static str {
         Screen::Consent(_) => "consent",
         Screen::Declined { .. } => "declined",
         Screen::ScreenedOut { .. } => "screened_out",
+        Screen::Choice { .. } => "choice",
     }
 }
 
