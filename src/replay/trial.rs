@@ -83,7 +83,7 @@ pub fn replay_trial(session_dir: &Path, manifest: &Manifest, row: &TrialRow) -> 
     let world = world_for(block);
     let script = match Script::of(block, row, &ticks) {
         Ok(s) => s,
-        Err(m) => return Ok(TrialCheck::failed(0, m)),
+        Err(m) => return Ok(TrialCheck::failed(0, *m)),
     };
     let r = replay_ticks(&world, row, &ticks, script.as_ref());
     let mismatch = r
@@ -132,7 +132,11 @@ struct Script<'a> {
 impl<'a> Script<'a> {
     /// `None` for a driven trial; a mismatch when the logged choice is not one of the block's
     /// options, or is missing though the trial went past its freeze.
-    fn of(block: &'a Block, row: &TrialRow, ticks: &[TickRow]) -> Result<Option<Self>, Mismatch> {
+    fn of(
+        block: &'a Block,
+        row: &TrialRow,
+        ticks: &[TickRow],
+    ) -> Result<Option<Self>, Box<Mismatch>> {
         let Some(choose) = &block.choose else {
             return Ok(None);
         };
@@ -145,13 +149,15 @@ impl<'a> Script<'a> {
                 "trials.csv's choice '{}' is not an option of block '{}', and the trial ran past                  its freeze at tick {freeze_tick}",
                 row.choice, block.name
             );
-            return Err(Mismatch::new(row, None, "choice", flag(false), flag(true)).with_note(note));
+            let m = Mismatch::new(row, None, "choice", flag(false), flag(true)).with_note(note);
+            return Err(Box::new(m));
         }
         let pass = chosen.map(|o| o.manoeuvre == Manoeuvre::Pass);
         if row.chose_pass != pass {
             let note = "trials.csv's chose_pass against the manoeuvre of its choice";
             let (l, r) = (row.chose_pass.unwrap_or(false), pass.unwrap_or(false));
-            return Err(Mismatch::new(row, None, "chose_pass", flag(l), flag(r)).with_note(note));
+            let m = Mismatch::new(row, None, "chose_pass", flag(l), flag(r)).with_note(note);
+            return Err(Box::new(m));
         }
         Ok(Some(Script {
             start_speed: ticks.first().map_or(0.0, |t| t.human_speed),
