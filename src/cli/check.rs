@@ -27,7 +27,9 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<()> {
     let n = args
         .participants
         .map_or_else(|| counterbalance::cycle(&study), |n| n as usize);
-    let p = preview(&study, n).map_err(anyhow::Error::msg)?;
+    let mut p = preview(&study, n).map_err(anyhow::Error::msg)?;
+    let source = std::fs::read_to_string(&args.protocol).unwrap_or_default();
+    p.notes.extend(protocol::spelling_notes(&source));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&p)?);
     } else {

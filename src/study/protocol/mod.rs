@@ -37,6 +37,26 @@ pub fn load(path: &Path) -> Result<Study, ProtocolError> {
     parse(&text, path)
 }
 
+/// Notes for `check` on spellings that work but are not the documented ones: a question's
+/// `kind = ...` (read as `type`, the word docs/protocols.md uses for every form), by line.
+pub fn spelling_notes(text: &str) -> Vec<String> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| {
+            let l = l.trim_start();
+            l.strip_prefix("kind")
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|(i, _)| {
+            format!(
+                "line {}: `kind` is read as `type`, the word docs/protocols.md uses for every \
+                 question (both work)",
+                i + 1
+            )
+        })
+        .collect()
+}
+
 /// Validates protocol text; `file` is only used in error messages.
 pub fn parse(text: &str, file: &Path) -> Result<Study, ProtocolError> {
     let raw: RawProtocol = toml::from_str(text).map_err(|e| toml_error(&e, text, file))?;
@@ -159,4 +179,17 @@ fn single_bracket_header(text: &str, line: Option<usize>, file: &Path) -> Option
         ),
         fix: format!("write [[{name}]] (double brackets) here, as for every entry of the list"),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_kind_line_gets_a_note_and_a_type_line_none() {
+        let text = "[[demographics.fields]]\nid = \"age\"\nkind = \"number\"\n\
+                    [[surveys.items]]\ntype = \"likert\"\n  kind=\"text\"\nkindness = 1\n";
+        let notes = super::spelling_notes(text);
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(notes[0].starts_with("line 3:"), "{notes:?}");
+        assert!(notes[1].starts_with("line 6:"), "{notes:?}");
+    }
 }
