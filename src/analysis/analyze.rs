@@ -50,7 +50,9 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
     if options.power {
         analysis.power = Some(super::power::plans(&analysis));
     }
-    std::fs::create_dir_all(&options.out)
+    let access = output_access(data_dir, &data.session_dirs);
+    access
+        .create_dir_all(&options.out)
         .with_context(|| format!("cannot create the output folder {}", options.out.display()))?;
     if let Some(rows) = &analysis.power {
         super::power::write_csv(rows, &options.out.join("power.csv"))?;
@@ -70,7 +72,27 @@ pub fn run(data_dir: &Path, options: &Options) -> Result<Analysis> {
     let md = report::markdown(&analysis);
     let path = options.out.join("report.md");
     std::fs::write(&path, md).with_context(|| format!("cannot write {}", path.display()))?;
+    access
+        .set_tree(&options.out)
+        .with_context(|| format!("cannot set the modes of {}", options.out.display()))?;
     Ok(analysis)
+}
+
+/// Who may read analyze's output: it holds the participants' answers, so it is no more readable
+/// than the sessions it came from (group only when every session folder is; a simulation's
+/// output as its folder; crate::study::access).
+fn output_access(data_dir: &Path, sessions: &[(PathBuf, String)]) -> crate::study::access::Access {
+    use crate::study::access::Access;
+    if sessions.is_empty() {
+        return Access::of_dir(data_dir);
+    }
+    match sessions
+        .iter()
+        .all(|(d, _)| Access::of_dir(d) == Access::Group)
+    {
+        true => Access::Group,
+        false => Access::Private,
+    }
 }
 
 fn write_json(analysis: &Analysis, path: &Path) -> Result<()> {

@@ -231,6 +231,7 @@ pub fn record(dir: &Path, file: &str, kind: Kind, start: u64, data: &[u8]) -> st
     e.chain_sha256 = Entry::link(&prev, &e.fields());
     let mut f = OpenOptions::new().create(true).append(true).open(&path)?;
     if fresh {
+        super::access::Access::of_dir(dir).set_file(&path)?;
         f.write_all(HEADER.as_bytes())?;
     }
     f.write_all(e.line().as_bytes())?;

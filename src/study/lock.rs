@@ -84,6 +84,9 @@ impl ParticipantLock {
                     path.display()
                 )
             })?;
+        // The lock file holds the host and process: no more readable than its folder.
+        let access = crate::study::access::Access::of_dir(path.parent().unwrap_or(Path::new(".")));
+        let _ = access.set_file(&path);
         match file.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {

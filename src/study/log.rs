@@ -458,7 +458,10 @@ impl SessionLog {
         let log = SessionLog {
             dir: dir.to_path_buf(),
         };
-        fs::create_dir_all(dir.join(TICKS)).map_err(|e| log.error(dir, e))?;
+        let access = manifest.resolved.session.permissions;
+        access
+            .create_dir_all(&dir.join(TICKS))
+            .map_err(|e| log.error(dir, e))?;
         // Every write from here on is chained (super::chain).
         log.append(super::chain::CHAIN, b"")?;
         log.append(BELIEFS, b"")?;
@@ -584,6 +587,11 @@ impl SessionLog {
             .open(&path)
             .map_err(|e| self.error(&path, e))?;
         let start = f.metadata().map_err(|e| self.error(&path, e))?.len();
+        if start == 0 {
+            self.access()
+                .set_file(&path)
+                .map_err(|e| self.error(&path, e))?;
+        }
         self.chain(name, super::chain::Kind::Append, start, bytes)?;
         let written = f.write_all(bytes).and_then(|_| f.sync_data());
         written.map_err(|e| self.failed(name, &path, e))
@@ -603,8 +611,12 @@ impl SessionLog {
         let rel = rel.to_string_lossy().replace('\\', "/");
         self.chain(&rel, super::chain::Kind::Whole, 0, bytes)?;
         let tmp = path.with_extension("tmp");
+        let access = self.access();
         let written = File::create(&tmp)
-            .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+            .and_then(|mut f| {
+                access.set_file(&tmp)?;
+                f.write_all(bytes).and_then(|_| f.sync_all())
+            })
             .map_err(|e| self.failed(&rel, &tmp, e));
         written?;
         fs::rename(&tmp, path).map_err(|e| self.failed(&rel, path, e))
@@ -627,6 +639,11 @@ impl SessionLog {
         let mut first = String::new();
         let _ = std::io::BufReader::new(f.take(4096)).read_line(&mut first);
         first.trim_end().ends_with(&CHOICE_COLUMNS.join(","))
+    }
+
+    /// Who may read the files written here: the session folder's own access.
+    fn access(&self) -> super::access::Access {
+        super::access::Access::of_dir(&self.dir)
     }
 
     /// Whether this session logs the robot's beliefs (beliefs.csv exists).

@@ -4,6 +4,7 @@
 //! Free of windows: the GUI renders [`session::Session::screen`] and feeds it
 //! [`session::Input`]s; the headless runner does the same with a simulated participant.
 
+pub mod access;
 pub mod chain;
 pub mod check;
 pub mod choice;

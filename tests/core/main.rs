@@ -41,6 +41,7 @@ mod study_interrupted;
 mod study_item_order;
 mod study_kill;
 mod study_lock;
+mod study_permissions;
 mod study_protocols;
 mod study_questions;
 mod study_screening;

@@ -65,6 +65,8 @@ pub(super) struct RawSession {
     pub(super) countdown_every_trial: Option<bool>,
     pub(super) break_between_conditions_s: Option<Spanned<f64>>,
     pub(super) end_text: Option<String>,
+    /// "private" (default) or "group".
+    pub(super) permissions: Option<crate::study::access::Access>,
 }
 
 #[derive(Deserialize, Debug)]

@@ -136,6 +136,13 @@ pub struct SessionSettings {
     /// Minimum break between conditions; 0 = no break screen.
     pub break_between_conditions_s: f64,
     pub end_text: String,
+    /// Who may read the session's files ([`crate::study::access`]); absent from manifests of
+    /// private sessions, so that their bytes are those of a version before the field.
+    #[serde(
+        default,
+        skip_serializing_if = "crate::study::access::Access::is_private"
+    )]
+    pub permissions: crate::study::access::Access,
 }
 
 /// A planner by registry name with its parameters (passed to `planners::build`).

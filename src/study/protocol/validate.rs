@@ -208,6 +208,7 @@ impl Validator<'_> {
                 .end_text
                 .clone()
                 .unwrap_or_else(|| "Thank you! The session is over.".into()),
+            permissions: s.permissions.unwrap_or_default(),
         })
     }
 

@@ -14,8 +14,7 @@ impl Session {
     pub fn create(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
         let study = protocol::load(&cfg.protocol_path)?;
-        let lock =
-            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        let lock = lock_participant(cfg, &study)?;
         Self::create_locked(cfg, factory, lock)
     }
 
@@ -137,8 +136,7 @@ impl Session {
     pub fn open(cfg: &NewSession, factory: Box<dyn RobotFactory>) -> anyhow::Result<Session> {
         validate_participant_id(&cfg.participant).map_err(anyhow::Error::msg)?;
         let study = protocol::load(&cfg.protocol_path)?;
-        let lock =
-            ParticipantLock::acquire(&cfg.out_root.join(&study.name).join(&cfg.participant))?;
+        let lock = lock_participant(cfg, &study)?;
         crate::study::resume::refuse_damaged(&cfg.out_root, &study.name, &cfg.participant)?;
         match crate::study::resume::find_unfinished(&cfg.out_root, &study.name, &cfg.participant) {
             Some(dir) if !cfg.new_session => {
@@ -354,4 +352,23 @@ fn fresh_session_dir(base: &Path) -> (String, PathBuf) {
         candidate = format!("{name}-{k}");
     }
     (candidate.clone(), base.join(candidate))
+}
+
+/// Creates the study's and the participant's folders (and the lock folder) with the protocol's
+/// access ([`crate::study::access`]) and locks the participant.
+fn lock_participant(cfg: &NewSession, study: &Study) -> anyhow::Result<ParticipantLock> {
+    let dir = cfg.out_root.join(&study.name).join(&cfg.participant);
+    let access = study.session.permissions;
+    for d in [
+        dir.clone(),
+        crate::study::lock::lock_path(&dir).with_file_name(""),
+    ] {
+        access.create_dir_all(&d).map_err(|e| {
+            anyhow::anyhow!(
+                "cannot create {}: {e}\n  fix: check that the data folder is writable",
+                d.display()
+            )
+        })?;
+    }
+    ParticipantLock::acquire(&dir)
 }
