@@ -146,7 +146,8 @@ impl<'a> Script<'a> {
         let flag = |b: bool| Value::Flag(b);
         if chosen.is_none() && (past_freeze || !row.choice.is_empty()) {
             let note = format!(
-                "trials.csv's choice '{}' is not an option of block '{}', and the trial ran past                  its freeze at tick {freeze_tick}",
+                "trials.csv's choice '{}' is not an option of block '{}', and the trial ran past \
+                 its freeze at tick {freeze_tick}",
                 row.choice, block.name
             );
             let m = Mismatch::new(row, None, "choice", flag(false), flag(true)).with_note(note);

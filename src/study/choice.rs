@@ -4,8 +4,8 @@
 //! speed, on the highway in the lane beside the autonomous car when it is in the participant's
 //! lane (an overtaking); a yield slows down until the autonomous car has got in front on the
 //! participant's route (the trial's `robot_first`), then drives on at the starting speed. Both
-//! keep a gap behind the autonomous car when it is ahead in the lane the car drives, as a
-//! driver would. The
+//! keep a gap behind the autonomous car when it is ahead in the lane the car drives, and brake
+//! when it is about to cut across in front, as a driver would. The
 //! session drives the car with it, and replay checks every logged control of such a trial
 //! against it, bit for bit.
 
@@ -19,6 +19,13 @@ use crate::world::{Control, SceneKind, State, World};
 /// and how fast (1/s) it closes a difference from it.
 pub const FOLLOW_GAP: f64 = 10.0;
 pub const FOLLOW_GAIN: f64 = 0.5;
+
+/// The script brakes as a driver would when, at both cars' present velocities, the autonomous
+/// car in front of it would come within [`CONFLICT_DISTANCE`] (m, centre to centre: a car
+/// length and a little room) in the next [`CONFLICT_HORIZON`] seconds: a pass that the robot
+/// does not give way to ends behind it, not in it.
+pub const CONFLICT_HORIZON: f64 = 1.5;
+pub const CONFLICT_DISTANCE: f64 = 5.5;
 
 /// A yield without a `speed` slows to this share of the starting speed: slow enough that the
 /// autonomous car, which starts beside or across from the participant's at a similar speed,
@@ -70,9 +77,29 @@ pub fn control(
     } else {
         0.0
     };
-    let speed = wanted.min(following_speed(world, state, offset));
+    let speed = match conflict_ahead(state) {
+        true => 0.0,
+        false => wanted.min(following_speed(world, state, offset)),
+    };
     let target = Target { offset, speed };
     track(car, &state.human, &world.scene.human_route, target)
+}
+
+/// Whether the autonomous car, ahead of the participant's (in the half-plane its heading
+/// points into), would come within [`CONFLICT_DISTANCE`] of it within [`CONFLICT_HORIZON`] at
+/// both cars' present velocities.
+fn conflict_ahead(state: &State) -> bool {
+    let (h, r) = (&state.human, &state.robot);
+    let dp = r.pos - h.pos;
+    if dp.dot(glam::DVec2::from_angle(h.heading)) <= 0.0 {
+        return false;
+    }
+    let dv = r.velocity() - h.velocity();
+    let t = match dv.length_squared() {
+        v2 if v2 > 1e-12 => (-dp.dot(dv) / v2).clamp(0.0, CONFLICT_HORIZON),
+        _ => 0.0,
+    };
+    (dp + dv * t).length() < CONFLICT_DISTANCE
 }
 
 /// The lane (offset from the participant's route, m) a pass drives in: on the highway, the lane

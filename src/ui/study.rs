@@ -477,7 +477,7 @@ pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
             out.push(Action::Ready);
         }
         ui.label(
-            RichText::new("Operator: press Enter when the participant is ready to drive.")
+            RichText::new("Operator: press Enter when the participant is ready to go on.")
                 .size(16.0)
                 .color(HINT),
         );
@@ -486,7 +486,9 @@ pub fn draw_ready(ctx: &egui::Context, next: &str, keys: Keys) -> Vec<Action> {
 }
 
 /// A watch-and-choose trial frozen at its question: the scene stays in view (the card sits at
-/// the top, where the cameras keep no car) and nothing is chosen until the participant clicks an
+/// the right edge, beside the road: on the highway the autonomous car is ahead of the
+/// participant's, where a card at the top would hide it, and at the intersection and the
+/// roundabout it comes from the left) and nothing is chosen until the participant clicks an
 /// option or highlights one (arrows or its digit) and presses Enter, so that no option is a
 /// default and no key held while watching chooses.
 pub fn draw_choice(
@@ -514,18 +516,19 @@ pub fn draw_choice(
         .title_bar(false)
         .collapsible(false)
         .resizable(false)
-        .anchor(egui::Align2::CENTER_TOP, [0.0, 60.0])
-        .default_width(640.0)
+        .anchor(egui::Align2::RIGHT_CENTER, [-16.0, 0.0])
+        .default_width(360.0)
         .show(ctx, |ui| {
-            ui.label(RichText::new(reflow(prompt)).size(24.0).strong());
+            ui.set_max_width(360.0);
+            ui.label(RichText::new(reflow(prompt)).size(22.0).strong());
             ui.add_space(8.0);
             for (i, label) in labels.iter().enumerate() {
-                let text = RichText::new(format!("{}   {label}", i + 1)).size(20.0);
+                let text = RichText::new(format!("{}   {label}", i + 1)).size(18.0);
                 let button = match shown == Some(i) {
                     true => egui::Button::new(text.color(Color32::WHITE)).fill(CHOSEN),
                     false => egui::Button::new(text),
                 };
-                if ui.add_sized([600.0, 40.0], button).clicked() {
+                if ui.add_sized([340.0, 40.0], button.wrap()).clicked() {
                     out.push(Action::Choose(i));
                 }
             }

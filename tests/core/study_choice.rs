@@ -131,6 +131,25 @@ fn the_scene_freezes_for_the_choice_and_the_trial_logs_it() {
 }
 
 #[test]
+fn a_pause_at_the_question_stops_its_response_time() {
+    use influence_sim::study::session::Operator;
+    let out = tempfile::tempdir().unwrap();
+    let mut s = open(out.path(), &fixture(), "P01").unwrap();
+    let mut now = 0.0;
+    tick_to_choice(&mut s, &mut now);
+    // 2 s up, 10 s paused (the countdown after it is 0 s here), 3 s up again.
+    s.handle(now + 2.0, Input::Operator(Operator::Pause));
+    assert!(!matches!(s.screen(), Screen::Choice { .. }));
+    s.handle(now + 12.0, Input::Operator(Operator::Unpause));
+    s.handle(now + 12.0, Input::Time);
+    assert!(matches!(s.screen(), Screen::Choice { .. }));
+    s.handle(now + 15.0, Input::Choose { option: 0 });
+    tick_to_end(&mut s, &mut now);
+    let rt = log::read_trials(s.dir()).unwrap()[0].choice_time_s.unwrap();
+    assert!((rt - 5.0).abs() < 1e-9, "response time {rt}");
+}
+
+#[test]
 fn a_yield_and_a_pass_part_after_the_freeze() {
     // The fourth trial, the intersection's first, where the robot holds its lane: "go" drives at
     // 12 m/s, "wait" stops.
@@ -334,7 +353,7 @@ fn choose_tables_that_cannot_work_are_refused_at_their_line() {
     refused(
         "  { id = \"pass\", label = \"Try to pass it\", manoeuvre = \"pass\" },\n",
         "",
-        "has 1 options",
+        "has 1 option",
         31,
     );
     refused(

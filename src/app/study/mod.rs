@@ -357,7 +357,11 @@ impl Activity for StudyApp {
                     Screen::Text { title, text } => {
                         // Every text screen (instructions, a practice's or condition's text)
                         // says what the controls of the input in use do.
-                        let text = format!("{text}\n\n{}", controls(self.wheel));
+                        // (not in a protocol where nobody drives: watch and choose only).
+                        let text = match s.study().drives() {
+                            true => format!("{text}\n\n{}", controls(self.wheel)),
+                            false => text.to_string(),
+                        };
                         screens::draw_text(ctx, title, &text, "Continue", keys)
                     }
                     Screen::Countdown { trial: v, .. } | Screen::Trial(v) => {

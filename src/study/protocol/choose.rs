@@ -20,25 +20,40 @@ impl Validator<'_> {
         let r = raw.get_ref();
         let name = &block.name;
         let drive_s = block.steps as f64 * block.dt;
+        if block.steps < 2 {
+            return Err(self.err(
+                raw.span(),
+                format!("block '{name}': its trials are one tick long, too short to freeze in"),
+                "make the trials longer (steps, at least 2), or remove the choose table",
+            ));
+        }
+        let last = (block.steps as f64 - 1.0) * block.dt;
+        // An example freeze time that is always in range: 1 s, or the middle of a short trial.
+        let example = if last >= 1.0 {
+            1.0
+        } else {
+            (last / 2.0).max(block.dt)
+        };
         let freeze = r.freeze_s.as_ref().ok_or_else(|| {
             self.err(
                 raw.span(),
                 format!("block '{name}': a choose table needs freeze_s"),
                 format!(
-                    "add freeze_s = 2.0 (seconds into the trial at which the scene freezes and \
-                     the question is asked; less than the trial's {drive_s} s)"
+                    "add freeze_s = {example:.2} (seconds into the trial at which the scene \
+                     freezes and the question is asked; less than the trial's {drive_s:.2} s)"
                 ),
             )
         })?;
         let f = *freeze.get_ref();
-        let last = (block.steps as f64 - 1.0) * block.dt;
-        if !(f.is_finite() && f >= block.dt && f <= last) {
+        // Rounded to a whole tick, as the trial freezes.
+        let ticks = (f / block.dt).round();
+        if !(f.is_finite() && ticks >= 1.0 && ticks <= block.steps as f64 - 1.0) {
             return Err(self.err(
                 freeze.span(),
                 format!("block '{name}': freeze_s = {f} is not a time within the trial"),
                 format!(
-                    "set freeze_s from {} (one tick) to {last} s (one tick before the trial's \
-                     end), e.g. 2.0",
+                    "set freeze_s from {:.2} (one tick) to {last:.2} s (one tick before the \
+                     trial's end), e.g. {example:.2}",
                     block.dt
                 ),
             ));
@@ -79,7 +94,10 @@ impl Validator<'_> {
         if !(2..=MAX_OPTIONS).contains(&n) {
             return Err(self.err(
                 list.span(),
-                format!("block '{name}': the choose table has {n} options"),
+                format!(
+                    "block '{name}': the choose table has {n} option{}",
+                    if n == 1 { "" } else { "s" }
+                ),
                 format!("give 2 to {MAX_OPTIONS} options (one per digit key), e.g. {example}"),
             ));
         }

@@ -626,6 +626,17 @@ pub struct Study {
 }
 
 impl Study {
+    /// Whether the participant drives at all (practice, or a block without a choose table): a
+    /// protocol of watch-and-choose blocks only tells no one how to steer.
+    pub fn drives(&self) -> bool {
+        !self.practice.is_empty()
+            || self
+                .conditions
+                .iter()
+                .flat_map(|c| &c.blocks)
+                .any(|b| b.choose.is_none())
+    }
+
     /// Whether any block is a watch-and-choose block: its sessions' trials.csv has the choice
     /// columns ([`crate::study::log::CHOICE_COLUMNS`]).
     pub fn has_choices(&self) -> bool {

@@ -191,6 +191,9 @@ pub struct ChoiceRun {
     /// Session clock at which a front end first drew the question after that ([`Session::shown`]):
     /// response times count from here, or from `asked_s` for a front end that draws nothing.
     pub shown_s: Option<f64>,
+    /// Seconds the question was up before pauses (a pause stops the response time; the
+    /// countdown after it does not count).
+    pub before_pauses_s: f64,
     /// The option picked (0-based) and the seconds it took.
     pub chosen: Option<(usize, f64)>,
 }
@@ -547,7 +550,7 @@ impl Session {
                     .choice
                     .as_mut()
                     .expect("a choose block's run has a choice");
-                let rt = now - c.shown_s.or(c.asked_s).unwrap_or(now);
+                let rt = c.before_pauses_s + (now - c.shown_s.or(c.asked_s).unwrap_or(now));
                 c.chosen = Some((option, rt));
                 let detail = self.choice_detail(Some((option, rt)));
                 self.log.event(now, "choice", &detail)?;
@@ -614,6 +617,13 @@ impl Session {
                     return Ok(Response::Ignored);
                 }
                 run.paused = true;
+                if run.awaiting_choice()
+                    && run.countdown_until.is_none()
+                    && let Some(c) = run.choice.as_mut()
+                    && let Some(since) = c.shown_s.or(c.asked_s)
+                {
+                    c.before_pauses_s += (now - since).max(0.0);
+                }
                 self.log.event(now, "pause", &key)?;
             }
             (Phase::Trial(run), Operator::Unpause) => {

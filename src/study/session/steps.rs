@@ -166,6 +166,7 @@ impl Session {
             start_speed: start.human.speed,
             asked_s: None,
             shown_s: None,
+            before_pauses_s: 0.0,
             chosen: None,
         });
         Ok(TrialRun {
