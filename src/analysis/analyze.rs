@@ -10,7 +10,7 @@ use super::results::{
     Analysis, Decay, DisplayNames, EnvironmentResult, IndexSummary, LikertItemResult,
     MeasureResult, POOLED,
 };
-use super::stats::{describe, first_vs_last, wilcoxon_signed_rank};
+use super::stats::{describe, first_vs_last};
 use super::table::{self, Dataset, SourceKind, measure_label};
 use super::{csv_out, plots, report};
 use anyhow::{Context, Result};
@@ -314,9 +314,7 @@ fn analyse_decay(condition: &str, values: &[Vec<f64>], k: usize) -> Decay {
         .map(|d| d.test)
         .map_err(|e| notes.push(format!("paired t: {e}")))
         .ok();
-    let wilcoxon = wilcoxon_signed_rank(&first, &last)
-        .map_err(|e| notes.push(format!("Wilcoxon: {e}")))
-        .ok();
+    let wilcoxon = super::compare::wilcoxon_or_note(&first, &last, &mut notes);
     Decay {
         condition: condition.to_string(),
         k,

@@ -55,6 +55,27 @@ pub fn too_few(n: usize) -> Option<String> {
         .then(|| format!("not computed (n = {n}): a test needs at least {MIN_SUBJECTS} subjects"))
 }
 
+/// The Wilcoxon signed-rank test of `x` against `y`, or `None` with the reason in `notes`: one
+/// difference left after the zeros is not tested, as its only possible p is 1, which would read
+/// as a result (docs/analysis.md).
+pub fn wilcoxon_or_note(x: &[f64], y: &[f64], notes: &mut Vec<String>) -> Option<Wilcoxon> {
+    match wilcoxon_signed_rank(x, y) {
+        Ok(w) if w.n < 2 => {
+            notes.push(format!(
+                "Wilcoxon: not computed: {} non-zero difference ({} zero dropped); a signed-rank \
+                 test needs at least 2",
+                w.n, w.zeros
+            ));
+            None
+        }
+        Ok(w) => Some(w),
+        Err(e) => {
+            notes.push(format!("Wilcoxon: {e}"));
+            None
+        }
+    }
+}
+
 /// Tests between the columns of `matrix[subject][condition]`: paired t and Wilcoxon for two
 /// conditions; RM-ANOVA (if `rm`) and Bonferroni pairs for three or more; Friedman if asked.
 pub fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool) -> Comparison {
@@ -88,17 +109,7 @@ pub fn compare(conditions: &[String], matrix: &[Vec<f64>], rm: bool, fried: bool
             }
             Err(e) => c.notes.push(format!("paired t: {e}")),
         }
-        match wilcoxon_signed_rank(&col(0), &col(1)) {
-            // One difference left after the zeros: its only possible p is 1, which would read
-            // as a result (docs/analysis.md).
-            Ok(w) if w.n < 2 => c.notes.push(format!(
-                "Wilcoxon: not computed: {} non-zero difference ({} zero dropped); a signed-rank \
-                 test needs at least 2",
-                w.n, w.zeros
-            )),
-            Ok(w) => c.wilcoxon = Some(w),
-            Err(e) => c.notes.push(format!("Wilcoxon: {e}")),
-        }
+        c.wilcoxon = wilcoxon_or_note(&col(0), &col(1), &mut c.notes);
     } else {
         if rm {
             match rm_anova(matrix) {

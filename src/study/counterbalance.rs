@@ -109,15 +109,21 @@ pub fn order(
     }
 }
 
-/// The rows of one counterbalancing cycle: the condition order's square (R_c rows) or, with
-/// `crossed = true`, R_c times the least common multiple of the block squares' rows, so that
-/// every pair of condition order and block orders comes up once.
+/// The rows of one counterbalancing cycle: the condition order's square (R_c rows), with block
+/// squares the least common multiple of R_c and theirs (R_b), or, with `crossed = true`, R_c
+/// times R_b, so that every pair of condition order and block orders comes up once.
 pub fn cycle(study: &Study) -> usize {
     let conditions = condition_rows(study);
-    if !study.counterbalance.crossed {
-        return conditions;
+    let cb = &study.counterbalance;
+    if cb.crossed {
+        return conditions * block_cycle(study);
     }
-    conditions * block_cycle(study)
+    // Uncrossed, both orders follow the row: they repeat together after the least common
+    // multiple (a single condition whose blocks are balanced cycles over the block square).
+    match cb.blocks {
+        crate::study::protocol::Ordering::LatinSquare => lcm(conditions, block_cycle(study)),
+        _ => conditions,
+    }
 }
 
 /// The rows of the condition order's balanced Latin square (R_c), at least 1.
