@@ -268,7 +268,10 @@ pub fn legend_above<DB: DrawingBackend>(
 
 /// Probability measures, drawn on a [0, 1] axis.
 pub fn is_probability(measure: &str) -> bool {
-    matches!(measure, "success" | "robot_first" | "belief_true_phi")
+    matches!(
+        measure,
+        "success" | "robot_first" | "belief_true_phi" | "chose_pass"
+    )
 }
 
 /// The y-axis title of a measure, with its unit.
@@ -285,7 +288,7 @@ pub fn axis_label(measure: &str, kind: SourceKind) -> String {
         "min_distance" => "m".into(),
         "off_road_ticks" => format!("count of dt steps per {per}"),
         "success" => "fraction of subjects, 0-1".into(),
-        "robot_first" => format!("fraction of {per}s, 0-1"),
+        "robot_first" | "chose_pass" => format!("fraction of {per}s, 0-1"),
         "belief_true_phi" => "probability".into(),
         _ => String::new(),
     };
@@ -361,6 +364,7 @@ mod tests {
             assert!(axis_label(m, SourceKind::Study).ends_with(')'), "{m}");
         }
         assert!(is_probability("success") && is_probability("robot_first"));
+        assert!(is_probability("chose_pass"));
         assert!(!is_probability("collisions"));
     }
 }
