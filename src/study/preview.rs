@@ -231,7 +231,8 @@ fn describe(study: &Study, step: &Step) -> (Option<String>, String) {
             let planner = b.planner.as_ref().map_or("no robot", |p| p.name.as_str());
             let choose = b.choose.as_ref().map_or(String::new(), |c| {
                 let ids: Vec<&str> = c.options.iter().map(|o| o.id.as_str()).collect();
-                format!(", watch and choose at {} s: {}", c.freeze_s, ids.join("/"))
+                let at = c.freeze_tick(b.dt) as f64 * b.dt;
+                format!(", watch and choose at {at:.2} s: {}", ids.join("/"))
             });
             let what = format!(
                 "condition '{}', block '{}' ({}, {planner}{choose})",

@@ -512,14 +512,19 @@ pub fn draw_choice(
         out.push(Action::HighlightChoice(h));
     }
     let shown = moved.or(highlight);
+    // As wide as the room right of the road allows (the camera keeps the participant's road in
+    // the middle: about 16 m, 120 px each side of the centre at 720 px high), 360 px at most.
+    let screen = ctx.content_rect();
+    let road_half = 120.0 * screen.height() / 720.0;
+    let width = (screen.width() / 2.0 - road_half - 40.0).clamp(200.0, 360.0);
     egui::Window::new("Your choice")
         .title_bar(false)
         .collapsible(false)
         .resizable(false)
         .anchor(egui::Align2::RIGHT_CENTER, [-16.0, 0.0])
-        .default_width(360.0)
+        .default_width(width)
         .show(ctx, |ui| {
-            ui.set_max_width(360.0);
+            ui.set_max_width(width);
             ui.label(RichText::new(reflow(prompt)).size(22.0).strong());
             ui.add_space(8.0);
             for (i, label) in labels.iter().enumerate() {
@@ -528,7 +533,7 @@ pub fn draw_choice(
                     true => egui::Button::new(text.color(Color32::WHITE)).fill(CHOSEN),
                     false => egui::Button::new(text),
                 };
-                if ui.add_sized([340.0, 40.0], button.wrap()).clicked() {
+                if ui.add_sized([width - 20.0, 40.0], button.wrap()).clicked() {
                     out.push(Action::Choose(i));
                 }
             }
